@@ -1,0 +1,75 @@
+"""The ``arena`` command line: ``arena render``, ``arena scenarios``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from arena import scenarios
+from arena.scenario import Scenario
+
+
+def load_scenario(name: str, seed: int) -> Scenario:
+    """A scenario from a family name and seed, or from a TOML file path."""
+    if name.endswith(".toml") or Path(name).is_file():
+        return Scenario.load(name)
+    return scenarios.generate(name, seed)
+
+
+def _add_scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="course",
+                   help=f"a family ({', '.join(scenarios.families())}) or a scenario .toml file "
+                        "(default: course)")
+    p.add_argument("--seed", type=int, default=0, help="generator seed (default: 0)")
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from arena.render import render, save_png
+    from arena.world import World
+
+    world = World(load_scenario(args.scenario, args.seed))
+    frame = render(world, noise=args.noise, lighting=args.lighting, seed=args.seed)
+    save_png(frame, args.out)
+    print(f"wrote {args.out} ({frame.shape[1]}x{frame.shape[0]}, scenario "
+          f"{world.scenario.name}, {len(world.obstacles)} obstacles)")
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    for family in scenarios.families():
+        doc = (scenarios._FAMILIES[family].__doc__ or "").strip().splitlines()[0]
+        print(f"{family:10s} {doc}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="arena", description="Compare path planners and controllers on a two-robot "
+                                  "laser-tag game seen by an overhead camera.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("render", help="draw a scenario's camera frame to a PNG",
+                       description="Draw the camera frame of a scenario at its start to a PNG.")
+    _add_scenario_args(p)
+    p.add_argument("--out", default="frame.png", help="output PNG (default: frame.png)")
+    p.add_argument("--noise", type=float, default=0.0, help="Gaussian pixel noise, grey levels")
+    p.add_argument("--lighting", type=float, default=0.0,
+                   help="brightness gradient amplitude (0.3: +-15%%)")
+    p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("scenarios", help="list the scenario families",
+                       description="List the scenario families that --scenario accepts.")
+    p.set_defaults(func=_cmd_scenarios)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``arena`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, OSError) as e:
+        print(f"arena {args.command}: error: {e}", file=sys.stderr)
+        return 2

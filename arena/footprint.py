@@ -1,0 +1,116 @@
+"""Collision of robot footprints (oriented rectangles) with disc obstacles and each other.
+
+python-fcl does the narrow phase: each footprint is an ``fcl.Box`` and each obstacle an
+``fcl.Cylinder``, all of the same height and centred on the image plane, so the 3-D
+distances FCL returns are the 2-D ones.
+
+One exception: python-fcl 0.7's box-box *distance* is wrong by up to 20 px for boxes far
+apart at some angles (two 138x82 boxes 300 px apart, one turned by pi: 181.6 instead of
+162), and conservative advancement needs a distance that never overestimates. So the
+robot-robot gap is FCL's exact box-box *overlap* test plus a closed-form polygon distance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import fcl
+import numpy as np
+
+_HEIGHT = 1.0
+
+
+def _transform(x: float, y: float, theta: float) -> fcl.Transform:
+    q = np.array([math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2)])
+    return fcl.Transform(q, np.array([x, y, 0.0]))
+
+
+def footprint_inside(pose: np.ndarray, length: float, width: float,
+                     size: tuple[float, float]) -> bool:
+    """Whether a ``length`` x ``width`` rectangle at ``pose`` lies inside the image."""
+    c, s = abs(math.cos(pose[2])), abs(math.sin(pose[2]))
+    ex = 0.5 * (length * c + width * s)  # half extents of the rotated rectangle
+    ey = 0.5 * (length * s + width * c)
+    x, y = float(pose[0]), float(pose[1])
+    return ex <= x <= size[0] - ex and ey <= y <= size[1] - ey
+
+
+class FootprintCollider:
+    """Distances from rectangular footprints to disc obstacles and to another footprint.
+
+    ``obstacles`` is an ``(N, 3)`` array of ``x, y, r``; ``dims`` maps a team to its
+    footprint ``(length, width)``. A distance ``<= 0`` means the two overlap.
+    """
+
+    def __init__(self, obstacles: np.ndarray, dims: dict[str, tuple[float, float]]):
+        self.obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+        self._discs = [
+            fcl.CollisionObject(fcl.Cylinder(float(r), _HEIGHT), _transform(x, y, 0.0))
+            for x, y, r in self.obstacles
+        ]
+        self._boxes = {
+            team: fcl.CollisionObject(fcl.Box(float(length), float(width), _HEIGHT))
+            for team, (length, width) in dims.items()
+        }
+        self._dims = {team: (float(length), float(width)) for team, (length, width) in dims.items()}
+        self._request = fcl.DistanceRequest()
+        self._collide_request = fcl.CollisionRequest()
+        self.queries = 0  # narrow-phase calls, a machine-independent cost count
+
+    def _place(self, team: str, pose: np.ndarray) -> fcl.CollisionObject:
+        box = self._boxes[team]
+        box.setTransform(_transform(float(pose[0]), float(pose[1]), float(pose[2])))
+        return box
+
+    def _distance(self, a: fcl.CollisionObject, b: fcl.CollisionObject) -> float:
+        self.queries += 1
+        d = fcl.distance(a, b, self._request, fcl.DistanceResult())
+        return d if d > 0.0 else 0.0  # FCL answers -1 for overlapping shapes
+
+    def obstacle_distance(self, team: str, pose: np.ndarray,
+                          indices: np.ndarray | None = None) -> tuple[float, int]:
+        """Smallest distance from ``team``'s footprint at ``pose`` to the obstacles (or to
+        those in ``indices``), and which obstacle; ``(inf, -1)`` when there are none."""
+        box = self._place(team, pose)
+        best, which = math.inf, -1
+        for i in range(len(self._discs)) if indices is None else indices:
+            d = self._distance(box, self._discs[i])
+            if d < best:
+                best, which = d, int(i)
+        return best, which
+
+    def robots_distance(self, poses: dict[str, np.ndarray]) -> float:
+        """Distance between the two teams' footprints at ``poses`` (0 when they overlap)."""
+        (ta, pa), (tb, pb) = poses.items()
+        self.queries += 1
+        if fcl.collide(self._place(ta, pa), self._place(tb, pb), self._collide_request,
+                       fcl.CollisionResult()):
+            return 0.0
+        return _polygon_gap(_corners(pa, *self._dims[ta]), _corners(pb, *self._dims[tb]))
+
+
+def _corners(pose: np.ndarray, length: float, width: float) -> list[tuple[float, float]]:
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    c, s = math.cos(th), math.sin(th)
+    hl, hw = length / 2, width / 2
+    return [(x + c * px - s * py, y + s * px + c * py)
+            for px, py in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
+
+
+def _point_segment(p: tuple[float, float], a: tuple[float, float],
+                   b: tuple[float, float]) -> float:
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    t = ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / (abx * abx + aby * aby)
+    t = min(max(t, 0.0), 1.0)
+    return math.hypot(p[0] - a[0] - t * abx, p[1] - a[1] - t * aby)
+
+
+def _polygon_gap(pa: list[tuple[float, float]], pb: list[tuple[float, float]]) -> float:
+    """Distance between two disjoint convex polygons: the nearest vertex-edge pair."""
+    best = math.inf
+    for poly, other in ((pa, pb), (pb, pa)):
+        edges = list(zip(other, other[1:] + other[:1], strict=True))
+        for p in poly:
+            for a, b in edges:
+                best = min(best, _point_segment(p, a, b))
+    return best

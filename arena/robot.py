@@ -1,0 +1,125 @@
+"""The robot's figures and the command it takes each tick (DESIGN.md's robot table)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TEAMS = ("A", "B")
+
+# The course's servos: pulse widths 1000..2000 us, neutral 1500.
+PW_MIN, PW_NEUTRAL, PW_MAX = 1000.0, 1500.0, 2000.0
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Geometry and limits of one robot, in px, px/s, rad and rad/s.
+
+    The pose point is the axle centre; the footprint is a ``length`` x ``width`` rectangle
+    centred on it; markers sit ``marker_front`` ahead of and ``marker_rear`` behind the axle.
+    """
+
+    wheel_base: float = 121.0
+    max_wheel_speed: float = 100.0
+    marker_front: float = 40.0
+    marker_rear: float = 40.0
+    marker_radius: float = 15.0
+    length: float = 138.0
+    width: float = 82.0
+    laser_offset: float = 31.0
+    servo_limit: float = math.pi / 2
+    servo_slew_rate: float = 3.5
+    shots: int = 1
+    beam_duration: float = 1.0
+
+    def __post_init__(self) -> None:
+        positive = ["wheel_base", "max_wheel_speed", "marker_radius", "length", "width",
+                    "servo_limit", "servo_slew_rate", "beam_duration"]
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(f"RobotSpec.{name} must be a positive number, got {value!r}")
+        for name in ["marker_front", "marker_rear", "laser_offset"]:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value)):
+                raise ValueError(f"RobotSpec.{name} must be a finite number, got {value!r}")
+        if not isinstance(self.shots, int) or self.shots < 0:
+            raise ValueError(f"RobotSpec.shots must be an integer >= 0, got {self.shots!r}")
+        if abs(self.laser_offset) > self.length / 2:
+            raise ValueError("RobotSpec.laser_offset must lie on the body (|offset| <= length/2)")
+
+    @property
+    def circumscribed_radius(self) -> float:
+        """Radius of the smallest disc about the axle that holds the footprint (~80.3 px)."""
+        return math.hypot(self.length / 2, self.width / 2)
+
+    def corners(self, pose: np.ndarray) -> np.ndarray:
+        """The footprint's four corners ``(4, 2)`` at ``pose``, counter-clockwise in the image."""
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        c, s = math.cos(th), math.sin(th)
+        hl, hw = self.length / 2, self.width / 2
+        local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
+        return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+    def marker_points(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centres of the front and rear markers at ``pose``."""
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        d = np.array([math.cos(th), math.sin(th)])
+        p = np.array([x, y])
+        return p + self.marker_front * d, p - self.marker_rear * d
+
+    def laser_point(self, pose: np.ndarray) -> np.ndarray:
+        """Where the laser sits at ``pose``."""
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        return np.array([x + self.laser_offset * math.cos(th),
+                         y + self.laser_offset * math.sin(th)])
+
+
+@dataclass(frozen=True)
+class Command:
+    """One tick's input to a robot.
+
+    ``left``/``right`` are wheel ground speeds in px/s (the world saturates them to the
+    robot's ``max_wheel_speed``); ``laser_angle`` is the servo's target relative to the body
+    axis (saturated to the servo limit, reached at the slew rate); ``fire`` triggers the
+    laser on its rising edge.
+    """
+
+    left: float = 0.0
+    right: float = 0.0
+    laser_angle: float = 0.0
+    fire: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("left", "right", "laser_angle"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float | np.floating | np.integer)
+                    and math.isfinite(value)):
+                raise ValueError(f"Command.{name} must be a finite number, got {value!r}")
+
+    @classmethod
+    def from_pulse_widths(cls, pw_l: float, pw_r: float, pw_laser: float, laser: bool | int,
+                          v_max: float = 100.0, servo_limit: float = math.pi / 2) -> Command:
+        """Map the course's servo pulse widths (us) to a command.
+
+        ``v = (pw - 1500) / 500 * v_max``; the left wheel's servo is mounted mirrored, so
+        ``pw_l = 1000`` and ``pw_r = 2000`` drive straight ahead at full speed. The laser servo
+        maps 1000..2000 us to ``-servo_limit..+servo_limit``. Pulses beyond 1000..2000 us
+        saturate, as a servo does.
+        """
+        for name, pw in (("pw_l", pw_l), ("pw_r", pw_r), ("pw_laser", pw_laser)):
+            if not math.isfinite(pw):
+                raise ValueError(f"{name} must be a finite pulse width in us, got {pw!r}")
+        half = (PW_MAX - PW_MIN) / 2
+
+        def unit(pw: float) -> float:
+            return (min(max(pw, PW_MIN), PW_MAX) - PW_NEUTRAL) / half
+
+        return cls(
+            left=-unit(pw_l) * v_max,
+            right=unit(pw_r) * v_max,
+            laser_angle=unit(pw_laser) * servo_limit,
+            fire=bool(laser),
+        )

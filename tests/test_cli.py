@@ -1,0 +1,46 @@
+"""The command line, run as a user runs it."""
+
+import subprocess
+import sys
+
+import numpy as np
+
+from arena.cli import main
+from arena.render import load_png
+from arena.scenarios import generate
+
+
+def test_render_writes_the_scenarios_frame(tmp_path, capsys):
+    out = tmp_path / "frame.png"
+    assert main(["render", "--scenario", "course", "--seed", "3", "--out", str(out)]) == 0
+    frame = load_png(out)
+    assert frame.shape == (480, 640, 3)
+    from arena import World, render
+
+    assert np.array_equal(frame, render(World(generate("course", 3)), seed=3))
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_render_from_toml(tmp_path):
+    path = tmp_path / "s.toml"
+    generate("trap", 1).save(path)
+    out = tmp_path / "f.png"
+    assert main(["render", "--scenario", str(path), "--out", str(out)]) == 0
+    assert out.exists()
+
+
+def test_scenarios_lists_families(capsys):
+    assert main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in lines] == ["course", "cluttered", "trap", "corridor"]
+
+
+def test_bad_scenario_is_a_clear_error(capsys):
+    assert main(["render", "--scenario", "maze"]) == 2
+    assert "unknown scenario family 'maze'" in capsys.readouterr().err
+
+
+def test_python_dash_m_and_help():
+    res = subprocess.run([sys.executable, "-m", "arena", "render", "--help"],
+                         capture_output=True, text=True, check=True)
+    assert "--scenario" in res.stdout and "--out" in res.stdout

@@ -1,0 +1,184 @@
+"""The arena's rules: collisions without tunnelling, bounds, the laser, outcomes."""
+
+import math
+
+import numpy as np
+import pytest
+
+from arena import Command, RobotSpec, World
+
+SPEC = RobotSpec()
+HALF_L, HALF_W = SPEC.length / 2, SPEC.width / 2
+
+
+def test_long_step_towards_obstacle_is_cut_at_contact(scenario_factory):
+    # A drives +x at 100 px/s for 10 s (1000 px) at a disc 200 px ahead: no tunnelling.
+    sc = scenario_factory(a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0),
+                          obstacles=[(350.0, 240.0, 20.0)])
+    world = World(sc)
+    events = world.step({"A": Command(100.0, 100.0)}, 10.0)
+    x = world.pose("A")[0]
+    contact_x = 350.0 - 20.0 - HALF_L  # front face touches the disc
+    assert contact_x - 0.1 <= x <= contact_x
+    kinds = [e.kind for e in events]
+    assert kinds == ["collision"]
+    assert events[0].cause == "obstacle" and events[0].obstacle == 0
+    assert events[0].time == pytest.approx((contact_x - 100.0) / 100.0, abs=2e-3)
+
+
+def test_thin_obstacle_is_not_tunnelled_through(scenario_factory):
+    # A small disc well inside the path of a 2 s step.
+    sc = scenario_factory(a=(100.0, 100.0, 0.0), b=(540.0, 400.0, 0.0),
+                          obstacles=[(260.0, 100.0, 3.0)])
+    world = World(sc)
+    world.step({"A": Command(100.0, 100.0)}, 2.0)
+    assert world.pose("A")[0] < 260.0 - 3.0 - HALF_L + 1e-9
+    assert world.collisions("A") == 1
+
+
+def test_turning_corner_collides(scenario_factory):
+    # Spinning in place sweeps the circumscribed disc: a disc within it stops the turn.
+    sc = scenario_factory(a=(200.0, 240.0, 0.0), b=(540.0, 80.0, 0.0),
+                          obstacles=[(246.4, 302.7, 3.0)])
+    world = World(sc)
+    world.step({"A": Command(-100.0, 100.0)}, 1.0)
+    assert world.collisions("A") == 1
+    assert 0.0 < world.pose("A")[2] < 1.0
+
+
+def test_pushing_against_an_obstacle_counts_once_and_can_back_away(scenario_factory):
+    sc = scenario_factory(a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0),
+                          obstacles=[(300.0, 240.0, 20.0)])
+    world = World(sc)
+    for _ in range(5):
+        world.step({"A": Command(100.0, 100.0)}, 1.0)
+    assert world.collisions("A") == 1
+    x = world.pose("A")[0]
+    world.step({"A": Command(-50.0, -50.0)}, 1.0)
+    assert world.pose("A")[0] == pytest.approx(x - 50.0)
+
+
+def test_robots_collide_with_each_other(scenario_factory):
+    sc = scenario_factory(a=(150.0, 240.0, 0.0), b=(450.0, 240.0, math.pi))
+    world = World(sc)
+    events = world.step({"A": Command(100.0, 100.0), "B": Command(100.0, 100.0)}, 5.0)
+    xa, xb = world.pose("A")[0], world.pose("B")[0]
+    assert xb - xa == pytest.approx(SPEC.length, abs=0.2)  # front faces touching
+    assert xa == pytest.approx(300.0 - HALF_L, abs=0.2)  # they met halfway
+    assert sorted(e.team for e in events if e.kind == "collision") == ["A", "B"]
+    assert all(e.cause == "robot" for e in events)
+
+
+def test_out_of_bounds_ends_the_match(scenario_factory):
+    sc = scenario_factory(a=(100.0, 240.0, math.pi), b=(540.0, 240.0, 0.0))
+    world = World(sc)
+    events = world.step({"A": Command(100.0, 100.0)}, 0.5)  # rear edge at 31 - 50 < 0
+    assert [e.kind for e in events] == ["out_of_bounds"]
+    assert world.outcome.kind == "out_of_bounds" and world.outcome.team == "A"
+    with pytest.raises(RuntimeError, match="ended"):
+        world.step({}, 0.1)
+
+
+def test_timeout(scenario_factory):
+    world = World(scenario_factory(), time_limit=1.0)
+    for _ in range(9):
+        world.step({}, 0.1)
+        assert world.outcome is None
+    events = world.step({}, 0.1)
+    assert world.outcome.kind == "timeout" and events[-1].kind == "timeout"
+
+
+def test_laser_hit(scenario_factory):
+    world = World(scenario_factory())
+    events = world.step({"A": Command(fire=True)}, 0.05)
+    hit = [e for e in events if e.kind == "hit"]
+    assert len(hit) == 1 and hit[0].team == "A"
+    assert hit[0].point == pytest.approx((540.0 - HALF_L, 240.0))  # B's near face
+    assert world.outcome.kind == "hit" and world.outcome.team == "A"
+
+
+def test_laser_blocked_by_obstacle_between(scenario_factory):
+    world = World(scenario_factory(obstacles=[(320.0, 240.0, 30.0)]))
+    events = world.step({"A": Command(fire=True)}, 0.05)
+    assert [e.kind for e in events] == ["miss"]
+    assert events[0].cause == "obstacle" and events[0].obstacle == 0
+    assert events[0].point == pytest.approx((290.0, 240.0))
+    assert world.outcome.kind == "miss"  # the attacker's one shot is spent
+
+
+def test_laser_missing_past_the_opponent_reaches_the_edge(scenario_factory):
+    world = World(scenario_factory())
+    # aim 0.5 rad down: the beam from (131, 240) passes far below B's body
+    for _ in range(10):
+        world.step({"A": Command(laser_angle=0.5)}, 0.05)
+    events = world.step({"A": Command(laser_angle=0.5, fire=True)}, 0.05)
+    assert [e.kind for e in events] == ["miss"] and events[0].cause == "edge"
+    x, y = events[0].point
+    assert y == pytest.approx(480.0)
+    assert x == pytest.approx(131.0 + 240.0 / math.tan(0.5))
+
+
+def test_laser_servo_angle_is_used_and_locked_while_firing(scenario_factory):
+    # B is above A: aim up (-pi/2 in image coordinates, y down) and hit.
+    sc = scenario_factory(a=(320.0, 380.0, 0.0), b=(331.0, 90.0, 0.0))
+    world = World(sc, spec=RobotSpec(shots=2))
+    world.step({"A": Command(laser_angle=0.3)}, 0.1)
+    events = world.step({"A": Command(laser_angle=-math.pi / 2, fire=True)}, 0.1)
+    assert events[0].kind == "miss"  # the servo was still at 0.35 when it fired
+    locked = world.servo_angle("A")
+    world.step({"A": Command(laser_angle=-math.pi / 2)}, 0.5)
+    assert world.servo_angle("A") == locked  # beam shown for 1 s: servo locked
+    assert world.beam("A") is not None
+
+
+def test_one_shot_only(scenario_factory):
+    world = World(scenario_factory(), spec=RobotSpec(shots=1))
+    # B fires into the edge behind it... no: B faces A; aim B away so it misses, keep A idle.
+    world2 = World(scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi)),
+                   spec={"A": RobotSpec(shots=1), "B": RobotSpec(shots=1)})
+    world2.step({"B": Command(fire=True)}, 0.05)
+    assert world2.outcome.kind == "miss" and world2.shots_left("B") == 0
+    # holding fire, or pressing again, fires nothing more (rising edge, no shots left)
+    world.step({"A": Command(fire=False)}, 0.05)
+    assert world.shots_left("A") == 1
+
+
+def test_rising_edge_and_shot_budget(scenario_factory):
+    sc = scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi))
+    world = World(sc, spec=RobotSpec(shots=2))
+    world.step({"A": Command(fire=True)}, 0.05)
+    assert world.shots_left("A") == 1 and world.outcome is None  # a shot left: goes on
+    world.step({"A": Command(fire=True)}, 0.05)  # held: no new rising edge
+    assert world.shots_left("A") == 1
+    world.step({"A": Command(fire=False)}, 0.05)
+    events = world.step({"A": Command(fire=True)}, 0.05)
+    assert world.shots_left("A") == 0 and events[0].kind == "miss"
+    assert world.outcome.kind == "miss"
+
+
+def test_invalid_step_arguments(scenario_factory):
+    world = World(scenario_factory())
+    with pytest.raises(ValueError, match="dt"):
+        world.step({}, 0.0)
+    with pytest.raises(ValueError, match="unknown teams"):
+        world.step({"C": Command()}, 0.1)
+    with pytest.raises(ValueError, match="unknown team"):
+        world.pose("C")
+
+
+def test_same_commands_same_match(scenario_factory):
+    from arena.scenarios import generate
+
+    def run():
+        world = World(generate("cluttered", 5))
+        rng = np.random.default_rng(1)
+        poses = []
+        for _ in range(100):
+            if world.outcome:
+                break
+            l_a, r_a, l_b, r_b = rng.uniform(-100, 100, 4)
+            world.step({"A": Command(l_a, r_a), "B": Command(l_b, r_b)}, 0.05)
+            poses.append(np.concatenate([world.pose("A"), world.pose("B")]))
+        return np.array(poses)
+
+    assert np.array_equal(run(), run())
