@@ -1,4 +1,44 @@
 """Path planners behind one interface, with collision checking on disc obstacles.
 
+    >>> import planners
+    >>> problem = planners.Problem(start=(60, 240), goal=(580, 240),
+    ...                            obstacles=[(320, 240, 35.5)], robot_radius=40)
+    >>> plan = planners.make("tangent").plan(problem)
+    >>> plan.solved, round(plan.length, 1)
+    (True, 542.1)
+
 A leaf package: it imports none of ``vision``, ``control`` or ``arena``.
 """
+
+from functools import partial
+
+from planners.asia import ASIA
+from planners.asia_escape import ASIAEscape
+from planners.base import Planner
+from planners.collision import CollisionChecker
+from planners.ompl_planners import PLANNERS_R2, PLANNERS_SE2, OMPLPlanner
+from planners.problem import STATUSES, Plan, Problem, path_length
+from planners.registry import (
+    available,
+    make,
+    parameters,
+    postprocessors,
+    register,
+    register_postprocessor,
+)
+from planners.shortcut import Shortcut
+from planners.tangent_graph import TangentGraph
+
+register("asia", ASIA)
+register("asia-segment", partial(ASIA, check="segment"))
+register("asia-escape", ASIAEscape)
+register("tangent", TangentGraph)
+for _name, _cls in PLANNERS_R2.items():
+    register(_name, partial(OMPLPlanner, planner=_cls))
+for _name, (_cls, _space) in PLANNERS_SE2.items():
+    register(_name, partial(OMPLPlanner, planner=_cls, space=_space))
+register_postprocessor("shortcut", Shortcut)
+
+__all__ = ["ASIA", "STATUSES", "ASIAEscape", "CollisionChecker", "OMPLPlanner", "Plan",
+           "Planner", "Problem", "Shortcut", "TangentGraph", "available", "make", "parameters", "path_length",
+           "postprocessors", "register", "register_postprocessor"]

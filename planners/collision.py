@@ -1,0 +1,214 @@
+"""Collision checking for a disc robot among disc obstacles inside a rectangle.
+
+Two backends answer the same questions and are tested to agree: ``fcl`` (python-fcl: the
+obstacles as cylinders in a broad-phase tree, the robot as a cylinder, and a segment's swept
+disc as a capsule, which is exact) and ``analytic`` (closed forms: numpy for batches, plain
+floats for the one-query calls planners make in their inner loops, where numpy's per-call
+overhead dominates).
+
+Touching counts as free (within ``TOL``): an optimal path runs along the inflated
+obstacles' boundaries.
+"""
+
+from __future__ import annotations
+
+import math
+
+import fcl
+import numpy as np
+
+TOL = 1e-7
+BACKENDS = ("fcl", "analytic")
+_HEIGHT = 2.0
+
+
+def _xy_transform(x: float, y: float, yaw: float = 0.0, lie_down: bool = False) -> fcl.Transform:
+    """A transform placing a z-axis shape at (x, y); ``lie_down`` turns its axis along yaw."""
+    cz, sz = math.cos(yaw / 2), math.sin(yaw / 2)
+    if lie_down:  # (yaw about z) * (pi/2 about y, turning z onto x)
+        h = math.sqrt(0.5)
+        q = np.array([cz * h, -sz * h, cz * h, sz * h])
+    else:
+        q = np.array([cz, 0.0, 0.0, sz])
+    return fcl.Transform(q, np.array([x, y, 0.0]))
+
+
+class CollisionChecker:
+    """Answers "is this state / segment free?" and "how much clearance?" for a disc robot.
+
+    ``obstacles`` is ``(N, 3)`` of ``x, y, r``; ``bounds`` ``(xmin, ymin, xmax, ymax)`` that
+    the whole robot must stay inside; ``footprint`` ``(length, width)``, if given, is the
+    robot's rectangle for :meth:`pose_free` (SE(2) planners). ``checks`` counts queries
+    (states and segments, batch items included), a machine-independent cost.
+    """
+
+    def __init__(self, obstacles: np.ndarray, bounds: tuple[float, float, float, float],
+                 robot_radius: float, backend: str = "fcl",
+                 footprint: tuple[float, float] | None = None):
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown collision backend {backend!r}; choose from {BACKENDS}")
+        obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+        self.obstacles = obstacles
+        self.bounds = tuple(float(b) for b in bounds)
+        self.robot_radius = float(robot_radius)
+        self.backend = backend
+        self.footprint = footprint
+        r = self.robot_radius
+        xmin, ymin, xmax, ymax = self.bounds
+        self.cspace_bounds = (xmin + r, ymin + r, xmax - r, ymax - r)
+        self._discs = [(float(x), float(y), float(rad + r)) for x, y, rad in obstacles]
+        self.checks = 0
+        if backend == "fcl" or footprint is not None:
+            self._objects = [fcl.CollisionObject(fcl.Cylinder(float(rad), _HEIGHT),
+                                                 _xy_transform(float(x), float(y)))
+                             for x, y, rad in obstacles]
+            self._manager = fcl.DynamicAABBTreeCollisionManager()
+            if self._objects:
+                self._manager.registerObjects(self._objects)
+            self._manager.setup()
+            # the robot disc a hair smaller, so that touching counts as free
+            self._disc = fcl.CollisionObject(fcl.Cylinder(max(r - TOL, 1e-9), _HEIGHT))
+            self._request = fcl.CollisionRequest()
+            if footprint is not None:
+                self._box = fcl.CollisionObject(fcl.Box(float(footprint[0]), float(footprint[1]),
+                                                        _HEIGHT))
+
+    # --- bounds -----------------------------------------------------------------------
+
+    def _inside(self, x: float, y: float) -> bool:
+        xmin, ymin, xmax, ymax = self.cspace_bounds
+        return xmin - TOL <= x <= xmax + TOL and ymin - TOL <= y <= ymax + TOL
+
+    # --- single queries ---------------------------------------------------------------
+
+    def state_free(self, p) -> bool:
+        """Whether the robot centred at ``p`` (``(x, y[, theta])``) is inside and clear."""
+        self.checks += 1
+        x, y = float(p[0]), float(p[1])
+        if not self._inside(x, y):
+            return False
+        if self.backend == "analytic":
+            for cx, cy, rad in self._discs:
+                if (x - cx) ** 2 + (y - cy) ** 2 < (rad - TOL) ** 2:
+                    return False
+            return True
+        return not self._fcl_collides(self._disc, _xy_transform(x, y))
+
+    def segment_free(self, a, b) -> bool:
+        """Whether the robot can slide straight from ``a`` to ``b``: exact, not sampled."""
+        self.checks += 1
+        ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+        if not (self._inside(ax, ay) and self._inside(bx, by)):  # the C-space box is convex
+            return False
+        if self.backend == "analytic":
+            return _segment_clear(ax, ay, bx, by, self._discs)
+        length = math.hypot(bx - ax, by - ay)
+        if length < 1e-12:
+            return not self._fcl_collides(self._disc, _xy_transform(ax, ay))
+        capsule = fcl.CollisionObject(fcl.Capsule(max(self.robot_radius - TOL, 1e-9), length))
+        capsule.setTransform(_xy_transform((ax + bx) / 2, (ay + by) / 2,
+                                           math.atan2(by - ay, bx - ax), lie_down=True))
+        return not self._fcl_collides(capsule, None)
+
+    def clearance(self, p) -> float:
+        """Signed gap from the robot at ``p`` to the nearest obstacle or bound (< 0: inside)."""
+        self.checks += 1
+        x, y = float(p[0]), float(p[1])
+        xmin, ymin, xmax, ymax = self.cspace_bounds
+        best = min(x - xmin, xmax - x, y - ymin, ymax - y)
+        if self.backend == "analytic":
+            for cx, cy, rad in self._discs:
+                best = min(best, math.hypot(x - cx, y - cy) - rad)
+            return best
+        # python-fcl answers -1 for overlapping shapes: fall back to the closed form there
+        self._disc.setTransform(_xy_transform(x, y))
+        for obj, (cx, cy, rad) in zip(self._objects, self._discs, strict=True):
+            d = fcl.distance(self._disc, obj, fcl.DistanceRequest(), fcl.DistanceResult())
+            best = min(best, d if d > 0 else math.hypot(x - cx, y - cy) - rad)
+        return best
+
+    def pose_free(self, pose) -> bool:
+        """Whether the rectangular ``footprint`` at ``(x, y, theta)`` is inside and clear."""
+        if self.footprint is None:
+            raise ValueError("pose_free needs a footprint=(length, width)")
+        self.checks += 1
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        length, width = self.footprint
+        c, s = abs(math.cos(th)), abs(math.sin(th))
+        ex, ey = 0.5 * (length * c + width * s), 0.5 * (length * s + width * c)
+        xmin, ymin, xmax, ymax = self.bounds
+        if not (xmin + ex <= x <= xmax - ex and ymin + ey <= y <= ymax - ey):
+            return False
+        return not self._fcl_collides(self._box, _xy_transform(x, y, th))
+
+    def _fcl_collides(self, obj: fcl.CollisionObject, tf: fcl.Transform | None) -> bool:
+        if not self._objects:
+            return False
+        if tf is not None:
+            obj.setTransform(tf)
+        data = fcl.CollisionData(request=self._request)
+        self._manager.collide(obj, data, fcl.defaultCollisionCallback)
+        return bool(data.result.is_collision)
+
+    # --- batches ----------------------------------------------------------------------
+
+    def states_free(self, points: np.ndarray) -> np.ndarray:
+        """``state_free`` for each row of an ``(M, 2+)`` array, as a bool array."""
+        pts = np.asarray(points, dtype=float).reshape(-1, np.shape(points)[-1])
+        self.checks += len(pts)
+        if self.backend == "fcl":
+            self.checks -= len(pts)
+            return np.array([self.state_free(p) for p in pts], dtype=bool)
+        xmin, ymin, xmax, ymax = self.cspace_bounds
+        x, y = pts[:, 0], pts[:, 1]
+        free = (x >= xmin - TOL) & (x <= xmax + TOL) & (y >= ymin - TOL) & (y <= ymax + TOL)
+        for cx, cy, rad in self._discs:
+            free &= (x - cx) ** 2 + (y - cy) ** 2 >= (rad - TOL) ** 2
+        return free
+
+    def segments_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``segment_free`` for each pair of rows of two ``(M, 2+)`` arrays."""
+        a = np.asarray(a, dtype=float)[:, :2]
+        b = np.asarray(b, dtype=float)[:, :2]
+        if self.backend == "fcl":
+            return np.array([self.segment_free(p, q) for p, q in zip(a, b, strict=True)],
+                            dtype=bool)
+        self.checks += len(a)
+        xmin, ymin, xmax, ymax = self.cspace_bounds
+        free = np.ones(len(a), dtype=bool)
+        for p in (a, b):
+            free &= ((p[:, 0] >= xmin - TOL) & (p[:, 0] <= xmax + TOL)
+                     & (p[:, 1] >= ymin - TOL) & (p[:, 1] <= ymax + TOL))
+        d = b - a
+        dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+        for cx, cy, rad in self._discs:
+            t = np.clip(((cx - a[:, 0]) * d[:, 0] + (cy - a[:, 1]) * d[:, 1]) / dd, 0.0, 1.0)
+            px, py = a[:, 0] + t * d[:, 0] - cx, a[:, 1] + t * d[:, 1] - cy
+            free &= px * px + py * py >= (rad - TOL) ** 2
+        return free
+
+    def path_free(self, path: np.ndarray) -> bool:
+        """Whether every segment of a ``(K, 2+)`` path is free."""
+        path = np.asarray(path, dtype=float)
+        if len(path) == 0:
+            return False
+        if len(path) == 1:
+            return self.state_free(path[0])
+        return bool(np.all(self.segments_free(path[:-1], path[1:])))
+
+
+def _segment_clear(ax: float, ay: float, bx: float, by: float,
+                   discs: list[tuple[float, float, float]]) -> bool:
+    """Plain-float closed form: the segment's nearest point to each centre is outside."""
+    dx, dy = bx - ax, by - ay
+    dd = dx * dx + dy * dy
+    for cx, cy, rad in discs:
+        if dd > 0.0:
+            t = ((cx - ax) * dx + (cy - ay) * dy) / dd
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        else:
+            t = 0.0
+        px, py = ax + t * dx - cx, ay + t * dy - cy
+        if px * px + py * py < (rad - TOL) ** 2:
+            return False
+    return True

@@ -1,0 +1,321 @@
+"""OMPL's own planners (``ompl`` 2.0 wheels) behind the common interface.
+
+One adapter, :class:`OMPLPlanner`, sets up what OMPL separates: a state space (R^2 for a
+disc robot, Dubins or Reeds-Shepp SE(2) for paths a car-like or differential drive can
+follow with heading), a state validity checker and a motion validator that ask this
+package's :class:`~planners.collision.CollisionChecker` (exact segment checks in R^2), the
+path-length objective, and a termination condition.
+
+Facts from ../shared/FIELD-NOTES.md that shape it:
+
+- OMPL's RNG can be seeded only once per process, and ``solve`` holds the GIL. So by default
+  (``isolate=True``) each ``plan`` forks a child process that seeds OMPL with the problem's
+  seed, plans, and sends the result back: the same seed then gives the same path for runs
+  bounded by iterations (``max_checks``), a crash in OMPL cannot take the caller down, and
+  the ``time`` reported is the planning inside the child (the fork's ~2 ms is in
+  ``stats["overhead_s"]``).
+- A termination condition written in Python hangs PRM, PRM* and FMT: ``max_checks`` is not
+  offered there (FMT is bounded by ``num_samples`` anyway).
+- OMPL does not count calls to a Python motion validator: the adapter counts them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import select
+import signal
+import time
+
+import numpy as np
+
+from planners.base import Planner, failed_plan
+from planners.collision import CollisionChecker
+from planners.problem import Plan, Problem, path_length
+
+#: registry name -> OMPL geometric planner class name
+PLANNERS_R2 = {
+    "rrtstar": "RRTstar",
+    "prm": "PRM",
+    "prmstar": "PRMstar",
+    "rrtconnect": "RRTConnect",
+    "informedrrtstar": "InformedRRTstar",
+    "bitstar": "BITstar",
+    "fmt": "FMT",
+}
+#: registry name -> (OMPL planner, state space)
+PLANNERS_SE2 = {
+    "rrtstar-dubins": ("RRTstar", "dubins"),
+    "rrtstar-reedsshepp": ("RRTstar", "reedsshepp"),
+    "rrtconnect-dubins": ("RRTConnect", "dubins"),
+    "rrtconnect-reedsshepp": ("RRTConnect", "reedsshepp"),
+}
+_NO_PYTHON_PTC = {"PRM", "PRMstar", "FMT"}
+_OPTIMIZING = {"RRTstar", "PRMstar", "InformedRRTstar", "BITstar", "FMT"}
+_STATUS = {"Exact solution": "exact", "Approximate solution": "approximate",
+           "Timeout": "timeout"}
+
+
+class OMPLPlanner(Planner):
+    """An OMPL geometric planner on this package's collision checker.
+
+    Parameters
+    ----------
+    planner: OMPL class name (``"RRTstar"``, ``"PRM"``, ...); set by the registry names.
+    space: ``"r2"``, ``"dubins"`` or ``"reedsshepp"``.
+    range: maximum edge length, px (``None``: OMPL's default, a fraction of the space).
+    goal_bias: probability of sampling the goal (RRT family; ``None``: OMPL's 0.05).
+    simplify: run OMPL's path simplifier on the solution.
+    cost_threshold: stop an optimizing planner once its path is this short, px.
+    max_checks: stop after this many collision checks (a deterministic budget; RRT family
+        and BIT* only). With it, the same seed gives the same path.
+    num_samples: FMT's sample count.
+    turning_radius: minimum turning radius for Dubins / Reeds-Shepp spaces, px.
+    resolution: SE(2) motions are checked every ``resolution`` px along the curve.
+    isolate: plan in a forked child process (seedable, crash-proof); ``False`` plans in this
+        process (faster by ~2 ms; OMPL's seed then only takes the first time).
+    backend: collision backend, ``"analytic"`` or ``"fcl"``.
+    """
+
+    name = "ompl"
+
+    def __init__(self, planner: str = "RRTstar", space: str = "r2", range: float | None = None,
+                 goal_bias: float | None = None, simplify: bool = False,
+                 cost_threshold: float | None = None, max_checks: int | None = None,
+                 num_samples: int | None = None, turning_radius: float = 40.0,
+                 resolution: float = 2.0, isolate: bool = True, backend: str = "analytic"):
+        super().__init__(backend)
+        known = set(PLANNERS_R2.values())
+        if planner not in known:
+            raise ValueError(f"unknown OMPL planner {planner!r}; supported: {sorted(known)}")
+        if space not in ("r2", "dubins", "reedsshepp"):
+            raise ValueError(f"space must be 'r2', 'dubins' or 'reedsshepp', got {space!r}")
+        if max_checks is not None and planner in _NO_PYTHON_PTC:
+            raise ValueError(f"max_checks is not available for {planner}: a Python "
+                             f"termination condition deadlocks it (use the time limit"
+                             f"{', or num_samples' if planner == 'FMT' else ''})")
+        if max_checks is not None and not (isinstance(max_checks, int) and max_checks > 0):
+            raise ValueError(f"max_checks must be a positive integer, got {max_checks!r}")
+        if num_samples is not None and planner != "FMT":
+            raise ValueError("num_samples applies to FMT only")
+        for pname, value in (("range", range), ("cost_threshold", cost_threshold)):
+            if value is not None and not value > 0:
+                raise ValueError(f"{pname} must be > 0, got {value!r}")
+        if goal_bias is not None and not 0 <= goal_bias <= 1:
+            raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias!r}")
+        if not turning_radius > 0 or not resolution > 0:
+            raise ValueError("turning_radius and resolution must be > 0")
+        self.planner = planner
+        self.space = space
+        self.range = range
+        self.goal_bias = goal_bias
+        self.simplify = simplify
+        self.cost_threshold = cost_threshold
+        self.max_checks = max_checks
+        self.num_samples = num_samples
+        self.turning_radius = float(turning_radius)
+        self.resolution = float(resolution)
+        self.isolate = isolate
+
+    def _plan(self, problem: Problem) -> Plan:
+        import ompl.geometric  # noqa: F401 - imported once here, so forked children inherit it
+
+        if not self.isolate:
+            result = _solve(self, problem)
+        else:
+            result = _in_child(self, problem)
+        dims = 2 if self.space == "r2" else 3
+        stats = result.get("stats", {})
+        if "error" in result:
+            return failed_plan("failed", result["error"], stats, dims=dims)
+        path = np.asarray(result["path"], dtype=float).reshape(-1, dims)
+        status = result["status"]
+        solved = status == "exact" and len(path) >= 2
+        if solved and not result["valid"]:
+            return failed_plan("failed", "OMPL returned a path that fails the exact check",
+                               stats, path=path, dims=dims)
+        length = result["length"] if solved else math.inf
+        plan = Plan(solved, path, length, 0.0, status if solved or status != "exact"
+                    else "failed", result.get("reason", ""), stats)
+        # report the planning inside the child, not the fork
+        object.__setattr__(plan, "time", result["time"])
+        return plan
+
+    def plan(self, problem: Problem) -> Plan:
+        t0 = time.perf_counter()
+        out = super().plan(problem)
+        wall = time.perf_counter() - t0
+        if self.isolate and "time_inside" in out.stats:
+            inside = out.stats["time_inside"]
+            out.stats["overhead_s"] = max(wall - inside, 0.0)
+            return Plan(out.solved, out.path, out.length, inside, out.status, out.reason,
+                        out.stats, out.planner)
+        return out
+
+
+def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
+    """Run :func:`_solve` in a forked child; a crash or hang becomes a failed result."""
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: plan, send, leave without running any exit handler
+        os.close(read_fd)
+        try:
+            payload = pickle.dumps(_solve(planner, problem))
+        except BaseException as e:  # noqa: BLE001 - anything becomes a failed trial
+            payload = pickle.dumps({"error": f"{type(e).__name__}: {e}"})
+        with os.fdopen(write_fd, "wb") as f:
+            f.write(payload)
+        os._exit(0)
+    os.close(write_fd)
+    deadline = time.monotonic() + 2 * problem.time_limit + 10.0
+    chunks = []
+    with os.fdopen(read_fd, "rb") as f:
+        while True:
+            left = deadline - time.monotonic()
+            ready, _, _ = select.select([f], [], [], max(left, 0.0))
+            if not ready:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                return {"error": "timeout: OMPL did not return within twice its time limit",
+                        "stats": {}, "status": "timeout"}
+            chunk = os.read(f.fileno(), 1 << 16)
+            if not chunk:
+                break
+            chunks.append(chunk)
+    _, status = os.waitpid(pid, 0)
+    if not chunks:
+        sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
+        return {"error": f"OMPL crashed (signal {sig})" if sig else "OMPL returned nothing",
+                "stats": {}}
+    return pickle.loads(b"".join(chunks))
+
+
+def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
+    """Set up and run OMPL; returns plain data (picklable across the fork)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    if planner.isolate:
+        ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"
+    checker = CollisionChecker(problem.obstacles, problem.bounds, problem.robot_radius,
+                               backend=planner.backend, footprint=problem.footprint)
+    se2 = planner.space != "r2"
+    xmin, ymin, xmax, ymax = problem.cspace_bounds if not (se2 and problem.footprint) \
+        else problem.bounds
+    bounds = ob.RealVectorBounds(2)
+    bounds.low = [xmin, ymin]
+    bounds.high = [xmax, ymax]
+    if se2:
+        space = (ob.DubinsStateSpace(planner.turning_radius) if planner.space == "dubins"
+                 else ob.ReedsSheppStateSpace(planner.turning_radius))
+    else:
+        space = ob.RealVectorStateSpace(2)
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    si = ss.getSpaceInformation()
+    counts = {"states": 0, "motions": 0}
+
+    if se2:
+        free = checker.pose_free if problem.footprint is not None else checker.state_free
+
+        def valid(s) -> bool:
+            counts["states"] += 1
+            return free((s.getX(), s.getY(), s.getYaw()))
+
+        ss.setStateValidityChecker(valid)
+        si.setStateValidityCheckingResolution(planner.resolution / space.getMaximumExtent())
+    else:
+        def valid(s) -> bool:
+            counts["states"] += 1
+            return checker.state_free((s[0], s[1]))
+
+        ss.setStateValidityChecker(valid)
+
+        class ExactSegments(ob.MotionValidator):
+            def checkMotion(self, s1, s2, *rest) -> bool:
+                counts["motions"] += 1
+                return checker.segment_free((s1[0], s1[1]), (s2[0], s2[1]))
+
+        si.setMotionValidator(ExactSegments(si))
+
+    start, goal = space.allocState(), space.allocState()
+    travel = math.atan2(problem.goal[1] - problem.start[1], problem.goal[0] - problem.start[0])
+    for state, p in ((start, problem.start), (goal, problem.goal)):
+        if se2:
+            heading = p[2] if len(p) > 2 else travel  # no heading given: the travel direction
+            state.setX(float(p[0]))
+            state.setY(float(p[1]))
+            state.setYaw(float(heading))
+        else:
+            state[0], state[1] = float(p[0]), float(p[1])
+    ss.setStartAndGoalStates(start, goal)
+    objective = ob.PathLengthOptimizationObjective(si)
+    if planner.cost_threshold is not None:
+        objective.setCostThreshold(ob.Cost(planner.cost_threshold))
+    ss.setOptimizationObjective(objective)
+
+    p = getattr(og, planner.planner)(si)
+    if planner.range is not None and hasattr(p, "setRange"):
+        p.setRange(planner.range)
+    if planner.goal_bias is not None and hasattr(p, "setGoalBias"):
+        p.setGoalBias(planner.goal_bias)
+    if planner.num_samples is not None:
+        p.setNumSamples(planner.num_samples)
+    ss.setPlanner(p)
+
+    ptc = ob.timedPlannerTerminationCondition(problem.time_limit)
+    if planner.max_checks is not None:
+        budget = planner.max_checks
+        ptc = ob.plannerOrTerminationCondition(
+            ptc, ob.PlannerTerminationCondition(
+                lambda: counts["states"] + counts["motions"] >= budget))
+    t0 = time.perf_counter()
+    status = str(ss.solve(ptc))
+    if planner.simplify and ss.haveSolutionPath():
+        ss.simplifySolution(max(problem.time_limit - (time.perf_counter() - t0), 0.01))
+    elapsed = time.perf_counter() - t0
+
+    out: dict = {"status": _STATUS.get(status, "failed"), "time": elapsed}
+    if out["status"] == "failed":
+        out["reason"] = f"OMPL: {status}"
+    elif out["status"] == "timeout":
+        out["reason"] = "no solution within the time limit"
+    elif out["status"] == "approximate":
+        out["reason"] = "OMPL found only an approximate solution (the goal was not reached)"
+    path_xy: list = []
+    length = math.inf
+    if ss.haveSolutionPath():
+        path = og.PathGeometric(ss.getSolutionPath())
+        if se2:
+            length = path.length()
+            path.interpolate(max(int(length / planner.resolution), 2))
+            path_xy = [(path.getState(i).getX(), path.getState(i).getY(),
+                        path.getState(i).getYaw()) for i in range(path.getStateCount())]
+        else:
+            path_xy = [(path.getState(i)[0], path.getState(i)[1])
+                       for i in range(path.getStateCount())]
+            length = path_length(np.array(path_xy))
+    data = ob.PlannerData(si)
+    p.getPlannerData(data)
+    stats = {"collision_checks": counts["states"] + counts["motions"],
+             "state_checks": counts["states"], "motion_checks": counts["motions"],
+             "nodes": int(data.numVertices()), "time_inside": elapsed}
+    if hasattr(p, "numIterations"):
+        stats["iterations"] = int(p.numIterations())
+    out.update(path=path_xy, length=length, stats=stats,
+               valid=_valid(path_xy, checker, problem, se2))
+    return out
+
+
+def _valid(path: list, checker: CollisionChecker, problem: Problem, se2: bool) -> bool:
+    """The exact check every returned path passes (SE(2): every interpolated pose)."""
+    if len(path) < 2:
+        return False
+    pts = np.asarray(path)
+    if se2:
+        free = checker.pose_free if problem.footprint is not None else checker.state_free
+        return all(free(q) for q in pts)
+    return checker.path_free(pts)
