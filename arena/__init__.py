@@ -10,5 +10,15 @@ from arena.robot import TEAMS, Command, RobotSpec
 from arena.scenario import Scenario, ScenarioError
 from arena.world import Event, Outcome, World
 
-__all__ = ["TEAMS", "Command", "Event", "Outcome", "RobotSpec", "Scenario", "ScenarioError",
-           "World", "render", "scenarios"]
+__all__ = [
+    "TEAMS",
+    "Command",
+    "Event",
+    "Outcome",
+    "RobotSpec",
+    "Scenario",
+    "ScenarioError",
+    "World",
+    "render",
+    "scenarios",
+]

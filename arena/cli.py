@@ -1,4 +1,4 @@
-"""The ``arena`` command line: ``arena render``, ``arena scenarios``."""
+"""The ``arena`` command line: ``arena render``, ``arena plan``, ``arena scenarios``."""
 
 from __future__ import annotations
 
@@ -19,9 +19,12 @@ def load_scenario(name: str, seed: int) -> Scenario:
 
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", default="course",
-                   help=f"a family ({', '.join(scenarios.families())}) or a scenario .toml file "
-                        "(default: course)")
+    p.add_argument(
+        "--scenario",
+        default="course",
+        help=f"a family ({', '.join(scenarios.families())}) or a scenario .toml file "
+        "(default: course)",
+    )
     p.add_argument("--seed", type=int, default=0, help="generator seed (default: 0)")
 
 
@@ -32,8 +35,46 @@ def _cmd_render(args: argparse.Namespace) -> int:
     world = World(load_scenario(args.scenario, args.seed))
     frame = render(world, noise=args.noise, lighting=args.lighting, seed=args.seed)
     save_png(frame, args.out)
-    print(f"wrote {args.out} ({frame.shape[1]}x{frame.shape[0]}, scenario "
-          f"{world.scenario.name}, {len(world.obstacles)} obstacles)")
+    print(
+        f"wrote {args.out} ({frame.shape[1]}x{frame.shape[0]}, scenario "
+        f"{world.scenario.name}, {len(world.obstacles)} obstacles)"
+    )
+    return 0
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    import planners
+    from arena.plot import draw_plans
+    from arena.problems import planning_problem
+    from arena.render import render, save_png
+    from arena.world import World
+
+    scenario = load_scenario(args.scenario, args.seed)
+    problem = planning_problem(
+        scenario, robot_radius=args.radius, seed=args.seed, time_limit=args.time_limit
+    )
+    optimum = planners.make("tangent").plan(problem)
+    plans = [planners.make(name).plan(problem) for name in args.planner or ["asia"]]
+    frame = render(World(scenario), seed=args.seed)
+    save_png(
+        draw_plans(frame, problem, plans, optimum.length if optimum.solved else None), args.out
+    )
+    best = f"{optimum.length:.1f} px" if optimum.solved else "infeasible"
+    print(
+        f"{scenario.name}: start ({problem.start[0]:.1f}, {problem.start[1]:.1f}) -> goal "
+        f"({problem.goal[0]:.1f}, {problem.goal[1]:.1f}), robot radius {args.radius:g}, "
+        f"optimum {best}"
+    )
+    for plan in plans:
+        ratio = (
+            f"{plan.length / optimum.length:.4f} x opt" if plan.solved and optimum.solved else ""
+        )
+        print(
+            f"  {plan.planner:22s} {plan.status:11s} {plan.length:9.1f} px  {ratio:14s} "
+            f"{plan.time * 1e3:8.2f} ms  {plan.stats.get('collision_checks', 0):7d} checks"
+            f"  {plan.reason}"
+        )
+    print(f"wrote {args.out}")
     return 0
 
 
@@ -46,21 +87,53 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="arena", description="Compare path planners and controllers on a two-robot "
-                                  "laser-tag game seen by an overhead camera.")
+        prog="arena",
+        description="Compare path planners and controllers on a two-robot "
+        "laser-tag game seen by an overhead camera.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("render", help="draw a scenario's camera frame to a PNG",
-                       description="Draw the camera frame of a scenario at its start to a PNG.")
+    p = sub.add_parser(
+        "render",
+        help="draw a scenario's camera frame to a PNG",
+        description="Draw the camera frame of a scenario at its start to a PNG.",
+    )
     _add_scenario_args(p)
     p.add_argument("--out", default="frame.png", help="output PNG (default: frame.png)")
     p.add_argument("--noise", type=float, default=0.0, help="Gaussian pixel noise, grey levels")
-    p.add_argument("--lighting", type=float, default=0.0,
-                   help="brightness gradient amplitude (0.3: +-15%%)")
+    p.add_argument(
+        "--lighting", type=float, default=0.0, help="brightness gradient amplitude (0.3: +-15%%)"
+    )
     p.set_defaults(func=_cmd_render)
 
-    p = sub.add_parser("scenarios", help="list the scenario families",
-                       description="List the scenario families that --scenario accepts.")
+    p = sub.add_parser(
+        "plan",
+        help="plan A -> B with one or more planners and draw it",
+        description="Plan from robot A's position to robot B's with each "
+        "--planner and draw the map, the inflated obstacles and "
+        "the paths with their lengths over the camera frame.",
+    )
+    _add_scenario_args(p)
+    p.add_argument(
+        "--planner",
+        action="append",
+        help="a registered planner name (repeat to overlay several; default asia)",
+    )
+    p.add_argument(
+        "--radius",
+        type=float,
+        default=45.0,
+        help="robot radius the obstacles are inflated by, px (default 45)",
+    )
+    p.add_argument("--time-limit", type=float, default=1.0, help="seconds per planner")
+    p.add_argument("--out", default="plan.png", help="output PNG (default: plan.png)")
+    p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser(
+        "scenarios",
+        help="list the scenario families",
+        description="List the scenario families that --scenario accepts.",
+    )
     p.set_defaults(func=_cmd_scenarios)
     return parser
 

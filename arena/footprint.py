@@ -25,8 +25,9 @@ def _transform(x: float, y: float, theta: float) -> fcl.Transform:
     return fcl.Transform(q, np.array([x, y, 0.0]))
 
 
-def footprint_inside(pose: np.ndarray, length: float, width: float,
-                     size: tuple[float, float]) -> bool:
+def footprint_inside(
+    pose: np.ndarray, length: float, width: float, size: tuple[float, float]
+) -> bool:
     """Whether a ``length`` x ``width`` rectangle at ``pose`` lies inside the image."""
     c, s = abs(math.cos(pose[2])), abs(math.sin(pose[2]))
     ex = 0.5 * (length * c + width * s)  # half extents of the rotated rectangle
@@ -67,8 +68,9 @@ class FootprintCollider:
         d = fcl.distance(a, b, self._request, fcl.DistanceResult())
         return d if d > 0.0 else 0.0  # FCL answers -1 for overlapping shapes
 
-    def obstacle_distance(self, team: str, pose: np.ndarray,
-                          indices: np.ndarray | None = None) -> tuple[float, int]:
+    def obstacle_distance(
+        self, team: str, pose: np.ndarray, indices: np.ndarray | None = None
+    ) -> tuple[float, int]:
         """Smallest distance from ``team``'s footprint at ``pose`` to the obstacles (or to
         those in ``indices``), and which obstacle; ``(inf, -1)`` when there are none."""
         box = self._place(team, pose)
@@ -83,8 +85,9 @@ class FootprintCollider:
         """Distance between the two teams' footprints at ``poses`` (0 when they overlap)."""
         (ta, pa), (tb, pb) = poses.items()
         self.queries += 1
-        if fcl.collide(self._place(ta, pa), self._place(tb, pb), self._collide_request,
-                       fcl.CollisionResult()):
+        if fcl.collide(
+            self._place(ta, pa), self._place(tb, pb), self._collide_request, fcl.CollisionResult()
+        ):
             return 0.0
         return _polygon_gap(_corners(pa, *self._dims[ta]), _corners(pb, *self._dims[tb]))
 
@@ -93,12 +96,13 @@ def _corners(pose: np.ndarray, length: float, width: float) -> list[tuple[float,
     x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
     c, s = math.cos(th), math.sin(th)
     hl, hw = length / 2, width / 2
-    return [(x + c * px - s * py, y + s * px + c * py)
-            for px, py in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))]
+    return [
+        (x + c * px - s * py, y + s * px + c * py)
+        for px, py in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))
+    ]
 
 
-def _point_segment(p: tuple[float, float], a: tuple[float, float],
-                   b: tuple[float, float]) -> float:
+def _point_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
     abx, aby = b[0] - a[0], b[1] - a[1]
     t = ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / (abx * abx + aby * aby)
     t = min(max(t, 0.0), 1.0)

@@ -33,8 +33,9 @@ def ray_disc(origin: np.ndarray, direction: np.ndarray, discs: np.ndarray) -> tu
     return float(t[i]), (i if math.isfinite(t[i]) else -1)
 
 
-def ray_box(origin: np.ndarray, direction: np.ndarray, pose: np.ndarray, length: float,
-            width: float) -> float:
+def ray_box(
+    origin: np.ndarray, direction: np.ndarray, pose: np.ndarray, length: float, width: float
+) -> float:
     """Smallest ``t >= 0`` where the ray enters the oriented rectangle at ``pose`` (slabs)."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
     rel = origin - pose[:2]
@@ -64,8 +65,15 @@ def ray_edge(origin: np.ndarray, direction: np.ndarray, size: tuple[float, float
     return max(t, 0.0)
 
 
-def cast(origin: np.ndarray, angle: float, obstacles: np.ndarray, target_pose: np.ndarray,
-         length: float, width: float, size: tuple[float, float]) -> BeamStop:
+def cast(
+    origin: np.ndarray,
+    angle: float,
+    obstacles: np.ndarray,
+    target_pose: np.ndarray,
+    length: float,
+    width: float,
+    size: tuple[float, float],
+) -> BeamStop:
     """Trace the beam from ``origin`` at ``angle``; the target is the opponent's footprint."""
     direction = np.array([math.cos(angle), math.sin(angle)])
     t_robot = ray_box(origin, direction, target_pose, length, width)

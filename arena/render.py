@@ -49,8 +49,9 @@ def _coverage_cached(r_fixed: int, ox_fixed: int, oy_fixed: int) -> np.ndarray:
     return _coverage(r, ox_fixed / _SCALE, oy_fixed / _SCALE, int(r) + 2)
 
 
-def _disc(img: np.ndarray, x: float, y: float, r: float, rgb: tuple[int, int, int],
-          exact: bool = False) -> None:
+def _disc(
+    img: np.ndarray, x: float, y: float, r: float, rgb: tuple[int, int, int], exact: bool = False
+) -> None:
     """Blend a disc into ``img``, each pixel by its covered fraction.
 
     Moving discs (markers) snap to 1/16 px, as OpenCV's ``shift=4`` does, and reuse cached
@@ -69,7 +70,7 @@ def _disc(img: np.ndarray, x: float, y: float, r: float, rgb: tuple[int, int, in
     x1, y1 = min(ix + n + 1, w), min(iy + n + 1, h)
     if x0 >= x1 or y0 >= y1:
         return
-    alpha = alpha[y0 - (iy - n):y1 - (iy - n), x0 - (ix - n):x1 - (ix - n)]
+    alpha = alpha[y0 - (iy - n) : y1 - (iy - n), x0 - (ix - n) : x1 - (ix - n)]
     patch = img[y0:y1, x0:x1].astype(np.float32)
     # (OpenCV per-channel ops: numpy's broadcast over a last axis of 3 is 4x slower here)
     patch -= cv2.subtract(patch, (*map(float, rgb), 0.0)) * alpha
@@ -81,8 +82,12 @@ _static_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
 
 def _static_layer(world: World, palette: Palette) -> np.ndarray:
     """Background and obstacles: they never move, so each scenario's layer is drawn once."""
-    key = (world.size, palette.background, world.obstacles.tobytes(),
-           tuple(palette.obstacle(c) for c in world.scenario.colours))
+    key = (
+        world.size,
+        palette.background,
+        world.obstacles.tobytes(),
+        tuple(palette.obstacle(c) for c in world.scenario.colours),
+    )
     layer = _static_cache.get(key)
     if layer is None:
         w, h = world.size
@@ -106,8 +111,13 @@ def _gradient(size: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
     return (g / (abs(math.cos(a)) * 0.5 + abs(math.sin(a)) * 0.5) * 0.5).astype(np.float32)
 
 
-def render(world: World, noise: float = 0.0, lighting: float = 0.0, seed: int | None = None,
-           palette: Palette | None = None) -> np.ndarray:
+def render(
+    world: World,
+    noise: float = 0.0,
+    lighting: float = 0.0,
+    seed: int | None = None,
+    palette: Palette | None = None,
+) -> np.ndarray:
     """The camera frame of ``world``: ``(H, W, 3)`` ``uint8`` RGB.
 
     ``noise`` is the standard deviation of Gaussian pixel noise (grey levels); ``lighting``
@@ -130,8 +140,15 @@ def render(world: World, noise: float = 0.0, lighting: float = 0.0, seed: int | 
     for team in ("A", "B"):
         beam = world.beam(team)
         if beam is not None:
-            cv2.line(img, _fixed(*beam[0]), _fixed(*beam[1]), palette.laser, _BEAM_WIDTH,
-                     cv2.LINE_AA, _SHIFT)
+            cv2.line(
+                img,
+                _fixed(*beam[0]),
+                _fixed(*beam[1]),
+                palette.laser,
+                _BEAM_WIDTH,
+                cv2.LINE_AA,
+                _SHIFT,
+            )
     if noise > 0 or lighting > 0:
         seed = int(round(world.time * 1000)) if seed is None else int(seed)
         out = img.astype(np.float32)

@@ -35,8 +35,16 @@ class RobotSpec:
     beam_duration: float = 1.0
 
     def __post_init__(self) -> None:
-        positive = ["wheel_base", "max_wheel_speed", "marker_radius", "length", "width",
-                    "servo_limit", "servo_slew_rate", "beam_duration"]
+        positive = [
+            "wheel_base",
+            "max_wheel_speed",
+            "marker_radius",
+            "length",
+            "width",
+            "servo_limit",
+            "servo_slew_rate",
+            "beam_duration",
+        ]
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
@@ -73,8 +81,9 @@ class RobotSpec:
     def laser_point(self, pose: np.ndarray) -> np.ndarray:
         """Where the laser sits at ``pose``."""
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        return np.array([x + self.laser_offset * math.cos(th),
-                         y + self.laser_offset * math.sin(th)])
+        return np.array(
+            [x + self.laser_offset * math.cos(th), y + self.laser_offset * math.sin(th)]
+        )
 
 
 @dataclass(frozen=True)
@@ -95,13 +104,21 @@ class Command:
     def __post_init__(self) -> None:
         for name in ("left", "right", "laser_angle"):
             value = getattr(self, name)
-            if not (isinstance(value, int | float | np.floating | np.integer)
-                    and math.isfinite(value)):
+            if not (
+                isinstance(value, int | float | np.floating | np.integer) and math.isfinite(value)
+            ):
                 raise ValueError(f"Command.{name} must be a finite number, got {value!r}")
 
     @classmethod
-    def from_pulse_widths(cls, pw_l: float, pw_r: float, pw_laser: float, laser: bool | int,
-                          v_max: float = 100.0, servo_limit: float = math.pi / 2) -> Command:
+    def from_pulse_widths(
+        cls,
+        pw_l: float,
+        pw_r: float,
+        pw_laser: float,
+        laser: bool | int,
+        v_max: float = 100.0,
+        servo_limit: float = math.pi / 2,
+    ) -> Command:
         """Map the course's servo pulse widths (us) to a command.
 
         ``v = (pw - 1500) / 500 * v_max``; the left wheel's servo is mounted mirrored, so

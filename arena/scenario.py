@@ -41,8 +41,9 @@ class Scenario:
         if obstacles.size == 0:
             obstacles = obstacles.reshape(0, 3)
         if obstacles.ndim != 2 or obstacles.shape[1] != 3:
-            raise ScenarioError(f"obstacles: expected an (N, 3) array of x, y, r, "
-                                f"got shape {obstacles.shape}")
+            raise ScenarioError(
+                f"obstacles: expected an (N, 3) array of x, y, r, got shape {obstacles.shape}"
+            )
         object.__setattr__(self, "obstacles", obstacles)
         object.__setattr__(self, "colours", tuple(self.colours))
         starts = {}
@@ -65,25 +66,28 @@ class Scenario:
         specs = spec if isinstance(spec, dict) else {t: spec for t in TEAMS}
         w, h = self.size
         if len(self.colours) != len(self.obstacles):
-            raise ScenarioError(f"colours: {len(self.colours)} names for "
-                                f"{len(self.obstacles)} obstacles")
+            raise ScenarioError(
+                f"colours: {len(self.colours)} names for {len(self.obstacles)} obstacles"
+            )
         known = Palette().obstacles
         for i, ((x, y, r), colour) in enumerate(zip(self.obstacles, self.colours, strict=True)):
             if not np.all(np.isfinite([x, y, r])) or r <= 0:
-                raise ScenarioError(f"obstacles[{i}]: needs finite x, y and r > 0, "
-                                    f"got {[x, y, r]}")
+                raise ScenarioError(f"obstacles[{i}]: needs finite x, y and r > 0, got {[x, y, r]}")
             if x - r < 0 or y - r < 0 or x + r > w or y + r > h:
-                raise ScenarioError(f"obstacles[{i}]: disc ({x:g}, {y:g}, r={r:g}) is not "
-                                    f"inside the {w}x{h} image")
+                raise ScenarioError(
+                    f"obstacles[{i}]: disc ({x:g}, {y:g}, r={r:g}) is not inside the {w}x{h} image"
+                )
             if colour not in known:
-                raise ScenarioError(f"obstacles[{i}].colour: unknown {colour!r}; "
-                                    f"allowed {sorted(known)}")
+                raise ScenarioError(
+                    f"obstacles[{i}].colour: unknown {colour!r}; allowed {sorted(known)}"
+                )
         for team in TEAMS:
             spec = specs[team]
             if not footprint_inside(self.starts[team], spec.length, spec.width, self.size):
                 raise ScenarioError(f"starts.{team}: footprint leaves the {w}x{h} image")
         collider = FootprintCollider(
-            self.obstacles, {t: (s.length, s.width) for t, s in specs.items()})
+            self.obstacles, {t: (s.length, s.width) for t, s in specs.items()}
+        )
         for team in TEAMS:
             d, i = collider.obstacle_distance(team, self.starts[team])
             if d <= 0.0:
@@ -115,8 +119,9 @@ class Scenario:
         allowed = {"name", "size", "robots", "obstacles", "meta"}
         unknown = set(data) - allowed
         if unknown:
-            raise ScenarioError(f"{source}: unknown keys {sorted(unknown)}; "
-                                f"allowed {sorted(allowed)}")
+            raise ScenarioError(
+                f"{source}: unknown keys {sorted(unknown)}; allowed {sorted(allowed)}"
+            )
         robots = data.get("robots")
         if not isinstance(robots, dict):
             raise ScenarioError(f"{source}: missing table [robots.A] / [robots.B] with pose")
@@ -125,8 +130,10 @@ class Scenario:
             if not isinstance(table, dict) or "pose" not in table:
                 raise ScenarioError(f"{source}: robots.{team}.pose is missing")
             if set(table) != {"pose"}:
-                raise ScenarioError(f"{source}: robots.{team}: unknown keys "
-                                    f"{sorted(set(table) - {'pose'})}; allowed ['pose']")
+                raise ScenarioError(
+                    f"{source}: robots.{team}: unknown keys "
+                    f"{sorted(set(table) - {'pose'})}; allowed ['pose']"
+                )
             starts[team] = _numbers(table["pose"], 3, f"{source}: robots.{team}.pose")
         rows, colours = [], []
         obstacles = data.get("obstacles", [])
@@ -143,9 +150,14 @@ class Scenario:
             colours.append(str(ob.get("colour", "black")))
         size = _numbers(data.get("size", list(IMAGE_SIZE)), 2, f"{source}: size")
         try:
-            return cls(np.array(rows, dtype=float).reshape(-1, 3), tuple(colours), starts,
-                       size=(int(size[0]), int(size[1])), name=str(data.get("name", source)),
-                       meta=dict(data.get("meta", {})))
+            return cls(
+                np.array(rows, dtype=float).reshape(-1, 3),
+                tuple(colours),
+                starts,
+                size=(int(size[0]), int(size[1])),
+                name=str(data.get("name", source)),
+                meta=dict(data.get("meta", {})),
+            )
         except ScenarioError as e:
             raise ScenarioError(f"{source}: {e}") from None
 
@@ -161,7 +173,10 @@ class Scenario:
 
 
 def _numbers(value: object, n: int, where: str) -> list[float]:
-    if (not isinstance(value, list) or len(value) != n
-            or not all(isinstance(v, int | float) and math.isfinite(v) for v in value)):
+    if (
+        not isinstance(value, list)
+        or len(value) != n
+        or not all(isinstance(v, int | float) and math.isfinite(v) for v in value)
+    ):
         raise ScenarioError(f"{where}: expected {n} numbers, got {value!r}")
     return [float(v) for v in value]

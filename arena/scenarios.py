@@ -37,21 +37,31 @@ def generate(family: str, seed: int) -> Scenario:
     obstacles, starts = _FAMILIES[family](rng)
     names = list(Palette().obstacles)
     colours = tuple(names[i] for i in rng.integers(0, len(names), len(obstacles)))
-    return Scenario(obstacles, colours, starts, name=f"{family}-{seed}",
-                    meta={"family": family, "seed": int(seed)})
+    return Scenario(
+        obstacles,
+        colours,
+        starts,
+        name=f"{family}-{seed}",
+        meta={"family": family, "seed": int(seed)},
+    )
 
 
 # --- helpers ----------------------------------------------------------------------------
 
-def _footprint_ok(collider: FootprintCollider, team: str, pose: np.ndarray,
-                  margin: float) -> bool:
+
+def _footprint_ok(collider: FootprintCollider, team: str, pose: np.ndarray, margin: float) -> bool:
     if not footprint_inside(pose, _SPEC.length, _SPEC.width, IMAGE_SIZE):
         return False
     return collider.obstacle_distance(team, pose)[0] > margin
 
 
-def _place_robot(rng: np.random.Generator, obstacles: np.ndarray, team: str,
-                 others: dict[str, np.ndarray], margin: float = 8.0) -> np.ndarray:
+def _place_robot(
+    rng: np.random.Generator,
+    obstacles: np.ndarray,
+    team: str,
+    others: dict[str, np.ndarray],
+    margin: float = 8.0,
+) -> np.ndarray:
     """A uniformly drawn pose whose footprint is inside, clear of obstacles and of ``others``."""
     w, h = IMAGE_SIZE
     collider = FootprintCollider(obstacles, {t: (_SPEC.length, _SPEC.width) for t in TEAMS})
@@ -80,8 +90,9 @@ def _row(p0: np.ndarray, p1: np.ndarray, r: float, spacing: float) -> np.ndarray
 def _inside(discs: np.ndarray) -> bool:
     w, h = IMAGE_SIZE
     x, y, r = discs.T
-    return bool(np.all(x - r >= 0) and np.all(y - r >= 0) and np.all(x + r <= w)
-                and np.all(y + r <= h))
+    return bool(
+        np.all(x - r >= 0) and np.all(y - r >= 0) and np.all(x + r <= w) and np.all(y + r <= h)
+    )
 
 
 # --- families ---------------------------------------------------------------------------
@@ -132,11 +143,13 @@ def _trap(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
     inner = _SPEC.circumscribed_radius + 6.0  # clearance from the axle to each wall
     wall, side = inner + r, inner + r
     back = -0.8 * _SPEC.length / 2
-    local = np.vstack([
-        _row(np.array([wall, -side]), np.array([wall, side]), r, 1.6 * r),
-        _row(np.array([back, side]), np.array([wall, side]), r, 1.6 * r),
-        _row(np.array([back, -side]), np.array([wall, -side]), r, 1.6 * r),
-    ])
+    local = np.vstack(
+        [
+            _row(np.array([wall, -side]), np.array([wall, side]), r, 1.6 * r),
+            _row(np.array([back, side]), np.array([wall, side]), r, 1.6 * r),
+            _row(np.array([back, -side]), np.array([wall, -side]), r, 1.6 * r),
+        ]
+    )
     w, h = IMAGE_SIZE
     for _ in range(_MAX_TRIES):
         phi = rng.uniform(-math.pi, math.pi)
@@ -172,13 +185,20 @@ def _corridor(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
     x0, x1 = rng.uniform(200, 230), rng.uniform(410, 440)
     top = cy - gap / 2 - r
     bottom = cy + gap / 2 + r
-    discs = np.vstack([
-        _row(np.array([x0, top]), np.array([x1, top]), r, 1.5 * r),
-        _row(np.array([x0, bottom]), np.array([x1, bottom]), r, 1.5 * r),
-    ])
+    discs = np.vstack(
+        [
+            _row(np.array([x0, top]), np.array([x1, top]), r, 1.5 * r),
+            _row(np.array([x0, bottom]), np.array([x1, bottom]), r, 1.5 * r),
+        ]
+    )
     a = np.array([rng.uniform(80, 100), cy + rng.uniform(-10, 10), rng.uniform(-0.2, 0.2)])
-    b = np.array([rng.uniform(540, 560), cy + rng.uniform(-10, 10),
-                  math.remainder(math.pi + rng.uniform(-0.2, 0.2), 2 * math.pi)])
+    b = np.array(
+        [
+            rng.uniform(540, 560),
+            cy + rng.uniform(-10, 10),
+            math.remainder(math.pi + rng.uniform(-0.2, 0.2), 2 * math.pi),
+        ]
+    )
     return discs, {"A": a, "B": b}
 
 

@@ -89,8 +89,12 @@ class World:
     seconds of simulated time; :attr:`outcome` says which.
     """
 
-    def __init__(self, scenario: Scenario, spec: RobotSpec | dict[str, RobotSpec] | None = None,
-                 time_limit: float = 60.0):
+    def __init__(
+        self,
+        scenario: Scenario,
+        spec: RobotSpec | dict[str, RobotSpec] | None = None,
+        time_limit: float = 60.0,
+    ):
         spec = RobotSpec() if spec is None else spec
         self.specs = dict(spec) if isinstance(spec, dict) else {t: spec for t in TEAMS}
         if set(self.specs) != set(TEAMS):
@@ -103,7 +107,8 @@ class World:
         self.time = 0.0
         self.outcome: Outcome | None = None
         self._collider = FootprintCollider(
-            scenario.obstacles, {t: (s.length, s.width) for t, s in self.specs.items()})
+            scenario.obstacles, {t: (s.length, s.width) for t, s in self.specs.items()}
+        )
         self._discs = [tuple(map(float, row)) for row in scenario.obstacles]
         self._radius = {t: s.circumscribed_radius for t, s in self.specs.items()}
         self._robots = {
@@ -157,14 +162,17 @@ class World:
     def step(self, commands: dict[str, Command], dt: float) -> list[Event]:
         """Apply ``commands`` (a robot without one stands still) for ``dt`` seconds."""
         if self.outcome is not None:
-            raise RuntimeError(f"the match has ended ({self.outcome.kind} at "
-                               f"{self.outcome.time:.3f} s); make a new World to play again")
+            raise RuntimeError(
+                f"the match has ended ({self.outcome.kind} at "
+                f"{self.outcome.time:.3f} s); make a new World to play again"
+            )
         if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
         unknown = set(commands) - set(TEAMS)
         if unknown:
-            raise ValueError(f"commands for unknown teams {sorted(unknown)}; "
-                             f"teams are {list(TEAMS)}")
+            raise ValueError(
+                f"commands for unknown teams {sorted(unknown)}; teams are {list(TEAMS)}"
+            )
         cmds = {t: commands.get(t, _STOP) for t in TEAMS}
         events: list[Event] = []
         for team in TEAMS:
@@ -186,9 +194,15 @@ class World:
             robot.shots_left -= 1
             other = "B" if team == "A" else "A"
             origin = spec.laser_point(robot.pose)
-            stop = cast(origin, robot.pose[2] + robot.servo, self.obstacles,
-                        np.array(self._robots[other].pose), self.specs[other].length,
-                        self.specs[other].width, self.size)
+            stop = cast(
+                origin,
+                robot.pose[2] + robot.servo,
+                self.obstacles,
+                np.array(self._robots[other].pose),
+                self.specs[other].length,
+                self.specs[other].width,
+                self.size,
+            )
             robot.beam = (origin, np.array(stop.point))
             robot.beam_until = self.time + spec.beam_duration
             events.append(self._beam_event(team, stop))
@@ -227,9 +241,16 @@ class World:
             cut = motion.cause is not None
             if cut and not robot.in_contact:
                 robot.collisions += 1
-                events.append(Event("collision", team, self.time + motion.t_free,
-                                    robot.pose[:2],
-                                    motion.cause, motion.obstacle))
+                events.append(
+                    Event(
+                        "collision",
+                        team,
+                        self.time + motion.t_free,
+                        robot.pose[:2],
+                        motion.cause,
+                        motion.obstacle,
+                    )
+                )
             robot.in_contact = cut
         for team in TEAMS:
             spec = self.specs[team]
@@ -245,8 +266,11 @@ class World:
         # Broad phase: only discs within the footprint's reach over this step can be touched.
         reach = self._radius[m.team] + abs(m.v) * dt + CONTACT_TOL
         x, y = m.start[0], m.start[1]
-        near = [i for i, (ox, oy, r) in enumerate(self._discs)
-                if (ox - x) ** 2 + (oy - y) ** 2 < (r + reach) ** 2]
+        near = [
+            i
+            for i, (ox, oy, r) in enumerate(self._discs)
+            if (ox - x) ** 2 + (oy - y) ** 2 < (r + reach) ** 2
+        ]
         if not near:
             return
         hit = {}
@@ -264,8 +288,12 @@ class World:
     def _cut_at_robots(self, motions: dict[str, _Motion], dt: float) -> None:
         a, b = motions["A"], motions["B"]
         bound = a.bound + b.bound
-        reach = (self._radius["A"] + self._radius["B"]
-                 + (abs(a.v) * a.t_free + abs(b.v) * b.t_free) + CONTACT_TOL)
+        reach = (
+            self._radius["A"]
+            + self._radius["B"]
+            + (abs(a.v) * a.t_free + abs(b.v) * b.t_free)
+            + CONTACT_TOL
+        )
         if bound == 0.0 or math.dist(a.start[:2], b.start[:2]) > reach:
             return
 
@@ -280,8 +308,7 @@ class World:
                     m.cause, m.obstacle = "robot", -1
 
 
-def _advance(distance: Callable[[float], float], bound: float,
-             dt: float) -> tuple[float, bool]:
+def _advance(distance: Callable[[float], float], bound: float, dt: float) -> tuple[float, bool]:
     """Conservative advancement: the last instant in ``[0, dt]`` before contact.
 
     No point of a body moves faster than ``bound``, so a gap ``d`` cannot close in less than

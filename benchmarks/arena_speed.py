@@ -53,16 +53,20 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=500)
     args = parser.parse_args()
     cv2.setNumThreads(1)
-    print("| family | step median (us) | steps/s | FCL calls/step | frame median (us) "
-          "| frames/s | noisy frame median (us) |")
+    print(
+        "| family | step median (us) | steps/s | FCL calls/step | frame median (us) "
+        "| frames/s | noisy frame median (us) |"
+    )
     print("|---|---|---|---|---|---|---|")
     for family in families():
         st, queries, _ = _steps(family, args.steps)
         fr = _frames(family, args.frames, 0.0, 0.0)
         noisy = _frames(family, max(args.frames // 5, 20), 8.0, 0.3)
-        print(f"| {family} | {np.median(st) * 1e6:.1f} | {1 / np.median(st):,.0f} | "
-              f"{queries / len(st):.2f} | {np.median(fr) * 1e6:.0f} | {1 / np.median(fr):,.0f} "
-              f"| {np.median(noisy) * 1e6:.0f} |")
+        print(
+            f"| {family} | {np.median(st) * 1e6:.1f} | {1 / np.median(st):,.0f} | "
+            f"{queries / len(st):.2f} | {np.median(fr) * 1e6:.0f} | {1 / np.median(fr):,.0f} "
+            f"| {np.median(noisy) * 1e6:.0f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -46,8 +46,9 @@ def integrate_twist(
     return nx, ny, wrap_angle(theta + dth)
 
 
-def integrate(pose: np.ndarray, left: float, right: float, wheel_base: float,
-              dt: float) -> np.ndarray:
+def integrate(
+    pose: np.ndarray, left: float, right: float, wheel_base: float, dt: float
+) -> np.ndarray:
     """Exact pose after ``dt`` seconds at constant wheel speeds ``left``, ``right`` (px/s)."""
     v, w = body_twist(left, right, wheel_base)
     return np.array(integrate_twist(float(pose[0]), float(pose[1]), float(pose[2]), v, w, dt))

@@ -39,6 +39,22 @@ for _name, (_cls, _space) in PLANNERS_SE2.items():
     register(_name, partial(OMPLPlanner, planner=_cls, space=_space))
 register_postprocessor("shortcut", Shortcut)
 
-__all__ = ["ASIA", "STATUSES", "ASIAEscape", "CollisionChecker", "OMPLPlanner", "Plan",
-           "Planner", "Problem", "Shortcut", "TangentGraph", "available", "make", "parameters", "path_length",
-           "postprocessors", "register", "register_postprocessor"]
+__all__ = [
+    "ASIA",
+    "STATUSES",
+    "ASIAEscape",
+    "CollisionChecker",
+    "OMPLPlanner",
+    "Plan",
+    "Planner",
+    "Problem",
+    "Shortcut",
+    "TangentGraph",
+    "available",
+    "make",
+    "parameters",
+    "path_length",
+    "postprocessors",
+    "register",
+    "register_postprocessor",
+]

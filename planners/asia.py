@@ -44,8 +44,11 @@ def sampling_array(sampling_distance: float, interval: float, total: float) -> n
     angles = [0.0]
     for k in range(1, n + 1):
         angles += [k * interval, -k * interval]
-    if total >= 2 * math.pi - 1e-9 and len(angles) > 1 and \
-            math.isclose(abs(angles[-1]), math.pi, abs_tol=1e-9):
+    if (
+        total >= 2 * math.pi - 1e-9
+        and len(angles) > 1
+        and math.isclose(abs(angles[-1]), math.pi, abs_tol=1e-9)
+    ):
         angles.pop()  # +pi and -pi are the same sample on a full circle
     a = np.array(angles)
     return sampling_distance * np.column_stack([np.cos(a), np.sin(a)])
@@ -82,20 +85,25 @@ class ASIA(Planner):
 
     name = "asia"
 
-    def __init__(self, sampling_distance: float = 20.0, sampling_interval: float = math.pi / 8,
-                 total_radian: float = math.pi, max_iterations: int = 500,
-                 check: str = "point", revisit_radius: float | None = None,
-                 backend: str = "analytic"):
+    def __init__(
+        self,
+        sampling_distance: float = 20.0,
+        sampling_interval: float = math.pi / 8,
+        total_radian: float = math.pi,
+        max_iterations: int = 500,
+        check: str = "point",
+        revisit_radius: float | None = None,
+        backend: str = "analytic",
+    ):
         super().__init__(backend)
         if not sampling_distance > 0:
-            raise ValueError(f"{self.name}: sampling_distance must be > 0, got "
-                             f"{sampling_distance}")
+            raise ValueError(f"{self.name}: sampling_distance must be > 0, got {sampling_distance}")
         if not 0 < sampling_interval <= math.pi:
-            raise ValueError(f"{self.name}: sampling_interval must be in (0, pi], got "
-                             f"{sampling_interval}")
+            raise ValueError(
+                f"{self.name}: sampling_interval must be in (0, pi], got {sampling_interval}"
+            )
         if not 0 <= total_radian <= 2 * math.pi:
-            raise ValueError(f"{self.name}: total_radian must be in [0, 2 pi], got "
-                             f"{total_radian}")
+            raise ValueError(f"{self.name}: total_radian must be in [0, 2 pi], got {total_radian}")
         if not (isinstance(max_iterations, int) and max_iterations > 0):
             raise ValueError(f"{self.name}: max_iterations must be a positive integer")
         if check not in CHECKS:
@@ -109,8 +117,13 @@ class ASIA(Planner):
 
     # --- hooks the escape variant overrides -------------------------------------------
 
-    def _accept(self, checker: CollisionChecker, current: tuple[float, float],
-                p: tuple[float, float], visited: _Visited) -> bool:
+    def _accept(
+        self,
+        checker: CollisionChecker,
+        current: tuple[float, float],
+        p: tuple[float, float],
+        visited: _Visited,
+    ) -> bool:
         """Step 3's test: is sample ``p`` in free space (or, checking segments, the step)?"""
         if self.check == "segment":
             return checker.segment_free(current, p)
@@ -118,6 +131,11 @@ class ASIA(Planner):
 
     def _on_oscillation(self) -> bool:
         """Return True to carry on (the escape variant), False to report failure."""
+        return False
+
+    def _backtrack(self, path: list[tuple[float, float]]) -> bool:
+        """At a dead end: return True after stepping back along ``path`` (the escape
+        variant), False to report failure."""
         return False
 
     # --- the algorithm ----------------------------------------------------------------
@@ -129,18 +147,27 @@ class ASIA(Planner):
         """Steps 3-4: take the first free sample as the next path point; iterate."""
         goal = (float(problem.goal[0]), float(problem.goal[1]))
         current = (float(problem.start[0]), float(problem.start[1]))
-        samples = [tuple(s) for s in sampling_array(self.sampling_distance,
-                                                     self.sampling_interval, self.total_radian)]
-        revisit = (0.5 * self.sampling_distance if self.revisit_radius is None
-                   else self.revisit_radius)
+        samples = [
+            tuple(s)
+            for s in sampling_array(
+                self.sampling_distance, self.sampling_interval, self.total_radian
+            )
+        ]
+        revisit = (
+            0.5 * self.sampling_distance if self.revisit_radius is None else self.revisit_radius
+        )
         visited = _Visited(revisit)
+        visited.add(current)
         path = [current]
         stats = {"iterations": 0, "collision_checks": 0, "samples": 0}
 
         def finish(reason: str | None = None) -> Plan:
             pts = np.array(path)
-            stats.update(collision_checks=checker.checks, nodes=len(pts),
-                         segments_in_collision=_segments_in_collision(problem, pts))
+            stats.update(
+                collision_checks=checker.checks,
+                nodes=len(pts),
+                segments_in_collision=_segments_in_collision(problem, pts),
+            )
             if reason is None:
                 return solved_plan(pts, stats)
             return failed_plan("failed", reason, stats, path=pts)
@@ -148,6 +175,8 @@ class ASIA(Planner):
         for _ in range(self.max_iterations):
             stats["iterations"] += 1
             if math.dist(current, goal) < self.sampling_distance:
+                if current == goal:
+                    return finish()
                 if self.check == "point" or checker.segment_free(current, goal):
                     path.append(goal)
                     return finish()
@@ -161,13 +190,17 @@ class ASIA(Planner):
                     chosen = p
                     break
             if chosen is None:
+                if self._backtrack(path):
+                    current = path[-1]
+                    continue
                 return finish(f"no free sample around ({current[0]:.1f}, {current[1]:.1f})")
-            visited.add(current)
             if visited.near(chosen) and not self._on_oscillation():
                 path.append(chosen)
-                return finish(f"oscillation in a local minimum near ({chosen[0]:.1f}, "
-                              f"{chosen[1]:.1f})")
+                return finish(
+                    f"oscillation in a local minimum near ({chosen[0]:.1f}, {chosen[1]:.1f})"
+                )
             path.append(chosen)
+            visited.add(chosen)
             current = chosen
         return finish(f"iteration limit ({self.max_iterations}) reached")
 
@@ -198,6 +231,7 @@ def _segments_in_collision(problem: Problem, path: np.ndarray) -> int:
     """How many of the path's segments cut an obstacle (exact check, for the record)."""
     if len(path) < 2:
         return 0
-    exact = CollisionChecker(problem.obstacles, problem.bounds, problem.robot_radius,
-                             backend="analytic")
+    exact = CollisionChecker(
+        problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
+    )
     return int(np.sum(~exact.segments_free(path[:-1], path[1:])))

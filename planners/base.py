@@ -22,25 +22,40 @@ class Planner(ABC):
 
     def __init__(self, backend: str = "analytic"):
         if backend not in BACKENDS:
-            raise ValueError(f"{self.name}: unknown collision backend {backend!r}; "
-                             f"choose from {BACKENDS}")
+            raise ValueError(
+                f"{self.name}: unknown collision backend {backend!r}; choose from {BACKENDS}"
+            )
         self.backend = backend
 
     def checker(self, problem: Problem) -> CollisionChecker:
         """The collision checker this planner uses on ``problem``."""
-        return CollisionChecker(problem.obstacles, problem.bounds, problem.robot_radius,
-                                backend=self.backend, footprint=problem.footprint)
+        return CollisionChecker(
+            problem.obstacles,
+            problem.bounds,
+            problem.robot_radius,
+            backend=self.backend,
+            footprint=problem.footprint,
+        )
 
     def plan(self, problem: Problem) -> Plan:
         """Solve ``problem``; never raises for a problem it cannot solve (see ``status``)."""
         if not isinstance(problem, Problem):
-            raise TypeError(f"{self.name}.plan expects a planners.Problem, got "
-                            f"{type(problem).__name__}")
+            raise TypeError(
+                f"{self.name}.plan expects a planners.Problem, got {type(problem).__name__}"
+            )
         t0 = time.perf_counter()
         plan = self._plan(problem)
         elapsed = time.perf_counter() - t0
-        return Plan(plan.solved, plan.path, plan.length, elapsed, plan.status, plan.reason,
-                    plan.stats, self.name)
+        return Plan(
+            plan.solved,
+            plan.path,
+            plan.length,
+            elapsed,
+            plan.status,
+            plan.reason,
+            plan.stats,
+            self.name,
+        )
 
     @abstractmethod
     def _plan(self, problem: Problem) -> Plan: ...
@@ -49,8 +64,11 @@ class Planner(ABC):
         """The constructor's parameters and their current values."""
         import inspect
 
-        return {k: getattr(self, k) for k in inspect.signature(type(self).__init__).parameters
-                if k != "self" and hasattr(self, k)}
+        return {
+            k: getattr(self, k)
+            for k in inspect.signature(type(self).__init__).parameters
+            if k != "self" and hasattr(self, k)
+        }
 
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
@@ -63,8 +81,9 @@ def solved_plan(path: np.ndarray, stats: dict, status: str = "exact", reason: st
     return Plan(True, path, path_length(path), 0.0, status, reason, stats)
 
 
-def failed_plan(status: str, reason: str, stats: dict, path: np.ndarray | None = None,
-                dims: int = 2) -> Plan:
+def failed_plan(
+    status: str, reason: str, stats: dict, path: np.ndarray | None = None, dims: int = 2
+) -> Plan:
     """An unsuccessful :class:`Plan`; ``path`` may hold the partial path for inspection."""
     path = np.zeros((0, dims)) if path is None else np.asarray(path, dtype=float)
     return Plan(False, path, float("inf"), 0.0, status, reason, stats)

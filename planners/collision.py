@@ -42,9 +42,14 @@ class CollisionChecker:
     (states and segments, batch items included), a machine-independent cost.
     """
 
-    def __init__(self, obstacles: np.ndarray, bounds: tuple[float, float, float, float],
-                 robot_radius: float, backend: str = "fcl",
-                 footprint: tuple[float, float] | None = None):
+    def __init__(
+        self,
+        obstacles: np.ndarray,
+        bounds: tuple[float, float, float, float],
+        robot_radius: float,
+        backend: str = "fcl",
+        footprint: tuple[float, float] | None = None,
+    ):
         if backend not in BACKENDS:
             raise ValueError(f"unknown collision backend {backend!r}; choose from {BACKENDS}")
         obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
@@ -59,9 +64,12 @@ class CollisionChecker:
         self._discs = [(float(x), float(y), float(rad + r)) for x, y, rad in obstacles]
         self.checks = 0
         if backend == "fcl" or footprint is not None:
-            self._objects = [fcl.CollisionObject(fcl.Cylinder(float(rad), _HEIGHT),
-                                                 _xy_transform(float(x), float(y)))
-                             for x, y, rad in obstacles]
+            self._objects = [
+                fcl.CollisionObject(
+                    fcl.Cylinder(float(rad), _HEIGHT), _xy_transform(float(x), float(y))
+                )
+                for x, y, rad in obstacles
+            ]
             self._manager = fcl.DynamicAABBTreeCollisionManager()
             if self._objects:
                 self._manager.registerObjects(self._objects)
@@ -70,8 +78,9 @@ class CollisionChecker:
             self._disc = fcl.CollisionObject(fcl.Cylinder(max(r - TOL, 1e-9), _HEIGHT))
             self._request = fcl.CollisionRequest()
             if footprint is not None:
-                self._box = fcl.CollisionObject(fcl.Box(float(footprint[0]), float(footprint[1]),
-                                                        _HEIGHT))
+                self._box = fcl.CollisionObject(
+                    fcl.Box(float(footprint[0]), float(footprint[1]), _HEIGHT)
+                )
 
     # --- bounds -----------------------------------------------------------------------
 
@@ -106,8 +115,9 @@ class CollisionChecker:
         if length < 1e-12:
             return not self._fcl_collides(self._disc, _xy_transform(ax, ay))
         capsule = fcl.CollisionObject(fcl.Capsule(max(self.robot_radius - TOL, 1e-9), length))
-        capsule.setTransform(_xy_transform((ax + bx) / 2, (ay + by) / 2,
-                                           math.atan2(by - ay, bx - ax), lie_down=True))
+        capsule.setTransform(
+            _xy_transform((ax + bx) / 2, (ay + by) / 2, math.atan2(by - ay, bx - ax), lie_down=True)
+        )
         return not self._fcl_collides(capsule, None)
 
     def clearance(self, p) -> float:
@@ -171,14 +181,19 @@ class CollisionChecker:
         a = np.asarray(a, dtype=float)[:, :2]
         b = np.asarray(b, dtype=float)[:, :2]
         if self.backend == "fcl":
-            return np.array([self.segment_free(p, q) for p, q in zip(a, b, strict=True)],
-                            dtype=bool)
+            return np.array(
+                [self.segment_free(p, q) for p, q in zip(a, b, strict=True)], dtype=bool
+            )
         self.checks += len(a)
         xmin, ymin, xmax, ymax = self.cspace_bounds
         free = np.ones(len(a), dtype=bool)
         for p in (a, b):
-            free &= ((p[:, 0] >= xmin - TOL) & (p[:, 0] <= xmax + TOL)
-                     & (p[:, 1] >= ymin - TOL) & (p[:, 1] <= ymax + TOL))
+            free &= (
+                (p[:, 0] >= xmin - TOL)
+                & (p[:, 0] <= xmax + TOL)
+                & (p[:, 1] >= ymin - TOL)
+                & (p[:, 1] <= ymax + TOL)
+            )
         d = b - a
         dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
         for cx, cy, rad in self._discs:
@@ -197,8 +212,9 @@ class CollisionChecker:
         return bool(np.all(self.segments_free(path[:-1], path[1:])))
 
 
-def _segment_clear(ax: float, ay: float, bx: float, by: float,
-                   discs: list[tuple[float, float, float]]) -> bool:
+def _segment_clear(
+    ax: float, ay: float, bx: float, by: float, discs: list[tuple[float, float, float]]
+) -> bool:
     """Plain-float closed form: the segment's nearest point to each centre is outside."""
     dx, dy = bx - ax, by - ay
     dd = dx * dx + dy * dy

@@ -53,8 +53,7 @@ PLANNERS_SE2 = {
 }
 _NO_PYTHON_PTC = {"PRM", "PRMstar", "FMT"}
 _OPTIMIZING = {"RRTstar", "PRMstar", "InformedRRTstar", "BITstar", "FMT"}
-_STATUS = {"Exact solution": "exact", "Approximate solution": "approximate",
-           "Timeout": "timeout"}
+_STATUS = {"Exact solution": "exact", "Approximate solution": "approximate", "Timeout": "timeout"}
 
 
 class OMPLPlanner(Planner):
@@ -80,11 +79,21 @@ class OMPLPlanner(Planner):
 
     name = "ompl"
 
-    def __init__(self, planner: str = "RRTstar", space: str = "r2", range: float | None = None,
-                 goal_bias: float | None = None, simplify: bool = False,
-                 cost_threshold: float | None = None, max_checks: int | None = None,
-                 num_samples: int | None = None, turning_radius: float = 40.0,
-                 resolution: float = 2.0, isolate: bool = True, backend: str = "analytic"):
+    def __init__(
+        self,
+        planner: str = "RRTstar",
+        space: str = "r2",
+        range: float | None = None,
+        goal_bias: float | None = None,
+        simplify: bool = False,
+        cost_threshold: float | None = None,
+        max_checks: int | None = None,
+        num_samples: int | None = None,
+        turning_radius: float = 40.0,
+        resolution: float = 2.0,
+        isolate: bool = True,
+        backend: str = "analytic",
+    ):
         super().__init__(backend)
         known = set(PLANNERS_R2.values())
         if planner not in known:
@@ -92,9 +101,11 @@ class OMPLPlanner(Planner):
         if space not in ("r2", "dubins", "reedsshepp"):
             raise ValueError(f"space must be 'r2', 'dubins' or 'reedsshepp', got {space!r}")
         if max_checks is not None and planner in _NO_PYTHON_PTC:
-            raise ValueError(f"max_checks is not available for {planner}: a Python "
-                             f"termination condition deadlocks it (use the time limit"
-                             f"{', or num_samples' if planner == 'FMT' else ''})")
+            raise ValueError(
+                f"max_checks is not available for {planner}: a Python "
+                f"termination condition deadlocks it (use the time limit"
+                f"{', or num_samples' if planner == 'FMT' else ''})"
+            )
         if max_checks is not None and not (isinstance(max_checks, int) and max_checks > 0):
             raise ValueError(f"max_checks must be a positive integer, got {max_checks!r}")
         if num_samples is not None and planner != "FMT":
@@ -133,11 +144,23 @@ class OMPLPlanner(Planner):
         status = result["status"]
         solved = status == "exact" and len(path) >= 2
         if solved and not result["valid"]:
-            return failed_plan("failed", "OMPL returned a path that fails the exact check",
-                               stats, path=path, dims=dims)
+            return failed_plan(
+                "failed",
+                "OMPL returned a path that fails the exact check",
+                stats,
+                path=path,
+                dims=dims,
+            )
         length = result["length"] if solved else math.inf
-        plan = Plan(solved, path, length, 0.0, status if solved or status != "exact"
-                    else "failed", result.get("reason", ""), stats)
+        plan = Plan(
+            solved,
+            path,
+            length,
+            0.0,
+            status if solved or status != "exact" else "failed",
+            result.get("reason", ""),
+            stats,
+        )
         # report the planning inside the child, not the fork
         object.__setattr__(plan, "time", result["time"])
         return plan
@@ -149,8 +172,16 @@ class OMPLPlanner(Planner):
         if self.isolate and "time_inside" in out.stats:
             inside = out.stats["time_inside"]
             out.stats["overhead_s"] = max(wall - inside, 0.0)
-            return Plan(out.solved, out.path, out.length, inside, out.status, out.reason,
-                        out.stats, out.planner)
+            return Plan(
+                out.solved,
+                out.path,
+                out.length,
+                inside,
+                out.status,
+                out.reason,
+                out.stats,
+                out.planner,
+            )
         return out
 
 
@@ -177,8 +208,11 @@ def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
             if not ready:
                 os.kill(pid, signal.SIGKILL)
                 os.waitpid(pid, 0)
-                return {"error": "timeout: OMPL did not return within twice its time limit",
-                        "stats": {}, "status": "timeout"}
+                return {
+                    "error": "timeout: OMPL did not return within twice its time limit",
+                    "stats": {},
+                    "status": "timeout",
+                }
             chunk = os.read(f.fileno(), 1 << 16)
             if not chunk:
                 break
@@ -186,8 +220,10 @@ def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
     _, status = os.waitpid(pid, 0)
     if not chunks:
         sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
-        return {"error": f"OMPL crashed (signal {sig})" if sig else "OMPL returned nothing",
-                "stats": {}}
+        return {
+            "error": f"OMPL crashed (signal {sig})" if sig else "OMPL returned nothing",
+            "stats": {},
+        }
     return pickle.loads(b"".join(chunks))
 
 
@@ -200,17 +236,26 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     ou.setLogLevel(ou.LOG_NONE)
     if planner.isolate:
         ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"
-    checker = CollisionChecker(problem.obstacles, problem.bounds, problem.robot_radius,
-                               backend=planner.backend, footprint=problem.footprint)
+    checker = CollisionChecker(
+        problem.obstacles,
+        problem.bounds,
+        problem.robot_radius,
+        backend=planner.backend,
+        footprint=problem.footprint,
+    )
     se2 = planner.space != "r2"
-    xmin, ymin, xmax, ymax = problem.cspace_bounds if not (se2 and problem.footprint) \
-        else problem.bounds
+    xmin, ymin, xmax, ymax = (
+        problem.cspace_bounds if not (se2 and problem.footprint) else problem.bounds
+    )
     bounds = ob.RealVectorBounds(2)
     bounds.low = [xmin, ymin]
     bounds.high = [xmax, ymax]
     if se2:
-        space = (ob.DubinsStateSpace(planner.turning_radius) if planner.space == "dubins"
-                 else ob.ReedsSheppStateSpace(planner.turning_radius))
+        space = (
+            ob.DubinsStateSpace(planner.turning_radius)
+            if planner.space == "dubins"
+            else ob.ReedsSheppStateSpace(planner.turning_radius)
+        )
     else:
         space = ob.RealVectorStateSpace(2)
     space.setBounds(bounds)
@@ -228,6 +273,7 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         ss.setStateValidityChecker(valid)
         si.setStateValidityCheckingResolution(planner.resolution / space.getMaximumExtent())
     else:
+
         def valid(s) -> bool:
             counts["states"] += 1
             return checker.state_free((s[0], s[1]))
@@ -270,8 +316,9 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     if planner.max_checks is not None:
         budget = planner.max_checks
         ptc = ob.plannerOrTerminationCondition(
-            ptc, ob.PlannerTerminationCondition(
-                lambda: counts["states"] + counts["motions"] >= budget))
+            ptc,
+            ob.PlannerTerminationCondition(lambda: counts["states"] + counts["motions"] >= budget),
+        )
     t0 = time.perf_counter()
     status = str(ss.solve(ptc))
     if planner.simplify and ss.haveSolutionPath():
@@ -292,21 +339,29 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         if se2:
             length = path.length()
             path.interpolate(max(int(length / planner.resolution), 2))
-            path_xy = [(path.getState(i).getX(), path.getState(i).getY(),
-                        path.getState(i).getYaw()) for i in range(path.getStateCount())]
+            path_xy = [
+                (path.getState(i).getX(), path.getState(i).getY(), path.getState(i).getYaw())
+                for i in range(path.getStateCount())
+            ]
         else:
-            path_xy = [(path.getState(i)[0], path.getState(i)[1])
-                       for i in range(path.getStateCount())]
+            path_xy = [
+                (path.getState(i)[0], path.getState(i)[1]) for i in range(path.getStateCount())
+            ]
             length = path_length(np.array(path_xy))
     data = ob.PlannerData(si)
     p.getPlannerData(data)
-    stats = {"collision_checks": counts["states"] + counts["motions"],
-             "state_checks": counts["states"], "motion_checks": counts["motions"],
-             "nodes": int(data.numVertices()), "time_inside": elapsed}
+    stats = {
+        "collision_checks": counts["states"] + counts["motions"],
+        "state_checks": counts["states"],
+        "motion_checks": counts["motions"],
+        "nodes": int(data.numVertices()),
+        "time_inside": elapsed,
+    }
     if hasattr(p, "numIterations"):
         stats["iterations"] = int(p.numIterations())
-    out.update(path=path_xy, length=length, stats=stats,
-               valid=_valid(path_xy, checker, problem, se2))
+    out.update(
+        path=path_xy, length=length, stats=stats, valid=_valid(path_xy, checker, problem, se2)
+    )
     return out
 
 

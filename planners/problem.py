@@ -36,8 +36,9 @@ class Problem:
         if obstacles.size == 0:
             obstacles = obstacles.reshape(0, 3)
         if obstacles.ndim != 2 or obstacles.shape[1] != 3 or not np.all(np.isfinite(obstacles)):
-            raise ValueError(f"obstacles: expected a finite (N, 3) array of x, y, r, got shape "
-                             f"{obstacles.shape}")
+            raise ValueError(
+                f"obstacles: expected a finite (N, 3) array of x, y, r, got shape {obstacles.shape}"
+            )
         if np.any(obstacles[:, 2] < 0):
             raise ValueError(f"obstacles: radii must be >= 0, got {obstacles[:, 2].tolist()}")
         object.__setattr__(self, "obstacles", obstacles)
@@ -66,18 +67,23 @@ class Problem:
         for name in ("start", "goal"):
             p = np.asarray(getattr(self, name), dtype=float)
             if p.shape not in ((2,), (3,)) or not np.all(np.isfinite(p)):
-                raise ValueError(f"{name}: expected finite (x, y) or (x, y, theta), got "
-                                 f"{np.asarray(getattr(self, name)).tolist()}")
+                raise ValueError(
+                    f"{name}: expected finite (x, y) or (x, y, theta), got "
+                    f"{np.asarray(getattr(self, name)).tolist()}"
+                )
             object.__setattr__(self, name, p)
             if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
                 raise ValueError(
                     f"{name} ({p[0]:g}, {p[1]:g}) is out of bounds: a disc robot of radius {r:g} "
-                    f"needs x in [{xmin:g}, {xmax:g}] and y in [{ymin:g}, {ymax:g}]")
+                    f"needs x in [{xmin:g}, {xmax:g}] and y in [{ymin:g}, {ymax:g}]"
+                )
             d = np.hypot(obstacles[:, 0] - p[0], obstacles[:, 1] - p[1]) - obstacles[:, 2] - r
             if len(d) and d.min() < -1e-9:
                 i = int(np.argmin(d))
-                raise ValueError(f"{name} ({p[0]:g}, {p[1]:g}) is in collision with obstacle "
-                                 f"{i} {obstacles[i].tolist()} for robot radius {r:g}")
+                raise ValueError(
+                    f"{name} ({p[0]:g}, {p[1]:g}) is in collision with obstacle "
+                    f"{i} {obstacles[i].tolist()} for robot radius {r:g}"
+                )
 
     @property
     def cspace_bounds(self) -> tuple[float, float, float, float]:
@@ -88,9 +94,19 @@ class Problem:
 
     def replace(self, **changes) -> Problem:
         """A copy with some fields changed (validated again)."""
-        fields = {k: getattr(self, k) for k in ("start", "goal", "obstacles", "bounds",
-                                                 "robot_radius", "time_limit", "seed",
-                                                 "footprint")}
+        fields = {
+            k: getattr(self, k)
+            for k in (
+                "start",
+                "goal",
+                "obstacles",
+                "bounds",
+                "robot_radius",
+                "time_limit",
+                "seed",
+                "footprint",
+            )
+        }
         fields.update(changes)
         return Problem(**fields)
 

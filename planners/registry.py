@@ -27,8 +27,9 @@ def register(name: str, factory: Callable[..., Planner], overwrite: bool = False
     _PLANNERS[name] = factory
 
 
-def register_postprocessor(name: str, factory: Callable[..., Planner],
-                           overwrite: bool = False) -> None:
+def register_postprocessor(
+    name: str, factory: Callable[..., Planner], overwrite: bool = False
+) -> None:
     """Make ``make("<planner>+name")`` wrap any planner: ``factory(inner, **params)``."""
     if name in _POSTPROCESSORS and not overwrite:
         raise ValueError(f"post-processor {name!r} is already registered")
@@ -50,8 +51,13 @@ def parameters(name: str) -> dict[str, object]:
     base, *posts = name.split("+")
     out = dict(_params(_lookup(base, _PLANNERS, "planner")))
     for post in posts:
-        out.update({k: v for k, v in _params(_lookup(post, _POSTPROCESSORS,
-                                                     "post-processor")).items() if k != "inner"})
+        out.update(
+            {
+                k: v
+                for k, v in _params(_lookup(post, _POSTPROCESSORS, "post-processor")).items()
+                if k != "inner"
+            }
+        )
     return out
 
 
@@ -69,8 +75,10 @@ def make(name: str, **params) -> Planner:
         accepted = set(_params(factory)) - {"inner"}
         stage_params.insert(0, {k: remaining.pop(k) for k in list(remaining) if k in accepted})
     if remaining:
-        raise ValueError(f"unknown parameters {sorted(remaining)} for planner {name!r}; "
-                         f"valid: {sorted(parameters(name))}")
+        raise ValueError(
+            f"unknown parameters {sorted(remaining)} for planner {name!r}; "
+            f"valid: {sorted(parameters(name))}"
+        )
     planner = factories[0](**stage_params[0])
     for factory, kwargs in zip(factories[1:], stage_params[1:], strict=True):
         planner = factory(planner, **kwargs)
@@ -87,6 +95,8 @@ def _lookup(name: str, table: dict, kind: str) -> Callable[..., Planner]:
 
 def _params(factory: Callable) -> dict[str, object]:
     sig = inspect.signature(factory)
-    return {k: (None if p.default is inspect.Parameter.empty else p.default)
-            for k, p in sig.parameters.items()
-            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    return {
+        k: (None if p.default is inspect.Parameter.empty else p.default)
+        for k, p in sig.parameters.items()
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    }

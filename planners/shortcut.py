@@ -35,8 +35,9 @@ def greedy_shortcut(path: np.ndarray, checker: CollisionChecker) -> np.ndarray:
     return path[keep]
 
 
-def random_shortcut(path: np.ndarray, checker: CollisionChecker, iterations: int,
-                    rng: np.random.Generator) -> np.ndarray:
+def random_shortcut(
+    path: np.ndarray, checker: CollisionChecker, iterations: int, rng: np.random.Generator
+) -> np.ndarray:
     """Try ``iterations`` shortcuts between two random points on the path's segments."""
     path = np.asarray(path, dtype=float).copy()
     for _ in range(iterations):
@@ -54,7 +55,7 @@ def random_shortcut(path: np.ndarray, checker: CollisionChecker, iterations: int
         if not (checker.segment_free(path[i], p) and checker.segment_free(q, path[j + 1])):
             continue  # the pieces kept must be free too (they are, on a free path)
         if np.hypot(*(q - p)[:2]) < s2 - s1 - 1e-9 and checker.segment_free(p, q):
-            path = np.vstack([path[: i + 1], p, q, path[j + 1:]])
+            path = np.vstack([path[: i + 1], p, q, path[j + 1 :]])
     return path
 
 
@@ -89,9 +90,9 @@ class Shortcut(Planner):
         stats["nodes_before_shortcut"] = len(plan.path)
         stats["nodes"] = len(path)
         if "segments_in_collision" in stats:
-            exact = CollisionChecker(problem.obstacles, problem.bounds, problem.robot_radius,
-                                     backend="analytic")
-            stats["segments_in_collision"] = int(np.sum(~exact.segments_free(path[:-1],
-                                                                               path[1:])))
+            exact = CollisionChecker(
+                problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
+            )
+            stats["segments_in_collision"] = int(np.sum(~exact.segments_free(path[:-1], path[1:])))
         length = path_length(path) if plan.solved else float("inf")
         return Plan(plan.solved, path, length, 0.0, plan.status, plan.reason, stats)

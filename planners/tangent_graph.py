@@ -38,8 +38,9 @@ class _Graph:
     edges: dict[int, list[tuple[int, float, tuple[int, float] | None]]]
 
 
-def _forbidden_arcs(discs: np.ndarray, bounds: tuple[float, float, float, float]
-                    ) -> list[list[tuple[float, float]]]:
+def _forbidden_arcs(
+    discs: np.ndarray, bounds: tuple[float, float, float, float]
+) -> list[list[tuple[float, float]]]:
     """For each circle, the open angle intervals ``(centre, half_width)`` of its boundary
     that lie inside another disc or outside the box."""
     xmin, ymin, xmax, ymax = bounds
@@ -57,8 +58,12 @@ def _forbidden_arcs(discs: np.ndarray, bounds: tuple[float, float, float, float]
                 continue
             cos_h = (r * r + d * d - rj * rj) / (2 * r * d)
             forb.append((math.atan2(oy - cy, ox - cx), math.acos(max(-1.0, min(1.0, cos_h)))))
-        for psi, limit in ((0.0, xmax - cx), (math.pi, cx - xmin), (math.pi / 2, ymax - cy),
-                           (-math.pi / 2, cy - ymin)):
+        for psi, limit in (
+            (0.0, xmax - cx),
+            (math.pi, cx - xmin),
+            (math.pi / 2, ymax - cy),
+            (-math.pi / 2, cy - ymin),
+        ):
             m = limit / r
             if m < 1.0:
                 forb.append((psi, math.pi if m <= -1.0 else math.acos(m)))
@@ -129,13 +134,19 @@ class TangentGraph(Planner):
         start = (float(problem.start[0]), float(problem.start[1]))
         goal = (float(problem.goal[0]), float(problem.goal[1]))
         graph = self._build(start, goal, discs, checker)
-        stats = {"nodes": len(graph.points),
-                 "edges": sum(len(v) for v in graph.edges.values()) // 2,
-                 "collision_checks": checker.checks}
+        stats = {
+            "nodes": len(graph.points),
+            "edges": sum(len(v) for v in graph.edges.values()) // 2,
+            "collision_checks": checker.checks,
+        }
         found = _dijkstra(graph, 0, 1)
         if found is None:
-            return failed_plan("failed", "no path: the goal is not reachable for robot radius "
-                               f"{problem.robot_radius:g} (the problem is infeasible)", stats)
+            return failed_plan(
+                "failed",
+                "no path: the goal is not reachable for robot radius "
+                f"{problem.robot_radius:g} (the problem is infeasible)",
+                stats,
+            )
         length, steps = found
         path = self._discretize(graph, steps, discs)
         stats["waypoints"] = len(path)
@@ -183,8 +194,9 @@ class TangentGraph(Planner):
                     edges[v].append((u, w, (i, -sweep)))
         return _Graph(points, disc_of, angle_of, edges)
 
-    def _discretize(self, graph: _Graph, steps: list[tuple[int, tuple[int, float] | None]],
-                    discs: np.ndarray) -> np.ndarray:
+    def _discretize(
+        self, graph: _Graph, steps: list[tuple[int, tuple[int, float] | None]], discs: np.ndarray
+    ) -> np.ndarray:
         """Waypoints of the path: segments as they are, arcs as circumscribed polygons."""
         out = [graph.points[steps[0][0]]]
         for (u, _), (v, arc) in zip(steps, steps[1:], strict=False):
@@ -202,8 +214,9 @@ class TangentGraph(Planner):
         return np.array(out)
 
 
-def _dijkstra(graph: _Graph, source: int, target: int
-              ) -> tuple[float, list[tuple[int, tuple[int, float] | None]]] | None:
+def _dijkstra(
+    graph: _Graph, source: int, target: int
+) -> tuple[float, list[tuple[int, tuple[int, float] | None]]] | None:
     """Shortest path as ``(length, [(node, arc taken to reach it), ...])``."""
     dist = {source: 0.0}
     prev: dict[int, tuple[int, tuple[int, float] | None]] = {}

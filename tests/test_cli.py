@@ -41,6 +41,40 @@ def test_bad_scenario_is_a_clear_error(capsys):
 
 
 def test_python_dash_m_and_help():
-    res = subprocess.run([sys.executable, "-m", "arena", "render", "--help"],
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "arena", "render", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "--scenario" in res.stdout and "--out" in res.stdout
+
+
+def test_plan_draws_several_planners(tmp_path, capsys):
+    out = tmp_path / "plan.png"
+    code = main(
+        [
+            "plan",
+            "--planner",
+            "asia",
+            "--planner",
+            "tangent",
+            "--scenario",
+            "trap",
+            "--seed",
+            "0",
+            "--radius",
+            "20",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0 and load_png(out).shape == (480, 640, 3)
+    text = capsys.readouterr().out
+    assert "asia" in text and "oscillation" in text  # the failure is shown, not hidden
+    assert "tangent" in text and "1.0000 x opt" in text
+
+
+def test_plan_unknown_planner(capsys):
+    assert main(["plan", "--planner", "nope", "--out", "/dev/null"]) == 2
+    assert "unknown planner 'nope'" in capsys.readouterr().err

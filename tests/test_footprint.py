@@ -20,8 +20,9 @@ def rect_disc_distance(pose, disc):
 
 def test_box_cylinder_distance_matches_closed_form():
     rng = np.random.default_rng(0)
-    discs = np.column_stack([rng.uniform(0, 640, 400), rng.uniform(0, 480, 400),
-                             rng.uniform(5, 40, 400)])
+    discs = np.column_stack(
+        [rng.uniform(0, 640, 400), rng.uniform(0, 480, 400), rng.uniform(5, 40, 400)]
+    )
     collider = FootprintCollider(discs, {"A": (L, W)})
     for _ in range(200):
         pose = np.array([rng.uniform(0, 640), rng.uniform(0, 480), rng.uniform(-3, 3)])
@@ -50,9 +51,15 @@ def test_box_box_distance_matches_separating_gap():
     assert collider.robots_distance({"A": (0.0, 0.0, 0.0), "B": (100.0, 10.0, 1.0)}) == 0.0
 
 
-@pytest.mark.parametrize(("pose", "inside"), [
-    ((69.0, 41.0, 0.0), True), ((68.9, 100.0, 0.0), False), ((41.01, 69.01, math.pi / 2), True),
-    ((320.0, 440.0, math.pi / 2), False), ((571.0, 439.0, math.pi), True),
-])
+@pytest.mark.parametrize(
+    ("pose", "inside"),
+    [
+        ((69.0, 41.0, 0.0), True),
+        ((68.9, 100.0, 0.0), False),
+        ((41.01, 69.01, math.pi / 2), True),
+        ((320.0, 440.0, math.pi / 2), False),
+        ((571.0, 439.0, math.pi), True),
+    ],
+)
 def test_footprint_inside(pose, inside):
     assert footprint_inside(np.array(pose), L, W, (640, 480)) is inside

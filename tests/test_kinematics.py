@@ -15,8 +15,9 @@ D = 121.0
 
 def test_straight_line():
     pose = integrate(np.array([100.0, 200.0, math.pi / 6]), 50.0, 50.0, D, 2.0)
-    assert pose == pytest.approx([100 + 100 * math.cos(math.pi / 6),
-                                  200 + 100 * math.sin(math.pi / 6), math.pi / 6])
+    assert pose == pytest.approx(
+        [100 + 100 * math.cos(math.pi / 6), 200 + 100 * math.sin(math.pi / 6), math.pi / 6]
+    )
 
 
 def test_pure_rotation_stays_in_place():

@@ -22,9 +22,12 @@ def test_frame_shape_and_dtype(scenario_factory):
 
 
 def test_markers_body_obstacle_and_background_colours(scenario_factory):
-    sc = scenario_factory(a=(150.3, 300.7, 0.4), b=(480.2, 140.9, -2.0),
-                          obstacles=[(320.0, 240.0, 35.5), (500.0, 400.0, 20.0)],
-                          colours=("blue", "black"))
+    sc = scenario_factory(
+        a=(150.3, 300.7, 0.4),
+        b=(480.2, 140.9, -2.0),
+        obstacles=[(320.0, 240.0, 35.5), (500.0, 400.0, 20.0)],
+        colours=("blue", "black"),
+    )
     world = World(sc)
     frame = render(world)
     spec = RobotSpec()
@@ -56,8 +59,9 @@ def test_subpixel_disc_edge(scenario_factory):
 
 
 def test_laser_beam_is_drawn_while_shown(scenario_factory):
-    world = World(scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi)),
-                  spec=RobotSpec(shots=2))
+    world = World(
+        scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi)), spec=RobotSpec(shots=2)
+    )
     world.step({"A": Command(fire=True)}, 0.05)
     frame = render(world)
     assert px(frame, 300.0, 400.0) == PAL.laser  # the beam runs along y = 400

@@ -43,8 +43,10 @@ def test_bad_command_values_are_rejected():
 
 
 def test_wheel_speeds_saturate_to_max(scenario_factory):
-    world = World(scenario_factory(a=(100.0, 240.0, 0.0), b=(540.0, 80.0, 0.0)),
-                  spec=RobotSpec(max_wheel_speed=60.0))
+    world = World(
+        scenario_factory(a=(100.0, 240.0, 0.0), b=(540.0, 80.0, 0.0)),
+        spec=RobotSpec(max_wheel_speed=60.0),
+    )
     world.step({"A": Command(500.0, 500.0)}, 1.0)
     assert world.pose("A")[0] == pytest.approx(160.0)
 

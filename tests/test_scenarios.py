@@ -92,19 +92,22 @@ pose = [540.0, 240.0, 3.14]
 """
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("this is = not toml [", "not valid TOML"),
-    ("[robots.A]\npose = [1, 2, 3]\n", "starts: missing robot 'B'"),
-    (BASE + "[[obstacles]]\nx = 320\ny = 240\n", r"obstacles\[0\] is missing \['r'\]"),
-    (BASE + "[[obstacles]]\nx = 630\ny = 240\nr = 30\n", r"obstacles\[0\].*not inside"),
-    (BASE + "[[obstacles]]\nx = 130\ny = 240\nr = 20\n", r"starts.A: footprint overlaps"),
-    (BASE + "[[obstacles]]\nx = 320\ny = 240\nr = 20\ncolour = 'pink'\n", "colour: unknown"),
-    (BASE.replace("540.0", "160.0"), "footprints overlap"),
-    (BASE.replace("100.0", "30.0"), "starts.A: footprint leaves"),
-    (BASE.replace("[540.0, 240.0, 3.14]", "[540.0, 240.0]"), "robots.B.pose: expected 3"),
-    ("speed = 3\n" + BASE, "unknown keys"),
-    (BASE + "speed = 3\n", "robots.B: unknown keys"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("this is = not toml [", "not valid TOML"),
+        ("[robots.A]\npose = [1, 2, 3]\n", "starts: missing robot 'B'"),
+        (BASE + "[[obstacles]]\nx = 320\ny = 240\n", r"obstacles\[0\] is missing \['r'\]"),
+        (BASE + "[[obstacles]]\nx = 630\ny = 240\nr = 30\n", r"obstacles\[0\].*not inside"),
+        (BASE + "[[obstacles]]\nx = 130\ny = 240\nr = 20\n", r"starts.A: footprint overlaps"),
+        (BASE + "[[obstacles]]\nx = 320\ny = 240\nr = 20\ncolour = 'pink'\n", "colour: unknown"),
+        (BASE.replace("540.0", "160.0"), "footprints overlap"),
+        (BASE.replace("100.0", "30.0"), "starts.A: footprint leaves"),
+        (BASE.replace("[540.0, 240.0, 3.14]", "[540.0, 240.0]"), "robots.B.pose: expected 3"),
+        ("speed = 3\n" + BASE, "unknown keys"),
+        (BASE + "speed = 3\n", "robots.B: unknown keys"),
+    ],
+)
 def test_malformed_files_name_the_problem(tmp_path, text, message):
     path = tmp_path / "bad.toml"
     path.write_text(text)

@@ -13,8 +13,9 @@ HALF_L, HALF_W = SPEC.length / 2, SPEC.width / 2
 
 def test_long_step_towards_obstacle_is_cut_at_contact(scenario_factory):
     # A drives +x at 100 px/s for 10 s (1000 px) at a disc 200 px ahead: no tunnelling.
-    sc = scenario_factory(a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0),
-                          obstacles=[(350.0, 240.0, 20.0)])
+    sc = scenario_factory(
+        a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0), obstacles=[(350.0, 240.0, 20.0)]
+    )
     world = World(sc)
     events = world.step({"A": Command(100.0, 100.0)}, 10.0)
     x = world.pose("A")[0]
@@ -28,8 +29,9 @@ def test_long_step_towards_obstacle_is_cut_at_contact(scenario_factory):
 
 def test_thin_obstacle_is_not_tunnelled_through(scenario_factory):
     # A small disc well inside the path of a 2 s step.
-    sc = scenario_factory(a=(100.0, 100.0, 0.0), b=(540.0, 400.0, 0.0),
-                          obstacles=[(260.0, 100.0, 3.0)])
+    sc = scenario_factory(
+        a=(100.0, 100.0, 0.0), b=(540.0, 400.0, 0.0), obstacles=[(260.0, 100.0, 3.0)]
+    )
     world = World(sc)
     world.step({"A": Command(100.0, 100.0)}, 2.0)
     assert world.pose("A")[0] < 260.0 - 3.0 - HALF_L + 1e-9
@@ -38,8 +40,9 @@ def test_thin_obstacle_is_not_tunnelled_through(scenario_factory):
 
 def test_turning_corner_collides(scenario_factory):
     # Spinning in place sweeps the circumscribed disc: a disc within it stops the turn.
-    sc = scenario_factory(a=(200.0, 240.0, 0.0), b=(540.0, 80.0, 0.0),
-                          obstacles=[(246.4, 302.7, 3.0)])
+    sc = scenario_factory(
+        a=(200.0, 240.0, 0.0), b=(540.0, 80.0, 0.0), obstacles=[(246.4, 302.7, 3.0)]
+    )
     world = World(sc)
     world.step({"A": Command(-100.0, 100.0)}, 1.0)
     assert world.collisions("A") == 1
@@ -47,8 +50,9 @@ def test_turning_corner_collides(scenario_factory):
 
 
 def test_pushing_against_an_obstacle_counts_once_and_can_back_away(scenario_factory):
-    sc = scenario_factory(a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0),
-                          obstacles=[(300.0, 240.0, 20.0)])
+    sc = scenario_factory(
+        a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0), obstacles=[(300.0, 240.0, 20.0)]
+    )
     world = World(sc)
     for _ in range(5):
         world.step({"A": Command(100.0, 100.0)}, 1.0)
@@ -134,8 +138,10 @@ def test_laser_servo_angle_is_used_and_locked_while_firing(scenario_factory):
 def test_one_shot_only(scenario_factory):
     world = World(scenario_factory(), spec=RobotSpec(shots=1))
     # B fires into the edge behind it... no: B faces A; aim B away so it misses, keep A idle.
-    world2 = World(scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi)),
-                   spec={"A": RobotSpec(shots=1), "B": RobotSpec(shots=1)})
+    world2 = World(
+        scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi)),
+        spec={"A": RobotSpec(shots=1), "B": RobotSpec(shots=1)},
+    )
     world2.step({"B": Command(fire=True)}, 0.05)
     assert world2.outcome.kind == "miss" and world2.shots_left("B") == 0
     # holding fire, or pressing again, fires nothing more (rising edge, no shots left)

@@ -40,8 +40,11 @@ class Palette:
     obstacles: dict[str, RGB] = field(default_factory=_default_obstacles)
 
     def __post_init__(self) -> None:
-        for name, rgb in [("background", self.background), ("body", self.body),
-                          ("laser", self.laser)]:
+        for name, rgb in [
+            ("background", self.background),
+            ("body", self.body),
+            ("laser", self.laser),
+        ]:
             _check_rgb(name, rgb)
         for team, pair in self.markers.items():
             if len(pair) != 2:

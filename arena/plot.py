@@ -1,0 +1,55 @@
+"""Figures drawn over the camera frame: planned paths (``arena plan``)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from planners import Plan, Problem
+
+#: distinct RGB colours for overlaid paths
+PATH_COLOURS = [
+    (214, 39, 40),
+    (31, 119, 180),
+    (44, 160, 44),
+    (148, 103, 189),
+    (255, 127, 14),
+    (23, 190, 207),
+    (227, 119, 194),
+    (140, 86, 75),
+]
+_SHIFT = 4
+
+
+def _pt(x: float, y: float) -> tuple[int, int]:
+    return int(round((x - 0.5) * 16)), int(round((y - 0.5) * 16))
+
+
+def draw_plans(
+    frame: np.ndarray, problem: Problem, plans: list[Plan], optimum: float | None = None
+) -> np.ndarray:
+    """The frame with the inflated obstacles, the C-space bounds, each plan's path and a
+    legend of lengths (and their ratio to ``optimum``)."""
+    img = frame.copy()
+    r = problem.robot_radius
+    for x, y, rad in problem.obstacles:
+        cv2.circle(img, _pt(x, y), int(round((rad + r) * 16)), (90, 90, 90), 1, cv2.LINE_AA, _SHIFT)
+    xmin, ymin, xmax, ymax = problem.cspace_bounds
+    cv2.rectangle(img, _pt(xmin, ymin), _pt(xmax, ymax), (120, 120, 120), 1, cv2.LINE_AA, _SHIFT)
+    for k, plan in enumerate(plans):
+        colour = PATH_COLOURS[k % len(PATH_COLOURS)]
+        if len(plan.path) >= 2:
+            pts = np.array([_pt(p[0], p[1]) for p in plan.path], dtype=np.int32)
+            cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA, _SHIFT)
+        if plan.solved:
+            text = f"{plan.planner}: {plan.length:.1f} px"
+            if optimum:
+                text += f" ({plan.length / optimum:.3f} x opt)"
+        else:
+            text = f"{plan.planner}: {plan.status} ({plan.reason[:40]})"
+        cv2.putText(
+            img, text, (8, 18 + 18 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA
+        )
+    for p, colour in ((problem.start, (0, 0, 0)), (problem.goal, (255, 255, 255))):
+        cv2.drawMarker(img, (int(p[0]), int(p[1])), colour, cv2.MARKER_CROSS, 14, 2, cv2.LINE_AA)
+    return img

@@ -1,0 +1,90 @@
+"""CollisionChecker: closed forms, and the two backends agreeing on 100 000 queries."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planners import CollisionChecker
+
+OBS = np.array([[320.0, 240.0, 35.5], [150.0, 120.0, 20.0], [500.0, 380.0, 30.0]])
+BOUNDS = (0.0, 0.0, 640.0, 480.0)
+
+
+@pytest.fixture(params=["fcl", "analytic"])
+def checker(request):
+    return CollisionChecker(OBS, BOUNDS, 40.0, backend=request.param)
+
+
+def test_state_free_closed_form(checker):
+    assert checker.state_free((320.0 + 75.6, 240.0))  # 0.1 px beyond r + R = 75.5
+    assert not checker.state_free((320.0 + 75.4, 240.0))
+    assert checker.state_free((320.0, 240.0 - 75.5))  # touching counts as free
+    assert not checker.state_free((39.9, 300.0)) and checker.state_free((40.0, 300.0))
+    assert not checker.state_free((600.1, 300.0))
+
+
+def test_segment_free_is_exact_not_sampled(checker):
+    # a segment passing 75.4 px from the centre cuts the inflated disc though both ends
+    # and its sampled points every 10 px may be far from it
+    y = 240.0 - 75.4
+    assert not checker.segment_free((200.0, y), (440.0, y))
+    assert checker.segment_free((200.0, y - 0.2), (440.0, y - 0.2))
+    assert checker.segment_free((200.0, 240 - 75.5), (440.0, 240 - 75.5))  # tangent: free
+    # a short hop between two free points that clips the disc's rim
+    assert not checker.segment_free((395.0, 250.0), (395.0, 230.0))
+    assert not checker.segment_free((100.0, 300.0), (700.0, 300.0))  # leaves the bounds
+
+
+def test_clearance_closed_form(checker):
+    assert checker.clearance((320.0, 340.0)) == pytest.approx(100.0 - 75.5, abs=1e-3)
+    assert checker.clearance((60.0, 300.0)) == pytest.approx(20.0)  # nearest: the left bound
+    assert checker.clearance((320.0, 250.0)) == pytest.approx(10.0 - 75.5, abs=1e-6)
+
+
+def test_unknown_backend():
+    with pytest.raises(ValueError, match="choose from"):
+        CollisionChecker(OBS, BOUNDS, 40.0, backend="gjk")
+
+
+def test_backends_agree_on_100000_random_queries():
+    rng = np.random.default_rng(42)
+    for trial in range(5):
+        n_obs = int(rng.integers(1, 12))
+        obs = np.column_stack(
+            [rng.uniform(0, 640, n_obs), rng.uniform(0, 480, n_obs), rng.uniform(5, 60, n_obs)]
+        )
+        radius = float(rng.uniform(0, 80))
+        fcl_ = CollisionChecker(obs, BOUNDS, radius, backend="fcl")
+        ana = CollisionChecker(obs, BOUNDS, radius, backend="analytic")
+        n = 10_000
+        p = np.column_stack([rng.uniform(-20, 660, n), rng.uniform(-20, 500, n)])
+        q = p + rng.normal(0, 100, (n, 2))
+        states_f = fcl_.states_free(p)
+        assert np.array_equal(states_f, ana.states_free(p))
+        assert np.array_equal(states_f, [ana.state_free(x) for x in p])
+        segs_f = fcl_.segments_free(p, q)
+        assert np.array_equal(segs_f, ana.segments_free(p, q)), f"trial {trial}"
+        assert np.array_equal(segs_f, [ana.segment_free(a, b) for a, b in zip(p, q, strict=True)])
+        assert segs_f.any() and not segs_f.all()  # both answers occur: agreement means much
+        sub = p[:1000]
+        cf = np.array([fcl_.clearance(x) for x in sub])
+        ca = np.array([ana.clearance(x) for x in sub])
+        assert np.allclose(cf, ca, atol=5e-3)
+
+
+def test_batch_counts_checks():
+    c = CollisionChecker(OBS, BOUNDS, 10.0, backend="analytic")
+    c.states_free(np.zeros((50, 2)))
+    c.segment_free((100, 100), (200, 200))
+    assert c.checks == 51
+
+
+def test_pose_free_uses_the_rectangle():
+    c = CollisionChecker(OBS, BOUNDS, 80.0, backend="analytic", footprint=(138.0, 82.0))
+    # 50 px beside the disc's rim sideways: the disc robot (r=80) collides, the box doesn't
+    pose = (320.0, 240.0 - 35.5 - 41.0 - 5.0, 0.0)
+    assert not c.state_free(pose) and c.pose_free(pose)
+    assert not c.pose_free((pose[0], pose[1], math.pi / 2))  # turned: its long side hits
+    with pytest.raises(ValueError, match="footprint"):
+        CollisionChecker(OBS, BOUNDS, 80.0).pose_free((0, 0, 0))

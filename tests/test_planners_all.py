@@ -1,0 +1,110 @@
+"""Every registered planner on seeded problems of every scenario family.
+
+A path that a planner calls solved starts at the start, ends at the goal, stays inside the
+bounds and is collision-free under exact segment checks (ASIA's point-only paths are the
+exception the course report's method implies, and they must say so); no valid path is
+shorter than ``tangent``'s exact optimum.
+"""
+
+import numpy as np
+import pytest
+
+import planners
+from arena.problems import planning_problem
+from arena.scenarios import families, generate
+from planners import CollisionChecker
+
+R2_PLANNERS = [
+    "asia",
+    "asia-segment",
+    "asia-escape",
+    "asia+shortcut",
+    "rrtconnect+shortcut",
+    "rrtstar",
+    "prm",
+    "prmstar",
+    "rrtconnect",
+    "informedrrtstar",
+    "bitstar",
+    "fmt",
+]
+SE2_PLANNERS = [
+    "rrtstar-dubins",
+    "rrtstar-reedsshepp",
+    "rrtconnect-dubins",
+    "rrtconnect-reedsshepp",
+]
+CASES = [(f, s) for f in families() for s in range(3)]
+
+
+def problems():
+    for family, seed in CASES:
+        yield (
+            family,
+            seed,
+            planning_problem(generate(family, seed), robot_radius=30.0, seed=seed, time_limit=0.25),
+        )
+
+
+@pytest.fixture(scope="module")
+def optimum():
+    return {(f, s): planners.make("tangent").plan(p) for f, s, p in problems()}
+
+
+def make(name, best):
+    params = {}
+    if name.split("+")[0] in {"rrtstar", "informedrrtstar", "bitstar", "prmstar"} and best.solved:
+        params["cost_threshold"] = best.length * 1.05  # stop once near the optimum
+    return planners.make(name, **params)
+
+
+@pytest.mark.parametrize("name", R2_PLANNERS)
+def test_r2_planner_paths_are_valid_and_never_beat_the_optimum(name, optimum):
+    solved = 0
+    for family, seed, problem in problems():
+        best = optimum[family, seed]
+        plan = make(name, best).plan(problem)
+        assert plan.status in planners.STATUSES and plan.time >= 0
+        assert plan.planner == name
+        if not plan.solved:
+            assert plan.length == np.inf and plan.reason
+            continue
+        solved += 1
+        assert best.solved, f"{name} solved {family}-{seed}, which tangent calls infeasible"
+        path = plan.path
+        assert path.shape[1] == 2
+        assert np.array_equal(path[0], problem.start[:2])
+        assert np.array_equal(path[-1], problem.goal[:2])
+        xmin, ymin, xmax, ymax = problem.cspace_bounds
+        assert np.all((path[:, 0] >= xmin - 1e-6) & (path[:, 0] <= xmax + 1e-6))
+        assert np.all((path[:, 1] >= ymin - 1e-6) & (path[:, 1] <= ymax + 1e-6))
+        checker = CollisionChecker(
+            problem.obstacles, problem.bounds, problem.robot_radius, backend="fcl"
+        )
+        free = checker.segments_free(path[:-1], path[1:])
+        if name == "asia":  # point-checked: every point free, the cuts counted exactly
+            assert checker.states_free(path).all()
+            assert plan.stats["segments_in_collision"] == int(np.sum(~free))
+        else:
+            assert free.all(), f"{name} cut an obstacle on {family}-{seed}"
+            assert plan.length >= best.length - 1e-6
+        assert plan.stats["collision_checks"] > 0
+    assert solved > 0
+
+
+@pytest.mark.parametrize("name", SE2_PLANNERS)
+def test_se2_planner_paths_have_headings_and_are_free(name):
+    for _, _, problem in list(problems())[::3]:
+        plan = planners.make(name).plan(problem)
+        if not plan.solved:
+            continue
+        assert plan.path.shape[1] == 3
+        assert np.allclose(plan.path[0, :2], problem.start[:2], atol=1e-6)
+        assert np.allclose(plan.path[-1, :2], problem.goal[:2], atol=1e-6)
+        checker = CollisionChecker(
+            problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
+        )
+        assert checker.states_free(plan.path).all()
+        # consecutive poses are close: the curve is followed, not jumped
+        steps = np.hypot(*np.diff(plan.path[:, :2], axis=0).T)
+        assert steps.max() < 5.0
