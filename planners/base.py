@@ -38,14 +38,19 @@ class Planner(ABC):
         )
 
     def plan(self, problem: Problem) -> Plan:
-        """Solve ``problem``; never raises for a problem it cannot solve (see ``status``)."""
+        """Solve ``problem``; never raises for a problem it cannot solve (see ``status``).
+
+        ``time`` is the call's wall clock, less ``stats["overhead_s"]`` where a planner
+        reports process overhead that is not planning (the OMPL adapter's fork).
+        """
         if not isinstance(problem, Problem):
             raise TypeError(
                 f"{self.name}.plan expects a planners.Problem, got {type(problem).__name__}"
             )
         t0 = time.perf_counter()
         plan = self._plan(problem)
-        elapsed = time.perf_counter() - t0
+        # wall clock of the call, less any process overhead a planner reports (OMPL's fork)
+        elapsed = max(time.perf_counter() - t0 - plan.stats.get("overhead_s", 0.0), 0.0)
         return Plan(
             plan.solved,
             plan.path,

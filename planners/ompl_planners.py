@@ -29,6 +29,9 @@ import signal
 import time
 
 import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
 
 from planners.base import Planner, failed_plan
 from planners.collision import CollisionChecker
@@ -130,59 +133,25 @@ class OMPLPlanner(Planner):
         self.isolate = isolate
 
     def _plan(self, problem: Problem) -> Plan:
-        import ompl.geometric  # noqa: F401 - imported once here, so forked children inherit it
-
-        if not self.isolate:
-            result = _solve(self, problem)
-        else:
-            result = _in_child(self, problem)
-        dims = 2 if self.space == "r2" else 3
+        t0 = time.perf_counter()
+        result = _in_child(self, problem) if self.isolate else _solve(self, problem)
         stats = result.get("stats", {})
+        if self.isolate and "time_inside" in stats:
+            # the fork is an artefact of seeding: Planner.plan leaves it out of ``time``
+            stats["overhead_s"] = max(time.perf_counter() - t0 - stats["time_inside"], 0.0)
+        dims = 2 if self.space == "r2" else 3
         if "error" in result:
             return failed_plan("failed", result["error"], stats, dims=dims)
         path = np.asarray(result["path"], dtype=float).reshape(-1, dims)
         status = result["status"]
-        solved = status == "exact" and len(path) >= 2
-        if solved and not result["valid"]:
-            return failed_plan(
-                "failed",
-                "OMPL returned a path that fails the exact check",
-                stats,
-                path=path,
-                dims=dims,
-            )
-        length = result["length"] if solved else math.inf
-        plan = Plan(
-            solved,
-            path,
-            length,
-            0.0,
-            status if solved or status != "exact" else "failed",
-            result.get("reason", ""),
-            stats,
-        )
-        # report the planning inside the child, not the fork
-        object.__setattr__(plan, "time", result["time"])
-        return plan
-
-    def plan(self, problem: Problem) -> Plan:
-        t0 = time.perf_counter()
-        out = super().plan(problem)
-        wall = time.perf_counter() - t0
-        if self.isolate and "time_inside" in out.stats:
-            inside = out.stats["time_inside"]
-            out.stats["overhead_s"] = max(wall - inside, 0.0)
-            return Plan(
-                out.solved,
-                out.path,
-                out.length,
-                inside,
-                out.status,
-                out.reason,
-                out.stats,
-                out.planner,
-            )
-        return out
+        if status == "exact" and len(path) < 2:
+            status = "failed"
+        if status == "exact" and not result["valid"]:
+            reason = "OMPL returned a path that fails the exact check"
+            return failed_plan("failed", reason, stats, path=path, dims=dims)
+        if status != "exact":
+            return failed_plan(status, result.get("reason", ""), stats, path=path, dims=dims)
+        return Plan(True, path, result["length"], 0.0, status, "", stats)
 
 
 def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
@@ -229,10 +198,6 @@ def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
 
 def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     """Set up and run OMPL; returns plain data (picklable across the fork)."""
-    from ompl import base as ob
-    from ompl import geometric as og
-    from ompl import util as ou
-
     ou.setLogLevel(ou.LOG_NONE)
     if planner.isolate:
         ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"

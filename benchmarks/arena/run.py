@@ -1,6 +1,6 @@
 """World steps per second and frames rendered per second, per scenario family.
 
-Run: ``python benchmarks/arena_speed.py [--steps 2000] [--frames 500]``. One core (OpenCV
+Run: ``python benchmarks/arena/run.py [--steps 2000] [--frames 500]``. One core (OpenCV
 threads off). Robots drive seeded random wheel speeds, so some steps are free motion and
 some touch obstacles; the FCL narrow-phase calls per step are the machine-independent cost.
 """

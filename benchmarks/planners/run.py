@@ -2,7 +2,7 @@
 median length / exact optimum (``tangent``) and collision checks; and the batch checker's
 throughput.
 
-Run: ``python benchmarks/planners.py [--seeds 10] [--time-limit 0.5] [--radius 45]
+Run: ``python benchmarks/planners/run.py [--seeds 10] [--time-limit 0.5] [--radius 45]
 [--planners asia,tangent,...]``. Problems are ``arena.problems.planning_problem`` on each
 family x seed (robot A's position to robot B's). Success counts valid exact solutions;
 the ratio is over solved problems that ``tangent`` finds feasible.
