@@ -116,7 +116,7 @@ def _course(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
 
 
 def _cluttered(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
-    """Robots first, then 8-15 discs of radius 10-22 anywhere that leaves them free."""
+    """Robots first, then 8-15 separate discs of radius 10-22 anywhere that leaves them free."""
     w, h = IMAGE_SIZE
     empty = np.zeros((0, 3))
     a = _place_robot(rng, empty, "A", {})
@@ -128,7 +128,8 @@ def _cluttered(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
             break
         r = rng.uniform(10.0, 22.0)
         d = np.array([[rng.uniform(r, w - r), rng.uniform(r, h - r), r]])
-        if _discs_clear_of(d, starts, margin=6.0):
+        apart = all(math.dist(d[0, :2], o[:2]) > r + o[2] + 4.0 for o in discs)
+        if apart and _discs_clear_of(d, starts, margin=6.0):
             discs.append(d[0])
     return np.array(discs), starts
 

@@ -1,8 +1,14 @@
 """Camera frame -> objects, poses, obstacle circles and free-space queries.
 
+    >>> import vision
+    >>> scene = vision.perceive(frame, team="A")        # frame: (H, W, 3) uint8 RGB
+    >>> scene.self_pose, scene.enemy_pose, scene.obstacles, scene.is_free(100, 100)
+
 A leaf package: it imports none of ``planners``, ``control`` or ``arena``.
 """
 
 from vision.palette import Palette
+from vision.perception import perceive
+from vision.scene import KINDS, Scene, SceneObject
 
-__all__ = ["Palette"]
+__all__ = ["KINDS", "Palette", "Scene", "SceneObject", "perceive"]

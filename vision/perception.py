@@ -1,0 +1,279 @@
+"""``perceive``: the course report's image processing (section 2), made robust.
+
+The report binarizes the frame, labels connected regions, takes each region's centroid and
+identifies it by colour as own marker, enemy marker or obstacle. Here, in that order:
+
+1. Find candidate regions on a 4x smaller copy: a pixel belongs to an object if it is
+   strongly coloured or dark, relative to the fitted illumination (so the grey bodies, the
+   background and the lighting gradient do not), and a 3x3 opening removes the thin laser
+   beam. Connected regions are labelled there (fast).
+2. At full resolution, inside each region's box, give every pixel its nearest palette
+   colour (under even light) and, for each object colour, its coverage: the linear unmixing
+   of that colour against what lies under it. Anti-aliasing makes coverage exact at the
+   edges, so a whole disc's centroid and area (hence radius) come from its moments; a disc
+   that is occluded, cut by the image edge or merged with a same-coloured neighbour is
+   split at the distance transform's peaks and fitted on its visible sub-pixel edge.
+3. Identify by colour and by context: a marker sits on a robot's grey body, an obstacle on
+   the background. (Size alone cannot tell them apart: the ``cluttered`` family's obstacles
+   are as small as markers.)
+4. Each robot's pose from its two markers and their offsets along the body axis.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from vision.discs import fit_edges, moments, seeds
+from vision.illumination import fit_gain, gain_at
+from vision.palette import Palette
+from vision.scene import Scene, SceneObject
+
+SCALE = 4  # the detection stage's downscaling
+_MIN_RADIUS = 4.0  # px: smaller regions are noise
+_RING_BODY = 0.6  # a region whose surround is mostly body grey is a marker
+_MIX_RESIDUAL = 30.0  # grey levels: farther than this from the colour/under mix: occluded
+
+
+def perceive(frame: np.ndarray, team: str = "A", palette: Palette | None = None,
+             marker_offsets: tuple[float, float] = (40.0, 40.0)) -> Scene:
+    """Find every object in an RGB ``uint8`` frame ``(H, W, 3)`` and both robots' poses.
+
+    ``team`` is the robot whose point of view this is (``own_*`` markers); the other team
+    in ``palette.markers`` is the enemy. ``marker_offsets`` are the front and rear markers'
+    distances from the pose point (the axle) along the body axis.
+    """
+    palette = palette or Palette()
+    _check(frame, team, palette, marker_offsets)
+    h, w = frame.shape[:2]
+    classes = _Classes(palette, team)
+    small = _downscale(frame)
+    coef = fit_gain(small, w / small.shape[1], palette.background)
+    candidates = _candidate_regions(small, coef, w / small.shape[1], classes)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=8)
+
+    found: list[tuple[int, tuple[float, float, float], str, str, float, tuple]] = []
+    sx, sy = w / small.shape[1], h / small.shape[0]
+    for k in range(1, count):
+        x0, y0, bw, bh, area = stats[k]
+        if area < 2:
+            continue
+        roi = (max(int(x0 * sx) - 6, 0), max(int(y0 * sy) - 6, 0),
+               min(int((x0 + bw) * sx) + 6, w), min(int((y0 + bh) * sy) + 6, h))
+        found += _analyse(frame, roi, coef, classes, labels, k, (sx, sy))
+
+    found = _dedupe(found)
+    objects, obstacles = [], []
+    found.sort(key=lambda f: (round(f[1][1], 3), round(f[1][0], 3)))
+    for label, (cx, cy, r), kind, colour, area, mean in found:
+        objects.append(SceneObject(len(objects), (cx, cy), area, r, mean, colour, kind))
+        if kind == "obstacle":
+            obstacles.append((cx, cy, r))
+    self_pose, self_why = _pose(objects, "own", marker_offsets)
+    enemy_pose, enemy_why = _pose(objects, "enemy", marker_offsets)
+    return Scene(team, (w, h), tuple(objects), np.array(obstacles, dtype=float).reshape(-1, 3),
+                 self_pose, enemy_pose, self_why, enemy_why,
+                 stats={"regions": count - 1, "gain": tuple(float(c) for c in coef)})
+
+
+def _downscale(frame: np.ndarray) -> np.ndarray:
+    """Area-average by SCALE in halving steps (OpenCV's 2x area resize is much faster)."""
+    out = frame
+    for _ in range(int(math.log2(SCALE))):
+        h, w = out.shape[:2]
+        out = cv2.resize(out, (max(w // 2, 1), max(h // 2, 1)), interpolation=cv2.INTER_AREA)
+    return out
+
+
+# --- palette classes ----------------------------------------------------------------------
+
+class _Classes:
+    """The palette as colour classes: 0 background, 1 body, then each distinct object
+    colour, with its name and what it means as a marker (``own_front``, ...)."""
+
+    def __init__(self, palette: Palette, team: str):
+        rgbs = [palette.background, palette.body]
+        names = ["background", "body"]
+        roles: dict[int, str] = {}
+        for name, rgb in palette.obstacles.items():
+            if tuple(rgb) not in map(tuple, rgbs):
+                rgbs.append(tuple(rgb))
+                names.append(name)
+        for t, (front, rear) in palette.markers.items():
+            side = "own" if t == team else "enemy"
+            for part, rgb in (("front", front), ("rear", rear)):
+                if tuple(rgb) not in map(tuple, rgbs):
+                    rgbs.append(tuple(rgb))
+                    names.append(f"{t}-{part}")
+                roles[[tuple(c) for c in rgbs].index(tuple(rgb))] = f"{side}_{part}"
+        self.rgb = np.array(rgbs, dtype=np.float32)
+        self._norm2 = (self.rgb**2).sum(axis=1)
+        self.names = names
+        self.roles = roles
+        chroma = self.rgb.max(axis=1) - self.rgb.min(axis=1)
+        achromatic = max(chroma[0], chroma[1])
+        objects = self.rgb[2:]
+        ochroma = chroma[2:]
+        coloured = ochroma > achromatic + 40
+        self.chroma_threshold = float((achromatic + ochroma[coloured].min()) / 2) \
+            if coloured.any() else math.inf
+        light = min(self.rgb[0].max(), self.rgb[1].max())
+        dark = objects[~coloured].max(axis=1) if (~coloured).any() else np.array([0.0])
+        self.dark_threshold = float((dark.max() + light) / 2)
+
+    def nearest(self, pixels: np.ndarray) -> np.ndarray:
+        """Index of the nearest class colour: argmin |c|^2 - 2 p.c (one matrix product)."""
+        flat = pixels.reshape(-1, 3)
+        score = self._norm2 - 2.0 * (flat @ self.rgb.T)
+        return np.argmin(score, axis=1).reshape(pixels.shape[:-1])
+
+
+def _check(frame: np.ndarray, team: str, palette: Palette,
+           marker_offsets: tuple[float, float]) -> None:
+    if not isinstance(frame, np.ndarray):
+        raise ValueError(f"frame must be a numpy array, got {type(frame).__name__}")
+    if frame.dtype != np.uint8:
+        raise ValueError(f"frame must have dtype uint8 (RGB 0-255), got {frame.dtype}")
+    if frame.ndim != 3 or frame.shape[2] != 3:
+        raise ValueError(f"frame must have shape (H, W, 3) (RGB), got {frame.shape}")
+    if frame.shape[0] < SCALE or frame.shape[1] < SCALE:
+        raise ValueError(f"frame is empty or too small: shape {frame.shape}")
+    if team not in palette.markers:
+        raise ValueError(f"unknown team {team!r}; the palette has {sorted(palette.markers)}")
+    if len(marker_offsets) != 2 or sum(marker_offsets) <= 0:
+        raise ValueError(f"marker_offsets must be (front, rear) with front + rear > 0, got "
+                         f"{marker_offsets!r}")
+
+
+# --- stage 1: candidate regions ---------------------------------------------------------
+
+def _candidate_regions(small: np.ndarray, coef: np.ndarray, scale: float,
+                       classes: _Classes) -> np.ndarray:
+    h, w = small.shape[:2]
+    gx = (np.arange(w, dtype=np.float32) + 0.5) * scale
+    gy = (np.arange(h, dtype=np.float32) + 0.5) * scale
+    gain = np.maximum(coef[0] + coef[1] * gx[None, :] + coef[2] * gy[:, None], 0.05)
+    r, g, b = cv2.split(small)
+    mx = cv2.max(cv2.max(r, g), b)
+    mn = cv2.min(cv2.min(r, g), b)
+    chroma = cv2.subtract(mx, mn).astype(np.float32) / gain
+    bright = mx.astype(np.float32) / gain
+    mask = ((chroma > classes.chroma_threshold) | (bright < classes.dark_threshold))
+    mask = mask.astype(np.uint8)
+    return cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+
+
+# --- stage 2: coverage and circles at full resolution -------------------------------------
+
+def _analyse(frame: np.ndarray, roi: tuple[int, int, int, int], coef: np.ndarray,
+             classes: _Classes, labels: np.ndarray, region: int,
+             scale: tuple[float, float]) -> list:
+    x0, y0, x1, y1 = roi
+    h, w = frame.shape[:2]
+    pix = frame[y0:y1, x0:x1].astype(np.float32)
+    xs = np.arange(x0, x1, dtype=np.float32)[None, :] + 0.5
+    ys = np.arange(y0, y1, dtype=np.float32)[:, None] + 0.5
+    xs, ys = np.broadcast_to(xs, pix.shape[:2]), np.broadcast_to(ys, pix.shape[:2])
+    gain = np.maximum(gain_at(coef, xs, ys), 0.05)
+    even = pix / gain[..., None]  # as under even light
+    cls = classes.nearest(even)
+    out = []
+    counts = np.bincount(cls.ravel(), minlength=len(classes.rgb))
+    for c in np.flatnonzero(counts):
+        if c < 2 or counts[c] < math.pi * _MIN_RADIUS**2:
+            continue
+        core = (cls == c).astype(np.uint8)
+        core = cv2.morphologyEx(core, cv2.MORPH_OPEN,
+                                cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5)))
+        n, comp = cv2.connectedComponents(core, connectivity=8)
+        for j in range(1, n):
+            blob = comp == j
+            if blob.sum() < math.pi * _MIN_RADIUS ** 2:
+                continue
+            # keep blobs of this region only (neighbouring regions' boxes overlap): the
+            # region most of its pixels fall in at the detection scale
+            by, bx = np.nonzero(blob)
+            ly = np.minimum(((by + y0) / scale[1]).astype(int), labels.shape[0] - 1)
+            lx = np.minimum(((bx + x0) / scale[0]).astype(int), labels.shape[1] - 1)
+            votes = np.bincount(labels[ly, lx].ravel())
+            votes[0] = 0
+            if votes.argmax() != region:
+                continue
+            out += _circles(even, cls, int(c), blob, xs, ys, classes, (x0, y0, x1, y1), (w, h))
+    return out
+
+
+def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
+    support = cv2.dilate(blob.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    ring = cv2.dilate(support.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
+    ring &= ~support
+    on_body = np.count_nonzero(ring & (cls == 1))
+    on_ground = np.count_nonzero(ring & (cls == 0))
+    marker = on_body > _RING_BODY * max(on_body + on_ground, 1)
+    under = classes.rgb[1 if marker else 0]
+    colour = classes.rgb[c]
+    axis = colour - under
+    rel = even - under
+    alpha = np.clip((rel @ axis) / float(axis @ axis), 0.0, 1.0)
+    # a pixel this disc covers is a mix of its colour and what lies under; one that is not
+    # (another object's colour) hides the disc's edge and is no evidence of it
+    resid = rel - alpha[..., None] * axis
+    mine = np.einsum("ijk,ijk->ij", resid, resid) < _MIX_RESIDUAL**2
+    valid = support & mine
+    alpha = np.where(valid, alpha, 0.0)
+
+    x0, y0, x1, y1 = roi
+    w, h = size
+    cut = (x0 == 0 and support[:, 0].any()) or (y0 == 0 and support[0, :].any()) or \
+          (x1 == w and support[:, -1].any()) or (y1 == h and support[-1, :].any())
+    hidden = np.count_nonzero(support & ~mine)
+    cx, cy, area, roundness = moments(alpha, xs, ys)
+    if not cut and hidden <= 0.01 * np.count_nonzero(support) and roundness < 1.03:
+        circles = [(cx, cy, math.sqrt(area / math.pi))]
+    else:
+        init = seeds(blob, _MIN_RADIUS)
+        circles = [(s[0] + x0, s[1] + y0, s[2]) for s in init] or \
+            [(cx, cy, math.sqrt(area / math.pi))]
+        circles = fit_edges(alpha, valid, xs, ys, circles)
+    kind = classes.roles.get(c, "obstacle") if marker else "obstacle"
+    mean = tuple(float(v) for v in cv2.mean(even, mask=blob.astype(np.uint8))[:3])
+    name = classes.names[c]
+    return [(0, circle, kind, name, math.pi * circle[2] ** 2, mean) for circle in circles]
+
+
+def _dedupe(found: list) -> list:
+    """Drop a circle nearly concentric with a larger one of the same kind and colour: the
+    same disc seen twice (split by the beam or an occluder, or by two overlapping boxes)."""
+    found = sorted(found, key=lambda f: -f[1][2])
+    kept: list = []
+    for f in found:
+        (x, y, r), kind, colour = f[1], f[2], f[3]
+        if not any(k[2] == kind and k[3] == colour
+                   and math.hypot(x - k[1][0], y - k[1][1]) < 0.6 * k[1][2] for k in kept):
+            kept.append(f)
+    return kept
+
+
+# --- stage 4: poses -----------------------------------------------------------------------
+
+def _pose(objects: list[SceneObject], side: str, offsets: tuple[float, float]
+          ) -> tuple[np.ndarray | None, str]:
+    fronts = [o for o in objects if o.kind == f"{side}_front"]
+    rears = [o for o in objects if o.kind == f"{side}_rear"]
+    who = "own robot" if side == "own" else "enemy robot"
+    if not fronts and not rears:
+        return None, f"{who}: no marker seen"
+    if not fronts or not rears:
+        return None, f"{who}: {'front' if not fronts else 'rear'} marker not seen"
+    f_off, r_off = offsets
+    best = min(((a, b) for a in fronts for b in rears),
+               key=lambda ab: abs(math.dist(ab[0].centroid, ab[1].centroid) - f_off - r_off))
+    front, rear = np.array(best[0].centroid), np.array(best[1].centroid)
+    span = float(np.hypot(*(front - rear)))
+    if abs(span - f_off - r_off) > 0.25 * (f_off + r_off):
+        return None, f"{who}: its markers are {span:.1f} px apart, expected {f_off + r_off:g}"
+    axle = (r_off * front + f_off * rear) / (f_off + r_off)
+    theta = math.atan2(front[1] - rear[1], front[0] - rear[0])
+    return np.array([axle[0], axle[1], theta]), ""

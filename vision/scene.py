@@ -1,0 +1,83 @@
+"""What perception returns: the objects found, both robots' poses, obstacle circles and
+free space. Plain frozen dataclasses and numpy arrays, so any package can consume them."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import cv2
+import numpy as np
+
+KINDS = ("own_front", "own_rear", "enemy_front", "enemy_rear", "obstacle")
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One object in the frame: ``label`` (its id), ``centroid`` ``(x, y)`` px, ``area`` px^2,
+    ``radius`` of its fitted circle, ``mean_colour`` RGB (of its core pixels), ``colour``
+    (the palette name it matched) and ``kind`` (one of :data:`KINDS`)."""
+
+    label: int
+    centroid: tuple[float, float]
+    area: float
+    radius: float
+    mean_colour: tuple[float, float, float]
+    colour: str
+    kind: str
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """The result of :func:`vision.perceive` for one frame, from ``team``'s point of view.
+
+    ``self_pose``/``enemy_pose`` are ``np.array([x, y, theta])`` or ``None``, and then
+    ``self_reason``/``enemy_reason`` say why. ``obstacles`` is ``(N, 3)``: ``x, y, r``.
+    """
+
+    team: str
+    size: tuple[int, int]
+    objects: tuple[SceneObject, ...]
+    obstacles: np.ndarray
+    self_pose: np.ndarray | None
+    enemy_pose: np.ndarray | None
+    self_reason: str = ""
+    enemy_reason: str = ""
+    stats: dict = field(default_factory=dict)
+
+    @cached_property
+    def free_mask(self) -> np.ndarray:
+        """``(H, W)`` bool: True where a pixel's centre lies outside every obstacle circle."""
+        w, h = self.size
+        occupied = np.zeros((h, w), dtype=np.uint8)
+        for x, y, r in self.obstacles:
+            # pixel (i, j) has its centre at (i + 0.5, j + 0.5): OpenCV's (i, j)
+            cv2.circle(occupied, (int(round((x - 0.5) * 16)), int(round((y - 0.5) * 16))),
+                       int(round(r * 16)), 1, -1, cv2.LINE_8, 4)
+        return occupied == 0
+
+    def is_free(self, x: float, y: float) -> bool:
+        """Whether the pixel holding point ``(x, y)`` is free of obstacles (False outside)."""
+        w, h = self.size
+        if not (0 <= x < w and 0 <= y < h):
+            return False
+        return bool(self.free_mask[int(math.floor(y)), int(math.floor(x))])
+
+    def report(self, queries: list[tuple[float, float]] = ()) -> str:
+        """The course report's printout: objects, positions, free-space queries."""
+        lines = [f"found {len(self.objects)} objects"]
+        code = {k: i + 1 for i, k in enumerate(KINDS)}
+        for o in self.objects:
+            lines.append(f"id: x,y,label: {code[o.kind]}: {o.centroid[0]:.3f} "
+                         f"{o.centroid[1]:.3f} {o.label}  ({o.kind}, {o.colour}, "
+                         f"r={o.radius:.2f})")
+        for name, pose, why in (("self", self.self_pose, self.self_reason),
+                                ("enemy", self.enemy_pose, self.enemy_reason)):
+            if pose is None:
+                lines.append(f"{name}_position: not seen ({why})")
+            else:
+                lines.append(f"{name}_position: {pose[0]:.3f}, {pose[1]:.3f}, {pose[2]:.6f},")
+        for x, y in queries:
+            lines.append(f"is {x:g}, {y:g} free? {int(self.is_free(x, y))}")
+        return "\n".join(lines)
