@@ -1,4 +1,4 @@
-"""The ``arena`` command line: ``arena render``, ``arena plan``, ``arena scenarios``."""
+"""The ``arena`` command line: ``render``, ``see``, ``plan``, ``scenarios``."""
 
 from __future__ import annotations
 
@@ -78,6 +78,20 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_see(args: argparse.Namespace) -> int:
+    import vision
+    from arena.plot import draw_scene
+    from arena.render import load_png, save_png
+
+    frame = load_png(args.frame)
+    scene = vision.perceive(frame, team=args.team)
+    print(scene.report([tuple(q) for q in args.free or []]))
+    if args.overlay:
+        save_png(draw_scene(frame, scene), args.overlay)
+        print(f"wrote {args.overlay}")
+    return 0
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     for family in scenarios.families():
         doc = (scenarios._FAMILIES[family].__doc__ or "").strip().splitlines()[0]
@@ -128,6 +142,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-limit", type=float, default=1.0, help="seconds per planner")
     p.add_argument("--out", default="plan.png", help="output PNG (default: plan.png)")
     p.set_defaults(func=_cmd_plan)
+
+    p = sub.add_parser(
+        "see",
+        help="find every object in a camera frame (PNG)",
+        description="Run the perception on a frame: print the objects found, both robots' "
+        "positions and free-space queries, as the course report's program did.",
+    )
+    p.add_argument("frame", help="an RGB image, e.g. from arena render")
+    p.add_argument("--team", default="A", choices=["A", "B"], help="whose point of view")
+    p.add_argument(
+        "--free",
+        nargs=2,
+        type=float,
+        action="append",
+        metavar=("X", "Y"),
+        help="ask whether pixel (X, Y) is free (repeatable)",
+    )
+    p.add_argument("--overlay", help="write the frame with what was found drawn over it")
+    p.set_defaults(func=_cmd_see)
 
     p = sub.add_parser(
         "scenarios",

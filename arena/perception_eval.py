@@ -27,13 +27,12 @@ def visible_fraction(obstacles: np.ndarray, i: int, samples: int = 400) -> float
     rad, ang = r * np.sqrt(k / samples), k * math.pi * (3 - math.sqrt(5))  # sunflower
     px, py = x + rad * np.cos(ang), y + rad * np.sin(ang)
     hidden = np.zeros(samples, dtype=bool)
-    for ox, oy, orad in obstacles[i + 1:]:
+    for ox, oy, orad in obstacles[i + 1 :]:
         hidden |= (px - ox) ** 2 + (py - oy) ** 2 < orad**2
     return 1.0 - hidden.mean()
 
 
-def ground_truth(world: World, team: str = "A", min_visible: float = 0.25
-                 ) -> list[TrueObject]:
+def ground_truth(world: World, team: str = "A", min_visible: float = 0.25) -> list[TrueObject]:
     """Every object the camera sees in ``world``, labelled from ``team``'s point of view;
     obstacles mostly hidden under discs drawn after them (less than ``min_visible`` of
     their area in view) are left out: no camera sees them."""
@@ -45,8 +44,11 @@ def ground_truth(world: World, team: str = "A", min_visible: float = 0.25
         out.append(TrueObject(f"{side}_front", *front, spec.marker_radius))
         out.append(TrueObject(f"{side}_rear", *rear, spec.marker_radius))
     obs = world.obstacles
-    out += [TrueObject("obstacle", float(x), float(y), float(r))
-            for i, (x, y, r) in enumerate(obs) if visible_fraction(obs, i) >= min_visible]
+    out += [
+        TrueObject("obstacle", float(x), float(y), float(r))
+        for i, (x, y, r) in enumerate(obs)
+        if visible_fraction(obs, i) >= min_visible
+    ]
     return out
 
 
@@ -94,5 +96,6 @@ def evaluate(scene: Scene, world: World, team: str = "A") -> PerceptionError:
     other = "B" if team == "A" else "A"
     sp, sh = pose_error(scene.self_pose, team)
     ep, eh = pose_error(scene.enemy_pose, other)
-    return PerceptionError(len(truth), identified, len(found) - len(used), sp, sh, ep, eh,
-                           tuple(centres), tuple(radii))
+    return PerceptionError(
+        len(truth), identified, len(found) - len(used), sp, sh, ep, eh, tuple(centres), tuple(radii)
+    )

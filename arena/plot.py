@@ -6,6 +6,7 @@ import cv2
 import numpy as np
 
 from planners import Plan, Problem
+from vision import Scene
 
 #: distinct RGB colours for overlaid paths
 PATH_COLOURS = [
@@ -52,4 +53,38 @@ def draw_plans(
         )
     for p, colour in ((problem.start, (0, 0, 0)), (problem.goal, (255, 255, 255))):
         cv2.drawMarker(img, (int(p[0]), int(p[1])), colour, cv2.MARKER_CROSS, 14, 2, cv2.LINE_AA)
+    return img
+
+
+_KIND_COLOURS = {
+    "own_front": (0, 200, 0),
+    "own_rear": (200, 0, 0),
+    "enemy_front": (255, 140, 0),
+    "enemy_rear": (0, 90, 255),
+    "obstacle": (255, 255, 255),
+}
+
+
+def draw_scene(frame: np.ndarray, scene: Scene) -> np.ndarray:
+    """The frame with each object's fitted circle, label and kind, and both poses."""
+    img = frame.copy()
+    for o in scene.objects:
+        colour = _KIND_COLOURS.get(o.kind, (255, 255, 255))
+        cv2.circle(img, _pt(*o.centroid), int(round(o.radius * 16)), colour, 1, cv2.LINE_AA, _SHIFT)
+        cv2.putText(
+            img,
+            f"{o.label}:{o.kind}",
+            (int(o.centroid[0]) + 4, int(o.centroid[1])),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.35,
+            (0, 0, 0),
+            1,
+            cv2.LINE_AA,
+        )
+    for pose, colour in ((scene.self_pose, (0, 160, 0)), (scene.enemy_pose, (200, 60, 0))):
+        if pose is not None:
+            tip = (pose[0] + 50 * np.cos(pose[2]), pose[1] + 50 * np.sin(pose[2]))
+            cv2.arrowedLine(
+                img, _pt(pose[0], pose[1]), _pt(*tip), colour, 2, cv2.LINE_AA, _SHIFT, 0.25
+            )
     return img

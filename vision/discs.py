@@ -10,8 +10,7 @@ import cv2
 import numpy as np
 
 
-def moments(alpha: np.ndarray, xs: np.ndarray, ys: np.ndarray
-            ) -> tuple[float, float, float, float]:
+def moments(alpha: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]:
     """``(cx, cy, area, roundness)`` of a coverage map; ``roundness`` is 1 for a whole disc
     (its second moment is ``area^2 / 2 pi``), more for elongated or merged shapes."""
     area = float(alpha.sum())
@@ -38,10 +37,14 @@ def seeds(mask: np.ndarray, min_radius: float) -> list[tuple[float, float, float
     return chosen
 
 
-def fit_edges(alpha: np.ndarray, valid: np.ndarray, xs: np.ndarray, ys: np.ndarray,
-              circles: list[tuple[float, float, float]],
-              bands: tuple[float, ...] = (6.0, 4.0, 2.5, 1.5, 1.5, 1.5)
-              ) -> list[tuple[float, float, float]]:
+def fit_edges(
+    alpha: np.ndarray,
+    valid: np.ndarray,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    circles: list[tuple[float, float, float]],
+    bands: tuple[float, ...] = (6.0, 4.0, 2.5, 1.5, 1.5, 1.5),
+) -> list[tuple[float, float, float]]:
     """Refine ``circles`` on their visible edges.
 
     A pixel of partial coverage ``alpha`` straddles the edge, which lies ``alpha - 1/2`` px
@@ -90,8 +93,11 @@ def _merge_close(circles: list[tuple[float, float, float]]) -> list[tuple[float,
     closer than ~their radius (neighbours in a chain sit ~1.5 radii apart)."""
     out: list[tuple[float, float, float]] = []
     for c in sorted(circles, key=lambda c: -c[2]):
-        near = [k for k, o in enumerate(out) if math.hypot(c[0] - o[0], c[1] - o[1])
-                < 0.8 * max(c[2], o[2])]
+        near = [
+            k
+            for k, o in enumerate(out)
+            if math.hypot(c[0] - o[0], c[1] - o[1]) < 0.8 * max(c[2], o[2])
+        ]
         if near:
             o = out[near[0]]
             out[near[0]] = ((o[0] + c[0]) / 2, (o[1] + c[1]) / 2, max(o[2], c[2]))

@@ -10,8 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def fit_gain(small: np.ndarray, scale: float, background: tuple[int, int, int],
-             chroma_max: float = 40.0) -> np.ndarray:
+def fit_gain(
+    small: np.ndarray, scale: float, background: tuple[int, int, int], chroma_max: float = 40.0
+) -> np.ndarray:
     """Plane coefficients ``(a, b, c)`` of the gain, from a downscaled frame ``small``
     (``scale`` full-resolution px per small px).
 

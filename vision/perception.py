@@ -22,6 +22,7 @@ identifies it by colour as own marker, enemy marker or obstacle. Here, in that o
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -37,8 +38,12 @@ _RING_BODY = 0.6  # a region whose surround is mostly body grey is a marker
 _MIX_RESIDUAL = 30.0  # grey levels: farther than this from the colour/under mix: occluded
 
 
-def perceive(frame: np.ndarray, team: str = "A", palette: Palette | None = None,
-             marker_offsets: tuple[float, float] = (40.0, 40.0)) -> Scene:
+def perceive(
+    frame: np.ndarray,
+    team: str = "A",
+    palette: Palette | None = None,
+    marker_offsets: tuple[float, float] = (40.0, 40.0),
+) -> Scene:
     """Find every object in an RGB ``uint8`` frame ``(H, W, 3)`` and both robots' poses.
 
     ``team`` is the robot whose point of view this is (``own_*`` markers); the other team
@@ -54,28 +59,39 @@ def perceive(frame: np.ndarray, team: str = "A", palette: Palette | None = None,
     candidates = _candidate_regions(small, coef, w / small.shape[1], classes)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=8)
 
-    found: list[tuple[int, tuple[float, float, float], str, str, float, tuple]] = []
+    found: list[_Disc] = []
     sx, sy = w / small.shape[1], h / small.shape[0]
     for k in range(1, count):
         x0, y0, bw, bh, area = stats[k]
         if area < 2:
             continue
-        roi = (max(int(x0 * sx) - 6, 0), max(int(y0 * sy) - 6, 0),
-               min(int((x0 + bw) * sx) + 6, w), min(int((y0 + bh) * sy) + 6, h))
+        roi = (
+            max(int(x0 * sx) - 6, 0),
+            max(int(y0 * sy) - 6, 0),
+            min(int((x0 + bw) * sx) + 6, w),
+            min(int((y0 + bh) * sy) + 6, h),
+        )
         found += _analyse(frame, roi, coef, classes, labels, k, (sx, sy))
 
-    found = _dedupe(found)
-    objects, obstacles = [], []
-    found.sort(key=lambda f: (round(f[1][1], 3), round(f[1][0], 3)))
-    for label, (cx, cy, r), kind, colour, area, mean in found:
-        objects.append(SceneObject(len(objects), (cx, cy), area, r, mean, colour, kind))
-        if kind == "obstacle":
-            obstacles.append((cx, cy, r))
+    found = sorted(_dedupe(found), key=lambda d: (round(d.y, 3), round(d.x, 3)))
+    objects = [
+        SceneObject(i, (d.x, d.y), math.pi * d.r**2, d.r, d.mean, d.colour, d.kind)
+        for i, d in enumerate(found)
+    ]
+    obstacles = [(d.x, d.y, d.r) for d in found if d.kind == "obstacle"]
     self_pose, self_why = _pose(objects, "own", marker_offsets)
     enemy_pose, enemy_why = _pose(objects, "enemy", marker_offsets)
-    return Scene(team, (w, h), tuple(objects), np.array(obstacles, dtype=float).reshape(-1, 3),
-                 self_pose, enemy_pose, self_why, enemy_why,
-                 stats={"regions": count - 1, "gain": tuple(float(c) for c in coef)})
+    return Scene(
+        team,
+        (w, h),
+        tuple(objects),
+        np.array(obstacles, dtype=float).reshape(-1, 3),
+        self_pose,
+        enemy_pose,
+        self_why,
+        enemy_why,
+        stats={"regions": count - 1, "gain": tuple(float(c) for c in coef)},
+    )
 
 
 def _downscale(frame: np.ndarray) -> np.ndarray:
@@ -87,7 +103,20 @@ def _downscale(frame: np.ndarray) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class _Disc:
+    """A circle found in the frame, with what it was identified as."""
+
+    x: float
+    y: float
+    r: float
+    kind: str
+    colour: str
+    mean: tuple[float, float, float]
+
+
 # --- palette classes ----------------------------------------------------------------------
+
 
 class _Classes:
     """The palette as colour classes: 0 background, 1 body, then each distinct object
@@ -117,8 +146,9 @@ class _Classes:
         objects = self.rgb[2:]
         ochroma = chroma[2:]
         coloured = ochroma > achromatic + 40
-        self.chroma_threshold = float((achromatic + ochroma[coloured].min()) / 2) \
-            if coloured.any() else math.inf
+        self.chroma_threshold = (
+            float((achromatic + ochroma[coloured].min()) / 2) if coloured.any() else math.inf
+        )
         light = min(self.rgb[0].max(), self.rgb[1].max())
         dark = objects[~coloured].max(axis=1) if (~coloured).any() else np.array([0.0])
         self.dark_threshold = float((dark.max() + light) / 2)
@@ -130,8 +160,9 @@ class _Classes:
         return np.argmin(score, axis=1).reshape(pixels.shape[:-1])
 
 
-def _check(frame: np.ndarray, team: str, palette: Palette,
-           marker_offsets: tuple[float, float]) -> None:
+def _check(
+    frame: np.ndarray, team: str, palette: Palette, marker_offsets: tuple[float, float]
+) -> None:
     if not isinstance(frame, np.ndarray):
         raise ValueError(f"frame must be a numpy array, got {type(frame).__name__}")
     if frame.dtype != np.uint8:
@@ -143,14 +174,17 @@ def _check(frame: np.ndarray, team: str, palette: Palette,
     if team not in palette.markers:
         raise ValueError(f"unknown team {team!r}; the palette has {sorted(palette.markers)}")
     if len(marker_offsets) != 2 or sum(marker_offsets) <= 0:
-        raise ValueError(f"marker_offsets must be (front, rear) with front + rear > 0, got "
-                         f"{marker_offsets!r}")
+        raise ValueError(
+            f"marker_offsets must be (front, rear) with front + rear > 0, got {marker_offsets!r}"
+        )
 
 
 # --- stage 1: candidate regions ---------------------------------------------------------
 
-def _candidate_regions(small: np.ndarray, coef: np.ndarray, scale: float,
-                       classes: _Classes) -> np.ndarray:
+
+def _candidate_regions(
+    small: np.ndarray, coef: np.ndarray, scale: float, classes: _Classes
+) -> np.ndarray:
     h, w = small.shape[:2]
     gx = (np.arange(w, dtype=np.float32) + 0.5) * scale
     gy = (np.arange(h, dtype=np.float32) + 0.5) * scale
@@ -160,16 +194,23 @@ def _candidate_regions(small: np.ndarray, coef: np.ndarray, scale: float,
     mn = cv2.min(cv2.min(r, g), b)
     chroma = cv2.subtract(mx, mn).astype(np.float32) / gain
     bright = mx.astype(np.float32) / gain
-    mask = ((chroma > classes.chroma_threshold) | (bright < classes.dark_threshold))
+    mask = (chroma > classes.chroma_threshold) | (bright < classes.dark_threshold)
     mask = mask.astype(np.uint8)
     return cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
 
 
 # --- stage 2: coverage and circles at full resolution -------------------------------------
 
-def _analyse(frame: np.ndarray, roi: tuple[int, int, int, int], coef: np.ndarray,
-             classes: _Classes, labels: np.ndarray, region: int,
-             scale: tuple[float, float]) -> list:
+
+def _analyse(
+    frame: np.ndarray,
+    roi: tuple[int, int, int, int],
+    coef: np.ndarray,
+    classes: _Classes,
+    labels: np.ndarray,
+    region: int,
+    scale: tuple[float, float],
+) -> list:
     x0, y0, x1, y1 = roi
     h, w = frame.shape[:2]
     pix = frame[y0:y1, x0:x1].astype(np.float32)
@@ -185,12 +226,13 @@ def _analyse(frame: np.ndarray, roi: tuple[int, int, int, int], coef: np.ndarray
         if c < 2 or counts[c] < math.pi * _MIN_RADIUS**2:
             continue
         core = (cls == c).astype(np.uint8)
-        core = cv2.morphologyEx(core, cv2.MORPH_OPEN,
-                                cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5)))
+        core = cv2.morphologyEx(
+            core, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+        )
         n, comp = cv2.connectedComponents(core, connectivity=8)
         for j in range(1, n):
             blob = comp == j
-            if blob.sum() < math.pi * _MIN_RADIUS ** 2:
+            if blob.sum() < math.pi * _MIN_RADIUS**2:
                 continue
             # keep blobs of this region only (neighbouring regions' boxes overlap): the
             # region most of its pixels fall in at the detection scale
@@ -201,7 +243,14 @@ def _analyse(frame: np.ndarray, roi: tuple[int, int, int, int], coef: np.ndarray
             votes[0] = 0
             if votes.argmax() != region:
                 continue
-            out += _circles(even, cls, int(c), blob, xs, ys, classes, (x0, y0, x1, y1), (w, h))
+            # work in the blob's own window: a chain's box holds many blobs
+            wy0, wy1 = max(by.min() - 8, 0), min(by.max() + 9, blob.shape[0])
+            wx0, wx1 = max(bx.min() - 8, 0), min(bx.max() + 9, blob.shape[1])
+            win = np.s_[wy0:wy1, wx0:wx1]
+            sub_roi = (x0 + wx0, y0 + wy0, x0 + wx1, y0 + wy1)
+            out += _circles(
+                even[win], cls[win], int(c), blob[win], xs[win], ys[win], classes, sub_roi, (w, h)
+            )
     return out
 
 
@@ -226,40 +275,48 @@ def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
 
     x0, y0, x1, y1 = roi
     w, h = size
-    cut = (x0 == 0 and support[:, 0].any()) or (y0 == 0 and support[0, :].any()) or \
-          (x1 == w and support[:, -1].any()) or (y1 == h and support[-1, :].any())
+    cut = (
+        (x0 == 0 and support[:, 0].any())
+        or (y0 == 0 and support[0, :].any())
+        or (x1 == w and support[:, -1].any())
+        or (y1 == h and support[-1, :].any())
+    )
     hidden = np.count_nonzero(support & ~mine)
     cx, cy, area, roundness = moments(alpha, xs, ys)
     if not cut and hidden <= 0.01 * np.count_nonzero(support) and roundness < 1.03:
         circles = [(cx, cy, math.sqrt(area / math.pi))]
     else:
         init = seeds(blob, _MIN_RADIUS)
-        circles = [(s[0] + x0, s[1] + y0, s[2]) for s in init] or \
-            [(cx, cy, math.sqrt(area / math.pi))]
+        circles = [(s[0] + x0, s[1] + y0, s[2]) for s in init] or [
+            (cx, cy, math.sqrt(area / math.pi))
+        ]
         circles = fit_edges(alpha, valid, xs, ys, circles)
     kind = classes.roles.get(c, "obstacle") if marker else "obstacle"
     mean = tuple(float(v) for v in cv2.mean(even, mask=blob.astype(np.uint8))[:3])
-    name = classes.names[c]
-    return [(0, circle, kind, name, math.pi * circle[2] ** 2, mean) for circle in circles]
+    return [_Disc(x, y, r, kind, classes.names[c], mean) for x, y, r in circles]
 
 
-def _dedupe(found: list) -> list:
+def _dedupe(found: list[_Disc]) -> list[_Disc]:
     """Drop a circle nearly concentric with a larger one of the same kind and colour: the
     same disc seen twice (split by the beam or an occluder, or by two overlapping boxes)."""
-    found = sorted(found, key=lambda f: -f[1][2])
-    kept: list = []
-    for f in found:
-        (x, y, r), kind, colour = f[1], f[2], f[3]
-        if not any(k[2] == kind and k[3] == colour
-                   and math.hypot(x - k[1][0], y - k[1][1]) < 0.6 * k[1][2] for k in kept):
-            kept.append(f)
+    kept: list[_Disc] = []
+    for d in sorted(found, key=lambda d: -d.r):
+        if not any(
+            k.kind == d.kind
+            and k.colour == d.colour
+            and math.hypot(d.x - k.x, d.y - k.y) < 0.6 * k.r
+            for k in kept
+        ):
+            kept.append(d)
     return kept
 
 
 # --- stage 4: poses -----------------------------------------------------------------------
 
-def _pose(objects: list[SceneObject], side: str, offsets: tuple[float, float]
-          ) -> tuple[np.ndarray | None, str]:
+
+def _pose(
+    objects: list[SceneObject], side: str, offsets: tuple[float, float]
+) -> tuple[np.ndarray | None, str]:
     fronts = [o for o in objects if o.kind == f"{side}_front"]
     rears = [o for o in objects if o.kind == f"{side}_rear"]
     who = "own robot" if side == "own" else "enemy robot"
@@ -268,8 +325,10 @@ def _pose(objects: list[SceneObject], side: str, offsets: tuple[float, float]
     if not fronts or not rears:
         return None, f"{who}: {'front' if not fronts else 'rear'} marker not seen"
     f_off, r_off = offsets
-    best = min(((a, b) for a in fronts for b in rears),
-               key=lambda ab: abs(math.dist(ab[0].centroid, ab[1].centroid) - f_off - r_off))
+    best = min(
+        ((a, b) for a in fronts for b in rears),
+        key=lambda ab: abs(math.dist(ab[0].centroid, ab[1].centroid) - f_off - r_off),
+    )
     front, rear = np.array(best[0].centroid), np.array(best[1].centroid)
     span = float(np.hypot(*(front - rear)))
     if abs(span - f_off - r_off) > 0.25 * (f_off + r_off):

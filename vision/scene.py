@@ -7,7 +7,6 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
-import cv2
 import numpy as np
 
 KINDS = ("own_front", "own_rear", "enemy_front", "enemy_rear", "obstacle")
@@ -15,7 +14,8 @@ KINDS = ("own_front", "own_rear", "enemy_front", "enemy_rear", "obstacle")
 
 @dataclass(frozen=True)
 class SceneObject:
-    """One object in the frame: ``label`` (its id), ``centroid`` ``(x, y)`` px, ``area`` px^2,
+    """One object in the frame: ``label`` (its id), ``centroid`` ``(x, y)`` px, ``area`` (of its
+    fitted circle) px^2,
     ``radius`` of its fitted circle, ``mean_colour`` RGB (of its core pixels), ``colour``
     (the palette name it matched) and ``kind`` (one of :data:`KINDS`)."""
 
@@ -50,12 +50,16 @@ class Scene:
     def free_mask(self) -> np.ndarray:
         """``(H, W)`` bool: True where a pixel's centre lies outside every obstacle circle."""
         w, h = self.size
-        occupied = np.zeros((h, w), dtype=np.uint8)
+        free = np.ones((h, w), dtype=bool)
         for x, y, r in self.obstacles:
-            # pixel (i, j) has its centre at (i + 0.5, j + 0.5): OpenCV's (i, j)
-            cv2.circle(occupied, (int(round((x - 0.5) * 16)), int(round((y - 0.5) * 16))),
-                       int(round(r * 16)), 1, -1, cv2.LINE_8, 4)
-        return occupied == 0
+            x0, x1 = max(int(x - r) - 1, 0), min(int(x + r) + 2, w)
+            y0, y1 = max(int(y - r) - 1, 0), min(int(y + r) + 2, h)
+            if x0 >= x1 or y0 >= y1:
+                continue
+            dx = np.arange(x0, x1) + 0.5 - x  # pixel (i, j) has its centre at (i + .5, j + .5)
+            dy = np.arange(y0, y1) + 0.5 - y
+            free[y0:y1, x0:x1] &= dx[None, :] ** 2 + dy[:, None] ** 2 >= r * r
+        return free
 
     def is_free(self, x: float, y: float) -> bool:
         """Whether the pixel holding point ``(x, y)`` is free of obstacles (False outside)."""
@@ -69,11 +73,15 @@ class Scene:
         lines = [f"found {len(self.objects)} objects"]
         code = {k: i + 1 for i, k in enumerate(KINDS)}
         for o in self.objects:
-            lines.append(f"id: x,y,label: {code[o.kind]}: {o.centroid[0]:.3f} "
-                         f"{o.centroid[1]:.3f} {o.label}  ({o.kind}, {o.colour}, "
-                         f"r={o.radius:.2f})")
-        for name, pose, why in (("self", self.self_pose, self.self_reason),
-                                ("enemy", self.enemy_pose, self.enemy_reason)):
+            lines.append(
+                f"id: x,y,label: {code[o.kind]}: {o.centroid[0]:.3f} "
+                f"{o.centroid[1]:.3f} {o.label}  ({o.kind}, {o.colour}, "
+                f"r={o.radius:.2f})"
+            )
+        for name, pose, why in (
+            ("self", self.self_pose, self.self_reason),
+            ("enemy", self.enemy_pose, self.enemy_reason),
+        ):
             if pose is None:
                 lines.append(f"{name}_position: not seen ({why})")
             else:
