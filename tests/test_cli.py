@@ -85,13 +85,28 @@ def test_see_prints_the_course_printout_and_draws_an_overlay(tmp_path, capsys):
     frame = tmp_path / "frame.png"
     assert main(["render", "--scenario", "course", "--seed", "3", "--out", str(frame)]) == 0
     overlay = tmp_path / "overlay.png"
-    code = main(["see", str(frame), "--team", "B", "--free", "5", "5", "--free", "700", "5",
-                 "--overlay", str(overlay)])
+    code = main(
+        [
+            "see",
+            str(frame),
+            "--team",
+            "B",
+            "--free",
+            "5",
+            "5",
+            "--free",
+            "700",
+            "5",
+            "--overlay",
+            str(overlay),
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     world_b = generate("course", 3).starts["B"]
     line = next(ln for ln in out.splitlines() if ln.startswith("self_position"))
     assert [float(v) for v in line.split(":")[1].split(",")[:2]] == pytest.approx(
-        world_b[:2], abs=0.1)
+        world_b[:2], abs=0.1
+    )
     assert "is 5, 5 free? 1" in out and "is 700, 5 free? 0" in out
     assert load_png(overlay).shape == (480, 640, 3)

@@ -14,10 +14,10 @@ KINDS = ("own_front", "own_rear", "enemy_front", "enemy_rear", "obstacle")
 
 @dataclass(frozen=True)
 class SceneObject:
-    """One object in the frame: ``label`` (its id), ``centroid`` ``(x, y)`` px, ``area`` (of its
-    fitted circle) px^2,
-    ``radius`` of its fitted circle, ``mean_colour`` RGB (of its core pixels), ``colour``
-    (the palette name it matched) and ``kind`` (one of :data:`KINDS`)."""
+    """One object in the frame: ``label`` (its id), ``centroid`` ``(x, y)`` px, ``area`` and
+    ``radius`` of its fitted circle (px^2, px), ``mean_colour`` RGB of its core pixels under
+    even light, ``colour`` (the palette name it matched) and ``kind`` (one of :data:`KINDS`).
+    """
 
     label: int
     centroid: tuple[float, float]
