@@ -1,0 +1,78 @@
+"""Follow a path with any controller: feed it the next waypoint and move on."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from control.base import Controller
+
+
+class PathFollower:
+    """Drive ``controller`` along ``path`` (``(K, 2)``, or ``(K, 3)`` with a final heading).
+
+    Each ``command`` gives the controller the first waypoint not yet within
+    ``switch_radius`` (the last one is always kept until reached); a controller that
+    ``accepts_path`` (MPC) gets the rest of the path from there, to plan over. ``done`` once
+    the last waypoint is within ``goal_tolerance`` (and its heading reached, if given).
+    """
+
+    def __init__(
+        self,
+        controller: Controller,
+        path: np.ndarray,
+        switch_radius: float = 20.0,
+        goal_tolerance: float = 3.0,
+    ):
+        path = np.asarray(path, dtype=float)
+        if path.ndim != 2 or path.shape[0] < 1 or path.shape[1] not in (2, 3):
+            raise ValueError(f"path must be (K, 2) or (K, 3), got shape {path.shape}")
+        if not switch_radius > 0 or not goal_tolerance > 0:
+            raise ValueError("switch_radius and goal_tolerance must be > 0")
+        self.controller = controller
+        self.path = path
+        self.switch_radius = float(switch_radius)
+        self.goal_tolerance = float(goal_tolerance)
+        self.index = min(1, len(path) - 1)
+        self.done = False
+        controller.reset()
+
+    def _segment_gap(self, pose: np.ndarray, i: int) -> float:
+        """Distance from the robot to the segment ending at waypoint ``i``."""
+        a, b = self.path[i - 1, :2], self.path[i, :2]
+        ab = b - a
+        t = float(np.clip(np.dot(pose[:2] - a, ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+        return float(np.hypot(*(a + t * ab - pose[:2])))
+
+    @property
+    def waypoint(self) -> np.ndarray:
+        """The waypoint being steered to."""
+        return self.path[self.index]
+
+    def command(self, pose: np.ndarray, dt: float) -> tuple[float, float]:
+        """Wheel speeds ``(left, right)`` for this tick."""
+        last = len(self.path) - 1
+        while self.index < last and (
+            math.dist(pose[:2], self.path[self.index, :2]) < self.switch_radius
+            or self._segment_gap(pose, self.index + 1) < self._segment_gap(pose, self.index)
+        ):
+            self.index += 1  # within reach of the waypoint, or nearer the next segment
+        goal = self.path[last]
+        near = math.dist(pose[:2], goal[:2]) < self.goal_tolerance
+        heading_ok = len(goal) < 3 or abs(math.remainder(goal[2] - pose[2], 2 * math.pi)) < 0.05
+        if self.index == last and near and heading_ok:
+            self.done = True
+            return 0.0, 0.0
+        if getattr(self.controller, "accepts_path", False):
+            # the rest of the path from the robot's projection onto the current segment:
+            # never back to a corner it has already cut
+            a, b = self.path[self.index - 1, :2], self.path[self.index, :2]
+            ab = b - a
+            t = float(np.clip(np.dot(pose[:2] - a, ab) / max(float(ab @ ab), 1e-12), 0, 1))
+            target = np.vstack([a + t * ab, self.path[self.index :, :2]])
+            if len(target) == 2 and np.allclose(target[0], target[1]):
+                target = target[1:]
+        else:
+            target = self.path[self.index] if self.index < last or len(goal) == 3 else goal[:2]
+        return self.controller.command(pose, target, dt)
