@@ -13,7 +13,8 @@ As ../shared/FIELD-NOTES.md measured, what makes it fast and well behaved:
 - positions are scaled to hundreds of pixels and wheel speeds to [-1, 1];
 - for fatrop, variables are stage-ordered and each gap ``x[k+1] - F(x[k], u[k])`` comes
   before that stage's path constraints. ``solver="fatrop"`` (the default) falls back to
-  ipopt when fatrop cannot be built or keeps failing.
+  ipopt when fatrop cannot be built, and a tick that fatrop fails (a cold start at rest,
+  typically) is solved again by ipopt (``stats["rescued"]``).
 
 A point target behind an obstacle is a local minimum for any MPC with a short horizon, so a
 point reference is guided: while the straight line is blocked, the reference heads for the
@@ -103,12 +104,14 @@ class MPC(Controller):
         self.max_iter = max_iter
         self.drive = DiffDrive(wheel_base, max_wheel_speed)
         self._nlp_solver = None
+        self._ipopt = None
         self._active_solver = solver
         self.set_obstacles(np.zeros((0, 3)) if obstacles is None else obstacles)
         self.stats = {
             "solves": 0,
             "failures": 0,
             "fallbacks": 0,
+            "rescued": 0,
             "solve_times": [],
             "iterations": [],
             "solver": solver,
@@ -300,6 +303,13 @@ class MPC(Controller):
             self._nlp_solver = self._build("ipopt")
         self.stats["solver"] = self._active_solver
 
+    def _rescue(self) -> ca.Function:
+        """An ipopt twin of the fatrop NLP, for the ticks fatrop fails (typically a cold
+        start at rest, where the all-zero guess is a saddle point)."""
+        if self._ipopt is None:
+            self._ipopt = self._build("ipopt")
+        return self._ipopt
+
     def _parameters(self, pose: np.ndarray, reference: np.ndarray) -> np.ndarray:
         m = self.max_obstacles
         obs = self._inflated()
@@ -347,14 +357,16 @@ class MPC(Controller):
             pose = np.array([pose[0], pose[1], near + wrap_angle(pose[2] - near)])
         args = dict(self._bounds, p=self._parameters(pose, reference), **self._initial_guess(pose))
         t0 = time.perf_counter()
-        try:
-            result = self._nlp_solver(**args)
-            ok = bool(self._nlp_solver.stats()["success"])
-        except RuntimeError:
-            result, ok = None, False
+        result, ok, iterations = self._call(self._nlp_solver, args)
+        if not ok and self._active_solver == "fatrop":
+            args.pop("lam_x0", None)
+            args.pop("lam_g0", None)
+            result, ok, more = self._call(self._rescue(), args)
+            iterations += more
+            self.stats["rescued"] += int(ok)
         self.stats["solve_times"].append(time.perf_counter() - t0)
         self.stats["solves"] += 1
-        self.stats["iterations"].append(int(self._nlp_solver.stats().get("iter_count", -1)))
+        self.stats["iterations"].append(iterations)
         if not ok:
             self.stats["failures"] += 1
             self._warm = None
@@ -368,6 +380,16 @@ class MPC(Controller):
         self._last_u = sol[3 : 5 * self.horizon : 5].copy(), sol[4 : 5 * self.horizon : 5].copy()
         self._last_step = 0
         return sol[3:5]
+
+    @staticmethod
+    def _call(solver, args: dict) -> tuple[dict | None, bool, int]:
+        """Run a solver; any error is a failed solve, never an exception mid-match."""
+        try:
+            result = solver(**args)
+            stats = solver.stats()
+            return result, bool(stats["success"]), int(stats.get("iter_count", 0))
+        except RuntimeError:
+            return None, False, 0
 
     def _fallback(self, pose: np.ndarray) -> tuple[float, float]:
         """After a failed solve: the previous plan's next input if it keeps clear, else stop."""

@@ -154,7 +154,7 @@ def test_mpc_failed_solve_falls_back_and_is_counted():
     assert (left, right) == (0.0, 0.0)  # no previous plan: stop
     assert mpc.stats["failures"] == 1 and mpc.stats["fallbacks"] == 1
 
-    good = control.make("mpc", obstacles=OBSTACLE)
+    good = control.make("mpc", obstacles=OBSTACLE, solver="ipopt")
     first = good.command((100.0, 240.0, 0.0), (540.0, 240.0), 0.05)
     assert first != (0.0, 0.0)
 
@@ -169,6 +169,24 @@ def test_mpc_failed_solve_falls_back_and_is_counted():
     left, right = good.command((101.0, 240.0, 0.0), (540.0, 240.0), 0.05)
     assert (left, right) != (0.0, 0.0)  # the previous plan's next input
     assert good.stats["failures"] == 1
+
+
+def test_fatrop_failures_are_rescued_by_ipopt():
+    mpc = control.make("mpc", solver="fatrop")
+    mpc.command((100.0, 240.0, 0.0), (540.0, 240.0), 0.05)  # builds the fatrop solver
+    assert mpc.stats["solver"] == "fatrop"
+
+    class Failing:
+        def __call__(self, **kwargs):
+            raise RuntimeError("fatrop: restoration failed")
+
+        def stats(self):
+            return {}
+
+    mpc._nlp_solver = Failing()
+    left, right = mpc.command((105.0, 240.0, 0.0), (540.0, 240.0), 0.05)
+    assert (left, right) != (0.0, 0.0)  # ipopt solved the tick
+    assert mpc.stats["rescued"] == 1 and mpc.stats["failures"] == 0
 
 
 # --- path following ---------------------------------------------------------------------
