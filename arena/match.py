@@ -1,0 +1,441 @@
+"""Closed-loop matches: DESIGN.md's control tick, played out in simulated time.
+
+Each tick: render the frame; each robot perceives it (through ``vision``, or the ground
+truth for ablation); its tactic decides a goal, a laser angle and whether to fire; its
+planner (re)plans when the goal moves, the path is blocked, or on a period; its path
+follower and controller turn the path into wheel speeds; the world steps. The same
+:class:`MatchSpec` always gives the same :class:`MatchResult` (up to wall-clock timings).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import control
+import planners
+import vision
+from arena import tactics as tactic_registry
+from arena.render import render
+from arena.robot import Command, RobotSpec
+from arena.scenario import Scenario
+from arena.scenarios import generate
+from arena.tactics import Decision, Observation
+from arena.world import Event, World
+
+PERCEPTIONS = ("vision", "truth")
+STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
+
+
+@dataclass(frozen=True)
+class Team:
+    """One side: its tactic, planner and controller (registry names with parameters), its
+    perception (``vision`` or ``truth``), its replanning period (s), and the robot radius
+    its planner inflates obstacles by (a trade-off the harness can sweep: the circumscribed
+    disc, ~80 px, is safe but leaves little room). ``edge_margin`` keeps the robot's centre
+    this far from the image edge (default: the circumscribed radius, so that no heading
+    takes the footprint out of the image, which loses the match)."""
+
+    tactic: str = "attack"
+    planner: str = "rrtconnect"
+    controller: str = "pi"
+    perception: str = "vision"
+    robot_radius: float = 45.0
+    replan_period: float = 1.0
+    tactic_params: dict = field(default_factory=dict)
+    planner_params: dict = field(default_factory=dict)
+    controller_params: dict = field(default_factory=dict)
+    planning_time: float = 0.1
+    edge_margin: float = RobotSpec().circumscribed_radius
+
+    def __post_init__(self) -> None:
+        if self.perception not in PERCEPTIONS:
+            raise ValueError(f"perception must be one of {PERCEPTIONS}, got {self.perception!r}")
+        if not self.robot_radius >= 0:
+            raise ValueError(f"robot_radius must be >= 0, got {self.robot_radius!r}")
+        if not self.edge_margin >= self.robot_radius:
+            raise ValueError(
+                f"edge_margin ({self.edge_margin}) must be >= robot_radius ({self.robot_radius})"
+            )
+        if not self.replan_period > 0:
+            raise ValueError(f"replan_period must be > 0, got {self.replan_period!r}")
+        if self.tactic not in tactic_registry.available():
+            raise ValueError(
+                f"unknown tactic {self.tactic!r}; available: {tactic_registry.available()}"
+            )
+        planners.parameters(self.planner)  # unknown names fail here, with the list
+        control.parameters(self.controller)
+
+
+@dataclass(frozen=True)
+class MatchSpec:
+    """A match: the scenario (a family name with ``scenario_seed``, a TOML path, or a
+    :class:`Scenario`), the attacker (robot A) and the hider (robot B), the control period,
+    the time limit, camera noise and lighting, and the seed every random choice flows from."""
+
+    scenario: str | Scenario = "course"
+    scenario_seed: int = 0
+    attacker: Team = field(default_factory=Team)
+    hider: Team = field(default_factory=lambda: Team(tactic="hide"))
+    control_period: float = 1 / 30
+    time_limit: float = 60.0
+    seed: int = 0
+    noise: float = 0.0
+    lighting: float = 0.0
+
+    def build_scenario(self) -> Scenario:
+        if isinstance(self.scenario, Scenario):
+            return self.scenario
+        if str(self.scenario).endswith(".toml") or Path(str(self.scenario)).is_file():
+            return Scenario.load(self.scenario)
+        return generate(self.scenario, self.scenario_seed)
+
+
+@dataclass
+class MatchResult:
+    """How a match went: ``outcome`` (``hit``, ``miss``, ``timeout``, ``out_of_bounds``),
+    ``winner`` (``attacker`` or ``hider``), simulated ``time``, every event, both robots'
+    trajectories (``times`` and ``(T, 3)`` poses), the planned paths over time, wall-clock
+    seconds per stage, and counts (replans, planner failures, fallbacks, collisions, MPC
+    failures)."""
+
+    outcome: str
+    winner: str
+    time: float
+    events: list[Event]
+    times: np.ndarray
+    trajectories: dict[str, np.ndarray]
+    paths: list[tuple[float, str, np.ndarray]]
+    timings: dict[str, float]
+    counts: dict[str, int]
+    ticks: int
+    hide_points: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    frames: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def hit(self) -> bool:
+        return self.outcome == "hit"
+
+    def summary(self) -> str:
+        c = self.counts
+        per_tick = {k: 1e3 * v / max(self.ticks, 1) for k, v in self.timings.items()}
+        stages = ", ".join(f"{k} {v:.2f}" for k, v in per_tick.items())
+        return (
+            f"outcome {self.outcome} (winner: {self.winner}) at {self.time:.2f} s; "
+            f"replans {c['replans']}, planner failures {c['planner_failures']}, "
+            f"fallbacks {c['fallbacks']}, collisions {c['collisions']}, "
+            f"mpc failures {c['mpc_failures']}; ms per tick: {stages}"
+        )
+
+
+class _Side:
+    """The running state of one team in a match."""
+
+    def __init__(
+        self, role: str, team: Team, robot: str, spec: RobotSpec, seed: int, period: float
+    ):
+        self.role, self.team, self.robot, self.spec = role, team, robot, spec
+        params = dict(team.tactic_params)
+        if team.tactic in ("attack",):
+            params.setdefault("laser_offset", spec.laser_offset)
+            params.setdefault("servo_limit", spec.servo_limit)
+            params.setdefault("slew_rate", spec.servo_slew_rate)
+            params.setdefault("control_period", period)
+        if team.tactic in ("hide", "wander", "flee"):
+            params.setdefault("robot_radius", team.robot_radius)
+        self.tactic = tactic_registry.make(team.tactic, **params)
+        self.tactic.reset(seed)
+        self.planner = planners.make(team.planner, **team.planner_params)
+        cparams = dict(team.controller_params)
+        cparams.setdefault("max_wheel_speed", spec.max_wheel_speed)
+        cparams.setdefault("wheel_base", spec.wheel_base)
+        if team.controller == "mpc":
+            cparams.setdefault("robot_radius", team.robot_radius)
+        self.controller = control.make(team.controller, **cparams)
+        self.follower: control.PathFollower | None = None
+        self.path: np.ndarray | None = None
+        self.goal: np.ndarray | None = None
+        self.planned_at = -math.inf
+        self.fire_held = False
+        self.image = (0.0, 0.0, 640.0, 480.0)
+
+
+def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchResult:
+    """Play one match; ``record`` keeps every ``frame_every``-th rendered frame."""
+    scenario = spec.build_scenario()
+    robot = RobotSpec()
+    world = World(scenario, robot, time_limit=spec.time_limit)
+    sides = [
+        _Side("attacker", spec.attacker, "A", robot, spec.seed, spec.control_period),
+        _Side("hider", spec.hider, "B", robot, spec.seed + 1, spec.control_period),
+    ]
+    bounds = (0.0, 0.0, float(scenario.size[0]), float(scenario.size[1]))
+    for side in sides:
+        side.image = bounds
+    timings = dict.fromkeys(STAGES, 0.0)
+    counts = {
+        "replans": 0,
+        "planner_failures": 0,
+        "fallbacks": 0,
+        "collisions": 0,
+        "mpc_failures": 0,
+    }
+    events: list[Event] = []
+    times, traj = [0.0], {"A": [world.pose("A")], "B": [world.pose("B")]}
+    paths: list[tuple[float, str, np.ndarray]] = []
+    hides: list[tuple[float, np.ndarray]] = []
+    frames: list[np.ndarray] = []
+    tick = 0
+    truth_free = None
+    while world.outcome is None:
+        t0 = time.perf_counter()
+        frame = render(
+            world, noise=spec.noise, lighting=spec.lighting, seed=spec.seed * 1_000_003 + tick
+        )
+        t1 = time.perf_counter()
+        timings["render"] += t1 - t0
+        if record and tick % frame_every == 0:
+            frames.append(frame)
+        scene = None
+        if any(s.team.perception == "vision" for s in sides):
+            scene = vision.perceive(
+                frame, "A", marker_offsets=(robot.marker_front, robot.marker_rear)
+            )
+        if truth_free is None and any(s.team.perception == "truth" for s in sides):
+            truth_free = _truth_free(world)
+        timings["vision"] += time.perf_counter() - t1
+        commands = {}
+        for side in sides:
+            obs = _observe(side, world, scene, truth_free, bounds)
+            t2 = time.perf_counter()
+            decision = side.tactic.decide(obs)
+            t3 = time.perf_counter()
+            timings["tactic"] += t3 - t2
+            if (
+                side.role == "hider"
+                and decision.goal is not None
+                and (not hides or not np.array_equal(hides[-1][1], decision.goal))
+            ):
+                hides.append((world.time, decision.goal.copy()))
+            _replan(side, obs, decision, world.time, counts, paths)
+            t4 = time.perf_counter()
+            timings["plan"] += t4 - t3
+            commands[side.robot] = _command(side, obs, decision, spec.control_period)
+            timings["control"] += time.perf_counter() - t4
+        t5 = time.perf_counter()
+        step_events = world.step(commands, spec.control_period)
+        timings["physics"] += time.perf_counter() - t5
+        events += step_events
+        counts["collisions"] += sum(e.kind == "collision" for e in step_events)
+        tick += 1
+        times.append(world.time)
+        for r in ("A", "B"):
+            traj[r].append(world.pose(r))
+    for side in sides:
+        if side.team.controller == "mpc":
+            counts["mpc_failures"] += side.controller.stats["failures"]
+    outcome = world.outcome
+    if outcome.kind == "hit":
+        winner = "attacker"
+    elif outcome.kind == "out_of_bounds":
+        winner = "hider" if outcome.team == "A" else "attacker"
+    else:
+        winner = "hider"
+    if record:
+        frames.append(render(world, seed=spec.seed))
+    return MatchResult(
+        outcome.kind,
+        winner,
+        outcome.time,
+        events,
+        np.array(times),
+        {r: np.array(v) for r, v in traj.items()},
+        paths,
+        timings,
+        counts,
+        tick,
+        hides,
+        frames,
+    )
+
+
+def _truth_free(world: World) -> np.ndarray:
+    w, h = world.size
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    free = np.ones((h, w), dtype=bool)
+    for x, y, r in world.obstacles:
+        free &= (xs - x) ** 2 + (ys - y) ** 2 >= r * r
+    return free
+
+
+def _observe(side: _Side, world: World, scene, truth_free, image) -> Observation:
+    other = "B" if side.robot == "A" else "A"
+    # the bounds the team plans in: the image shrunk so that the disc of robot_radius stays
+    # edge_margin from the edge
+    inset = side.team.edge_margin - side.team.robot_radius
+    bounds = (image[0] + inset, image[1] + inset, image[2] - inset, image[3] - inset)
+    if side.team.perception == "truth":
+        spec = world.specs[other]
+        front, rear = spec.marker_points(world.pose(other))
+        return Observation(
+            world.pose(side.robot),
+            world.pose(other),
+            (tuple(front), tuple(rear)),
+            world.obstacles,
+            truth_free,
+            bounds,
+            world.time,
+        )
+    # one perception from A's point of view serves both: B's view swaps own and enemy
+    own_pose, enemy_pose = (
+        (scene.self_pose, scene.enemy_pose)
+        if side.robot == "A"
+        else (scene.enemy_pose, scene.self_pose)
+    )
+    enemy_side = "enemy" if side.robot == "A" else "own"
+    markers = tuple(o.centroid for o in scene.objects if o.kind.startswith(enemy_side))
+    return Observation(
+        own_pose, enemy_pose, markers, scene.obstacles, scene.free_mask, bounds, world.time
+    )
+
+
+def _replan(
+    side: _Side, obs: Observation, decision: Decision, now: float, counts: dict, paths: list
+) -> None:
+    if decision.goal is None or obs.own is None:
+        side.goal, side.path, side.follower = None, None, None
+        return
+    goal = decision.goal
+    moved = side.goal is None or math.dist(goal[:2], side.goal[:2]) > 10.0
+    due = now - side.planned_at >= side.team.replan_period
+    blocked = side.path is not None and not _path_clear(side, obs)
+    if not (moved or due or blocked or side.path is None):
+        return
+    side.goal, side.planned_at = goal.copy(), now
+    counts["replans"] += 1
+    radius = side.team.robot_radius
+    start = _nearest_free(obs.own[:2], obs.obstacles, radius, obs.bounds)
+    target = _nearest_free(goal[:2], obs.obstacles, radius, obs.bounds)
+    problem = planners.Problem(
+        start,
+        target,
+        obs.obstacles,
+        bounds=obs.bounds,
+        robot_radius=radius,
+        time_limit=side.team.planning_time,
+        seed=int(now * 1000) % 2**31,
+    )
+    plan = side.planner.plan(problem)
+    if not plan.solved:
+        counts["planner_failures"] += 1
+        plan = _fallback_plan(problem)
+        counts["fallbacks"] += 1
+    if plan is None or not plan.solved:
+        side.path, side.follower = None, None  # turn in place to aim
+        return
+    path = np.vstack([obs.own[None, :2], plan.path[1:, :2]])
+    if len(goal) == 3:
+        path = np.column_stack([path, np.full(len(path), goal[2])])
+    side.path = path
+    side.follower = control.PathFollower(side.controller, path)
+    paths.append((now, side.role, path[:, :2].copy()))
+
+
+def _path_clear(side: _Side, obs: Observation) -> bool:
+    checker = planners.CollisionChecker(
+        obs.obstacles, obs.bounds, side.team.robot_radius * 0.9, backend="analytic"
+    )
+    rest = side.path[max(side.follower.index - 1, 0) :, :2] if side.follower else side.path
+    return len(rest) < 2 or checker.path_free(rest)
+
+
+def _nearest_free(
+    p: np.ndarray, obstacles: np.ndarray, radius: float, bounds: tuple[float, float, float, float]
+) -> np.ndarray:
+    """``p`` moved into free space for a disc of ``radius``: into the bounds, out of discs."""
+    xmin, ymin, xmax, ymax = bounds
+    q = np.array(p, dtype=float)
+    for _ in range(20):
+        q = np.clip(q, [xmin + radius, ymin + radius], [xmax - radius, ymax - radius])
+        d = np.hypot(*(q - obstacles[:, :2]).T) if len(obstacles) else np.zeros(0)
+        inside = np.flatnonzero(d < obstacles[:, 2] + radius) if len(obstacles) else []
+        if len(inside) == 0:
+            return q
+        i = int(inside[0])
+        u = (q - obstacles[i, :2]) / max(d[i], 1e-9)
+        q = obstacles[i, :2] + u * (obstacles[i, 2] + radius + 0.5)
+    return q
+
+
+def _fallback_plan(problem: planners.Problem) -> planners.Plan | None:
+    """The reachable point nearest the goal, by the exact planner: the goal itself if it
+    is reachable, else the nearest of rings of points around it that is."""
+    exact = planners.make("tangent")
+    plan = exact.plan(problem)
+    if plan.solved:
+        return plan
+    gx, gy = problem.goal[:2]
+    for r in np.arange(20.0, 400.0, 20.0):
+        candidates = [
+            (gx + r * math.cos(a), gy + r * math.sin(a))
+            for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)
+        ]
+        for c in sorted(candidates, key=lambda c: math.dist(c, problem.start[:2])):
+            try:
+                sub = problem.replace(goal=np.array(c))
+            except ValueError:
+                continue  # not free
+            plan = exact.plan(sub)
+            if plan.solved:
+                return plan
+    return None
+
+
+def _edge_escape(side: _Side, pose: np.ndarray, image: tuple) -> tuple[float, float] | None:
+    """Too near the image edge to turn in place (a corner would leave the image and lose
+    the match): drive straight, forwards or backwards, whichever gains distance from the
+    nearest edge, until there is room. ``None`` when there is room already."""
+    reach = side.spec.circumscribed_radius
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    gaps = {
+        (-1.0, 0.0): x - image[0],
+        (1.0, 0.0): image[2] - x,
+        (0.0, -1.0): y - image[1],
+        (0.0, 1.0): image[3] - y,
+    }
+    outward, gap = min(gaps.items(), key=lambda kv: kv[1])
+    if gap >= reach:
+        return None
+    along = math.cos(th) * outward[0] + math.sin(th) * outward[1]
+    if abs(along) < 0.2:
+        return None  # the edge runs along the body: moving straight does not help
+    speed = -0.6 * side.spec.max_wheel_speed * math.copysign(1.0, along)
+    return speed, speed
+
+
+def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Command:
+    fire = decision.fire and not side.fire_held
+    side.fire_held = decision.fire
+    left = right = 0.0
+    escape = None
+    if obs.own is not None and (decision.goal is not None or side.path is not None):
+        escape = _edge_escape(side, obs.own, side.image)
+    if escape is not None:
+        left, right = escape
+    elif obs.own is not None:
+        if side.team.controller == "mpc":
+            side.controller.set_obstacles(obs.obstacles)
+        if side.follower is not None and not side.follower.done:
+            left, right = side.follower.command(obs.own, dt)
+        elif decision.goal is not None and len(decision.goal) == 3 and side.path is None:
+            # no path: turn in place towards the goal's heading (to aim, to face away)
+            err = math.remainder(decision.goal[2] - obs.own[2], 2 * math.pi)
+            if abs(err) > 0.05:
+                left, right = side.controller.command(
+                    obs.own, (obs.own[0], obs.own[1], decision.goal[2]), dt
+                )
+    return Command(left, right, decision.laser_angle, fire)

@@ -1,0 +1,464 @@
+"""Tactics (course report section 5): where to go, where to aim, when to fire.
+
+A tactic sees an :class:`Observation` (its own robot's view: from the camera through
+``vision``, or the ground truth) and returns a :class:`Decision`. Registered by name
+(``hide``, ``attack``, ``idle``, ``wander``, ``flee``) so a config can choose them.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from control import aim_laser
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What one robot knows this tick: its pose and the enemy's (``None`` when unseen),
+    the enemy's marker centroids, obstacle discs ``(N, 3)``, a free-space mask ``(H, W)``
+    (True where no obstacle is), the arena bounds and the simulated time."""
+
+    own: np.ndarray | None
+    enemy: np.ndarray | None
+    enemy_markers: tuple[tuple[float, float], ...]
+    obstacles: np.ndarray
+    free_mask: np.ndarray
+    bounds: tuple[float, float, float, float]
+    time: float
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A tactic's answer: a goal pose ``(x, y, theta)`` (``None``: stay), the laser servo's
+    target angle, whether to fire, and a short word on why (for the record)."""
+
+    goal: np.ndarray | None
+    laser_angle: float = 0.0
+    fire: bool = False
+    note: str = ""
+
+
+# --- the hiding geometry (section 5.3) -------------------------------------------------
+
+
+def perpendicular_foot(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float]:
+    """Foot ``O`` of the perpendicular from ``c`` onto the line ``a b``, and its parameter
+    ``k`` (``O = a + k (b - a)``), eq. 5.1-5.3 with eq. 5.3's denominator corrected to
+    ``(x_b - x_a)^2 + (y_b - y_a)^2``."""
+    ab = b - a
+    k = -((a[0] - c[0]) * ab[0] + (a[1] - c[1]) * ab[1]) / (ab[0] ** 2 + ab[1] ** 2)  # eq. 5.3
+    return a + k * ab, float(k)  # eq. 5.2
+
+
+def in_shadow(p: np.ndarray, enemy: np.ndarray, disc: np.ndarray, tol: float = 0.0) -> bool:
+    """Whether the segment from the enemy to ``p`` meets the disc (the laser is blocked)."""
+    d = p - enemy
+    dd = float(d @ d)
+    t = 0.0 if dd == 0 else min(max(float((disc[:2] - enemy) @ d) / dd, 0.0), 1.0)
+    return float(np.hypot(*(enemy + t * d - disc[:2]))) <= disc[2] + tol
+
+
+def _valid(p, enemy, disc, clearance, box, obstacles) -> bool:
+    xmin, ymin, xmax, ymax = box
+    if not (xmin - 1e-6 <= p[0] <= xmax + 1e-6 and ymin - 1e-6 <= p[1] <= ymax + 1e-6):
+        return False
+    if np.any(np.hypot(*(obstacles[:, :2] - p).T) < obstacles[:, 2] + clearance - 1e-6):
+        return False
+    return in_shadow(p, enemy, disc, tol=1e-6)  # candidates lie on the boundary: a hair's slack
+
+
+def _shadow_candidates(own, enemy, disc, clearance, box, obstacles) -> list[np.ndarray]:
+    """Points where the nearest point of the hidden region can lie.
+
+    The region (behind ``disc`` as seen from the enemy, clear of every obstacle by
+    ``clearance``, inside the box) is bounded by the two tangent rays from the enemy, the
+    obstacles' keep-out circles and the box edges; the nearest point to ``own`` is
+    ``own`` itself, a projection of ``own`` onto one of those pieces, or a corner where two
+    meet. All are generated here; the caller keeps the valid ones.
+    """
+    b, r = disc[:2], disc[2]
+    to_b = b - enemy
+    dist = float(np.hypot(*to_b))
+    out = [own.copy()]
+    if dist <= r:
+        return out
+    half = math.asin(min(r / dist, 1.0))
+    base = math.atan2(to_b[1], to_b[0])
+    rays = [
+        (enemy, np.array([math.cos(base + s * half), math.sin(base + s * half)])) for s in (1, -1)
+    ]
+    xmin, ymin, xmax, ymax = box
+    edges = [
+        (np.array([xmin, ymin]), np.array([1.0, 0.0])),
+        (np.array([xmin, ymax]), np.array([1.0, 0.0])),
+        (np.array([xmin, ymin]), np.array([0.0, 1.0])),
+        (np.array([xmax, ymin]), np.array([0.0, 1.0])),
+    ]
+    lines = rays + edges
+    circles = [(o[:2], o[2] + clearance) for o in obstacles]
+    for o, u in lines:  # projections onto the lines
+        out.append(o + float((own - o) @ u) * u)
+    for c, rad in circles:  # projections onto the keep-out circles
+        rel = own - c
+        n = float(np.hypot(*rel))
+        out.append(c + (rel / n if n > 1e-12 else np.array([1.0, 0.0])) * rad)
+    for o, u in lines:  # line / circle corners
+        for c, rad in circles:
+            f = o - c
+            bq = float(f @ u)
+            disc_ = bq * bq - (float(f @ f) - rad * rad)
+            if disc_ >= 0:
+                out += [o + (-bq + s * math.sqrt(disc_)) * u for s in (-1, 1)]
+    for i in range(len(lines)):  # line / line corners
+        for j in range(i + 1, len(lines)):
+            (o1, u1), (o2, u2) = lines[i], lines[j]
+            den = u1[0] * u2[1] - u1[1] * u2[0]
+            if abs(den) > 1e-12:
+                t = ((o2[0] - o1[0]) * u2[1] - (o2[1] - o1[1]) * u2[0]) / den
+                out.append(o1 + t * u1)
+    for i in range(len(circles)):  # circle / circle corners
+        for j in range(i + 1, len(circles)):
+            (c1, r1), (c2, r2) = circles[i], circles[j]
+            d = float(np.hypot(*(c2 - c1)))
+            if abs(r1 - r2) < d < r1 + r2:
+                a_ = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
+                h = math.sqrt(max(r1 * r1 - a_ * a_, 0.0))
+                m = c1 + a_ * (c2 - c1) / d
+                perp = np.array([-(c2 - c1)[1], (c2 - c1)[0]]) / d
+                out += [m + h * perp, m - h * perp]
+    return out
+
+
+def hide_point(
+    own,
+    enemy,
+    obstacles,
+    robot_radius: float,
+    bounds: tuple[float, float, float, float] = (0, 0, 640, 480),
+) -> np.ndarray | None:
+    """The nearest point hidden from ``enemy`` behind one of ``obstacles``, as
+    ``[x, y, theta]`` with theta facing away from the enemy (the report's figure 5.5 b);
+    ``None`` when no obstacle can hide the robot.
+
+    Hidden: the segment from the enemy's centre to the point meets the obstacle (it is in
+    the laser's shadow, on the far side); reachable: at least ``robot_radius`` clear of
+    every obstacle and inside ``bounds`` shrunk by it. The report takes the foot of the
+    perpendicular from the robot onto the enemy-obstacle line (point C of its figure 5.2);
+    a foot between the enemy and the obstacle is not hidden, and the nearest hidden point
+    often lies off that line, so the search runs over the whole shadow's boundary.
+    """
+    options = hide_points(own, enemy, obstacles, robot_radius, bounds)
+    return min(options.values(), key=lambda p: math.dist(p[:2], own[:2])) if options else None
+
+
+def hide_points(
+    own,
+    enemy,
+    obstacles,
+    robot_radius: float,
+    bounds: tuple[float, float, float, float] = (0, 0, 640, 480),
+) -> dict[int, np.ndarray]:
+    """For each obstacle that can hide the robot, its nearest hidden point (as
+    :func:`hide_point` returns it), keyed by the obstacle's index."""
+    own = np.asarray(own, dtype=float)[:2]
+    enemy = np.asarray(enemy, dtype=float)[:2]
+    obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+    xmin, ymin, xmax, ymax = bounds
+    box = (xmin + robot_radius, ymin + robot_radius, xmax - robot_radius, ymax - robot_radius)
+    out = {}
+    for i, disc in enumerate(obstacles):
+        best, best_d = None, math.inf
+        for p in _shadow_candidates(own, enemy, disc, robot_radius, box, obstacles):
+            if _valid(p, enemy, disc, robot_radius, box, obstacles):
+                d = float(np.hypot(*(p - own)))
+                if d < best_d - 1e-9:
+                    best, best_d = p, d
+        if best is not None:
+            away = math.atan2(best[1] - enemy[1], best[0] - enemy[0])
+            out[i] = np.array([best[0], best[1], away])
+    return out
+
+
+# --- tactics ------------------------------------------------------------------------------
+
+
+class Tactic:
+    """Base class: ``reset(seed)`` at the start of a match, ``decide(obs)`` every tick."""
+
+    name = "tactic"
+
+    def reset(self, seed: int = 0) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def decide(self, obs: Observation) -> Decision:
+        raise NotImplementedError
+
+
+class Hide(Tactic):
+    """Go to the nearest hidden point (:func:`hide_point`), re-evaluated as the enemy moves.
+
+    ``hysteresis``: another obstacle's point must be this much nearer (fraction of the
+    current one's distance) before the robot switches to it, so that it does not dither
+    between two obstacles. ``recompute``: px the enemy or the robot must move before the
+    geometry is recomputed.
+    """
+
+    name = "hide"
+
+    def __init__(
+        self, robot_radius: float = 45.0, hysteresis: float = 0.25, recompute: float = 3.0
+    ):
+        self.robot_radius, self.hysteresis, self.recompute = robot_radius, hysteresis, recompute
+        self.reset()
+
+    def reset(self, seed: int = 0) -> None:
+        super().reset(seed)
+        self._goal: np.ndarray | None = None
+        self._obstacle: int | None = None
+        self._seen: tuple[np.ndarray, np.ndarray] | None = None
+
+    def decide(self, obs: Observation) -> Decision:
+        if obs.own is None:
+            return Decision(None, note="own robot not seen")
+        if obs.enemy is None:
+            return Decision(self._goal, note="enemy not seen: keep the last hiding point")
+        if (
+            self._seen is not None
+            and self._goal is not None
+            and np.hypot(*(obs.enemy[:2] - self._seen[1])) < self.recompute
+            and np.hypot(*(obs.own[:2] - self._seen[0])) < self.recompute
+        ):
+            return Decision(self._goal, note="hiding")
+        self._seen = (obs.own[:2].copy(), obs.enemy[:2].copy())
+        points = hide_points(obs.own, obs.enemy, obs.obstacles, self.robot_radius, obs.bounds)
+        options = [(math.dist(p[:2], obs.own[:2]), i, p) for i, p in points.items()]
+        if not options:
+            self._goal, self._obstacle = None, None
+            return Decision(None, note="no obstacle can hide the robot")
+        options.sort(key=lambda o: o[0])
+        dist, i, p = options[0]
+        current = next((o for o in options if o[1] == self._obstacle), None)
+        if current is not None and current[0] <= dist * (1 + self.hysteresis) + 5.0:
+            dist, i, p = current  # keep hiding behind the same obstacle
+        self._goal, self._obstacle = p, i
+        return Decision(p, note=f"hiding behind obstacle {i}")
+
+
+def _clear(p: np.ndarray, obstacles: np.ndarray, radius: float) -> bool:
+    return bool(np.all(np.hypot(*(obstacles[:, :2] - p[:2]).T) >= obstacles[:, 2] + radius - 1e-6))
+
+
+class Attack(Tactic):
+    """Chase the enemy's nearest marker, aim the laser at it, fire when it is safe.
+
+    Fire only when (1) the servo points at the marker within ``aim_tolerance`` (the servo's
+    angle is tracked from the commands sent, at the servo's slew rate) and (2) the line from
+    the laser to the marker is free of obstacles in this robot's own perception: the walk
+    over the free-space mask of the report's ``freepath()``/``checkspace()``, widened to
+    a corridor ``margin`` px each side plus what the aim tolerance can stray over the
+    distance (a beam grazing an obstacle's edge is a wasted shot). One shot: never waste
+    it. ``standoff``: the chase stops this far from the enemy, px.
+    """
+
+    name = "attack"
+
+    def __init__(
+        self,
+        laser_offset: float = 31.0,
+        servo_limit: float = math.pi / 2,
+        slew_rate: float = 3.5,
+        aim_tolerance: float = 0.004,
+        margin: float = 4.0,
+        standoff: float = 150.0,
+        control_period: float = 1 / 30,
+    ):
+        self.laser_offset, self.servo_limit, self.margin = laser_offset, servo_limit, margin
+        self.slew_rate, self.aim_tolerance = slew_rate, aim_tolerance
+        self.standoff, self.control_period = standoff, control_period
+        self.reset()
+
+    def reset(self, seed: int = 0) -> None:
+        super().reset(seed)
+        self._servo = 0.0
+        self.fired = False
+
+    def decide(self, obs: Observation) -> Decision:
+        if obs.own is None or obs.enemy is None or not obs.enemy_markers:
+            return Decision(None, self._servo, note="robot or enemy not seen")
+        own = obs.own
+        laser = own[:2] + self.laser_offset * np.array([math.cos(own[2]), math.sin(own[2])])
+        target = min(obs.enemy_markers, key=lambda m: math.dist(m, laser))
+        angle, error = aim_laser(own, self.laser_offset, target, self.servo_limit)
+        aimed = abs(error) < 1e-9 and abs(self._servo - angle) < self.aim_tolerance
+        target = np.array(target)
+        span = float(np.hypot(*(target - laser)))
+        clear = line_free(obs.free_mask, laser, target, self.margin + self.aim_tolerance * span)
+        fire = aimed and clear and not self.fired
+        self.fired |= fire
+        # the servo moves towards the command at its slew rate (locked while firing)
+        step = self.slew_rate * self.control_period
+        self._servo += min(max(angle - self._servo, -step), step)
+        to_enemy = obs.enemy[:2] - own[:2]
+        d = float(np.hypot(*to_enemy))
+        if clear and d <= self.standoff + 10:
+            goal = None  # in range with a clear line: stand and aim
+        else:
+            goal_xy = obs.enemy[:2] - to_enemy / max(d, 1e-9) * min(self.standoff, d)
+            if not clear:
+                goal_xy = obs.enemy[:2].copy()  # no line of sight: close in
+            goal = np.array([goal_xy[0], goal_xy[1], math.atan2(to_enemy[1], to_enemy[0])])
+        return Decision(goal, angle, fire, "fire" if fire else ("aiming" if clear else "chase"))
+
+
+def line_free(free_mask: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> bool:
+    """The report's ``freepath()``/``checkspace()``: every pixel on the segment from ``a``
+    to ``b`` is free (sampled at half-pixel steps over the free-space mask); with a
+    ``margin``, the two segments beside it, ``margin`` px to either side, too."""
+    h, w = free_mask.shape
+    d = b - a
+    length = float(np.hypot(*d))
+    n = max(int(math.ceil(length * 2)), 1)
+    t = np.linspace(0.0, 1.0, n + 1)
+    normal = np.array([-d[1], d[0]]) / max(length, 1e-9)
+    for offset in (0.0, margin, -margin) if margin > 0 else (0.0,):
+        xs = np.floor(a[0] + offset * normal[0] + t * d[0]).astype(int)
+        ys = np.floor(a[1] + offset * normal[1] + t * d[1]).astype(int)
+        inside = (xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)
+        if not inside.all() or not free_mask[ys, xs].all():
+            return False
+    return True
+
+
+class Idle(Tactic):
+    """Stand still, laser idle: the target dummy."""
+
+    name = "idle"
+
+    def decide(self, obs: Observation) -> Decision:
+        return Decision(None, note="idle")
+
+
+class Wander(Tactic):
+    """Drive to seeded random free points, a new one on arrival or every ``period`` s."""
+
+    name = "wander"
+
+    def __init__(self, robot_radius: float = 45.0, period: float = 8.0):
+        self.robot_radius, self.period = robot_radius, period
+        self.reset()
+
+    def reset(self, seed: int = 0) -> None:
+        super().reset(seed)
+        self._goal: np.ndarray | None = None
+        self._since = -math.inf
+
+    def decide(self, obs: Observation) -> Decision:
+        if obs.own is None:
+            return Decision(None, note="own robot not seen")
+        arrived = self._goal is not None and math.dist(obs.own[:2], self._goal[:2]) < 10
+        if self._goal is None or arrived or obs.time - self._since > self.period:
+            self._goal = _random_free(self._rng, obs, self.robot_radius)
+            self._since = obs.time
+        return Decision(self._goal, note="wandering")
+
+
+class Flee(Tactic):
+    """Go to the free point farthest from the enemy (of ``samples`` seeded candidates)."""
+
+    name = "flee"
+
+    def __init__(self, robot_radius: float = 45.0, samples: int = 64, period: float = 2.0):
+        self.robot_radius, self.samples, self.period = robot_radius, samples, period
+        self.reset()
+
+    def reset(self, seed: int = 0) -> None:
+        super().reset(seed)
+        self._goal: np.ndarray | None = None
+        self._since = -math.inf
+
+    def decide(self, obs: Observation) -> Decision:
+        if obs.own is None or obs.enemy is None:
+            return Decision(self._goal, note="not seen")
+        if self._goal is None or obs.time - self._since > self.period:
+            points = [_random_free(self._rng, obs, self.robot_radius) for _ in range(self.samples)]
+            self._goal = max(points, key=lambda p: math.dist(p[:2], obs.enemy[:2]))
+            self._since = obs.time
+        return Decision(self._goal, note="fleeing")
+
+
+def _random_free(rng: np.random.Generator, obs: Observation, radius: float) -> np.ndarray:
+    xmin, ymin, xmax, ymax = obs.bounds
+    for _ in range(1000):
+        p = np.array(
+            [
+                rng.uniform(xmin + radius, xmax - radius),
+                rng.uniform(ymin + radius, ymax - radius),
+                rng.uniform(-math.pi, math.pi),
+            ]
+        )
+        if _clear(p, obs.obstacles, radius):
+            return p
+    return np.array([(xmin + xmax) / 2, (ymin + ymax) / 2, 0.0])
+
+
+# --- registry -----------------------------------------------------------------------------
+
+_TACTICS: dict[str, Callable[..., Tactic]] = {
+    "hide": Hide,
+    "attack": Attack,
+    "idle": Idle,
+    "wander": Wander,
+    "flee": Flee,
+}
+
+
+def register(name: str, factory: Callable[..., Tactic], overwrite: bool = False) -> None:
+    """Make ``factory(**params)`` available as ``make(name, **params)``."""
+    if name in _TACTICS and not overwrite:
+        raise ValueError(f"tactic {name!r} is already registered (pass overwrite=True)")
+    _TACTICS[name] = factory
+
+
+def available() -> list[str]:
+    """Registered tactic names."""
+    return sorted(_TACTICS)
+
+
+def make(name: str, **params) -> Tactic:
+    """Build the tactic registered as ``name``; unknown names and parameters are errors."""
+    if name not in _TACTICS:
+        raise ValueError(f"unknown tactic {name!r}; available: {available()}")
+    valid = set(inspect.signature(_TACTICS[name]).parameters)
+    unknown = sorted(set(params) - valid)
+    if unknown:
+        raise ValueError(
+            f"unknown parameters {unknown} for tactic {name!r}; valid: {sorted(valid)}"
+        )
+    tactic = _TACTICS[name](**params)
+    tactic.name = name
+    return tactic
+
+
+__all__ = [
+    "Attack",
+    "Decision",
+    "Flee",
+    "Hide",
+    "Idle",
+    "Observation",
+    "Tactic",
+    "Wander",
+    "available",
+    "hide_point",
+    "hide_points",
+    "in_shadow",
+    "line_free",
+    "make",
+    "perpendicular_foot",
+    "register",
+]
