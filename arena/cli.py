@@ -1,4 +1,4 @@
-"""The ``arena`` command line: ``render``, ``see``, ``plan``, ``scenarios``."""
+"""The ``arena`` command line: ``render``, ``see``, ``plan``, ``play``, ``scenarios``."""
 
 from __future__ import annotations
 
@@ -92,6 +92,45 @@ def _cmd_see(args: argparse.Namespace) -> int:
     return 0
 
 
+def _team(args: argparse.Namespace, role: str, tactic: str):
+    from arena.match import Team
+
+    get = lambda key: getattr(args, f"{role}_{key}")  # noqa: E731
+    return Team(
+        tactic=get("tactic") or tactic,
+        planner=get("planner"),
+        controller=get("controller"),
+        perception=get("perception"),
+        robot_radius=args.radius,
+    )
+
+
+def _cmd_play(args: argparse.Namespace) -> int:
+    from arena.match import MatchSpec, play
+    from arena.plot import match_frames, save_gif
+
+    spec = MatchSpec(
+        scenario=args.scenario,
+        scenario_seed=args.seed,
+        attacker=_team(args, "attacker", "attack"),
+        hider=_team(args, "hider", "hide"),
+        time_limit=args.time_limit,
+        seed=args.seed,
+        noise=args.noise,
+        lighting=args.lighting,
+    )
+    result = play(spec, record=bool(args.gif), frame_every=args.frame_every)
+    print(result.summary())
+    if args.gif:
+        save_gif(
+            match_frames(result, f"{args.scenario}-{args.seed}"),
+            args.gif,
+            fps=1.0 / (spec.control_period * args.frame_every),
+        )
+        print(f"wrote {args.gif} ({len(result.frames)} frames)")
+    return 0
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     for family in scenarios.families():
         doc = (scenarios._FAMILIES[family].__doc__ or "").strip().splitlines()[0]
@@ -161,6 +200,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--overlay", help="write the frame with what was found drawn over it")
     p.set_defaults(func=_cmd_see)
+
+    p = sub.add_parser(
+        "play",
+        help="play one match, attacker (robot A) against hider (robot B)",
+        description="Play a closed-loop match: render, perceive, decide, plan, control, "
+        "step, in simulated time. Prints the outcome and counts; --gif animates it.",
+    )
+    _add_scenario_args(p)
+    for role, tactic in (("attacker", "attack"), ("hider", "hide")):
+        p.add_argument(
+            f"--{role}-tactic",
+            default=None,
+            help=f"tactic of the {role} (default {tactic}; also idle, wander, flee)",
+        )
+        p.add_argument(f"--{role}-planner", default="rrtconnect", help="a planner name")
+        p.add_argument(f"--{role}-controller", default="pi", help="pi or mpc")
+        p.add_argument(f"--{role}-perception", default="vision", choices=["vision", "truth"])
+    p.add_argument("--radius", type=float, default=45.0, help="robot radius for planning, px")
+    p.add_argument("--time-limit", type=float, default=60.0, help="simulated seconds")
+    p.add_argument("--noise", type=float, default=0.0, help="camera noise (grey levels)")
+    p.add_argument("--lighting", type=float, default=0.0, help="lighting gradient amplitude")
+    p.add_argument("--gif", help="write an animation of the match (GIF)")
+    p.add_argument("--frame-every", type=int, default=3, help="ticks per animation frame")
+    p.set_defaults(func=_cmd_play)
 
     p = sub.add_parser(
         "scenarios",

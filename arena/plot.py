@@ -88,3 +88,56 @@ def draw_scene(frame: np.ndarray, scene: Scene) -> np.ndarray:
                 img, _pt(pose[0], pose[1]), _pt(*tip), colour, 2, cv2.LINE_AA, _SHIFT, 0.25
             )
     return img
+
+
+def match_frames(result, spec_name: str = "") -> list[np.ndarray]:
+    """The recorded frames of a match with overlays: each side's latest planned path, the
+    hider's hiding point, the clock and, on the last frame, the outcome."""
+    if not result.frames:
+        raise ValueError("the match was played without record=True: no frames to draw")
+    step = max(1, (len(result.times) - 1) // max(len(result.frames) - 1, 1))
+    out = []
+    colours = {"attacker": (214, 39, 40), "hider": (31, 119, 180)}
+    for k, frame in enumerate(result.frames):
+        last = k == len(result.frames) - 1
+        t = result.time if last else result.times[min(k * step, len(result.times) - 1)]
+        img = frame.copy()
+        for role, colour in colours.items():
+            latest = [p for (when, who, p) in result.paths if who == role and when <= t]
+            if latest and len(latest[-1]) >= 2:
+                pts = np.array([_pt(x, y) for x, y in latest[-1]], dtype=np.int32)
+                cv2.polylines(img, [pts], False, colour, 1, cv2.LINE_AA, _SHIFT)
+        hides = [p for (when, p) in result.hide_points if when <= t]
+        if hides:
+            cv2.drawMarker(
+                img,
+                (int(hides[-1][0]), int(hides[-1][1])),
+                colours["hider"],
+                cv2.MARKER_TILTED_CROSS,
+                12,
+                2,
+                cv2.LINE_AA,
+            )
+        label = f"{spec_name}  t = {t:5.2f} s"
+        if last:
+            label += f"   {result.outcome.upper()} ({result.winner} wins)"
+        cv2.putText(img, label, (8, 470), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
+        out.append(img)
+    return out
+
+
+def save_gif(frames: list[np.ndarray], path: str, fps: float = 10.0) -> None:
+    """Write RGB frames as an animated GIF (Pillow)."""
+    from PIL import Image
+
+    if not frames:
+        raise ValueError("no frames to write")
+    images = [Image.fromarray(f) for f in frames]
+    images[0].save(
+        path,
+        save_all=True,
+        append_images=images[1:],
+        loop=0,
+        duration=int(1000 / fps),
+        optimize=False,
+    )

@@ -285,6 +285,7 @@ class Attack(Tactic):
     def reset(self, seed: int = 0) -> None:
         super().reset(seed)
         self._servo = 0.0
+        self._servo_fired = math.nan
         self.fired = False
 
     def decide(self, obs: Observation) -> Decision:
@@ -300,6 +301,8 @@ class Attack(Tactic):
         clear = line_free(obs.free_mask, laser, target, self.margin + self.aim_tolerance * span)
         fire = aimed and clear and not self.fired
         self.fired |= fire
+        if fire:
+            self._servo_fired = self._servo  # the angle the beam leaves at
         # the servo moves towards the command at its slew rate (locked while firing)
         step = self.slew_rate * self.control_period
         self._servo += min(max(angle - self._servo, -step), step)

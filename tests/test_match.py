@@ -1,0 +1,155 @@
+"""Closed-loop matches: determinism, both perceptions, fallbacks, the CLI and the env."""
+
+import math
+
+import numpy as np
+import pytest
+
+from arena import Scenario
+from arena.cli import main
+from arena.match import MatchSpec, Team, play
+from arena.world import OUTCOMES
+
+
+def test_attacker_hits_an_idle_opponent_in_the_open():
+    open_field = Scenario(np.zeros((0, 3)), (), {"A": [150, 240, 0.5], "B": [480, 200, 2.0]})
+    spec = MatchSpec(
+        open_field,
+        attacker=Team("attack", "asia", perception="truth"),
+        hider=Team("idle", perception="truth"),
+        time_limit=20,
+    )
+    result = play(spec)
+    assert result.outcome == "hit" and result.winner == "attacker"
+    assert sum(e.kind == "miss" for e in result.events) == 0
+
+
+def test_matches_are_deterministic():
+    spec = MatchSpec(
+        "course", 4, Team("attack", "rrtconnect"), Team("hide", "asia-escape"), time_limit=8, seed=3
+    )
+    a, b = play(spec), play(spec)
+    assert (a.outcome, a.time, a.ticks) == (b.outcome, b.time, b.ticks)
+    for r in ("A", "B"):
+        assert np.array_equal(a.trajectories[r], b.trajectories[r])
+    assert len(a.paths) == len(b.paths)
+
+
+@pytest.mark.parametrize("perception", ["vision", "truth"])
+@pytest.mark.parametrize("controller", ["pi", "mpc"])
+def test_whole_matches_with_each_perception_and_controller(perception, controller):
+    spec = MatchSpec(
+        "course",
+        1,
+        Team("attack", "rrtconnect", controller, perception),
+        Team("hide", "rrtconnect", controller, perception),
+        time_limit=6,
+        seed=1,
+    )
+    result = play(spec)
+    assert result.outcome in OUTCOMES and result.ticks > 10
+    assert result.trajectories["A"].shape == (result.ticks + 1, 3)
+    moved = np.hypot(*(result.trajectories["B"][-1, :2] - result.trajectories["B"][0, :2]))
+    assert moved > 1.0 or result.outcome == "hit"
+    assert set(result.timings) == {"render", "vision", "tactic", "plan", "control", "physics"}
+    assert result.counts["replans"] >= 1
+    assert "outcome" in result.summary()
+
+
+def test_the_hider_hides():
+    # a hider that reaches its hiding point is out of the attacker's line of sight there
+    spec = MatchSpec(
+        "course",
+        2,
+        Team("idle", perception="truth"),
+        Team("hide", "rrtconnect", perception="truth"),
+        time_limit=10,
+    )
+    result = play(spec)
+    assert result.outcome == "timeout" and result.hide_points
+    final = result.trajectories["B"][-1]
+    goal = result.hide_points[-1][1]
+    assert math.dist(final[:2], goal[:2]) < 5.0
+
+
+def test_planner_failures_fall_back_and_are_counted():
+    # ASIA cannot leave a trap: the team falls back to the reachable point nearest its goal
+    spec = MatchSpec(
+        "trap",
+        0,
+        Team("attack", "asia", perception="truth", robot_radius=20),
+        Team("idle", perception="truth"),
+        time_limit=4,
+    )
+    result = play(spec)
+    assert result.counts["planner_failures"] >= 1 and result.counts["fallbacks"] >= 1
+    moved = np.hypot(*(result.trajectories["A"][-1, :2] - result.trajectories["A"][0, :2]))
+    assert moved > 5.0  # it did not stall
+
+
+def test_team_validation():
+    with pytest.raises(ValueError, match="unknown planner 'rrt-sharp'"):
+        Team(planner="rrt-sharp")
+    with pytest.raises(ValueError, match="unknown tactic"):
+        Team(tactic="dance")
+    with pytest.raises(ValueError, match="perception"):
+        Team(perception="radar")
+    with pytest.raises(ValueError, match="unknown controller"):
+        Team(controller="lqr")
+
+
+def test_cli_play_writes_an_animation(tmp_path, capsys):
+    gif = tmp_path / "match.gif"
+    code = main(
+        [
+            "play",
+            "--attacker-planner",
+            "asia",
+            "--hider-planner",
+            "rrtconnect",
+            "--scenario",
+            "course",
+            "--seed",
+            "3",
+            "--time-limit",
+            "3",
+            "--gif",
+            str(gif),
+        ]
+    )
+    assert code == 0 and gif.stat().st_size > 0
+    out = capsys.readouterr().out
+    assert "outcome" in out and "replans" in out
+    from PIL import Image
+
+    assert Image.open(gif).n_frames > 2
+
+
+def test_pettingzoo_parallel_api():
+    from pettingzoo.test import parallel_api_test
+
+    from arena.env import parallel_env
+
+    parallel_api_test(parallel_env(), num_cycles=200)
+
+
+def test_env_rewards_are_zero_sum_on_a_hit():
+    from arena.env import parallel_env
+
+    field = Scenario(np.zeros((0, 3)), (), {"A": [150, 240, 0.0], "B": [480, 300, 2.0]})
+    env = parallel_env(scenario=field)
+    obs, _ = env.reset(seed=0)
+    assert set(obs) == {"attacker", "hider"} and obs["attacker"].shape == (17,)
+    laser = (150 + 31, 240)
+    aim = math.atan2(300 - laser[1], 480 - laser[0]) / (math.pi / 2)  # servo fraction
+    for _ in range(10):
+        _, rewards, term, _, _ = env.step(
+            {"attacker": np.array([0, 0, aim, 0]), "hider": np.zeros(4)}
+        )
+        assert rewards == {"attacker": 0.0, "hider": 0.0} and not any(term.values())
+    _, rewards, term, trunc, info = env.step(
+        {"attacker": np.array([0, 0, aim, 1]), "hider": np.zeros(4)}
+    )
+    assert rewards == {"attacker": 1.0, "hider": -1.0}
+    assert term == {"attacker": True, "hider": True} and not any(trunc.values())
+    assert info["attacker"]["outcome"] == "hit" and env.agents == []

@@ -1,0 +1,164 @@
+"""Tactics (course report section 5): the hiding geometry and the attacker's firing rule."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from arena import tactics
+from arena.tactics import Observation, hide_point, in_shadow, line_free, perpendicular_foot
+
+BOUNDS = (0.0, 0.0, 640.0, 480.0)
+
+
+def test_foot_of_the_perpendicular_eq_5_1_to_5_3():
+    foot, k = perpendicular_foot(np.array([0.0, 0.0]), np.array([10.0, 0.0]), np.array([5.0, 7.0]))
+    assert foot == pytest.approx([5.0, 0.0]) and k == pytest.approx(0.5)
+    # eq. 5.3 as printed, (x_b - x_a)^2 twice, would give k = 15 / 18 here
+    foot, k = perpendicular_foot(np.array([0.0, 0.0]), np.array([3.0, 4.0]), np.array([5.0, 0.0]))
+    assert k == pytest.approx(0.6) and foot == pytest.approx([1.8, 2.4])
+    assert np.dot(foot - np.array([5.0, 0.0]), [3.0, 4.0]) == pytest.approx(0.0)  # eq. 5.1
+
+
+def brute_force(own, enemy, obstacles, radius, step=1.0):
+    xs, ys = np.meshgrid(
+        np.arange(radius, 640 - radius + 1e-9, step), np.arange(radius, 480 - radius + 1e-9, step)
+    )
+    p = np.column_stack([xs.ravel(), ys.ravel()])
+    ok = np.ones(len(p), bool)
+    shadow = np.zeros(len(p), bool)
+    for o in obstacles:
+        ok &= np.hypot(*(p - o[:2]).T) >= o[2] + radius
+        d = p - enemy
+        t = np.clip(((o[:2] - enemy) @ d.T) / np.einsum("ij,ij->i", d, d), 0, 1)
+        shadow |= np.hypot(*(enemy + t[:, None] * d - o[:2]).T) <= o[2]
+    valid = p[ok & shadow]
+    return valid[np.argmin(np.hypot(*(valid - own).T))] if len(valid) else None
+
+
+def random_case(rng):
+    k = int(rng.integers(1, 4))
+    obstacles = np.column_stack(
+        [rng.uniform(160, 480, k), rng.uniform(120, 360, k), np.full(k, 35.5)]
+    )
+    own = np.array([rng.uniform(50, 590), rng.uniform(50, 430)])
+    enemy = np.array([rng.uniform(50, 590), rng.uniform(50, 430)])
+    return own, enemy, obstacles
+
+
+def test_hiding_points_are_hidden_clear_and_the_nearest():
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(60):
+        own, enemy, obstacles = random_case(rng)
+        if np.any(np.hypot(*(obstacles[:, :2] - enemy).T) < obstacles[:, 2] + 5):
+            continue
+        point = hide_point(own, enemy, obstacles, 40.0, BOUNDS)
+        best = brute_force(own, enemy, obstacles, 40.0, step=2.0)
+        if best is None:
+            assert point is None
+            continue
+        checked += 1
+        assert point is not None
+        assert any(in_shadow(point[:2], enemy, o, tol=1e-6) for o in obstacles)
+        assert np.all(np.hypot(*(obstacles[:, :2] - point[:2]).T) >= obstacles[:, 2] + 40 - 1e-6)
+        assert 40 - 1e-6 <= point[0] <= 600 + 1e-6 and 40 - 1e-6 <= point[1] <= 440 + 1e-6
+        # the nearest: no valid point of a 2 px grid over the whole arena is nearer
+        assert math.dist(point[:2], own) <= math.dist(best, own) + 1e-6
+        # facing away from the enemy
+        away = math.atan2(point[1] - enemy[1], point[0] - enemy[0])
+        assert abs(math.remainder(point[2] - away, 2 * math.pi)) < 1e-9
+    assert checked > 30
+
+
+def test_the_course_reports_figure_5_2():
+    # enemy O on the left, three obstacles, own robot P beyond them: P hides at the nearest
+    # foot of the perpendicular behind an obstacle, here behind the middle one (point C)
+    enemy = np.array([100.0, 240.0])
+    obstacles = np.array([[300.0, 140.0, 35.5], [320.0, 240.0, 35.5], [300.0, 340.0, 35.5]])
+    own = np.array([470.0, 235.0])
+    point = hide_point(own, enemy, obstacles, 40.0, BOUNDS)
+    feet = []
+    for o in obstacles:
+        foot, k = perpendicular_foot(enemy, o[:2], own)
+        if k > 1 and math.dist(foot, o[:2]) >= o[2] + 40:
+            feet.append(foot)
+    nearest_foot = min(feet, key=lambda f: math.dist(f, own))
+    assert math.dist(nearest_foot, [470.0, 240.0]) < 1e-9  # the foot behind obstacle E
+    assert math.dist(point[:2], own) <= math.dist(nearest_foot, own) + 1e-9
+    assert in_shadow(point[:2], enemy, obstacles[1])
+
+
+def test_a_foot_between_enemy_and_obstacle_is_not_hidden():
+    enemy, obstacle = np.array([100.0, 240.0]), np.array([[320.0, 240.0, 35.5]])
+    own = np.array([200.0, 300.0])  # its foot (200, 240) lies in front of the obstacle
+    point = hide_point(own, enemy, obstacle, 40.0, BOUNDS)
+    assert point[0] > 320.0  # it goes round to the far side
+    assert in_shadow(point[:2], enemy, obstacle[0], tol=1e-6)
+
+
+def test_no_obstacle_no_hiding_place():
+    assert hide_point((100, 100), (500, 300), np.zeros((0, 3)), 40.0, BOUNDS) is None
+
+
+def observation(own, enemy, obstacles):
+    ys, xs = np.mgrid[0:480, 0:640] + 0.5
+    free = np.ones((480, 640), bool)
+    for x, y, r in obstacles:
+        free &= (xs - x) ** 2 + (ys - y) ** 2 >= r * r
+    c, s = math.cos(enemy[2]), math.sin(enemy[2])
+    markers = ((enemy[0] + 40 * c, enemy[1] + 40 * s), (enemy[0] - 40 * c, enemy[1] - 40 * s))
+    return Observation(
+        np.array(own), np.array(enemy), markers, np.array(obstacles), free, BOUNDS, 0.0
+    )
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.floats(80, 560),
+    st.floats(80, 400),
+    st.floats(-3, 3),
+    st.floats(80, 560),
+    st.floats(80, 400),
+    st.floats(-3, 3),
+    st.floats(150, 490),
+    st.floats(100, 380),
+)
+def test_the_attacker_never_fires_through_an_obstacle(ax, ay, ath, bx, by, bth, ox, oy):
+    obstacles = [(ox, oy, 35.5)]
+    attack = tactics.make("attack")
+    attack.reset(0)
+    obs = observation((ax, ay, ath), (bx, by, bth), obstacles)
+    for _ in range(60):  # long enough for the servo to settle on its aim
+        decision = attack.decide(obs)
+        if decision.fire:
+            laser = np.array([ax + 31 * math.cos(ath), ay + 31 * math.sin(ath)])
+            beam = np.array(
+                [math.cos(ath + attack._servo_fired), math.sin(ath + attack._servo_fired)]
+            )
+            target = min(obs.enemy_markers, key=lambda m: math.dist(m, laser))
+            reach = math.dist(target, laser)
+            # the beam's segment up to the target misses the obstacle
+            rel = np.array([ox, oy]) - laser
+            t = min(max(float(rel @ beam), 0.0), reach)
+            assert math.dist(laser + t * beam, (ox, oy)) > 35.5
+            break
+
+
+def test_line_free_walks_the_mask():
+    obs = observation((100, 240, 0), (500, 240, 0), [(300, 240, 30)])
+    assert not line_free(obs.free_mask, np.array([100.0, 240.0]), np.array([500.0, 240.0]))
+    assert line_free(obs.free_mask, np.array([100.0, 300.0]), np.array([500.0, 300.0]))
+    assert not line_free(
+        obs.free_mask, np.array([100.0, 273.0]), np.array([500.0, 273.0]), margin=5.0
+    )  # 3 px from the rim: inside the safety corridor
+
+
+def test_tactic_registry():
+    assert tactics.available() == ["attack", "flee", "hide", "idle", "wander"]
+    with pytest.raises(ValueError, match="unknown tactic 'dance'; available"):
+        tactics.make("dance")
+    with pytest.raises(ValueError, match=r"unknown parameters \['speed'\]"):
+        tactics.make("hide", speed=2)
