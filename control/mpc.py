@@ -77,6 +77,7 @@ class MPC(Controller):
         wheel_base: float = 121.0,
         max_wheel_speed: float = 100.0,
         max_iter: int = 50,
+        fatrop_tol: float = 1e-8,
     ):
         if solver not in SOLVERS:
             raise ValueError(f"mpc: unknown solver {solver!r}; choose from {SOLVERS}")
@@ -102,6 +103,7 @@ class MPC(Controller):
         self.tolerance = float(tolerance)
         self.wheel_base, self.max_wheel_speed = float(wheel_base), float(max_wheel_speed)
         self.max_iter = max_iter
+        self.fatrop_tol = float(fatrop_tol)
         self.drive = DiffDrive(wheel_base, max_wheel_speed)
         self._nlp_solver = None
         self._ipopt = None
@@ -276,7 +278,8 @@ class MPC(Controller):
                 "structure_detection": "auto",
                 "print_time": 0,
                 "equality": [lo == hi for lo, hi in zip(lbg, ubg, strict=True)],
-                "fatrop": {"print_level": 0, "mu_init": 1e-3, "max_iter": self.max_iter},
+                "fatrop": {"print_level": 0, "mu_init": 1e-3, "max_iter": self.max_iter,
+                           "tol": self.fatrop_tol},
             }
         else:
             opts = {
