@@ -105,8 +105,7 @@ class MPC(Controller):
         self.max_iter = max_iter
         self.fatrop_tol = float(fatrop_tol)
         self.drive = DiffDrive(wheel_base, max_wheel_speed)
-        self._nlp_solver = None
-        self._ipopt = None
+        self._solvers: dict[tuple[str, int], tuple[ca.Function, dict]] = {}
         self._active_solver = solver
         self.set_obstacles(np.zeros((0, 3)) if obstacles is None else obstacles)
         self.stats = {
@@ -213,8 +212,9 @@ class MPC(Controller):
 
     # --- the NLP ----------------------------------------------------------------------
 
-    def _build(self, solver: str) -> ca.Function:
-        n, m = self.horizon, self.max_obstacles
+    def _build(self, solver: str, m: int) -> tuple[ca.Function, dict]:
+        """The NLP with ``m`` obstacle slots, for ``solver``; and its bounds."""
+        n = self.horizon
         h, vmax, base = self.step, self.max_wheel_speed, self.wheel_base
         x, u = ca.SX.sym("x", 3), ca.SX.sym("u", 2)
 
@@ -271,15 +271,19 @@ class MPC(Controller):
             "f": cost,
             "g": ca.vertcat(*g),
         }
-        self._bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if solver == "fatrop":
             opts = {
                 "expand": True,
                 "structure_detection": "auto",
                 "print_time": 0,
                 "equality": [lo == hi for lo, hi in zip(lbg, ubg, strict=True)],
-                "fatrop": {"print_level": 0, "mu_init": 1e-3, "max_iter": self.max_iter,
-                           "tol": self.fatrop_tol},
+                "fatrop": {
+                    "print_level": 0,
+                    "mu_init": 1e-3,
+                    "max_iter": self.max_iter,
+                    "tol": self.fatrop_tol,
+                },
             }
         else:
             opts = {
@@ -292,29 +296,39 @@ class MPC(Controller):
                     "max_iter": self.max_iter,
                 },
             }
-        return ca.nlpsol("mpc", solver, nlp, opts)
+        return ca.nlpsol("mpc", solver, nlp, opts), bounds
 
-    def _ensure_solver(self) -> None:
-        if self._nlp_solver is not None:
-            return
-        try:
-            self._nlp_solver = self._build(self._active_solver)
-        except RuntimeError:
-            if self._active_solver == "ipopt":
-                raise
-            self._active_solver = "ipopt"  # fatrop not usable here: fall back
-            self._nlp_solver = self._build("ipopt")
-        self.stats["solver"] = self._active_solver
+    def _get(self, solver: str, m: int) -> tuple[ca.Function, dict]:
+        """The solver for ``m`` obstacle slots, built on first use (a few per controller:
+        fewer slots solve faster when few obstacles are near)."""
+        key = (solver, m)
+        if key not in self._solvers:
+            try:
+                self._solvers[key] = self._build(solver, m)
+            except RuntimeError:
+                if solver == "ipopt":
+                    raise
+                self._active_solver = "ipopt"  # fatrop not usable here: fall back for good
+                self.stats["solver"] = "ipopt"
+                return self._get("ipopt", m)
+        return self._solvers[key]
 
-    def _rescue(self) -> ca.Function:
-        """An ipopt twin of the fatrop NLP, for the ticks fatrop fails (typically a cold
-        start at rest, where the all-zero guess is a saddle point)."""
-        if self._ipopt is None:
-            self._ipopt = self._build("ipopt")
-        return self._ipopt
+    def _slots(self, pose: np.ndarray) -> int:
+        """Obstacle slots for this tick: a power of two >= the obstacles within reach of the
+        horizon, at most ``max_obstacles``."""
+        if self.max_obstacles == 0:
+            return 0
+        obs = self._inflated()
+        reach = self.max_wheel_speed * self.step * (self.horizon + 1) + self.lookahead
+        near = (
+            int(np.sum(np.hypot(*(obs[:, :2] - pose[:2]).T) - obs[:, 2] < reach)) if len(obs) else 0
+        )
+        m = 1
+        while m < near:
+            m *= 2
+        return min(m, self.max_obstacles)
 
-    def _parameters(self, pose: np.ndarray, reference: np.ndarray) -> np.ndarray:
-        m = self.max_obstacles
+    def _parameters(self, pose: np.ndarray, reference: np.ndarray, m: int) -> np.ndarray:
         obs = self._inflated()
         slots = np.tile([_FAR, _FAR, 0.01], (m, 1))
         if len(obs) and m:
@@ -336,7 +350,7 @@ class MPC(Controller):
         ref = np.column_stack([reference / SCALE, heading])
         return np.concatenate([x0, ref.ravel(), slots.ravel()])
 
-    def _initial_guess(self, pose: np.ndarray) -> dict:
+    def _initial_guess(self, pose: np.ndarray, m: int) -> dict:
         n = self.horizon
         if self._warm is not None:
             sol = self._warm["x"]
@@ -344,7 +358,7 @@ class MPC(Controller):
             guess = np.concatenate([sol[5:], sol[-5:]])
             guess[:3] = [pose[0] / SCALE, pose[1] / SCALE, pose[2]]
             out = {"x0": guess}
-            if self._active_solver == "ipopt":
+            if self._active_solver == "ipopt" and self._warm["m"] == m:
                 out.update(lam_x0=self._warm["lam_x"], lam_g0=self._warm["lam_g"])
             return out
         state = np.array([pose[0] / SCALE, pose[1] / SCALE, pose[2]])
@@ -352,19 +366,22 @@ class MPC(Controller):
         return {"x0": guess}
 
     def _solve(self, pose: np.ndarray, reference: np.ndarray) -> np.ndarray | None:
-        self._ensure_solver()
+        m = self._slots(pose)
+        solver, bounds = self._get(self._active_solver, m)
         if self._warm is not None:
             # keep the heading continuous with the last plan (a jump of 2 pi between
             # pi and -pi would wreck the warm start)
             near = self._warm["x"][5 + 2]
             pose = np.array([pose[0], pose[1], near + wrap_angle(pose[2] - near)])
-        args = dict(self._bounds, p=self._parameters(pose, reference), **self._initial_guess(pose))
+        args = dict(bounds, p=self._parameters(pose, reference, m), **self._initial_guess(pose, m))
         t0 = time.perf_counter()
-        result, ok, iterations = self._call(self._nlp_solver, args)
+        result, ok, iterations = self._call(solver, args)
         if not ok and self._active_solver == "fatrop":
+            # an ipopt twin solves the ticks fatrop fails (typically a cold start at rest,
+            # where the all-zero guess is a saddle point)
             args.pop("lam_x0", None)
             args.pop("lam_g0", None)
-            result, ok, more = self._call(self._rescue(), args)
+            result, ok, more = self._call(self._get("ipopt", m)[0], args)
             iterations += more
             self.stats["rescued"] += int(ok)
         self.stats["solve_times"].append(time.perf_counter() - t0)
@@ -379,6 +396,7 @@ class MPC(Controller):
             "x": sol,
             "lam_x": np.array(result["lam_x"]).ravel(),
             "lam_g": np.array(result["lam_g"]).ravel(),
+            "m": m,
         }
         self._last_u = sol[3 : 5 * self.horizon : 5].copy(), sol[4 : 5 * self.horizon : 5].copy()
         self._last_step = 0

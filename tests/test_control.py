@@ -165,7 +165,7 @@ def test_mpc_failed_solve_falls_back_and_is_counted():
         def stats(self):
             return {}
 
-    good._nlp_solver = Broken()
+    good._get = lambda solver, m: (Broken(), {})
     left, right = good.command((101.0, 240.0, 0.0), (540.0, 240.0), 0.05)
     assert (left, right) != (0.0, 0.0)  # the previous plan's next input
     assert good.stats["failures"] == 1
@@ -183,7 +183,10 @@ def test_fatrop_failures_are_rescued_by_ipopt():
         def stats(self):
             return {}
 
-    mpc._nlp_solver = Failing()
+    real = mpc._get
+    mpc._get = lambda solver, m: (
+        (Failing(), real(solver, m)[1]) if solver == "fatrop" else real(solver, m)
+    )
     left, right = mpc.command((105.0, 240.0, 0.0), (540.0, 240.0), 0.05)
     assert (left, right) != (0.0, 0.0)  # ipopt solved the tick
     assert mpc.stats["rescued"] == 1 and mpc.stats["failures"] == 0

@@ -34,18 +34,24 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def speed() -> None:
-    print("| perception | controller | sim s per wall s | render | vision | tactic | plan "
-          "| control | physics |")
+    print(
+        "| perception | controller | sim s per wall s | render | vision | tactic | plan "
+        "| control | physics |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for perception in ("vision", "truth"):
         for controller in ("pi", "mpc"):
             sim = wall = 0.0
             stages: dict[str, float] = {}
             for seed in range(5):
-                spec = MatchSpec("course", seed,
-                                 Team("attack", "rrtconnect", controller, perception),
-                                 Team("hide", "rrtconnect", controller, perception),
-                                 time_limit=20.0, seed=seed)
+                spec = MatchSpec(
+                    "course",
+                    seed,
+                    Team("attack", "rrtconnect", controller, perception),
+                    Team("hide", "rrtconnect", controller, perception),
+                    time_limit=20.0,
+                    seed=seed,
+                )
                 t = time.perf_counter()
                 result = play(spec)
                 wall += time.perf_counter() - t
@@ -53,28 +59,40 @@ def speed() -> None:
                 for k, v in result.timings.items():
                     stages[k] = stages.get(k, 0.0) + v
             total = sum(stages.values())
-            shares = " | ".join(f"{100 * stages[k] / total:.0f}%" for k in
-                                ("render", "vision", "tactic", "plan", "control", "physics"))
+            shares = " | ".join(
+                f"{100 * stages[k] / total:.0f}%"
+                for k in ("render", "vision", "tactic", "plan", "control", "physics")
+            )
             print(f"| {perception} | {controller} | {sim / wall:.1f} | {shares} |", flush=True)
 
 
 def _one(args: tuple[str, str, int]) -> tuple[str, str, int, str, float]:
     planner, opponent, seed = args
-    spec = MatchSpec("course", seed,
-                     Team("attack", planner, "pi", "truth", planning_time=0.05),
-                     Team(opponent, "rrtconnect", "pi", "truth", planning_time=0.05),
-                     time_limit=60.0, seed=seed)
+    spec = MatchSpec(
+        "course",
+        seed,
+        Team("attack", planner, "pi", "truth", planning_time=0.05),
+        Team(opponent, "rrtconnect", "pi", "truth", planning_time=0.05),
+        time_limit=60.0,
+        seed=seed,
+    )
     result = play(spec)
     return planner, opponent, seed, result.outcome, result.time
 
 
 def hits(seeds: int, workers: int) -> None:
-    jobs = [(p, o, s) for o in ("idle", "hide")
-            for p in ("asia", "asia-segment", "rrtstar", "rrtconnect") for s in range(seeds)]
+    jobs = [
+        (p, o, s)
+        for o in ("idle", "hide")
+        for p in ("asia", "asia-segment", "rrtstar", "rrtconnect")
+        for s in range(seeds)
+    ]
     with get_context("fork").Pool(workers) as pool:
         rows = pool.map(_one, jobs, chunksize=4)
-    print("| attacker planner | opponent | matches | hits | hit rate | 95% Wilson interval "
-          "| median time to hit (s) | misses | out of bounds | timeouts |")
+    print(
+        "| attacker planner | opponent | matches | hits | hit rate | 95% Wilson interval "
+        "| median time to hit (s) | misses | out of bounds | timeouts |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for opponent in ("idle", "hide"):
         for planner in ("asia", "asia-segment", "rrtstar", "rrtconnect"):
@@ -82,11 +100,12 @@ def hits(seeds: int, workers: int) -> None:
             k = sum(r[3] == "hit" for r in mine)
             lo, hi = wilson(k, len(mine))
             t_hit = [r[4] for r in mine if r[3] == "hit"]
-            count = {o: sum(r[3] == o for r in mine) for o in ("miss", "out_of_bounds",
-                                                                "timeout")}
-            print(f"| {planner} | {opponent} | {len(mine)} | {k} | {k / len(mine):.2f} | "
-                  f"[{lo:.2f}, {hi:.2f}] | {np.median(t_hit) if t_hit else math.nan:.2f} | "
-                  f"{count['miss']} | {count['out_of_bounds']} | {count['timeout']} |")
+            count = {o: sum(r[3] == o for r in mine) for o in ("miss", "out_of_bounds", "timeout")}
+            print(
+                f"| {planner} | {opponent} | {len(mine)} | {k} | {k / len(mine):.2f} | "
+                f"[{lo:.2f}, {hi:.2f}] | {np.median(t_hit) if t_hit else math.nan:.2f} | "
+                f"{count['miss']} | {count['out_of_bounds']} | {count['timeout']} |"
+            )
 
 
 def main() -> None:
