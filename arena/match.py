@@ -320,6 +320,10 @@ def _replan(
     radius = side.team.robot_radius
     start = _nearest_free(obs.own[:2], obs.obstacles, radius, obs.bounds)
     target = _nearest_free(goal[:2], obs.obstacles, radius, obs.bounds)
+    if start is None or target is None:  # no room at all for this radius: turn in place
+        counts["planner_failures"] += 1
+        side.path, side.follower = None, None
+        return
     problem = planners.Problem(
         start,
         target,
@@ -353,22 +357,35 @@ def _path_clear(side: _Side, obs: Observation) -> bool:
     return len(rest) < 2 or checker.path_free(rest)
 
 
-def _nearest_free(
-    p: np.ndarray, obstacles: np.ndarray, radius: float, bounds: tuple[float, float, float, float]
-) -> np.ndarray:
-    """``p`` moved into free space for a disc of ``radius``: into the bounds, out of discs."""
+def _nearest_free(p: np.ndarray, obstacles: np.ndarray, radius: float,
+                  bounds: tuple[float, float, float, float]) -> np.ndarray | None:
+    """``p`` moved into free space for a disc of ``radius``: into the bounds and out of the
+    discs; where pushing out of one disc lands in another, the nearest free point on rings
+    round ``p``. ``None`` when there is none within the arena."""
     xmin, ymin, xmax, ymax = bounds
-    q = np.array(p, dtype=float)
-    for _ in range(20):
-        q = np.clip(q, [xmin + radius, ymin + radius], [xmax - radius, ymax - radius])
-        d = np.hypot(*(q - obstacles[:, :2]).T) if len(obstacles) else np.zeros(0)
-        inside = np.flatnonzero(d < obstacles[:, 2] + radius) if len(obstacles) else []
-        if len(inside) == 0:
+    lo, hi = np.array([xmin + radius, ymin + radius]), np.array([xmax - radius, ymax - radius])
+    if np.any(lo > hi):
+        return None
+
+    def free(q: np.ndarray) -> bool:
+        return not len(obstacles) or bool(
+            np.all(np.hypot(*(q - obstacles[:, :2]).T) >= obstacles[:, 2] + radius))
+
+    q = np.clip(np.array(p[:2], dtype=float), lo, hi)
+    for _ in range(10):
+        if free(q):
             return q
-        i = int(inside[0])
-        u = (q - obstacles[i, :2]) / max(d[i], 1e-9)
-        q = obstacles[i, :2] + u * (obstacles[i, 2] + radius + 0.5)
-    return q
+        gap = np.hypot(*(q - obstacles[:, :2]).T) - obstacles[:, 2] - radius
+        i = int(np.argmin(gap))
+        u = (q - obstacles[i, :2]) / max(float(np.hypot(*(q - obstacles[i, :2]))), 1e-9)
+        q = np.clip(obstacles[i, :2] + u * (obstacles[i, 2] + radius + 0.5), lo, hi)
+    for r in np.arange(5.0, 800.0, 5.0):
+        ring = [np.clip(q + r * np.array([math.cos(a), math.sin(a)]), lo, hi)
+                for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)]
+        ok = [c for c in ring if free(c)]
+        if ok:
+            return min(ok, key=lambda c: math.dist(c, p[:2]))
+    return None
 
 
 def _fallback_plan(problem: planners.Problem) -> planners.Plan | None:
