@@ -357,8 +357,9 @@ def _path_clear(side: _Side, obs: Observation) -> bool:
     return len(rest) < 2 or checker.path_free(rest)
 
 
-def _nearest_free(p: np.ndarray, obstacles: np.ndarray, radius: float,
-                  bounds: tuple[float, float, float, float]) -> np.ndarray | None:
+def _nearest_free(
+    p: np.ndarray, obstacles: np.ndarray, radius: float, bounds: tuple[float, float, float, float]
+) -> np.ndarray | None:
     """``p`` moved into free space for a disc of ``radius``: into the bounds and out of the
     discs; where pushing out of one disc lands in another, the nearest free point on rings
     round ``p``. ``None`` when there is none within the arena."""
@@ -369,7 +370,8 @@ def _nearest_free(p: np.ndarray, obstacles: np.ndarray, radius: float,
 
     def free(q: np.ndarray) -> bool:
         return not len(obstacles) or bool(
-            np.all(np.hypot(*(q - obstacles[:, :2]).T) >= obstacles[:, 2] + radius))
+            np.all(np.hypot(*(q - obstacles[:, :2]).T) >= obstacles[:, 2] + radius)
+        )
 
     q = np.clip(np.array(p[:2], dtype=float), lo, hi)
     for _ in range(10):
@@ -380,8 +382,10 @@ def _nearest_free(p: np.ndarray, obstacles: np.ndarray, radius: float,
         u = (q - obstacles[i, :2]) / max(float(np.hypot(*(q - obstacles[i, :2]))), 1e-9)
         q = np.clip(obstacles[i, :2] + u * (obstacles[i, 2] + radius + 0.5), lo, hi)
     for r in np.arange(5.0, 800.0, 5.0):
-        ring = [np.clip(q + r * np.array([math.cos(a), math.sin(a)]), lo, hi)
-                for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)]
+        ring = [
+            np.clip(q + r * np.array([math.cos(a), math.sin(a)]), lo, hi)
+            for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)
+        ]
         ok = [c for c in ring if free(c)]
         if ok:
             return min(ok, key=lambda c: math.dist(c, p[:2]))

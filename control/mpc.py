@@ -54,6 +54,8 @@ class MPC(Controller):
     tolerance: a point target closer than this is reached (the robot stops), px.
     wheel_base, max_wheel_speed: the drive (px, px/s).
     max_iter: solver iterations per tick.
+    fatrop_tol: fatrop's convergence tolerance (NLP units, hundreds of px: 1e-4 is a
+        hundredth of a pixel; the default 1e-8 costs twice the iterations for nothing).
     """
 
     name = "mpc"
@@ -77,7 +79,7 @@ class MPC(Controller):
         wheel_base: float = 121.0,
         max_wheel_speed: float = 100.0,
         max_iter: int = 50,
-        fatrop_tol: float = 1e-8,
+        fatrop_tol: float = 1e-4,
     ):
         if solver not in SOLVERS:
             raise ValueError(f"mpc: unknown solver {solver!r}; choose from {SOLVERS}")
