@@ -28,6 +28,7 @@ from planners.registry import (
 )
 from planners.shortcut import Shortcut
 from planners.tangent_graph import TangentGraph
+from planners.trajopt import Refine, TrajOpt, UnicycleTrajOpt
 
 register("asia", ASIA)
 register("asia-segment", partial(ASIA, check="segment"))
@@ -37,7 +38,10 @@ for _name, _cls in PLANNERS_R2.items():
     register(_name, partial(OMPLPlanner, planner=_cls))
 for _name, (_cls, _space) in PLANNERS_SE2.items():
     register(_name, partial(OMPLPlanner, planner=_cls, space=_space))
+register("trajopt", TrajOpt)
+register("trajopt-unicycle", UnicycleTrajOpt)
 register_postprocessor("shortcut", Shortcut)
+register_postprocessor("trajopt", Refine)
 
 __all__ = [
     "ASIA",

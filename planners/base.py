@@ -60,6 +60,7 @@ class Planner(ABC):
             plan.reason,
             plan.stats,
             self.name,
+            plan.trajectory,
         )
 
     @abstractmethod

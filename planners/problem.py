@@ -119,7 +119,8 @@ class Plan:
     empty when nothing was found; ``length`` its length (``inf`` when unsolved); ``time`` the
     wall-clock seconds of the ``plan`` call; ``status`` one of :data:`STATUSES` with a
     ``reason``; ``stats`` machine-independent counts (``collision_checks``, ``iterations``,
-    ``nodes``, ...).
+    ``nodes``, ...); ``trajectory``, for planners that time the path (``trajopt-unicycle``),
+    ``(K, 4)`` rows of ``x, y, theta, t``.
     """
 
     solved: bool
@@ -130,6 +131,7 @@ class Plan:
     reason: str = ""
     stats: dict = field(default_factory=dict)
     planner: str = ""
+    trajectory: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:

@@ -34,6 +34,10 @@ DEFAULT = [
     "prmstar",
     "fmt",
     "rrtstar-dubins",
+    "trajopt",
+    "rrtconnect+trajopt",
+    "asia+trajopt",
+    "trajopt-unicycle",
 ]
 
 

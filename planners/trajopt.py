@@ -1,0 +1,438 @@
+"""Optimization-based planners with CasADi: ``trajopt``, ``<planner>+trajopt`` and
+``trajopt-unicycle``.
+
+``trajopt`` moves ``waypoints`` points between the fixed start and goal to minimize the path's
+length (through the sum of squared segment lengths, whose minimum is the shortest path
+evenly sampled; plus, weighted, its turning: the squared second differences) subject to every
+waypoint and every segment's midpoint keeping ``robot_radius + margin`` from each obstacle
+and staying inside the bounds. It is a local method: it keeps the homotopy class (the side
+of each obstacle) of its initial path. So it starts from a straight line nudged around the
+obstacles, and from seeded restarts that nudge them to either side, and keeps the shortest
+result that passes the exact segment check; ``failed`` when none does.
+
+``<planner>+trajopt`` starts instead from another planner's path (resampled), which chooses
+the homotopy; the optimized path is kept only if it passes the exact check and is shorter,
+else the first planner's path stands and ``reason`` says so.
+
+``trajopt-unicycle`` optimizes a trajectory of the differential drive itself: poses and wheel
+speeds at ``waypoints`` knots, with the kinematics as constraints, the wheel-speed limits as
+bounds and the duration to minimize; it returns ``trajectory`` rows ``x, y, theta, t``.
+
+As in the MPC (control/mpc.py): the NLP is built once per shape (points, obstacle count)
+with the start, goal and obstacles as parameters; positions scaled to hundreds of pixels;
+ipopt, quiet.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from planners.base import Planner, failed_plan
+from planners.collision import CollisionChecker
+from planners.problem import Plan, Problem, path_length
+
+SCALE = 100.0
+
+# built NLPs, shared by every planner instance in the process: one per shape and settings
+_CACHE: dict[tuple, tuple[ca.Function, dict]] = {}
+
+
+def resample(path: np.ndarray, n: int) -> np.ndarray:
+    """``n`` points evenly spaced by arc length along a ``(K, 2+)`` path."""
+    path = np.asarray(path, dtype=float)[:, :2]
+    seg = np.hypot(*np.diff(path, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    if cum[-1] <= 0:
+        return np.repeat(path[:1], n, axis=0)
+    s = np.linspace(0.0, cum[-1], n)
+    return np.column_stack([np.interp(s, cum, path[:, 0]), np.interp(s, cum, path[:, 1])])
+
+
+def nudged_line(
+    problem: Problem,
+    n: int,
+    side: float,
+    margin: float,
+    rng: np.random.Generator | None = None,
+    jitter: float = 0.0,
+) -> np.ndarray:
+    """A straight line from start to goal whose points inside an inflated obstacle are
+    pushed out of it, to the left (``side=+1``) or right (``-1``) of the line, or radially
+    (``side=0``); ``jitter`` px of seeded noise on the inner points."""
+    a, b = problem.start[:2], problem.goal[:2]
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    pts = a + t * (b - a)
+    d = b - a
+    normal = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-9)
+    if rng is not None and jitter > 0:
+        pts[1:-1] += rng.normal(0.0, jitter, (n - 2, 2))
+    for x, y, r in problem.obstacles:
+        keep = r + problem.robot_radius + 2 * margin
+        rel = pts[1:-1] - (x, y)
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        inside = dist < keep
+        if not inside.any():
+            continue
+        if side == 0:
+            direction = rel[inside] / np.maximum(dist[inside], 1e-9)[:, None]
+        else:
+            direction = np.tile(side * normal, (int(inside.sum()), 1))
+            # from the disc's centre out along the chosen side, through the point
+            centre = np.array([x, y])
+            proj = (pts[1:-1][inside] - centre) @ (d / max(float(np.hypot(*d)), 1e-9))
+            base = centre + np.outer(proj, d / max(float(np.hypot(*d)), 1e-9))
+            off = np.sqrt(np.maximum(keep**2 - proj**2, 0.0))
+            pts[1:-1][inside] = base + direction * off[:, None]
+            continue
+        pts[1:-1][inside] = (x, y) + direction * keep
+    xmin, ymin, xmax, ymax = problem.cspace_bounds
+    pts[1:-1] = np.clip(pts[1:-1], [xmin + margin, ymin + margin], [xmax - margin, ymax - margin])
+    return pts
+
+
+class TrajOpt(Planner):
+    """Parameters
+    ----------
+    waypoints: points on the path, start and goal included.
+    margin: extra clearance at the constrained points, px (the segments between them are
+        checked exactly afterwards, so the margin must cover their sag).
+    smoothness: weight of the turning term (squared second differences, px).
+    restarts: initial paths tried (straight-nudged, then either side, then seeded jitter).
+    max_iter: ipopt iterations per solve.
+    """
+
+    name = "trajopt"
+
+    def __init__(
+        self,
+        waypoints: int = 30,
+        margin: float = 1.0,
+        smoothness: float = 0.0,
+        restarts: int = 3,
+        max_iter: int = 200,
+    ):
+        super().__init__("analytic")
+        if not (isinstance(waypoints, int) and waypoints >= 3):
+            raise ValueError(f"trajopt: waypoints must be an integer >= 3, got {waypoints!r}")
+        if margin < 0 or smoothness < 0:
+            raise ValueError("trajopt: margin and smoothness must be >= 0")
+        if not (isinstance(restarts, int) and restarts >= 1):
+            raise ValueError("trajopt: restarts must be an integer >= 1")
+        self.waypoints, self.margin, self.smoothness = waypoints, float(margin), smoothness
+        self.restarts, self.max_iter = restarts, max_iter
+
+    # --- the NLP ----------------------------------------------------------------------
+
+    def _solver(self, m: int) -> tuple[ca.Function, dict]:
+        key = ("path", self.waypoints, m, self.smoothness, self.max_iter)
+        if key in _CACHE:
+            return _CACHE[key]
+        n = self.waypoints
+        inner = ca.SX.sym("p", 2, n - 2)
+        start, goal = ca.SX.sym("s", 2), ca.SX.sym("g", 2)
+        obs = ca.SX.sym("o", 3, m)  # x, y and the keep-out radius, scaled
+        box = ca.SX.sym("b", 4)
+        pts = ca.horzcat(start, inner, goal)
+        cost = 0
+        for k in range(n - 1):
+            # the sum of squared segment lengths: by Cauchy-Schwarz it is at least L^2 / (n - 1)
+            # for a path of length L, with equality for evenly spaced points, so its minimum
+            # is the shortest path, evenly sampled; and unlike the length itself it is a
+            # well-conditioned quadratic (sliding points along a straight path changes it)
+            d = pts[:, k + 1] - pts[:, k]
+            cost += (n - 1) * ca.dot(d, d)
+        for k in range(1, n - 1):
+            dd = pts[:, k + 1] - 2 * pts[:, k] + pts[:, k - 1]
+            cost += self.smoothness / SCALE * ca.dot(dd, dd)
+        g = []
+        for k in range(n - 1):
+            checks = [pts[:, k + 1]] if k < n - 2 else []
+            checks.append((pts[:, k] + pts[:, k + 1]) / 2)  # the segment's midpoint
+            for q in checks:
+                for j in range(m):
+                    e = q - obs[:2, j]
+                    g.append(ca.dot(e, e) - obs[2, j] ** 2)
+        nlp = {
+            "x": ca.vec(inner),
+            "p": ca.vertcat(start, goal, ca.vec(obs), box),
+            "f": cost,
+            "g": ca.vertcat(*g) if g else ca.SX.zeros(0),
+        }
+        opts = {
+            "print_time": 0,
+            "ipopt": {"print_level": 0, "sb": "yes", "max_iter": self.max_iter, "tol": 1e-7},
+        }
+        solver = ca.nlpsol("trajopt", "ipopt", nlp, opts)
+        info = {"ng": len(g)}
+        _CACHE[key] = (solver, info)
+        return solver, info
+
+    def optimize(self, problem: Problem, initial: np.ndarray) -> tuple[np.ndarray, bool, int]:
+        """Optimize the inner points of ``initial`` (``(waypoints, 2)``, px); returns the
+        path, whether ipopt converged, and its iteration count."""
+        m = len(problem.obstacles)
+        solver, info = self._solver(m)
+        keep = problem.obstacles[:, 2] + problem.robot_radius + self.margin
+        obs = np.column_stack([problem.obstacles[:, :2], keep]) / SCALE
+        xmin, ymin, xmax, ymax = problem.cspace_bounds
+        box = np.array([xmin, ymin, xmax, ymax]) / SCALE
+        p = np.concatenate([problem.start[:2] / SCALE, problem.goal[:2] / SCALE, obs.ravel(), box])
+        n = self.waypoints
+        lbx = np.tile([box[0], box[1]], n - 2)
+        ubx = np.tile([box[2], box[3]], n - 2)
+        x0 = np.clip((initial[1:-1] / SCALE).ravel(), lbx, ubx)
+        res = solver(
+            x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=np.zeros(info["ng"]), ubg=np.full(info["ng"], np.inf)
+        )
+        stats = solver.stats()
+        inner = np.array(res["x"]).reshape(-1, 2) * SCALE
+        path = np.vstack([problem.start[:2], inner, problem.goal[:2]])
+        return path, bool(stats["success"]), int(stats.get("iter_count", 0))
+
+    def initial_paths(self, problem: Problem) -> list[np.ndarray]:
+        rng = np.random.default_rng([problem.seed, 0x7A])
+        out = []
+        for k in range(self.restarts):
+            if k < 3:
+                out.append(nudged_line(problem, self.waypoints, (0.0, 1.0, -1.0)[k], self.margin))
+            else:
+                out.append(
+                    nudged_line(
+                        problem,
+                        self.waypoints,
+                        float(rng.choice([-1, 1])),
+                        self.margin,
+                        rng,
+                        jitter=10.0,
+                    )
+                )
+        return out
+
+    def _plan(self, problem: Problem) -> Plan:
+        checker = CollisionChecker(
+            problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
+        )
+        best, iterations, solves = None, 0, 0
+        for initial in self.initial_paths(problem):
+            path, _, its = self.optimize(problem, initial)
+            iterations += its
+            solves += 1
+            if checker.path_free(path):
+                length = path_length(path)
+                if best is None or length < best[1]:
+                    best = (path, length)
+        stats = {
+            "iterations": iterations,
+            "solves": solves,
+            "collision_checks": checker.checks,
+            "nodes": self.waypoints,
+        }
+        if best is None:
+            return failed_plan("failed", "no restart gave a collision-free path", stats)
+        return Plan(True, best[0], best[1], 0.0, "exact", "", stats)
+
+
+class Refine(Planner):
+    """``<planner>+trajopt``: optimize another planner's path, in its homotopy class.
+
+    Parameters are trajopt's (``waypoints``, ``margin``, ``smoothness``, ``max_iter``).
+    """
+
+    def __init__(
+        self,
+        inner: Planner,
+        waypoints: int = 30,
+        margin: float = 1.0,
+        smoothness: float = 0.0,
+        max_iter: int = 200,
+    ):
+        super().__init__(inner.backend)
+        self.inner = inner
+        self.opt = TrajOpt(
+            waypoints=waypoints, margin=margin, smoothness=smoothness, restarts=1, max_iter=max_iter
+        )
+        self.name = f"{inner.name}+trajopt"
+
+    def _plan(self, problem: Problem) -> Plan:
+        first = self.inner.plan(problem)
+        if not first.solved or first.path.shape[1] != 2:
+            return first
+        checker = CollisionChecker(
+            problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
+        )
+        path, _, its = self.opt.optimize(problem, resample(first.path, self.opt.waypoints))
+        stats = dict(
+            first.stats, trajopt_iterations=its, inner_length=first.length, inner_time=first.time
+        )
+        length = path_length(path)
+        if not checker.path_free(path):
+            return Plan(
+                True,
+                first.path,
+                first.length,
+                0.0,
+                first.status,
+                f"trajopt's path failed the exact check: kept {self.inner.name}'s",
+                stats,
+            )
+        if length >= first.length:
+            return Plan(
+                True,
+                first.path,
+                first.length,
+                0.0,
+                first.status,
+                f"trajopt did not shorten {self.inner.name}'s path: kept it",
+                stats,
+            )
+        return Plan(True, path, length, 0.0, first.status, "", stats)
+
+
+class UnicycleTrajOpt(Planner):
+    """``trajopt-unicycle``: a time-optimal trajectory of the differential drive.
+
+    Knots ``x, y, theta`` and wheel speeds (normalized to [-1, 1]) over ``waypoints``
+    intervals of a free duration, RK4 kinematics as constraints, clearance at every knot,
+    bounds; the cost is the duration plus a little wheel effort. Initialized from
+    ``trajopt``'s path; the start heading is the problem's (or faces the first segment), the
+    goal heading is free unless given.
+
+    Parameters: ``waypoints`` (intervals), ``margin`` px, ``wheel_base`` px,
+    ``max_wheel_speed`` px/s, ``max_iter``.
+    """
+
+    name = "trajopt-unicycle"
+
+    def __init__(
+        self,
+        waypoints: int = 40,
+        margin: float = 2.0,
+        wheel_base: float = 121.0,
+        max_wheel_speed: float = 100.0,
+        max_iter: int = 300,
+    ):
+        super().__init__("analytic")
+        self.waypoints, self.margin = waypoints, float(margin)
+        self.wheel_base, self.max_wheel_speed, self.max_iter = wheel_base, max_wheel_speed, max_iter
+        self.path_planner = TrajOpt(waypoints=waypoints + 1, margin=margin)
+
+    def _solver(self, m: int, goal_heading: bool):
+        key = (
+            "unicycle",
+            self.waypoints,
+            m,
+            goal_heading,
+            self.wheel_base,
+            self.max_wheel_speed,
+            self.max_iter,
+        )
+        if key in _CACHE:
+            return _CACHE[key]
+        n, vmax, base = self.waypoints, self.max_wheel_speed, self.wheel_base
+        xs = ca.SX.sym("x", 3, n + 1)
+        us = ca.SX.sym("u", 2, n)
+        total = ca.SX.sym("T")
+        start, goal = ca.SX.sym("s", 3), ca.SX.sym("g", 3)
+        obs = ca.SX.sym("o", 3, m)
+        h = total / n
+
+        def f(x, u):
+            v = (u[0] + u[1]) / 2 * vmax / SCALE
+            w = (u[1] - u[0]) * vmax / base
+            return ca.vertcat(v * ca.cos(x[2]), v * ca.sin(x[2]), w)
+
+        g, cost = [xs[:, 0] - start], total + 1e-3 * ca.sumsqr(us)
+        g.append(xs[:2, n] - goal[:2])
+        if goal_heading:
+            g.append(ca.sin(xs[2, n] - goal[2]))
+        for k in range(n):
+            x, u = xs[:, k], us[:, k]
+            k1 = f(x, u)
+            k2 = f(x + h / 2 * k1, u)
+            k3 = f(x + h / 2 * k2, u)
+            k4 = f(x + h * k3, u)
+            g.append(xs[:, k + 1] - (x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))
+        n_eq = sum(int(e.numel()) for e in g)
+        for k in range(1, n):
+            for j in range(m):
+                e = xs[:2, k] - obs[:2, j]
+                g.append(ca.dot(e, e) - obs[2, j] ** 2)
+        w = ca.vertcat(ca.vec(xs), ca.vec(us), total)
+        nlp = {"x": w, "p": ca.vertcat(start, goal, ca.vec(obs)), "f": cost, "g": ca.vertcat(*g)}
+        opts = {
+            "print_time": 0,
+            "ipopt": {"print_level": 0, "sb": "yes", "max_iter": self.max_iter},
+        }
+        solver = ca.nlpsol("trajopt_unicycle", "ipopt", nlp, opts)
+        info = {"n_eq": n_eq, "ng": int(ca.vertcat(*g).numel())}
+        _CACHE[key] = (solver, info)
+        return solver, info
+
+    def _plan(self, problem: Problem) -> Plan:
+        first = self.path_planner.plan(problem)
+        if not first.solved:
+            return first
+        n = self.waypoints
+        route = resample(first.path, n + 1)
+        heading = np.arctan2(*np.diff(route, axis=0)[:, ::-1].T)
+        heading = np.unwrap(np.concatenate([heading, heading[-1:]]))
+        start_heading = float(problem.start[2]) if len(problem.start) > 2 else heading[0]
+        goal_heading = len(problem.goal) > 2
+        m = len(problem.obstacles)
+        solver, info = self._solver(m, goal_heading)
+        keep = problem.obstacles[:, 2] + problem.robot_radius + self.margin
+        obs = np.column_stack([problem.obstacles[:, :2], keep]) / SCALE
+        goal = np.array(
+            [problem.goal[0], problem.goal[1], problem.goal[2] if goal_heading else 0.0]
+        )
+        start = np.array([problem.start[0], problem.start[1], start_heading])
+        p = np.concatenate([start / [SCALE, SCALE, 1], goal / [SCALE, SCALE, 1], obs.ravel()])
+        heading[0] = start_heading + math.remainder(heading[0] - start_heading, 2 * math.pi)
+        states = np.column_stack([route / SCALE, heading])
+        duration = first.length / (0.7 * self.max_wheel_speed)
+        x0 = np.concatenate([states.ravel(), np.full(2 * n, 0.7), [duration]])
+        xmin, ymin, xmax, ymax = problem.cspace_bounds
+        lo_state = [xmin / SCALE, ymin / SCALE, -ca.inf]
+        hi_state = [xmax / SCALE, ymax / SCALE, ca.inf]
+        lbx = np.concatenate([np.tile(lo_state, n + 1), -np.ones(2 * n), [0.05]])
+        ubx = np.concatenate([np.tile(hi_state, n + 1), np.ones(2 * n), [600.0]])
+        lbg = np.zeros(info["ng"])
+        ubg = np.concatenate([np.zeros(info["n_eq"]), np.full(info["ng"] - info["n_eq"], np.inf)])
+        res = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        ok = bool(solver.stats()["success"])
+        sol = np.array(res["x"]).ravel()
+        poses = sol[: 3 * (n + 1)].reshape(n + 1, 3) * [SCALE, SCALE, 1]
+        poses[:, 2] = np.arctan2(np.sin(poses[:, 2]), np.cos(poses[:, 2]))
+        total = float(sol[-1])
+        times = np.linspace(0.0, total, n + 1)
+        stats = {
+            "iterations": int(solver.stats().get("iter_count", 0)),
+            "duration": total,
+            "nodes": n + 1,
+            "collision_checks": 0,
+        }
+        checker = CollisionChecker(
+            problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
+        )
+        if not ok or not checker.path_free(poses):
+            stats["collision_checks"] = checker.checks
+            return failed_plan(
+                "failed",
+                "the unicycle optimization did not converge to a collision-free trajectory",
+                stats,
+                dims=3,
+            )
+        stats["collision_checks"] = checker.checks
+        return Plan(
+            True,
+            poses,
+            path_length(poses),
+            0.0,
+            "exact",
+            "",
+            stats,
+            trajectory=np.column_stack([poses, times]),
+        )

@@ -1,0 +1,97 @@
+"""Optimization-based planners: validity on every family, near-optimal lengths, never
+worse than the path they start from, honest failure."""
+
+import math
+
+import numpy as np
+import pytest
+
+import planners
+from arena.problems import planning_problem
+from arena.scenarios import families, generate
+from planners import CollisionChecker, Problem
+
+OPT = ["trajopt", "rrtconnect+trajopt", "asia+trajopt", "trajopt-unicycle"]
+
+
+@pytest.mark.parametrize("name", OPT)
+def test_valid_on_every_family(name):
+    for family in families():
+        for seed in range(2):
+            problem = planning_problem(
+                generate(family, seed), robot_radius=30.0, seed=seed, time_limit=0.25
+            )
+            plan = planners.make(name).plan(problem)
+            if not plan.solved:
+                assert plan.length == math.inf and plan.reason
+                continue
+            checker = CollisionChecker(problem.obstacles, problem.bounds, 30.0, backend="fcl")
+            assert checker.path_free(plan.path), f"{name} on {family}-{seed}"
+            assert np.allclose(plan.path[0, :2], problem.start[:2])
+            assert np.allclose(plan.path[-1, :2], problem.goal[:2], atol=1e-6)
+
+
+def test_within_one_percent_of_the_optimum_on_course_maps():
+    ratios = {"trajopt": [], "rrtconnect+trajopt": []}
+    for seed in range(10):
+        problem = planning_problem(
+            generate("course", seed), robot_radius=45.0, seed=seed, time_limit=0.5
+        )
+        best = planners.make("tangent").plan(problem)
+        for name in ratios:
+            plan = planners.make(name).plan(problem)
+            if plan.solved:
+                ratios[name].append(plan.length / best.length)
+    for name, r in ratios.items():
+        assert len(r) >= 8, name
+        assert np.median(r) < 1.01 and min(r) >= 1.0 - 1e-9, (name, r)
+
+
+def test_hybrid_is_never_longer_than_its_input():
+    for seed in range(6):
+        problem = planning_problem(
+            generate("cluttered", seed), robot_radius=30.0, seed=seed, time_limit=0.25
+        )
+        inner = planners.make("rrtconnect", max_checks=2000).plan(problem)
+        hybrid = planners.make("rrtconnect+trajopt", max_checks=2000).plan(problem)
+        assert hybrid.solved == inner.solved
+        if inner.solved:
+            assert hybrid.length <= inner.length + 1e-9
+            assert hybrid.stats["inner_length"] == pytest.approx(inner.length)
+
+
+def test_one_disc_closed_form():
+    problem = Problem((60, 240), (580, 240), [(320, 240, 35.5)], robot_radius=40)
+    plan = planners.make("trajopt").plan(problem)
+    R, d = 75.5, 260.0
+    exact = 2 * math.sqrt(d * d - R * R) + R * (math.pi - 2 * math.acos(R / d))
+    assert exact <= plan.length <= 1.01 * exact
+
+
+def test_infeasible_start_reports_failed_never_a_colliding_path():
+    ring = [
+        (320 + 60 * math.cos(a), 240 + 60 * math.sin(a), 20.0)
+        for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)
+    ]
+    problem = Problem((320, 240), (580, 240), ring, robot_radius=5)
+    for name in ("trajopt", "trajopt-unicycle"):
+        plan = planners.make(name).plan(problem)
+        assert not plan.solved and plan.status == "failed"
+
+
+def test_unicycle_trajectory_respects_the_kinematics():
+    problem = Problem((80, 240, 0.0), (560, 240), [(320, 240, 35.5)], robot_radius=45)
+    plan = planners.make("trajopt-unicycle").plan(problem)
+    assert plan.solved and plan.trajectory.shape[1] == 4
+    x, y, th, t = plan.trajectory.T
+    assert t[0] == 0.0 and np.all(np.diff(t) > 0)
+    dt = np.diff(t)
+    speed = np.hypot(np.diff(x), np.diff(y)) / dt
+    assert speed.max() <= 100.0 * 1.02  # wheel-speed limit (both wheels at most v_max)
+    turn = np.abs(np.diff(np.unwrap(th))) / dt
+    assert turn.max() <= 2 * 100.0 / 121.0 * 1.02
+    assert abs(th[0]) < 1e-6  # starts with the given heading
+    # at least as long as the shortest path; the robot drives close to full speed
+    best = planners.make("tangent").plan(problem.replace(start=(80, 240), goal=(560, 240)))
+    assert plan.length >= best.length - 1e-6
+    assert t[-1] <= 1.3 * best.length / 100.0
