@@ -1,4 +1,5 @@
-"""The ``arena`` command line: ``render``, ``see``, ``plan``, ``play``, ``scenarios``."""
+"""The ``arena`` command line: ``compare``, ``report``, ``render``, ``see``, ``plan``, ``play``,
+``scenarios``."""
 
 from __future__ import annotations
 
@@ -131,6 +132,48 @@ def _cmd_play(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from arena import config as config_mod
+    from arena import report, sweep
+    from arena.results import Store
+
+    if args.print_default_config:
+        print(config_mod.default_text(), end="")
+        return 0
+    config = config_mod.load(args.config)
+    out = Path(args.out or config.out or "arena-results")
+    store = Store(out / "results.sqlite")
+    print(f"config {config.source} ({config.hash}): "
+          f"{', '.join(f'{e.name} ({e.kind})' for e in config.experiments)}; "
+          f"results in {out / 'results.sqlite'}", file=sys.stderr)
+    try:
+        counts = sweep.run(config, store, workers=args.workers, quiet=args.quiet)
+    except KeyboardInterrupt:
+        print("interrupted: finished trials are stored; run the same command to resume",
+              file=sys.stderr)
+        return 130
+    print(f"trials: {counts['trials']} ({counts['skipped']} already stored, {counts['ok']} "
+          f"run, {counts['failed']} failed)")
+    if not args.no_report:
+        md, page = report.build(store, out, config.text)
+        print(f"report: {page} and {md}")
+    store.close()
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from arena import report
+    from arena.results import Store
+
+    db = Path(args.results)
+    if not db.is_file():
+        raise ValueError(f"{db}: no results database")
+    store = Store(db)
+    md, page = report.build(store, Path(args.out) if args.out else db.parent)
+    print(f"report: {page} and {md}")
+    return 0
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     for family in scenarios.families():
         doc = (scenarios._FAMILIES[family].__doc__ or "").strip().splitlines()[0]
@@ -226,6 +269,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_play)
 
     p = sub.add_parser(
+        "compare",
+        help="run a planner/controller comparison and write a report",
+        description="Run every trial of a comparison config (the embedded default unless "
+        "--config), storing each result in OUT/results.sqlite as it arrives (re-running "
+        "resumes), then write OUT/report.html and OUT/report.md.",
+    )
+    p.add_argument("--config", help="a comparison config (TOML); default: the embedded one")
+    p.add_argument("--out", help="output folder (default: ./arena-results)")
+    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    p.add_argument("--print-default-config", action="store_true",
+                   help="write the embedded default config to stdout and stop")
+    p.add_argument("--no-report", action="store_true", help="run the trials only")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser(
+        "report",
+        help="rebuild the report from stored results",
+        description="Rebuild report.html and report.md from a results database.",
+    )
+    p.add_argument("results", help="a results.sqlite written by arena compare")
+    p.add_argument("--out", help="output folder (default: the database's folder)")
+    p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser(
         "scenarios",
         help="list the scenario families",
         description="List the scenario families that --scenario accepts.",
@@ -239,6 +307,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, OSError) as e:
+    except (ValueError, OSError) as e:  # ConfigError is a ValueError
         print(f"arena {args.command}: error: {e}", file=sys.stderr)
         return 2

@@ -66,6 +66,12 @@ class Planner(ABC):
     @abstractmethod
     def _plan(self, problem: Problem) -> Plan: ...
 
+    def prepare(self, problem: Problem) -> None:
+        """Do the one-time setup that ``plan`` would otherwise do on first use for problems
+        like ``problem`` (e.g. build an NLP), so that it is not timed as planning. A
+        harness calls it once before forking its trials."""
+        return None  # most planners need none
+
     def get_params(self) -> dict:
         """The constructor's parameters and their current values."""
         import inspect

@@ -76,6 +76,9 @@ class Shortcut(Planner):
         self.shortcut_iterations = shortcut_iterations
         self.name = f"{inner.name}+shortcut"
 
+    def prepare(self, problem: Problem) -> None:
+        self.inner.prepare(problem)
+
     def _plan(self, problem: Problem) -> Plan:
         plan = self.inner.plan(problem)
         if len(plan.path) < 3:

@@ -192,6 +192,9 @@ class TrajOpt(Planner):
         path = np.vstack([problem.start[:2], inner, problem.goal[:2]])
         return path, bool(stats["success"]), int(stats.get("iter_count", 0))
 
+    def prepare(self, problem: Problem) -> None:
+        self._solver(len(problem.obstacles))
+
     def initial_paths(self, problem: Problem) -> list[np.ndarray]:
         rng = np.random.default_rng([problem.seed, 0x7A])
         out = []
@@ -255,6 +258,10 @@ class Refine(Planner):
             waypoints=waypoints, margin=margin, smoothness=smoothness, restarts=1, max_iter=max_iter
         )
         self.name = f"{inner.name}+trajopt"
+
+    def prepare(self, problem: Problem) -> None:
+        self.inner.prepare(problem)
+        self.opt.prepare(problem)
 
     def _plan(self, problem: Problem) -> Plan:
         first = self.inner.plan(problem)
@@ -370,6 +377,10 @@ class UnicycleTrajOpt(Planner):
         info = {"n_eq": n_eq, "ng": int(ca.vertcat(*g).numel())}
         _CACHE[key] = (solver, info)
         return solver, info
+
+    def prepare(self, problem: Problem) -> None:
+        self.path_planner.prepare(problem)
+        self._solver(len(problem.obstacles), len(problem.goal) > 2)
 
     def _plan(self, problem: Problem) -> Plan:
         first = self.path_planner.plan(problem)

@@ -1,0 +1,240 @@
+"""Comparison configs: TOML files naming experiments, validated with clear errors.
+
+A config has an optional ``[run]`` table and any number of ``[[experiment]]`` tables of
+kind ``planning`` (planners x families x seeds) or ``match`` (attackers x hiders x families x
+seeds). Planners, controllers and tactics are registry names, so a user's own registered
+planner is just another name. Errors name the file, the key and the allowed values.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import control
+import planners
+from arena import scenarios, tactics
+from arena.match import PERCEPTIONS, Team
+
+KINDS = ("planning", "match")
+_RUN_KEYS = {"trial_timeout", "workers", "out"}
+_PLANNING_KEYS = {"name", "kind", "families", "seeds", "robot_radius", "time_limit", "planners"}
+_MATCH_KEYS = {"name", "kind", "families", "seeds", "time_limit", "attackers", "hiders",
+               "control_period", "noise", "lighting"}
+_TEAM_KEYS = {"name", "tactic", "planner", "controller", "perception", "robot_radius",
+              "replan_period", "planning_time", "tactic_params", "planner_params",
+              "controller_params"}
+
+
+class ConfigError(ValueError):
+    """A config that cannot be run: the message names the file, the key and what is allowed."""
+
+
+@dataclass(frozen=True)
+class PlannerEntry:
+    name: str
+    params: dict = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        if not self.params:
+            return self.name
+        return self.name + "(" + ", ".join(f"{k}={v}" for k, v in sorted(self.params.items())) \
+            + ")"
+
+
+@dataclass(frozen=True)
+class Experiment:
+    name: str
+    kind: str
+    families: tuple[str, ...]
+    seeds: tuple[int, ...]
+    time_limit: float
+    robot_radius: float = 45.0
+    planners: tuple[PlannerEntry, ...] = ()
+    attackers: tuple[tuple[str, Team], ...] = ()
+    hiders: tuple[tuple[str, Team], ...] = ()
+    control_period: float = 1 / 30
+    noise: float = 0.0
+    lighting: float = 0.0
+
+
+@dataclass(frozen=True)
+class Config:
+    experiments: tuple[Experiment, ...]
+    trial_timeout: float = 60.0
+    workers: int | None = None
+    out: str | None = None
+    source: str = "<default>"
+    text: str = ""
+
+    @property
+    def hash(self) -> str:
+        """A short hash of the config's content (stored with every result)."""
+        return hashlib.sha1(self.text.encode()).hexdigest()[:12]
+
+
+def default_text() -> str:
+    """The embedded default config's TOML text."""
+    return resources.files("arena").joinpath("data/default.toml").read_text()
+
+
+def load(path: str | Path | None = None) -> Config:
+    """Read and validate a config file (``None``: the embedded default)."""
+    if path is None:
+        return parse(default_text(), "<default config>")
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such config file")
+    return parse(path.read_text(), str(path))
+
+
+def parse(text: str, source: str = "<config>") -> Config:
+    """Validate a config's TOML text."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{source}: not valid TOML: {e}") from None
+    unknown = set(data) - {"run", "experiment"}
+    if unknown:
+        raise ConfigError(f"{source}: unknown top-level keys {sorted(unknown)}; allowed: "
+                          "['experiment', 'run']")
+    run = data.get("run", {})
+    _keys(run, _RUN_KEYS, f"{source}: [run]")
+    timeout = _number(run.get("trial_timeout", 60.0), f"{source}: run.trial_timeout", lo=0.0)
+    workers = run.get("workers")
+    if workers is not None and not (isinstance(workers, int) and workers >= 1):
+        raise ConfigError(f"{source}: run.workers must be an integer >= 1, got {workers!r}")
+    experiments = data.get("experiment", [])
+    if not isinstance(experiments, list) or not experiments:
+        raise ConfigError(f"{source}: needs at least one [[experiment]] table")
+    out, names = [], set()
+    for i, table in enumerate(experiments):
+        exp = _experiment(table, f"{source}: experiment[{i}]")
+        if exp.name in names:
+            raise ConfigError(f"{source}: experiment[{i}].name {exp.name!r} is used twice")
+        names.add(exp.name)
+        out.append(exp)
+    return Config(tuple(out), timeout, workers, run.get("out"), source, text)
+
+
+def _experiment(t: dict, where: str) -> Experiment:
+    if not isinstance(t, dict):
+        raise ConfigError(f"{where} must be a table")
+    kind = t.get("kind")
+    if kind not in KINDS:
+        raise ConfigError(f"{where}.kind must be one of {list(KINDS)}, got {kind!r}")
+    _keys(t, _PLANNING_KEYS if kind == "planning" else _MATCH_KEYS, where)
+    name = t.get("name")
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{where}.name must be a non-empty string")
+    families = t.get("families", ["course"])
+    if not isinstance(families, list) or not families:
+        raise ConfigError(f"{where}.families must be a list of family names")
+    for f in families:
+        if f not in scenarios.families():
+            raise ConfigError(f"{where}.families: unknown family {f!r}; allowed: "
+                              f"{scenarios.families()}")
+    seeds = t.get("seeds", 5)
+    if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds >= 1:
+        seeds = list(range(seeds))
+    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0
+                                                      for s in seeds)):
+        raise ConfigError(f"{where}.seeds must be a count >= 1 or a list of integers >= 0, "
+                          f"got {t.get('seeds')!r}")
+    if kind == "planning":
+        time_limit = _number(t.get("time_limit", 0.5), f"{where}.time_limit", lo=0.0)
+        radius = _number(t.get("robot_radius", 45.0), f"{where}.robot_radius", lo=0.0,
+                         strict=False)
+        entries = t.get("planners")
+        if not isinstance(entries, list) or not entries:
+            raise ConfigError(f"{where}.planners must be a non-empty list of planner names")
+        plist = tuple(_planner(e, f"{where}.planners[{j}]") for j, e in enumerate(entries))
+        return Experiment(name, kind, tuple(families), tuple(seeds), time_limit, radius,
+                          planners=plist)
+    time_limit = _number(t.get("time_limit", 30.0), f"{where}.time_limit", lo=0.0)
+    attackers = _teams(t.get("attackers"), f"{where}.attackers", "attack")
+    hiders = _teams(t.get("hiders"), f"{where}.hiders", "hide")
+    return Experiment(name, kind, tuple(families), tuple(seeds), time_limit,
+                      attackers=attackers, hiders=hiders,
+                      control_period=_number(t.get("control_period", 1 / 30),
+                                             f"{where}.control_period", lo=0.0),
+                      noise=_number(t.get("noise", 0.0), f"{where}.noise", lo=0.0,
+                                    strict=False),
+                      lighting=_number(t.get("lighting", 0.0), f"{where}.lighting", lo=0.0,
+                                       strict=False))
+
+
+def _planner(entry, where: str) -> PlannerEntry:
+    if isinstance(entry, str):
+        entry = {"name": entry}
+    if not isinstance(entry, dict) or "name" not in entry:
+        raise ConfigError(f"{where} must be a planner name or {{ name = ..., params = {{...}} }}")
+    _keys(entry, {"name", "params"}, where)
+    name, params = entry["name"], entry.get("params", {})
+    if not isinstance(params, dict):
+        raise ConfigError(f"{where}.params must be a table")
+    try:
+        planners.make(name, **params)
+    except (ValueError, TypeError) as e:
+        raise ConfigError(f"{where}: {e}") from None
+    return PlannerEntry(name, dict(params))
+
+
+def _teams(entries, where: str, default_tactic: str) -> tuple[tuple[str, Team], ...]:
+    if not isinstance(entries, list) or not entries:
+        raise ConfigError(f"{where} must be a non-empty array of tables [[...]]")
+    out, names = [], set()
+    for j, e in enumerate(entries):
+        w = f"{where}[{j}]"
+        if not isinstance(e, dict):
+            raise ConfigError(f"{w} must be a table")
+        _keys(e, _TEAM_KEYS, w)
+        tactic = e.get("tactic", default_tactic)
+        if tactic not in tactics.available():
+            raise ConfigError(f"{w}.tactic: unknown {tactic!r}; allowed: {tactics.available()}")
+        if e.get("perception", "vision") not in PERCEPTIONS:
+            raise ConfigError(f"{w}.perception must be one of {list(PERCEPTIONS)}")
+        if e.get("controller", "pi") not in control.available():
+            raise ConfigError(f"{w}.controller: unknown {e.get('controller')!r}; allowed: "
+                              f"{control.available()}")
+        fields = {k: v for k, v in e.items() if k != "name"}
+        fields.setdefault("tactic", tactic)
+        try:
+            team = Team(**fields)
+            planners.make(team.planner, **team.planner_params)
+            control.make(team.controller, **team.controller_params)
+            tactics.make(team.tactic, **team.tactic_params)
+        except (ValueError, TypeError) as err:
+            raise ConfigError(f"{w}: {err}") from None
+        name = e.get("name") or f"{team.tactic}:{team.planner}"
+        if name in names:
+            raise ConfigError(f"{w}.name {name!r} is used twice")
+        names.add(name)
+        out.append((name, team))
+    return tuple(out)
+
+
+def _keys(t: dict, allowed: set[str], where: str) -> None:
+    if not isinstance(t, dict):
+        raise ConfigError(f"{where} must be a table")
+    unknown = set(t) - allowed
+    if unknown:
+        raise ConfigError(f"{where}: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
+
+
+def _number(v, where: str, lo: float, strict: bool = True) -> float:
+    ok = isinstance(v, int | float) and not isinstance(v, bool) and (v > lo if strict
+                                                                      else v >= lo)
+    if not ok:
+        raise ConfigError(f"{where} must be a number {'>' if strict else '>='} {lo:g}, got {v!r}")
+    return float(v)
+
+
+def canonical(obj) -> str:
+    """Stable JSON, for trial keys."""
+    return json.dumps(obj, sort_keys=True, default=str)

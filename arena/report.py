@@ -1,0 +1,284 @@
+"""The comparison report: ``report.md`` with PNG figures and a self-contained
+``report.html``, built from the stored results alone (``arena report results.sqlite``)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from arena import metrics
+from arena.results import Store
+
+
+def _median(values) -> float:
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    return float(np.median(v)) if v else math.nan
+
+
+def _fmt(x: float, digits: int = 3) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def planning_summary(rows: list[dict]) -> dict:
+    """Per experiment, family and planner: counts and medians (what the tables show)."""
+    out: dict = defaultdict(lambda: defaultdict(dict))
+    groups: dict = defaultdict(list)
+    for r in rows:
+        groups[(r["experiment"], r["family"], r["planner"])].append(r)
+    for (exp, fam, planner), rs in groups.items():
+        feasible = [r for r in rs if r["feasible"]]
+        solved = [r for r in feasible if r["solved"] and not r["cuts_obstacle"]]
+        out[exp][fam][planner] = {
+            "trials": len(rs), "feasible": len(feasible), "failed_trials": sum(not r["ok"]
+                                                                              for r in rs),
+            "success": len(solved) / len(feasible) if feasible else math.nan,
+            "time_ms": _median([1e3 * r["time"] for r in rs if r["time"] is not None]),
+            "ratio": _median([r["length_ratio"] for r in solved]),
+            "checks": _median([r["collision_checks"] for r in rs if r["collision_checks"]]),
+            "cuts": sum(r["cuts_obstacle"] or 0 for r in rs),
+        }
+    return out
+
+
+def ranking(summary: dict) -> list[tuple[str, float, float, float]]:
+    """Planners over all families: mean success, median length ratio, median time; best
+    first (success, then length, then time)."""
+    per: dict = defaultdict(lambda: {"success": [], "ratio": [], "time": []})
+    for fams in summary.values():
+        for planners in fams.values():
+            for p, s in planners.items():
+                if not math.isnan(s["success"]):
+                    per[p]["success"].append(s["success"])
+                per[p]["ratio"].append(s["ratio"])
+                per[p]["time"].append(s["time_ms"])
+    table = [(p, float(np.mean(v["success"])) if v["success"] else math.nan,
+              _median(v["ratio"]), _median(v["time"])) for p, v in per.items()]
+    return sorted(table, key=lambda t: (-(t[1] if not math.isnan(t[1]) else -1),
+                                        t[2] if not math.isnan(t[2]) else math.inf, t[3]))
+
+
+def match_summary(rows: list[dict]) -> list[dict]:
+    groups: dict = defaultdict(list)
+    for r in rows:
+        groups[(r["experiment"], r["attacker"], r["hider"])].append(r)
+    out = []
+    for (exp, a, h), rs in sorted(groups.items()):
+        ok = [r for r in rs if r["ok"]]
+        k = sum(r["hit"] for r in ok)
+        lo, hi = metrics.wilson(k, len(ok))
+        out.append({"experiment": exp, "attacker": a, "hider": h, "matches": len(rs),
+                    "failed_trials": len(rs) - len(ok), "hits": k,
+                    "rate": k / len(ok) if ok else math.nan, "lo": lo, "hi": hi,
+                    "time_to_hit": _median([r["time_to_hit"] for r in ok if r["hit"]]),
+                    "collisions": sum(r["collisions"] or 0 for r in ok),
+                    "out_of_bounds": sum(r["out_of_bounds"] or 0 for r in ok),
+                    "ms_per_tick": _median([sum(r[f"ms_{s}"] or 0 for s in
+                                                ("render", "vision", "tactic", "plan",
+                                                 "control", "physics")) for r in ok])})
+    return out
+
+
+def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    figs: dict[str, Path] = {}
+    for exp, fams in summary.items():
+        planners = sorted({p for f in fams.values() for p in f})
+        for metric, label, log in (("time", "planning time (ms)", True),
+                                   ("length_ratio", "length / exact optimum", False)):
+            fig, axes = plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 4.2),
+                                     squeeze=False)
+            for ax, fam in zip(axes[0], sorted(fams), strict=True):
+                data = []
+                for p in planners:
+                    v = [r[metric] * (1e3 if metric == "time" else 1) for r in rows
+                         if r["experiment"] == exp and r["family"] == fam and r["planner"] == p
+                         and r[metric] is not None and (metric == "time" or r["solved"])]
+                    data.append(v or [math.nan])
+                ax.boxplot(data, vert=False, tick_labels=planners, showfliers=True)
+                ax.set_title(fam)
+                ax.set_xlabel(label)
+                if log:
+                    ax.set_xscale("log")
+                ax.grid(alpha=0.3)
+            fig.tight_layout()
+            path = folder / f"{exp}-{metric}.png"
+            fig.savefig(path, dpi=90)
+            plt.close(fig)
+            figs[f"{exp}-{metric}"] = path
+        fig, ax = plt.subplots(figsize=(8, 0.35 * len(planners) + 1.5))
+        width = 0.8 / max(len(fams), 1)
+        for i, fam in enumerate(sorted(fams)):
+            vals = [fams[fam].get(p, {}).get("success", math.nan) for p in planners]
+            ax.barh(np.arange(len(planners)) + i * width, vals, height=width, label=fam)
+        ax.set_yticks(np.arange(len(planners)) + 0.4 - width / 2, planners)
+        ax.set_xlabel("success rate (valid exact paths / feasible problems)")
+        ax.set_xlim(0, 1.05)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = folder / f"{exp}-success.png"
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        figs[f"{exp}-success"] = path
+        figs[f"{exp}-map"] = _map(rows, exp, folder)
+    return figs
+
+
+def _map(rows: list[dict], exp: str, folder: Path) -> Path:
+    """One problem with every planner's path overlaid: the one where lengths differ most."""
+    from arena.plot import PATH_COLOURS
+    from arena.render import render, save_png
+    from arena.scenarios import generate
+    from arena.world import World
+
+    groups: dict = defaultdict(list)
+    for r in rows:
+        if r["experiment"] == exp and r["ok"]:
+            groups[(r["family"], r["seed"])].append(r)
+
+    def spread(rs):
+        ratios = [r["length_ratio"] for r in rs if r["length_ratio"]]
+        return (max(ratios) - min(ratios) if len(ratios) > 1 else 0.0, len(ratios))
+
+    (family, seed), rs = max(groups.items(), key=lambda kv: spread(kv[1]))
+    import cv2
+
+    frame = render(World(generate(family, seed)), seed=0)
+    img = frame.copy()
+    for k, r in enumerate(sorted(rs, key=lambda r: r["planner"])):
+        colour = PATH_COLOURS[k % len(PATH_COLOURS)]
+        path = np.array(json.loads(r["path"]) if isinstance(r["path"], str) else r["path"])
+        if len(path) >= 2:
+            pts = np.round((path - 0.5) * 16).astype(np.int32)
+            cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA, 4)
+        text = f"{r['planner']}: " + (f"{r['length_ratio']:.3f} x opt" if r["length_ratio"]
+                                      else r["status"])
+        cv2.putText(img, text, (8, 16 + 15 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1,
+                    cv2.LINE_AA)
+    path = folder / f"{exp}-map.png"
+    save_png(img, str(path))
+    return path
+
+
+def build(store: Store, out: str | Path, config_text: str | None = None) -> tuple[Path, Path]:
+    """Write ``report.md`` (with figures in ``figures/``) and ``report.html``."""
+    out = Path(out)
+    planning = store.rows("planning")
+    matches = store.rows("match")
+    summary = planning_summary(planning)
+    figs = _figures(planning, summary, out / "figures") if planning else {}
+    md = ["# Planner and controller comparison", ""]
+    experiments = sorted({r["experiment"] for r in planning} | {r["experiment"]
+                                                                 for r in matches})
+    md.append(f"Experiments: {', '.join(experiments)}. Trials: {len(planning)} planning, "
+              f"{len(matches)} matches; failed trials (raised, crashed or timed out): "
+              f"{sum(not r['ok'] for r in planning + matches)}.")
+    md.append("")
+    if summary:
+        md += ["## Ranking", "",
+               "Over all families: mean success rate (valid exact paths over feasible "
+               "problems; paths that cut an obstacle between their points count as "
+               "failures), median length / exact optimum, median planning time.", "",
+               "| rank | planner | success | length / optimum | time (ms) |",
+               "|---|---|---|---|---|"]
+        for i, (p, succ, ratio, t) in enumerate(ranking(summary), 1):
+            md.append(f"| {i} | {p} | {_fmt(succ, 2)} | {_fmt(ratio, 4)} | {_fmt(t, 2)} |")
+        md.append("")
+    for exp, fams in summary.items():
+        md += [f"## Planning: {exp}", ""]
+        for fam in sorted(fams):
+            md += [f"### {fam}", "", "| planner | success | feasible / trials | median "
+                   "time (ms) | median length / optimum | median checks | cuts between "
+                   "points | failed trials |", "|---|---|---|---|---|---|---|---|"]
+            for p, s in sorted(fams[fam].items()):
+                md.append(f"| {p} | {_fmt(s['success'], 2)} | {s['feasible']}/{s['trials']} "
+                          f"| {_fmt(s['time_ms'], 2)} | {_fmt(s['ratio'], 4)} | "
+                          f"{_fmt(s['checks'], 0)} | {s['cuts']} | {s['failed_trials']} |")
+            md.append("")
+        for key, title in (("success", "Success rates"), ("time", "Planning time"),
+                           ("length_ratio", "Length / optimum"),
+                           ("map", "One problem, every planner's path")):
+            if f"{exp}-{key}" in figs:
+                md += [f"![{title}](figures/{figs[f'{exp}-{key}'].name})", ""]
+    ms = match_summary(matches)
+    if ms:
+        md += ["## Matches: hit rates", "", "| experiment | attacker | hider | matches | hits "
+               "| hit rate | 95% Wilson interval | median time to hit (s) | collisions | out "
+               "of bounds | ms per tick | failed trials |",
+               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for m in ms:
+            md.append(f"| {m['experiment']} | {m['attacker']} | {m['hider']} | {m['matches']} "
+                      f"| {m['hits']} | {_fmt(m['rate'], 2)} | [{_fmt(m['lo'], 2)}, "
+                      f"{_fmt(m['hi'], 2)}] | {_fmt(m['time_to_hit'], 2)} | {m['collisions']} "
+                      f"| {m['out_of_bounds']} | {_fmt(m['ms_per_tick'], 2)} | "
+                      f"{m['failed_trials']} |")
+        md.append("")
+    failures = [r for r in planning + matches if not r["ok"]]
+    if failures:
+        md += ["## Failed trials", "", "| experiment | family | seed | what | error |",
+               "|---|---|---|---|---|"]
+        for r in failures[:50]:
+            what = r.get("planner") or f"{r.get('attacker')} v {r.get('hider')}"
+            err = (r["error"] or "").splitlines()[0][:120]
+            md.append(f"| {r['experiment']} | {r['family']} | {r['seed']} | {what} | {err} |")
+        md.append("")
+    if config_text:
+        md += ["## Config", "", "```toml", config_text.strip(), "```", ""]
+    md_path = out / "report.md"
+    md_path.write_text("\n".join(md))
+    html_path = out / "report.html"
+    html_path.write_text(_html("\n".join(md), out))
+    return md_path, html_path
+
+
+def _html(markdown: str, folder: Path) -> str:
+    """A self-contained HTML page from the report's markdown: tables, headings, text and
+    the figures inlined as base64."""
+    body, table, code = [], [], False
+    for line in markdown.splitlines() + [""]:
+        if line.startswith("```"):
+            body.append("</pre>" if code else "<pre>")
+            code = not code
+            continue
+        if code:
+            body.append(html.escape(line))
+            continue
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if not all(set(c) <= {"-"} for c in cells):
+                table.append(cells)
+            continue
+        if table:
+            head, *rest = table
+            body.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in head)
+                        + "</tr>" + "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>"
+                                                             for c in r) + "</tr>"
+                                            for r in rest) + "</table>")
+            table = []
+        if line.startswith("!["):
+            alt, src = line[2:].split("](")
+            data = base64.b64encode((folder / src.rstrip(")")).read_bytes()).decode()
+            body.append(f'<figure><img alt="{html.escape(alt)}" '
+                        f'src="data:image/png;base64,{data}"><figcaption>{html.escape(alt)}'
+                        f"</figcaption></figure>")
+        elif line.startswith("#"):
+            level = len(line) - len(line.lstrip("#"))
+            body.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
+             "padding:3px 8px;font-size:13px}th{background:#f3f3f3}img{max-width:100%}"
+             "pre{background:#f6f6f6;padding:1em;overflow:auto}")
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>arena-planners report"
+            f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>")

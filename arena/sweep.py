@@ -1,0 +1,287 @@
+"""Sweeps: every trial of a config, run in worker processes, each result stored as it comes.
+
+A trial is a plain dict (picklable, hashable as JSON) and :func:`run_trial` turns one into
+one result row: the same function runs in a local worker or on a cluster. The local runner
+forks one child per trial, at most ``workers`` at a time: a trial that raises, crashes or
+outlives its time budget is recorded as failed with the reason, and the sweep goes on.
+Trials already in the results database are skipped, so an interrupted sweep resumes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import pickle
+import select
+import signal
+import sys
+import time
+import traceback
+from collections import deque
+from collections.abc import Iterable
+
+import numpy as np
+
+from arena import metrics
+from arena.config import Config, canonical
+from arena.results import Store, versions
+
+
+def trials(config: Config) -> list[dict]:
+    """Every trial of ``config``, ordered seed-first so that every planner (and pairing)
+    has results early in a long sweep."""
+    out = []
+    for exp in config.experiments:
+        for seed in exp.seeds:
+            for family in exp.families:
+                if exp.kind == "planning":
+                    for p in exp.planners:
+                        out.append({"kind": "planning", "experiment": exp.name,
+                                    "family": family, "seed": seed, "planner": p.name,
+                                    "label": p.label, "params": p.params,
+                                    "robot_radius": exp.robot_radius,
+                                    "time_limit": exp.time_limit})
+                else:
+                    for a_name, a in exp.attackers:
+                        for h_name, h in exp.hiders:
+                            out.append({"kind": "match", "experiment": exp.name,
+                                        "family": family, "seed": seed, "attacker": a_name,
+                                        "hider": h_name, "attacker_spec": _team_dict(a),
+                                        "hider_spec": _team_dict(h),
+                                        "time_limit": exp.time_limit,
+                                        "control_period": exp.control_period,
+                                        "noise": exp.noise, "lighting": exp.lighting})
+    for t in out:
+        t["trial_id"] = trial_id(t)
+    return sorted(out, key=lambda t: (t["seed"], t["experiment"]))
+
+
+def _team_dict(team) -> dict:
+    from dataclasses import asdict
+
+    return asdict(team)
+
+
+def trial_id(trial: dict) -> str:
+    """A trial's identity: the hash of everything that decides its result."""
+    spec = {k: v for k, v in trial.items() if k not in ("trial_id", "label")}
+    return hashlib.sha1(canonical(spec).encode()).hexdigest()[:16]
+
+
+def run_trial(trial: dict) -> dict:
+    """Run one trial; returns its result row (the metrics of DESIGN.md's comparison)."""
+    t0 = time.perf_counter()
+    row = _run_planning(trial) if trial["kind"] == "planning" else _run_match(trial)
+    row.update(trial_id=trial["trial_id"], experiment=trial["experiment"],
+               family=trial["family"], seed=trial["seed"], ok=1, error=None,
+               versions=versions(), wall=time.perf_counter() - t0)
+    return row
+
+
+def _problem(t: dict):
+    from arena.problems import planning_problem
+    from arena.scenarios import generate
+
+    return planning_problem(generate(t["family"], t["seed"]), robot_radius=t["robot_radius"],
+                            seed=t["seed"], time_limit=t["time_limit"])
+
+
+def prepare(trial: dict) -> None:
+    """One-time setup a planner would time as planning (NLP builds), done in the parent
+    process before the trial's child is forked, so every child inherits it."""
+    if trial["kind"] == "planning":
+        import planners
+
+        planners.make(trial["planner"], **trial["params"]).prepare(_problem(trial))
+
+
+def _run_planning(t: dict) -> dict:
+    import planners
+
+    problem = _problem(t)
+    best = planners.make("tangent").plan(problem)
+    plan = planners.make(t["planner"], **t["params"]).plan(problem)
+    path = plan.path[:, :2] if len(plan.path) else np.zeros((0, 2))
+    r, b = problem.robot_radius, problem.bounds
+    return {
+        "planner": t["label"], "planner_name": t["planner"], "params": t["params"],
+        "robot_radius": r, "time_limit": t["time_limit"], "solved": int(plan.solved),
+        "status": plan.status, "reason": plan.reason, "time": plan.time,
+        "length": plan.length if plan.solved else None,
+        "optimum": best.length if best.solved else None, "feasible": int(best.solved),
+        "length_ratio": _finite(metrics.length_ratio(plan.length, best.length))
+        if plan.solved else None,
+        "min_clearance": _finite(metrics.min_clearance(path, problem.obstacles, r))
+        if plan.solved else None,
+        "turning": metrics.total_turning(path) if plan.solved else None,
+        "collision_checks": int(plan.stats.get("collision_checks", 0)),
+        "cuts_obstacle": int(metrics.cuts_obstacle(path, problem.obstacles, r, b))
+        if plan.solved else 0,
+        "leaves_bounds": int(metrics.leaves_bounds(path, r, b)) if plan.solved else 0,
+        "path": np.round(path, 1).tolist(),
+        "obstacles": problem.obstacles.tolist(),
+        "start_goal": [problem.start[:2].tolist(), problem.goal[:2].tolist()],
+    }
+
+
+def _run_match(t: dict) -> dict:
+    from arena.match import MatchSpec, Team, play
+
+    spec = MatchSpec(t["family"], t["seed"], Team(**t["attacker_spec"]),
+                     Team(**t["hider_spec"]), control_period=t["control_period"],
+                     time_limit=t["time_limit"], seed=t["seed"], noise=t["noise"],
+                     lighting=t["lighting"])
+    result = play(spec)
+    ticks = max(result.ticks, 1)
+    per_tick = {f"ms_{k}": 1e3 * v / ticks for k, v in result.timings.items()}
+    return {
+        "attacker": t["attacker"], "hider": t["hider"], "attacker_spec": t["attacker_spec"],
+        "hider_spec": t["hider_spec"], "outcome": result.outcome, "winner": result.winner,
+        "time": result.time, "hit": int(result.hit),
+        "time_to_hit": result.time if result.hit else None,
+        "collisions": result.counts["collisions"],
+        "out_of_bounds": int(result.outcome == "out_of_bounds"),
+        "replans": result.counts["replans"], "planner_failures": result.counts[
+            "planner_failures"], "fallbacks": result.counts["fallbacks"],
+        "mpc_failures": result.counts["mpc_failures"], "ticks": result.ticks, **per_tick,
+    }
+
+
+def _finite(x: float) -> float | None:
+    return x if x is not None and math.isfinite(x) else None
+
+
+def failed_row(trial: dict, error: str) -> dict:
+    """The row of a trial that raised, crashed or ran out of time."""
+    row = {"trial_id": trial["trial_id"], "experiment": trial["experiment"],
+           "family": trial["family"], "seed": trial["seed"], "ok": 0, "error": error,
+           "versions": versions()}
+    if trial["kind"] == "planning":
+        row.update(planner=trial["label"], planner_name=trial["planner"],
+                   params=trial["params"], robot_radius=trial["robot_radius"],
+                   time_limit=trial["time_limit"], solved=0, status="failed")
+    else:
+        row.update(attacker=trial["attacker"], hider=trial["hider"],
+                   attacker_spec=trial["attacker_spec"], hider_spec=trial["hider_spec"])
+    return row
+
+
+class _Progress:
+    """A progress bar with an ETA on stderr (tqdm), quiet when asked."""
+
+    def __init__(self, total: int, quiet: bool):
+        self.bar = None
+        if not quiet and total:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="trial", file=sys.stderr, dynamic_ncols=True)
+
+    def update(self, note: str = "") -> None:
+        if self.bar is not None:
+            self.bar.update(1)
+            if note:
+                self.bar.set_postfix_str(note, refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run(config: Config, store: Store, workers: int | None = None, quiet: bool = False,
+        only: Iterable[dict] | None = None) -> dict:
+    """Run the trials of ``config`` not yet in ``store``; returns counts of what was done."""
+    todo_all = list(only) if only is not None else trials(config)
+    done = store.done()
+    todo = [t for t in todo_all if t["trial_id"] not in done]
+    workers = workers or config.workers or os.cpu_count() or 1
+    progress = _Progress(len(todo), quiet)
+    counts = {"trials": len(todo_all), "skipped": len(todo_all) - len(todo), "ok": 0,
+              "failed": 0}
+    pending: deque[dict] = deque(todo)
+    running: dict[int, tuple[dict, int, float, list[bytes]]] = {}
+    try:
+        while pending or running:
+            while pending and len(running) < workers:
+                trial = pending.popleft()
+                pid, fd = _spawn(trial)
+                running[pid] = (trial, fd, time.monotonic(), [])
+            _collect(running, store, config.trial_timeout, counts, progress)
+    finally:
+        for pid in list(running):  # interrupted: stop the children (their trials rerun)
+            _kill(pid)
+        progress.close()
+    return counts
+
+
+def _spawn(trial: dict) -> tuple[int, int]:
+    try:
+        prepare(trial)
+    except Exception:  # noqa: BLE001 - the trial itself will raise it, and be recorded
+        pass
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read_fd)
+        try:
+            payload = pickle.dumps(("ok", run_trial(trial)))
+        except BaseException as e:  # noqa: BLE001 - any error is a failed trial
+            tb = traceback.format_exc(limit=3)
+            payload = pickle.dumps(("error", f"{type(e).__name__}: {e}\n{tb}"))
+        try:
+            with os.fdopen(write_fd, "wb") as f:
+                f.write(payload)
+        finally:
+            os._exit(0)
+    os.close(write_fd)
+    return pid, read_fd
+
+
+def _collect(running: dict, store: Store, timeout: float, counts: dict, progress) -> None:
+    now = time.monotonic()
+    wait = min(max(start + timeout - now, 0.0) for _, _, start, _ in running.values())
+    fds = {fd: pid for pid, (_, fd, _, _) in running.items()}
+    ready, _, _ = select.select(list(fds), [], [], min(wait, 1.0))
+    for fd in ready:
+        pid = fds[fd]
+        trial, _, start, chunks = running[pid]
+        data = os.read(fd, 1 << 20)
+        if data:
+            chunks.append(data)
+            continue
+        os.close(fd)
+        _, status = os.waitpid(pid, 0)
+        del running[pid]
+        if chunks:
+            tag, value = pickle.loads(b"".join(chunks))
+            row = value if tag == "ok" else failed_row(trial, value)
+        else:
+            sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
+            row = failed_row(trial, f"crashed (signal {sig})" if sig else "no result")
+        store.add(trial["kind"], row)
+        counts["ok" if row.get("ok") else "failed"] += 1
+        progress.update(trial.get("label") or f"{trial.get('attacker')} v {trial.get('hider')}")
+    now = time.monotonic()
+    for pid, (trial, fd, start, _) in list(running.items()):
+        if now - start > timeout:
+            _kill(pid)
+            os.close(fd)
+            del running[pid]
+            store.add(trial["kind"], failed_row(trial, f"timeout: over the trial budget of "
+                                                       f"{timeout:g} s"))
+            counts["failed"] += 1
+            progress.update("timeout")
+
+
+def _kill(pid: int) -> None:
+    try:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+    except (ProcessLookupError, ChildProcessError):
+        pass
+
+
+def stored_json(value: str | None):
+    """Decode a JSON column."""
+    return None if value is None else json.loads(value)
