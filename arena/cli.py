@@ -143,17 +143,24 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     config = config_mod.load(args.config)
     out = Path(args.out or config.out or "arena-results")
     store = Store(out / "results.sqlite")
-    print(f"config {config.source} ({config.hash}): "
-          f"{', '.join(f'{e.name} ({e.kind})' for e in config.experiments)}; "
-          f"results in {out / 'results.sqlite'}", file=sys.stderr)
+    print(
+        f"config {config.source} ({config.hash}): "
+        f"{', '.join(f'{e.name} ({e.kind})' for e in config.experiments)}; "
+        f"results in {out / 'results.sqlite'}",
+        file=sys.stderr,
+    )
     try:
         counts = sweep.run(config, store, workers=args.workers, quiet=args.quiet)
     except KeyboardInterrupt:
-        print("interrupted: finished trials are stored; run the same command to resume",
-              file=sys.stderr)
+        print(
+            "interrupted: finished trials are stored; run the same command to resume",
+            file=sys.stderr,
+        )
         return 130
-    print(f"trials: {counts['trials']} ({counts['skipped']} already stored, {counts['ok']} "
-          f"run, {counts['failed']} failed)")
+    print(
+        f"trials: {counts['trials']} ({counts['skipped']} already stored, {counts['ok']} "
+        f"run, {counts['failed']} failed)"
+    )
     if not args.no_report:
         md, page = report.build(store, out, config.text)
         print(f"report: {page} and {md}")
@@ -278,8 +285,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="a comparison config (TOML); default: the embedded one")
     p.add_argument("--out", help="output folder (default: ./arena-results)")
     p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
-    p.add_argument("--print-default-config", action="store_true",
-                   help="write the embedded default config to stdout and stop")
+    p.add_argument(
+        "--print-default-config",
+        action="store_true",
+        help="write the embedded default config to stdout and stop",
+    )
     p.add_argument("--no-report", action="store_true", help="run the trials only")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_compare)

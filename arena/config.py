@@ -23,11 +23,31 @@ from arena.match import PERCEPTIONS, Team
 KINDS = ("planning", "match")
 _RUN_KEYS = {"trial_timeout", "workers", "out"}
 _PLANNING_KEYS = {"name", "kind", "families", "seeds", "robot_radius", "time_limit", "planners"}
-_MATCH_KEYS = {"name", "kind", "families", "seeds", "time_limit", "attackers", "hiders",
-               "control_period", "noise", "lighting"}
-_TEAM_KEYS = {"name", "tactic", "planner", "controller", "perception", "robot_radius",
-              "replan_period", "planning_time", "tactic_params", "planner_params",
-              "controller_params"}
+_MATCH_KEYS = {
+    "name",
+    "kind",
+    "families",
+    "seeds",
+    "time_limit",
+    "attackers",
+    "hiders",
+    "control_period",
+    "noise",
+    "lighting",
+}
+_TEAM_KEYS = {
+    "name",
+    "tactic",
+    "planner",
+    "controller",
+    "perception",
+    "robot_radius",
+    "replan_period",
+    "planning_time",
+    "tactic_params",
+    "planner_params",
+    "controller_params",
+}
 
 
 class ConfigError(ValueError):
@@ -43,8 +63,7 @@ class PlannerEntry:
     def label(self) -> str:
         if not self.params:
             return self.name
-        return self.name + "(" + ", ".join(f"{k}={v}" for k, v in sorted(self.params.items())) \
-            + ")"
+        return self.name + "(" + ", ".join(f"{k}={v}" for k, v in sorted(self.params.items())) + ")"
 
 
 @dataclass(frozen=True)
@@ -101,8 +120,9 @@ def parse(text: str, source: str = "<config>") -> Config:
         raise ConfigError(f"{source}: not valid TOML: {e}") from None
     unknown = set(data) - {"run", "experiment"}
     if unknown:
-        raise ConfigError(f"{source}: unknown top-level keys {sorted(unknown)}; allowed: "
-                          "['experiment', 'run']")
+        raise ConfigError(
+            f"{source}: unknown top-level keys {sorted(unknown)}; allowed: ['experiment', 'run']"
+        )
     run = data.get("run", {})
     _keys(run, _RUN_KEYS, f"{source}: [run]")
     timeout = _number(run.get("trial_timeout", 60.0), f"{source}: run.trial_timeout", lo=0.0)
@@ -137,36 +157,43 @@ def _experiment(t: dict, where: str) -> Experiment:
         raise ConfigError(f"{where}.families must be a list of family names")
     for f in families:
         if f not in scenarios.families():
-            raise ConfigError(f"{where}.families: unknown family {f!r}; allowed: "
-                              f"{scenarios.families()}")
+            raise ConfigError(
+                f"{where}.families: unknown family {f!r}; allowed: {scenarios.families()}"
+            )
     seeds = t.get("seeds", 5)
     if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds >= 1:
         seeds = list(range(seeds))
-    if not (isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0
-                                                      for s in seeds)):
-        raise ConfigError(f"{where}.seeds must be a count >= 1 or a list of integers >= 0, "
-                          f"got {t.get('seeds')!r}")
+    if not (
+        isinstance(seeds, list) and seeds and all(isinstance(s, int) and s >= 0 for s in seeds)
+    ):
+        raise ConfigError(
+            f"{where}.seeds must be a count >= 1 or a list of integers >= 0, got {t.get('seeds')!r}"
+        )
     if kind == "planning":
         time_limit = _number(t.get("time_limit", 0.5), f"{where}.time_limit", lo=0.0)
-        radius = _number(t.get("robot_radius", 45.0), f"{where}.robot_radius", lo=0.0,
-                         strict=False)
+        radius = _number(t.get("robot_radius", 45.0), f"{where}.robot_radius", lo=0.0, strict=False)
         entries = t.get("planners")
         if not isinstance(entries, list) or not entries:
             raise ConfigError(f"{where}.planners must be a non-empty list of planner names")
         plist = tuple(_planner(e, f"{where}.planners[{j}]") for j, e in enumerate(entries))
-        return Experiment(name, kind, tuple(families), tuple(seeds), time_limit, radius,
-                          planners=plist)
+        return Experiment(
+            name, kind, tuple(families), tuple(seeds), time_limit, radius, planners=plist
+        )
     time_limit = _number(t.get("time_limit", 30.0), f"{where}.time_limit", lo=0.0)
     attackers = _teams(t.get("attackers"), f"{where}.attackers", "attack")
     hiders = _teams(t.get("hiders"), f"{where}.hiders", "hide")
-    return Experiment(name, kind, tuple(families), tuple(seeds), time_limit,
-                      attackers=attackers, hiders=hiders,
-                      control_period=_number(t.get("control_period", 1 / 30),
-                                             f"{where}.control_period", lo=0.0),
-                      noise=_number(t.get("noise", 0.0), f"{where}.noise", lo=0.0,
-                                    strict=False),
-                      lighting=_number(t.get("lighting", 0.0), f"{where}.lighting", lo=0.0,
-                                       strict=False))
+    return Experiment(
+        name,
+        kind,
+        tuple(families),
+        tuple(seeds),
+        time_limit,
+        attackers=attackers,
+        hiders=hiders,
+        control_period=_number(t.get("control_period", 1 / 30), f"{where}.control_period", lo=0.0),
+        noise=_number(t.get("noise", 0.0), f"{where}.noise", lo=0.0, strict=False),
+        lighting=_number(t.get("lighting", 0.0), f"{where}.lighting", lo=0.0, strict=False),
+    )
 
 
 def _planner(entry, where: str) -> PlannerEntry:
@@ -200,8 +227,9 @@ def _teams(entries, where: str, default_tactic: str) -> tuple[tuple[str, Team], 
         if e.get("perception", "vision") not in PERCEPTIONS:
             raise ConfigError(f"{w}.perception must be one of {list(PERCEPTIONS)}")
         if e.get("controller", "pi") not in control.available():
-            raise ConfigError(f"{w}.controller: unknown {e.get('controller')!r}; allowed: "
-                              f"{control.available()}")
+            raise ConfigError(
+                f"{w}.controller: unknown {e.get('controller')!r}; allowed: {control.available()}"
+            )
         fields = {k: v for k, v in e.items() if k != "name"}
         fields.setdefault("tactic", tactic)
         try:
@@ -228,8 +256,7 @@ def _keys(t: dict, allowed: set[str], where: str) -> None:
 
 
 def _number(v, where: str, lo: float, strict: bool = True) -> float:
-    ok = isinstance(v, int | float) and not isinstance(v, bool) and (v > lo if strict
-                                                                      else v >= lo)
+    ok = isinstance(v, int | float) and not isinstance(v, bool) and (v > lo if strict else v >= lo)
     if not ok:
         raise ConfigError(f"{where} must be a number {'>' if strict else '>='} {lo:g}, got {v!r}")
     return float(v)

@@ -53,8 +53,12 @@ def total_turning(path: np.ndarray) -> float:
     return float(np.sum(np.abs(np.remainder(np.diff(heading) + math.pi, 2 * math.pi) - math.pi)))
 
 
-def cuts_obstacle(path: np.ndarray, obstacles: np.ndarray, robot_radius: float,
-                  bounds: tuple[float, float, float, float]) -> bool:
+def cuts_obstacle(
+    path: np.ndarray,
+    obstacles: np.ndarray,
+    robot_radius: float,
+    bounds: tuple[float, float, float, float],
+) -> bool:
     """Whether a segment cuts an obstacle although its end points are free: what the
     course report's point-only check cannot see."""
     path = np.asarray(path, dtype=float)
@@ -66,16 +70,21 @@ def cuts_obstacle(path: np.ndarray, obstacles: np.ndarray, robot_radius: float,
     return bool(np.any(~segments_ok & points_ok[:-1] & points_ok[1:]))
 
 
-def leaves_bounds(path: np.ndarray, robot_radius: float,
-                  bounds: tuple[float, float, float, float]) -> bool:
+def leaves_bounds(
+    path: np.ndarray, robot_radius: float, bounds: tuple[float, float, float, float]
+) -> bool:
     """Whether the disc robot leaves the bounds anywhere on the path."""
     path = np.asarray(path, dtype=float)[:, :2]
     if len(path) == 0:
         return False
     xmin, ymin, xmax, ymax = bounds
     r = robot_radius
-    return bool(np.any(path[:, 0] < xmin + r - 1e-6) or np.any(path[:, 0] > xmax - r + 1e-6)
-                or np.any(path[:, 1] < ymin + r - 1e-6) or np.any(path[:, 1] > ymax - r + 1e-6))
+    return bool(
+        np.any(path[:, 0] < xmin + r - 1e-6)
+        or np.any(path[:, 0] > xmax - r + 1e-6)
+        or np.any(path[:, 1] < ymin + r - 1e-6)
+        or np.any(path[:, 1] > ymax - r + 1e-6)
+    )
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:

@@ -35,8 +35,9 @@ def planning_summary(rows: list[dict]) -> dict:
         feasible = [r for r in rs if r["feasible"]]
         solved = [r for r in feasible if r["solved"] and not r["cuts_obstacle"]]
         out[exp][fam][planner] = {
-            "trials": len(rs), "feasible": len(feasible), "failed_trials": sum(not r["ok"]
-                                                                              for r in rs),
+            "trials": len(rs),
+            "feasible": len(feasible),
+            "failed_trials": sum(not r["ok"] for r in rs),
             "success": len(solved) / len(feasible) if feasible else math.nan,
             "time_ms": _median([1e3 * r["time"] for r in rs if r["time"] is not None]),
             "ratio": _median([r["length_ratio"] for r in solved]),
@@ -57,10 +58,23 @@ def ranking(summary: dict) -> list[tuple[str, float, float, float]]:
                     per[p]["success"].append(s["success"])
                 per[p]["ratio"].append(s["ratio"])
                 per[p]["time"].append(s["time_ms"])
-    table = [(p, float(np.mean(v["success"])) if v["success"] else math.nan,
-              _median(v["ratio"]), _median(v["time"])) for p, v in per.items()]
-    return sorted(table, key=lambda t: (-(t[1] if not math.isnan(t[1]) else -1),
-                                        t[2] if not math.isnan(t[2]) else math.inf, t[3]))
+    table = [
+        (
+            p,
+            float(np.mean(v["success"])) if v["success"] else math.nan,
+            _median(v["ratio"]),
+            _median(v["time"]),
+        )
+        for p, v in per.items()
+    ]
+    return sorted(
+        table,
+        key=lambda t: (
+            -(t[1] if not math.isnan(t[1]) else -1),
+            t[2] if not math.isnan(t[2]) else math.inf,
+            t[3],
+        ),
+    )
 
 
 def match_summary(rows: list[dict]) -> list[dict]:
@@ -72,15 +86,31 @@ def match_summary(rows: list[dict]) -> list[dict]:
         ok = [r for r in rs if r["ok"]]
         k = sum(r["hit"] for r in ok)
         lo, hi = metrics.wilson(k, len(ok))
-        out.append({"experiment": exp, "attacker": a, "hider": h, "matches": len(rs),
-                    "failed_trials": len(rs) - len(ok), "hits": k,
-                    "rate": k / len(ok) if ok else math.nan, "lo": lo, "hi": hi,
-                    "time_to_hit": _median([r["time_to_hit"] for r in ok if r["hit"]]),
-                    "collisions": sum(r["collisions"] or 0 for r in ok),
-                    "out_of_bounds": sum(r["out_of_bounds"] or 0 for r in ok),
-                    "ms_per_tick": _median([sum(r[f"ms_{s}"] or 0 for s in
-                                                ("render", "vision", "tactic", "plan",
-                                                 "control", "physics")) for r in ok])})
+        out.append(
+            {
+                "experiment": exp,
+                "attacker": a,
+                "hider": h,
+                "matches": len(rs),
+                "failed_trials": len(rs) - len(ok),
+                "hits": k,
+                "rate": k / len(ok) if ok else math.nan,
+                "lo": lo,
+                "hi": hi,
+                "time_to_hit": _median([r["time_to_hit"] for r in ok if r["hit"]]),
+                "collisions": sum(r["collisions"] or 0 for r in ok),
+                "out_of_bounds": sum(r["out_of_bounds"] or 0 for r in ok),
+                "ms_per_tick": _median(
+                    [
+                        sum(
+                            r[f"ms_{s}"] or 0
+                            for s in ("render", "vision", "tactic", "plan", "control", "physics")
+                        )
+                        for r in ok
+                    ]
+                ),
+            }
+        )
     return out
 
 
@@ -94,18 +124,25 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
     figs: dict[str, Path] = {}
     for exp, fams in summary.items():
         planners = sorted({p for f in fams.values() for p in f})
-        for metric, label, log in (("time", "planning time (ms)", True),
-                                   ("length_ratio", "length / exact optimum", False)):
-            fig, axes = plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 4.2),
-                                     squeeze=False)
+        for metric, label, log in (
+            ("time", "planning time (ms)", True),
+            ("length_ratio", "length / exact optimum", False),
+        ):
+            fig, axes = plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 4.2), squeeze=False)
             for ax, fam in zip(axes[0], sorted(fams), strict=True):
                 data = []
                 for p in planners:
-                    v = [r[metric] * (1e3 if metric == "time" else 1) for r in rows
-                         if r["experiment"] == exp and r["family"] == fam and r["planner"] == p
-                         and r[metric] is not None and (metric == "time" or r["solved"])]
+                    v = [
+                        r[metric] * (1e3 if metric == "time" else 1)
+                        for r in rows
+                        if r["experiment"] == exp
+                        and r["family"] == fam
+                        and r["planner"] == p
+                        and r[metric] is not None
+                        and (metric == "time" or r["solved"])
+                    ]
                     data.append(v or [math.nan])
-                ax.boxplot(data, vert=False, tick_labels=planners, showfliers=True)
+                ax.boxplot(data, orientation="horizontal", tick_labels=planners)
                 ax.set_title(fam)
                 ax.set_xlabel(label)
                 if log:
@@ -135,7 +172,8 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
 
 
 def _map(rows: list[dict], exp: str, folder: Path) -> Path:
-    """One problem with every planner's path overlaid: the one where lengths differ most."""
+    """One problem with every planner's path overlaid: the one whose shortest path bends
+    most round the obstacles (optimum over the straight line), where planners differ."""
     from arena.plot import PATH_COLOURS
     from arena.render import render, save_png
     from arena.scenarios import generate
@@ -147,8 +185,13 @@ def _map(rows: list[dict], exp: str, folder: Path) -> Path:
             groups[(r["family"], r["seed"])].append(r)
 
     def spread(rs):
-        ratios = [r["length_ratio"] for r in rs if r["length_ratio"]]
-        return (max(ratios) - min(ratios) if len(ratios) > 1 else 0.0, len(ratios))
+        solved = sum(1 for r in rs if r["length_ratio"])
+        r0 = rs[0]
+        sg = json.loads(r0["start_goal"]) if isinstance(r0["start_goal"], str) else None
+        if not sg or not r0["optimum"]:
+            return (0.0, solved)
+        straight = math.dist(*sg)
+        return (solved >= 0.75 * len(rs), r0["optimum"] / max(straight, 1e-9))
 
     (family, seed), rs = max(groups.items(), key=lambda kv: spread(kv[1]))
     import cv2
@@ -161,10 +204,12 @@ def _map(rows: list[dict], exp: str, folder: Path) -> Path:
         if len(path) >= 2:
             pts = np.round((path - 0.5) * 16).astype(np.int32)
             cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA, 4)
-        text = f"{r['planner']}: " + (f"{r['length_ratio']:.3f} x opt" if r["length_ratio"]
-                                      else r["status"])
-        cv2.putText(img, text, (8, 16 + 15 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1,
-                    cv2.LINE_AA)
+        text = f"{r['planner']}: " + (
+            f"{r['length_ratio']:.3f} x opt" if r["length_ratio"] else r["status"]
+        )
+        cv2.putText(
+            img, text, (8, 16 + 15 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv2.LINE_AA
+        )
     path = folder / f"{exp}-map.png"
     save_png(img, str(path))
     return path
@@ -178,55 +223,80 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
     summary = planning_summary(planning)
     figs = _figures(planning, summary, out / "figures") if planning else {}
     md = ["# Planner and controller comparison", ""]
-    experiments = sorted({r["experiment"] for r in planning} | {r["experiment"]
-                                                                 for r in matches})
-    md.append(f"Experiments: {', '.join(experiments)}. Trials: {len(planning)} planning, "
-              f"{len(matches)} matches; failed trials (raised, crashed or timed out): "
-              f"{sum(not r['ok'] for r in planning + matches)}.")
+    experiments = sorted({r["experiment"] for r in planning} | {r["experiment"] for r in matches})
+    md.append(
+        f"Experiments: {', '.join(experiments)}. Trials: {len(planning)} planning, "
+        f"{len(matches)} matches; failed trials (raised, crashed or timed out): "
+        f"{sum(not r['ok'] for r in planning + matches)}."
+    )
     md.append("")
     if summary:
-        md += ["## Ranking", "",
-               "Over all families: mean success rate (valid exact paths over feasible "
-               "problems; paths that cut an obstacle between their points count as "
-               "failures), median length / exact optimum, median planning time.", "",
-               "| rank | planner | success | length / optimum | time (ms) |",
-               "|---|---|---|---|---|"]
+        md += [
+            "## Ranking",
+            "",
+            "Over all families: mean success rate (valid exact paths over feasible "
+            "problems; paths that cut an obstacle between their points count as "
+            "failures), median length / exact optimum, median planning time.",
+            "",
+            "| rank | planner | success | length / optimum | time (ms) |",
+            "|---|---|---|---|---|",
+        ]
         for i, (p, succ, ratio, t) in enumerate(ranking(summary), 1):
             md.append(f"| {i} | {p} | {_fmt(succ, 2)} | {_fmt(ratio, 4)} | {_fmt(t, 2)} |")
         md.append("")
     for exp, fams in summary.items():
         md += [f"## Planning: {exp}", ""]
         for fam in sorted(fams):
-            md += [f"### {fam}", "", "| planner | success | feasible / trials | median "
-                   "time (ms) | median length / optimum | median checks | cuts between "
-                   "points | failed trials |", "|---|---|---|---|---|---|---|---|"]
+            md += [
+                f"### {fam}",
+                "",
+                "| planner | success | feasible / trials | median "
+                "time (ms) | median length / optimum | median checks | cuts between "
+                "points | failed trials |",
+                "|---|---|---|---|---|---|---|---|",
+            ]
             for p, s in sorted(fams[fam].items()):
-                md.append(f"| {p} | {_fmt(s['success'], 2)} | {s['feasible']}/{s['trials']} "
-                          f"| {_fmt(s['time_ms'], 2)} | {_fmt(s['ratio'], 4)} | "
-                          f"{_fmt(s['checks'], 0)} | {s['cuts']} | {s['failed_trials']} |")
+                md.append(
+                    f"| {p} | {_fmt(s['success'], 2)} | {s['feasible']}/{s['trials']} "
+                    f"| {_fmt(s['time_ms'], 2)} | {_fmt(s['ratio'], 4)} | "
+                    f"{_fmt(s['checks'], 0)} | {s['cuts']} | {s['failed_trials']} |"
+                )
             md.append("")
-        for key, title in (("success", "Success rates"), ("time", "Planning time"),
-                           ("length_ratio", "Length / optimum"),
-                           ("map", "One problem, every planner's path")):
+        for key, title in (
+            ("success", "Success rates"),
+            ("time", "Planning time"),
+            ("length_ratio", "Length / optimum"),
+            ("map", "One problem, every planner's path"),
+        ):
             if f"{exp}-{key}" in figs:
                 md += [f"![{title}](figures/{figs[f'{exp}-{key}'].name})", ""]
     ms = match_summary(matches)
     if ms:
-        md += ["## Matches: hit rates", "", "| experiment | attacker | hider | matches | hits "
-               "| hit rate | 95% Wilson interval | median time to hit (s) | collisions | out "
-               "of bounds | ms per tick | failed trials |",
-               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        md += [
+            "## Matches: hit rates",
+            "",
+            "| experiment | attacker | hider | matches | hits "
+            "| hit rate | 95% Wilson interval | median time to hit (s) | collisions | out "
+            "of bounds | ms per tick | failed trials |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for m in ms:
-            md.append(f"| {m['experiment']} | {m['attacker']} | {m['hider']} | {m['matches']} "
-                      f"| {m['hits']} | {_fmt(m['rate'], 2)} | [{_fmt(m['lo'], 2)}, "
-                      f"{_fmt(m['hi'], 2)}] | {_fmt(m['time_to_hit'], 2)} | {m['collisions']} "
-                      f"| {m['out_of_bounds']} | {_fmt(m['ms_per_tick'], 2)} | "
-                      f"{m['failed_trials']} |")
+            md.append(
+                f"| {m['experiment']} | {m['attacker']} | {m['hider']} | {m['matches']} "
+                f"| {m['hits']} | {_fmt(m['rate'], 2)} | [{_fmt(m['lo'], 2)}, "
+                f"{_fmt(m['hi'], 2)}] | {_fmt(m['time_to_hit'], 2)} | {m['collisions']} "
+                f"| {m['out_of_bounds']} | {_fmt(m['ms_per_tick'], 2)} | "
+                f"{m['failed_trials']} |"
+            )
         md.append("")
     failures = [r for r in planning + matches if not r["ok"]]
     if failures:
-        md += ["## Failed trials", "", "| experiment | family | seed | what | error |",
-               "|---|---|---|---|---|"]
+        md += [
+            "## Failed trials",
+            "",
+            "| experiment | family | seed | what | error |",
+            "|---|---|---|---|---|",
+        ]
         for r in failures[:50]:
             what = r.get("planner") or f"{r.get('attacker')} v {r.get('hider')}"
             err = (r["error"] or "").splitlines()[0][:120]
@@ -260,25 +330,37 @@ def _html(markdown: str, folder: Path) -> str:
             continue
         if table:
             head, *rest = table
-            body.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in head)
-                        + "</tr>" + "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>"
-                                                             for c in r) + "</tr>"
-                                            for r in rest) + "</table>")
+            body.append(
+                "<table><tr>"
+                + "".join(f"<th>{html.escape(c)}</th>" for c in head)
+                + "</tr>"
+                + "".join(
+                    "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
+                    for r in rest
+                )
+                + "</table>"
+            )
             table = []
         if line.startswith("!["):
             alt, src = line[2:].split("](")
             data = base64.b64encode((folder / src.rstrip(")")).read_bytes()).decode()
-            body.append(f'<figure><img alt="{html.escape(alt)}" '
-                        f'src="data:image/png;base64,{data}"><figcaption>{html.escape(alt)}'
-                        f"</figcaption></figure>")
+            body.append(
+                f'<figure><img alt="{html.escape(alt)}" '
+                f'src="data:image/png;base64,{data}"><figcaption>{html.escape(alt)}'
+                f"</figcaption></figure>"
+            )
         elif line.startswith("#"):
             level = len(line) - len(line.lstrip("#"))
             body.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
         elif line.strip():
             body.append(f"<p>{html.escape(line)}</p>")
-    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
-             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
-             "padding:3px 8px;font-size:13px}th{background:#f3f3f3}img{max-width:100%}"
-             "pre{background:#f6f6f6;padding:1em;overflow:auto}")
-    return (f"<!doctype html><html><head><meta charset='utf-8'><title>arena-planners report"
-            f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>")
+    style = (
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
+        "padding:3px 8px;font-size:13px}th{background:#f3f3f3}img{max-width:100%}"
+        "pre{background:#f6f6f6;padding:1em;overflow:auto}"
+    )
+    return (
+        f"<!doctype html><html><head><meta charset='utf-8'><title>arena-planners report"
+        f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>"
+    )

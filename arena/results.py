@@ -10,26 +10,71 @@ from importlib import metadata
 from pathlib import Path
 
 PLANNING_COLUMNS = {
-    "trial_id": "TEXT PRIMARY KEY", "experiment": "TEXT", "config_hash": "TEXT",
-    "family": "TEXT", "seed": "INTEGER", "planner": "TEXT", "planner_name": "TEXT",
-    "params": "TEXT", "robot_radius": "REAL", "time_limit": "REAL", "ok": "INTEGER",
-    "error": "TEXT", "solved": "INTEGER", "status": "TEXT", "reason": "TEXT", "time": "REAL",
-    "length": "REAL", "optimum": "REAL", "feasible": "INTEGER", "length_ratio": "REAL",
-    "min_clearance": "REAL", "turning": "REAL", "collision_checks": "INTEGER",
-    "cuts_obstacle": "INTEGER", "leaves_bounds": "INTEGER", "path": "TEXT",
-    "obstacles": "TEXT", "start_goal": "TEXT", "versions": "TEXT", "created": "REAL",
+    "trial_id": "TEXT PRIMARY KEY",
+    "experiment": "TEXT",
+    "config_hash": "TEXT",
+    "family": "TEXT",
+    "seed": "INTEGER",
+    "planner": "TEXT",
+    "planner_name": "TEXT",
+    "params": "TEXT",
+    "robot_radius": "REAL",
+    "time_limit": "REAL",
+    "ok": "INTEGER",
+    "error": "TEXT",
+    "solved": "INTEGER",
+    "status": "TEXT",
+    "reason": "TEXT",
+    "time": "REAL",
+    "length": "REAL",
+    "optimum": "REAL",
+    "feasible": "INTEGER",
+    "length_ratio": "REAL",
+    "min_clearance": "REAL",
+    "turning": "REAL",
+    "collision_checks": "INTEGER",
+    "cuts_obstacle": "INTEGER",
+    "leaves_bounds": "INTEGER",
+    "path": "TEXT",
+    "obstacles": "TEXT",
+    "start_goal": "TEXT",
+    "versions": "TEXT",
+    "created": "REAL",
     "wall": "REAL",
 }
 MATCH_COLUMNS = {
-    "trial_id": "TEXT PRIMARY KEY", "experiment": "TEXT", "config_hash": "TEXT",
-    "family": "TEXT", "seed": "INTEGER", "attacker": "TEXT", "hider": "TEXT",
-    "attacker_spec": "TEXT", "hider_spec": "TEXT", "ok": "INTEGER", "error": "TEXT",
-    "outcome": "TEXT", "winner": "TEXT", "time": "REAL", "hit": "INTEGER",
-    "time_to_hit": "REAL", "collisions": "INTEGER", "out_of_bounds": "INTEGER",
-    "replans": "INTEGER", "planner_failures": "INTEGER", "fallbacks": "INTEGER",
-    "mpc_failures": "INTEGER", "ticks": "INTEGER", "ms_render": "REAL", "ms_vision": "REAL",
-    "ms_tactic": "REAL", "ms_plan": "REAL", "ms_control": "REAL", "ms_physics": "REAL",
-    "versions": "TEXT", "created": "REAL", "wall": "REAL",
+    "trial_id": "TEXT PRIMARY KEY",
+    "experiment": "TEXT",
+    "config_hash": "TEXT",
+    "family": "TEXT",
+    "seed": "INTEGER",
+    "attacker": "TEXT",
+    "hider": "TEXT",
+    "attacker_spec": "TEXT",
+    "hider_spec": "TEXT",
+    "ok": "INTEGER",
+    "error": "TEXT",
+    "outcome": "TEXT",
+    "winner": "TEXT",
+    "time": "REAL",
+    "hit": "INTEGER",
+    "time_to_hit": "REAL",
+    "collisions": "INTEGER",
+    "out_of_bounds": "INTEGER",
+    "replans": "INTEGER",
+    "planner_failures": "INTEGER",
+    "fallbacks": "INTEGER",
+    "mpc_failures": "INTEGER",
+    "ticks": "INTEGER",
+    "ms_render": "REAL",
+    "ms_vision": "REAL",
+    "ms_tactic": "REAL",
+    "ms_plan": "REAL",
+    "ms_control": "REAL",
+    "ms_physics": "REAL",
+    "versions": "TEXT",
+    "created": "REAL",
+    "wall": "REAL",
 }
 TABLES = {"planning": PLANNING_COLUMNS, "match": MATCH_COLUMNS}
 
@@ -37,8 +82,14 @@ TABLES = {"planning": PLANNING_COLUMNS, "match": MATCH_COLUMNS}
 def versions() -> str:
     """The versions of the packages a result depends on, as JSON."""
     out = {}
-    for name in ("arena-planners", "ompl", "casadi", "numpy", "opencv-python-headless",
-                 "python-fcl"):
+    for name in (
+        "arena-planners",
+        "ompl",
+        "casadi",
+        "numpy",
+        "opencv-python-headless",
+        "python-fcl",
+    ):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
@@ -72,10 +123,14 @@ class Store:
         row = dict(row)
         row.setdefault("created", time.time())
         keys = [k for k in columns if k in row]
-        values = [json.dumps(row[k]) if isinstance(row[k], dict | list | tuple) else row[k]
-                  for k in keys]
-        self.db.execute(f"INSERT OR IGNORE INTO {kind} ({', '.join(keys)}) VALUES "
-                        f"({', '.join('?' * len(keys))})", values)
+        values = [
+            json.dumps(row[k]) if isinstance(row[k], dict | list | tuple) else row[k] for k in keys
+        ]
+        self.db.execute(
+            f"INSERT OR IGNORE INTO {kind} ({', '.join(keys)}) VALUES "
+            f"({', '.join('?' * len(keys))})",
+            values,
+        )
         self.db.commit()
 
     def rows(self, kind: str) -> list[dict]:

@@ -38,21 +38,38 @@ def trials(config: Config) -> list[dict]:
             for family in exp.families:
                 if exp.kind == "planning":
                     for p in exp.planners:
-                        out.append({"kind": "planning", "experiment": exp.name,
-                                    "family": family, "seed": seed, "planner": p.name,
-                                    "label": p.label, "params": p.params,
-                                    "robot_radius": exp.robot_radius,
-                                    "time_limit": exp.time_limit})
+                        out.append(
+                            {
+                                "kind": "planning",
+                                "experiment": exp.name,
+                                "family": family,
+                                "seed": seed,
+                                "planner": p.name,
+                                "label": p.label,
+                                "params": p.params,
+                                "robot_radius": exp.robot_radius,
+                                "time_limit": exp.time_limit,
+                            }
+                        )
                 else:
                     for a_name, a in exp.attackers:
                         for h_name, h in exp.hiders:
-                            out.append({"kind": "match", "experiment": exp.name,
-                                        "family": family, "seed": seed, "attacker": a_name,
-                                        "hider": h_name, "attacker_spec": _team_dict(a),
-                                        "hider_spec": _team_dict(h),
-                                        "time_limit": exp.time_limit,
-                                        "control_period": exp.control_period,
-                                        "noise": exp.noise, "lighting": exp.lighting})
+                            out.append(
+                                {
+                                    "kind": "match",
+                                    "experiment": exp.name,
+                                    "family": family,
+                                    "seed": seed,
+                                    "attacker": a_name,
+                                    "hider": h_name,
+                                    "attacker_spec": _team_dict(a),
+                                    "hider_spec": _team_dict(h),
+                                    "time_limit": exp.time_limit,
+                                    "control_period": exp.control_period,
+                                    "noise": exp.noise,
+                                    "lighting": exp.lighting,
+                                }
+                            )
     for t in out:
         t["trial_id"] = trial_id(t)
     return sorted(out, key=lambda t: (t["seed"], t["experiment"]))
@@ -74,9 +91,16 @@ def run_trial(trial: dict) -> dict:
     """Run one trial; returns its result row (the metrics of DESIGN.md's comparison)."""
     t0 = time.perf_counter()
     row = _run_planning(trial) if trial["kind"] == "planning" else _run_match(trial)
-    row.update(trial_id=trial["trial_id"], experiment=trial["experiment"],
-               family=trial["family"], seed=trial["seed"], ok=1, error=None,
-               versions=versions(), wall=time.perf_counter() - t0)
+    row.update(
+        trial_id=trial["trial_id"],
+        experiment=trial["experiment"],
+        family=trial["family"],
+        seed=trial["seed"],
+        ok=1,
+        error=None,
+        versions=versions(),
+        wall=time.perf_counter() - t0,
+    )
     return row
 
 
@@ -84,8 +108,12 @@ def _problem(t: dict):
     from arena.problems import planning_problem
     from arena.scenarios import generate
 
-    return planning_problem(generate(t["family"], t["seed"]), robot_radius=t["robot_radius"],
-                            seed=t["seed"], time_limit=t["time_limit"])
+    return planning_problem(
+        generate(t["family"], t["seed"]),
+        robot_radius=t["robot_radius"],
+        seed=t["seed"],
+        time_limit=t["time_limit"],
+    )
 
 
 def prepare(trial: dict) -> None:
@@ -106,19 +134,29 @@ def _run_planning(t: dict) -> dict:
     path = plan.path[:, :2] if len(plan.path) else np.zeros((0, 2))
     r, b = problem.robot_radius, problem.bounds
     return {
-        "planner": t["label"], "planner_name": t["planner"], "params": t["params"],
-        "robot_radius": r, "time_limit": t["time_limit"], "solved": int(plan.solved),
-        "status": plan.status, "reason": plan.reason, "time": plan.time,
+        "planner": t["label"],
+        "planner_name": t["planner"],
+        "params": t["params"],
+        "robot_radius": r,
+        "time_limit": t["time_limit"],
+        "solved": int(plan.solved),
+        "status": plan.status,
+        "reason": plan.reason,
+        "time": plan.time,
         "length": plan.length if plan.solved else None,
-        "optimum": best.length if best.solved else None, "feasible": int(best.solved),
+        "optimum": best.length if best.solved else None,
+        "feasible": int(best.solved),
         "length_ratio": _finite(metrics.length_ratio(plan.length, best.length))
-        if plan.solved else None,
+        if plan.solved
+        else None,
         "min_clearance": _finite(metrics.min_clearance(path, problem.obstacles, r))
-        if plan.solved else None,
+        if plan.solved
+        else None,
         "turning": metrics.total_turning(path) if plan.solved else None,
         "collision_checks": int(plan.stats.get("collision_checks", 0)),
         "cuts_obstacle": int(metrics.cuts_obstacle(path, problem.obstacles, r, b))
-        if plan.solved else 0,
+        if plan.solved
+        else 0,
         "leaves_bounds": int(metrics.leaves_bounds(path, r, b)) if plan.solved else 0,
         "path": np.round(path, 1).tolist(),
         "obstacles": problem.obstacles.tolist(),
@@ -129,23 +167,38 @@ def _run_planning(t: dict) -> dict:
 def _run_match(t: dict) -> dict:
     from arena.match import MatchSpec, Team, play
 
-    spec = MatchSpec(t["family"], t["seed"], Team(**t["attacker_spec"]),
-                     Team(**t["hider_spec"]), control_period=t["control_period"],
-                     time_limit=t["time_limit"], seed=t["seed"], noise=t["noise"],
-                     lighting=t["lighting"])
+    spec = MatchSpec(
+        t["family"],
+        t["seed"],
+        Team(**t["attacker_spec"]),
+        Team(**t["hider_spec"]),
+        control_period=t["control_period"],
+        time_limit=t["time_limit"],
+        seed=t["seed"],
+        noise=t["noise"],
+        lighting=t["lighting"],
+    )
     result = play(spec)
     ticks = max(result.ticks, 1)
     per_tick = {f"ms_{k}": 1e3 * v / ticks for k, v in result.timings.items()}
     return {
-        "attacker": t["attacker"], "hider": t["hider"], "attacker_spec": t["attacker_spec"],
-        "hider_spec": t["hider_spec"], "outcome": result.outcome, "winner": result.winner,
-        "time": result.time, "hit": int(result.hit),
+        "attacker": t["attacker"],
+        "hider": t["hider"],
+        "attacker_spec": t["attacker_spec"],
+        "hider_spec": t["hider_spec"],
+        "outcome": result.outcome,
+        "winner": result.winner,
+        "time": result.time,
+        "hit": int(result.hit),
         "time_to_hit": result.time if result.hit else None,
         "collisions": result.counts["collisions"],
         "out_of_bounds": int(result.outcome == "out_of_bounds"),
-        "replans": result.counts["replans"], "planner_failures": result.counts[
-            "planner_failures"], "fallbacks": result.counts["fallbacks"],
-        "mpc_failures": result.counts["mpc_failures"], "ticks": result.ticks, **per_tick,
+        "replans": result.counts["replans"],
+        "planner_failures": result.counts["planner_failures"],
+        "fallbacks": result.counts["fallbacks"],
+        "mpc_failures": result.counts["mpc_failures"],
+        "ticks": result.ticks,
+        **per_tick,
     }
 
 
@@ -155,16 +208,32 @@ def _finite(x: float) -> float | None:
 
 def failed_row(trial: dict, error: str) -> dict:
     """The row of a trial that raised, crashed or ran out of time."""
-    row = {"trial_id": trial["trial_id"], "experiment": trial["experiment"],
-           "family": trial["family"], "seed": trial["seed"], "ok": 0, "error": error,
-           "versions": versions()}
+    row = {
+        "trial_id": trial["trial_id"],
+        "experiment": trial["experiment"],
+        "family": trial["family"],
+        "seed": trial["seed"],
+        "ok": 0,
+        "error": error,
+        "versions": versions(),
+    }
     if trial["kind"] == "planning":
-        row.update(planner=trial["label"], planner_name=trial["planner"],
-                   params=trial["params"], robot_radius=trial["robot_radius"],
-                   time_limit=trial["time_limit"], solved=0, status="failed")
+        row.update(
+            planner=trial["label"],
+            planner_name=trial["planner"],
+            params=trial["params"],
+            robot_radius=trial["robot_radius"],
+            time_limit=trial["time_limit"],
+            solved=0,
+            status="failed",
+        )
     else:
-        row.update(attacker=trial["attacker"], hider=trial["hider"],
-                   attacker_spec=trial["attacker_spec"], hider_spec=trial["hider_spec"])
+        row.update(
+            attacker=trial["attacker"],
+            hider=trial["hider"],
+            attacker_spec=trial["attacker_spec"],
+            hider_spec=trial["hider_spec"],
+        )
     return row
 
 
@@ -189,16 +258,20 @@ class _Progress:
             self.bar.close()
 
 
-def run(config: Config, store: Store, workers: int | None = None, quiet: bool = False,
-        only: Iterable[dict] | None = None) -> dict:
+def run(
+    config: Config,
+    store: Store,
+    workers: int | None = None,
+    quiet: bool = False,
+    only: Iterable[dict] | None = None,
+) -> dict:
     """Run the trials of ``config`` not yet in ``store``; returns counts of what was done."""
     todo_all = list(only) if only is not None else trials(config)
     done = store.done()
     todo = [t for t in todo_all if t["trial_id"] not in done]
     workers = workers or config.workers or os.cpu_count() or 1
     progress = _Progress(len(todo), quiet)
-    counts = {"trials": len(todo_all), "skipped": len(todo_all) - len(todo), "ok": 0,
-              "failed": 0}
+    counts = {"trials": len(todo_all), "skipped": len(todo_all) - len(todo), "ok": 0, "failed": 0}
     pending: deque[dict] = deque(todo)
     running: dict[int, tuple[dict, int, float, list[bytes]]] = {}
     try:
@@ -268,8 +341,9 @@ def _collect(running: dict, store: Store, timeout: float, counts: dict, progress
             _kill(pid)
             os.close(fd)
             del running[pid]
-            store.add(trial["kind"], failed_row(trial, f"timeout: over the trial budget of "
-                                                       f"{timeout:g} s"))
+            store.add(
+                trial["kind"], failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
+            )
             counts["failed"] += 1
             progress.update("timeout")
 

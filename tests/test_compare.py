@@ -1,0 +1,246 @@
+"""The comparison harness: configs, resumable sweeps, failure recording, reports."""
+
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import planners
+from arena import config as cfg
+from arena import report, sweep
+from arena.cli import main
+from arena.results import Store
+from planners import Plan, Planner
+
+SMALL = """
+[run]
+trial_timeout = 60.0
+
+[[experiment]]
+name = "plan-small"
+kind = "planning"
+families = ["course", "trap"]
+seeds = 2
+robot_radius = 40.0
+time_limit = 0.2
+planners = ["asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }]
+
+[[experiment]]
+name = "duel"
+kind = "match"
+families = ["course"]
+seeds = [1]
+time_limit = 4.0
+
+[[experiment.attackers]]
+name = "asia"
+planner = "asia"
+perception = "truth"
+
+[[experiment.hiders]]
+name = "idle"
+tactic = "idle"
+perception = "truth"
+"""
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            ('"asia", "asia-escape"', '"asia", "astar"'),
+            r"experiment\[0\]\.planners\[1\]: unknown planner 'astar'; available",
+        ),
+        (
+            ("max_checks = 400", "max_chekcs = 400"),
+            r"planners\[2\]: unknown parameters \['max_chekcs'\]",
+        ),
+        (
+            ('["course", "trap"]', '["course", "maze"]'),
+            r"experiment\[0\]\.families: unknown family 'maze'; allowed",
+        ),
+        (
+            ("time_limit = 0.2", 'time_limit = "fast"'),
+            r"experiment\[0\]\.time_limit must be a number",
+        ),
+        (("seeds = 2", "seeds = -2"), r"experiment\[0\]\.seeds must be"),
+        (('kind = "planning"', 'kind = "race"'), r"kind must be one of \['planning', 'match'\]"),
+        (('tactic = "idle"', 'tactic = "dance"'), r"hiders\[0\]\.tactic: unknown 'dance'"),
+        (("robot_radius = 40.0", "robot_radius = 40.0\ncolour = 1"), r"unknown keys \['colour'\]"),
+    ],
+)
+def test_config_errors_name_the_file_and_key(tmp_path, edit, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(SMALL.replace(*edit))
+    with pytest.raises(cfg.ConfigError, match=message) as info:
+        cfg.load(path)
+    assert str(path) in str(info.value)
+
+
+def test_default_config_is_valid_and_printable(capsys):
+    assert main(["compare", "--print-default-config"]) == 0
+    printed = capsys.readouterr().out
+    config = cfg.parse(printed, "printed")
+    assert {e.kind for e in config.experiments} == {"planning", "match"}
+
+
+def key_rows(db):
+    """Rows without the wall-clock columns, sorted by trial."""
+    con = sqlite3.connect(db)
+    out = {}
+    for table, drop in (
+        ("planning", {"time", "wall", "created", "versions"}),
+        (
+            "match",
+            {"wall", "created", "versions"}
+            | {f"ms_{s}" for s in ("render", "vision", "tactic", "plan", "control", "physics")},
+        ),
+    ):
+        cur = con.execute(f"SELECT * FROM {table} ORDER BY trial_id")
+        names = [d[0] for d in cur.description]
+        out[table] = [
+            {k: v for k, v in zip(names, r, strict=True) if k not in drop} for r in cur.fetchall()
+        ]
+    con.close()
+    return out
+
+
+def test_same_config_same_rows(tmp_path):
+    config = cfg.parse(SMALL, "small")
+    for name in ("a", "b"):
+        store = Store(tmp_path / name / "results.sqlite")
+        counts = sweep.run(config, store, workers=2, quiet=True)
+        assert counts["ok"] == len(sweep.trials(config)) == 13
+        store.close()
+    assert key_rows(tmp_path / "a" / "results.sqlite") == key_rows(
+        tmp_path / "b" / "results.sqlite"
+    )
+
+
+def test_interrupted_sweep_resumes_to_the_same_rows(tmp_path):
+    conf = tmp_path / "small.toml"
+    conf.write_text(SMALL)
+    full = tmp_path / "full"
+    assert (
+        main(
+            [
+                "compare",
+                "--config",
+                str(conf),
+                "--out",
+                str(full),
+                "--quiet",
+                "--no-report",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
+    part = tmp_path / "part"
+    cmd = [
+        sys.executable,
+        "-m",
+        "arena",
+        "compare",
+        "--config",
+        str(conf),
+        "--out",
+        str(part),
+        "--quiet",
+        "--no-report",
+        "--workers",
+        "1",
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    db = part / "results.sqlite"
+    deadline = time.time() + 60
+    while time.time() < deadline:  # kill it once some, not all, trials are stored
+        time.sleep(0.05)
+        try:
+            n = sqlite3.connect(db).execute("SELECT COUNT(*) FROM planning").fetchone()[0]
+        except sqlite3.Error:
+            continue
+        if n >= 3:
+            break
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    stored = sqlite3.connect(db).execute("SELECT COUNT(*) FROM planning").fetchone()[0]
+    assert 3 <= stored < 12
+    assert (
+        main(["compare", "--config", str(conf), "--out", str(part), "--quiet", "--no-report"]) == 0
+    )
+    assert key_rows(db) == key_rows(full / "results.sqlite")
+    ids = [r[0] for r in sqlite3.connect(db).execute("SELECT trial_id FROM planning")]
+    assert len(ids) == len(set(ids)) == 12
+
+
+class Raises(Planner):
+    def _plan(self, problem):
+        raise RuntimeError("this planner is broken")
+
+
+class Hangs(Planner):
+    def _plan(self, problem):
+        while True:
+            time.sleep(0.1)
+
+
+class Straight(Planner):
+    def _plan(self, problem):
+        path = np.array([problem.start[:2], problem.goal[:2]])
+        return Plan(True, path, float(np.hypot(*(path[1] - path[0]))), 0.0, "exact")
+
+
+@pytest.fixture
+def user_planners():
+    for name, cls in (("test-raises", Raises), ("test-hangs", Hangs), ("test-straight", Straight)):
+        planners.register(name, cls, overwrite=True)
+    yield
+    for name in ("test-raises", "test-hangs", "test-straight"):
+        planners.registry._PLANNERS.pop(name)
+
+
+def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_planners):
+    text = (
+        SMALL.replace("trial_timeout = 60.0", "trial_timeout = 3.0")
+        .replace(
+            '"asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }',
+            '"test-raises", "test-hangs", "test-straight"',
+        )
+        .replace("seeds = 2", "seeds = 1")
+    )
+    config = cfg.parse(text, "user")
+    store = Store(tmp_path / "results.sqlite")
+    counts = sweep.run(config, store, workers=2, quiet=True)
+    rows = {(r["planner"], r["family"]): r for r in store.rows("planning")}
+    assert counts["failed"] == 4 and counts["ok"] == 3  # 2 families x (raises, hangs)
+    for fam in ("course", "trap"):
+        assert rows["test-raises", fam]["ok"] == 0
+        assert "this planner is broken" in rows["test-raises", fam]["error"]
+        assert rows["test-hangs", fam]["ok"] == 0
+        assert rows["test-hangs", fam]["error"].startswith("timeout")
+        assert rows["test-straight", fam]["ok"] == 1
+    # a straight line through obstacles: solved by its own account, and the harness sees
+    # that it cuts an obstacle between its points
+    assert rows["test-straight", "trap"]["cuts_obstacle"] == 1
+    md, page = report.build(store, tmp_path, text)
+    assert "this planner is broken" in md.read_text()
+
+
+def test_the_report_names_every_planner_and_experiment(tmp_path):
+    conf = tmp_path / "small.toml"
+    conf.write_text(SMALL)
+    out = tmp_path / "out"
+    assert main(["compare", "--config", str(conf), "--out", str(out), "--quiet"]) == 0
+    md = (out / "report.md").read_text()
+    page = (out / "report.html").read_text()
+    for name in ("plan-small", "duel", "asia", "asia-escape", "rrtconnect(max_checks=400)", "idle"):
+        assert name in md and name in page
+    assert "data:image/png;base64," in page and (out / "figures").is_dir()
+    assert "Wilson" in md and "| rank | planner |" in md
+    assert main(["report", str(out / "results.sqlite")]) == 0
