@@ -115,6 +115,7 @@ class MatchResult:
     ticks: int
     hide_points: list[tuple[float, np.ndarray]] = field(default_factory=list)
     frames: list[np.ndarray] = field(default_factory=list)
+    mpc: dict = field(default_factory=lambda: {"solves": 0, "median_ms": None, "p95_ms": None})
 
     @property
     def hit(self) -> bool:
@@ -235,9 +236,16 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         times.append(world.time)
         for r in ("A", "B"):
             traj[r].append(world.pose(r))
+    solve_times: list[float] = []
     for side in sides:
         if side.team.controller == "mpc":
             counts["mpc_failures"] += side.controller.stats["failures"]
+            solve_times += side.controller.stats["solve_times"]
+    mpc = {
+        "solves": len(solve_times),
+        "median_ms": float(np.median(solve_times)) * 1e3 if solve_times else None,
+        "p95_ms": float(np.percentile(solve_times, 95)) * 1e3 if solve_times else None,
+    }
     outcome = world.outcome
     if outcome.kind == "hit":
         winner = "attacker"
@@ -260,6 +268,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         tick,
         hides,
         frames,
+        mpc,
     )
 
 

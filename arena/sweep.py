@@ -199,6 +199,9 @@ def _run_match(t: dict) -> dict:
         "mpc_failures": result.counts["mpc_failures"],
         "ticks": result.ticks,
         **per_tick,
+        "mpc_solves": result.mpc["solves"],
+        "mpc_median_ms": result.mpc["median_ms"],
+        "mpc_p95_ms": result.mpc["p95_ms"],
     }
 
 
@@ -280,7 +283,7 @@ def run(
                 trial = pending.popleft()
                 pid, fd = _spawn(trial)
                 running[pid] = (trial, fd, time.monotonic(), [])
-            _collect(running, store, config.trial_timeout, counts, progress)
+            _collect(running, store, config.trial_timeout, counts, progress, config.hash)
     finally:
         for pid in list(running):  # interrupted: stop the children (their trials rerun)
             _kill(pid)
@@ -311,7 +314,9 @@ def _spawn(trial: dict) -> tuple[int, int]:
     return pid, read_fd
 
 
-def _collect(running: dict, store: Store, timeout: float, counts: dict, progress) -> None:
+def _collect(
+    running: dict, store: Store, timeout: float, counts: dict, progress, config_hash: str
+) -> None:
     now = time.monotonic()
     wait = min(max(start + timeout - now, 0.0) for _, _, start, _ in running.values())
     fds = {fd: pid for pid, (_, fd, _, _) in running.items()}
@@ -332,7 +337,7 @@ def _collect(running: dict, store: Store, timeout: float, counts: dict, progress
         else:
             sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
             row = failed_row(trial, f"crashed (signal {sig})" if sig else "no result")
-        store.add(trial["kind"], row)
+        store.add(trial["kind"], dict(row, config_hash=config_hash))
         counts["ok" if row.get("ok") else "failed"] += 1
         progress.update(trial.get("label") or f"{trial.get('attacker')} v {trial.get('hider')}")
     now = time.monotonic()
@@ -341,9 +346,8 @@ def _collect(running: dict, store: Store, timeout: float, counts: dict, progress
             _kill(pid)
             os.close(fd)
             del running[pid]
-            store.add(
-                trial["kind"], failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
-            )
+            row = failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
+            store.add(trial["kind"], dict(row, config_hash=config_hash))
             counts["failed"] += 1
             progress.update("timeout")
 

@@ -244,3 +244,15 @@ def test_the_report_names_every_planner_and_experiment(tmp_path):
     assert "data:image/png;base64," in page and (out / "figures").is_dir()
     assert "Wilson" in md and "| rank | planner |" in md
     assert main(["report", str(out / "results.sqlite")]) == 0
+
+
+def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path):
+    text = SMALL.replace('planner = "asia"\nperception = "truth"',
+                         'planner = "asia"\nperception = "truth"\ncontroller = "mpc"')
+    config = cfg.parse(text, "mpc")
+    store = Store(tmp_path / "results.sqlite")
+    sweep.run(config, store, workers=2, quiet=True)
+    for r in store.rows("planning") + store.rows("match"):
+        assert r["config_hash"] == config.hash and "ompl" in r["versions"]
+    (duel,) = store.rows("match")
+    assert duel["mpc_solves"] > 0 and duel["mpc_median_ms"] > 0
