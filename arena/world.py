@@ -20,6 +20,8 @@ from control.kinematics import body_twist, integrate_twist
 
 CONTACT_TOL = 0.05  # px: motion stops this close to a collision
 _MAX_ADVANCE = 200  # conservative-advancement iterations per motion (grazing contact)
+_GRID_CELL = 32.0  # px: broad-phase grid cell
+_GRID_STEP = 20.0  # px: the longest step the grid answers for (longer ones scan all discs)
 
 _STOP = Command()
 
@@ -111,6 +113,7 @@ class World:
         )
         self._discs = [tuple(map(float, row)) for row in scenario.obstacles]
         self._radius = {t: s.circumscribed_radius for t, s in self.specs.items()}
+        self._grid = {t: _disc_grid(self._discs, self._radius[t], scenario.size) for t in TEAMS}
         self._robots = {
             t: _Robot(pose=tuple(map(float, scenario.starts[t])), shots_left=self.specs[t].shots)
             for t in TEAMS
@@ -263,14 +266,22 @@ class World:
     def _cut_at_obstacles(self, m: _Motion, dt: float) -> None:
         if m.bound == 0.0:
             return
-        # Broad phase: only discs within the footprint's reach over this step can be touched.
+        # Broad phase: only discs within the footprint's reach over this step can be touched;
+        # a grid of cells lists, for each, the discs any step of up to _GRID_STEP px from it
+        # could reach, so a step looks at a handful of discs, not all of them.
         reach = self._radius[m.team] + abs(m.v) * dt + CONTACT_TOL
         x, y = m.start[0], m.start[1]
-        near = [
-            i
-            for i, (ox, oy, r) in enumerate(self._discs)
-            if (ox - x) ** 2 + (oy - y) ** 2 < (r + reach) ** 2
-        ]
+        candidates = None
+        if abs(m.v) * dt <= _GRID_STEP:
+            cell = (int(x // _GRID_CELL), int(y // _GRID_CELL))
+            candidates = self._grid[m.team].get(cell)
+        if candidates is None:  # a long step, or an axle off the grid: scan them all
+            candidates = range(len(self._discs))
+        near = []
+        for i in candidates:
+            ox, oy, r = self._discs[i]
+            if (ox - x) ** 2 + (oy - y) ** 2 < (r + reach) ** 2:
+                near.append(i)
         if not near:
             return
         hit = {}
@@ -306,6 +317,25 @@ class World:
                 if t < m.t_free:
                     m.t_free = t
                     m.cause, m.obstacle = "robot", -1
+
+
+def _disc_grid(
+    discs: list[tuple[float, float, float]], radius: float, size: tuple[int, int]
+) -> dict[tuple[int, int], tuple[int, ...]]:
+    """For each grid cell the robot's axle can be in, the discs a step of up to
+    ``_GRID_STEP`` px from anywhere in it could bring the footprint (within ``radius`` of
+    the axle) to touch."""
+    half_diag = _GRID_CELL * math.sqrt(0.5)
+    grid = {}
+    for cx in range(-1, int(size[0] // _GRID_CELL) + 2):
+        for cy in range(-1, int(size[1] // _GRID_CELL) + 2):
+            mx, my = (cx + 0.5) * _GRID_CELL, (cy + 0.5) * _GRID_CELL
+            grid[cx, cy] = tuple(
+                i
+                for i, (ox, oy, r) in enumerate(discs)
+                if math.hypot(ox - mx, oy - my) < r + radius + _GRID_STEP + CONTACT_TOL + half_diag
+            )
+    return grid
 
 
 def _advance(distance: Callable[[float], float], bound: float, dt: float) -> tuple[float, bool]:

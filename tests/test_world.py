@@ -188,3 +188,31 @@ def test_same_commands_same_match(scenario_factory):
         return np.array(poses)
 
     assert np.array_equal(run(), run())
+
+
+def test_broad_phase_grid_agrees_with_a_full_scan():
+    # the same random drive with the grid and with every step scanning all discs
+    from arena import world as world_mod
+    from arena.scenarios import generate
+
+    def drive(world):
+        rng = np.random.default_rng(7)
+        poses = []
+        for _ in range(300):
+            if world.outcome:
+                break
+            l_a, r_a, l_b, r_b = rng.uniform(-100, 100, 4)
+            world.step({"A": Command(l_a, r_a), "B": Command(l_b, r_b)}, 1 / 30)
+            poses.append(np.concatenate([world.pose("A"), world.pose("B")]))
+        return np.array(poses), world.collisions("A") + world.collisions("B")
+
+    collided = False
+    for seed in range(3):
+        with_grid = drive(World(generate("trap", seed)))
+        full = World(generate("trap", seed))
+        full._grid = {"A": {}, "B": {}}  # every lookup misses: scan all discs
+        without = drive(full)
+        assert np.array_equal(with_grid[0], without[0]) and with_grid[1] == without[1]
+        collided = collided or with_grid[1] > 0
+    assert collided  # the drives did touch obstacles: the grid's answers were tested
+    assert world_mod._GRID_STEP > 100 / 30  # a full-speed tick is answered by the grid
