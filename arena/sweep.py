@@ -1,9 +1,10 @@
 """Sweeps: every trial of a config, run in worker processes, each result stored as it comes.
 
-A trial is a plain dict (picklable, hashable as JSON) and :func:`run_trial` turns one into
-one result row: the same function runs in a local worker or on a cluster. The local runner
-forks one child per trial, at most ``workers`` at a time: a trial that raises, crashes or
-outlives its time budget is recorded as failed with the reason, and the sweep goes on.
+A trial is a plain dict (picklable, hashable as JSON) and :func:`run_isolated` turns one
+into one result row in a forked child: the same function runs on local worker threads or on
+a Dask cluster's workers, through a ``concurrent.futures`` executor either way. A trial that
+raises, crashes or outlives its time budget is recorded as failed with the reason, and the
+sweep goes on.
 Trials already in the results database are skipped, so an interrupted sweep resumes.
 """
 
@@ -19,8 +20,8 @@ import signal
 import sys
 import time
 import traceback
-from collections import deque
 from collections.abc import Iterable
+from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 
@@ -267,31 +268,59 @@ def run(
     workers: int | None = None,
     quiet: bool = False,
     only: Iterable[dict] | None = None,
+    scheduler: str | None = None,
 ) -> dict:
-    """Run the trials of ``config`` not yet in ``store``; returns counts of what was done."""
+    """Run the trials of ``config`` not yet in ``store``; returns counts of what was done.
+
+    Locally (``scheduler=None``) ``workers`` threads each run one trial at a time in a
+    forked child; with ``scheduler`` (``tcp://host:8786``) a Dask cluster's workers do, via
+    the cluster's ``concurrent.futures`` executor. Either way every trial goes through
+    :func:`run_isolated`, and its row is stored here, in this process, as it arrives.
+    """
     todo_all = list(only) if only is not None else trials(config)
     done = store.done()
     todo = [t for t in todo_all if t["trial_id"] not in done]
-    workers = workers or config.workers or os.cpu_count() or 1
-    progress = _Progress(len(todo), quiet)
     counts = {"trials": len(todo_all), "skipped": len(todo_all) - len(todo), "ok": 0, "failed": 0}
-    pending: deque[dict] = deque(todo)
-    running: dict[int, tuple[dict, int, float, list[bytes]]] = {}
+    if not todo:
+        return counts
+    progress = _Progress(len(todo), quiet)
+    executor, closer = _executor(scheduler, workers or config.workers or os.cpu_count() or 1)
+    futures = {executor.submit(run_isolated, t, config.trial_timeout): t for t in todo}
     try:
-        while pending or running:
-            while pending and len(running) < workers:
-                trial = pending.popleft()
-                pid, fd = _spawn(trial)
-                running[pid] = (trial, fd, time.monotonic(), [])
-            _collect(running, store, config.trial_timeout, counts, progress, config.hash)
+        for future in as_completed(futures):
+            trial = futures[future]
+            try:
+                row = future.result()
+            except Exception as e:  # noqa: BLE001 - e.g. a cluster worker lost
+                row = failed_row(trial, f"{type(e).__name__}: {e}")
+            store.add(trial["kind"], dict(row, config_hash=config.hash))
+            counts["ok" if row.get("ok") else "failed"] += 1
+            progress.update(trial.get("label") or f"{trial['attacker']} v {trial['hider']}")
     finally:
-        for pid in list(running):  # interrupted: stop the children (their trials rerun)
-            _kill(pid)
+        for future in futures:
+            future.cancel()  # interrupted: what has not run reruns next time
+        closer()
         progress.close()
     return counts
 
 
-def _spawn(trial: dict) -> tuple[int, int]:
+def _executor(scheduler: str | None, workers: int):
+    """A ``concurrent.futures`` executor: local threads, or a Dask cluster's."""
+    if scheduler is None:
+        pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="trial")
+        return pool, lambda: pool.shutdown(wait=False, cancel_futures=True)
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError("--scheduler needs Dask: pip install 'arena-planners[dask]'") from None
+    client = Client(scheduler, timeout=10)
+    return client.get_executor(pure=False), client.close
+
+
+def run_isolated(trial: dict, timeout: float) -> dict:
+    """Run one trial in a forked child under a wall-clock ``timeout``: the row, or a failed
+    row when the trial raises, crashes or overruns. (Its one-time setup, such as building an
+    NLP, happens here first, so that children inherit it rather than time it.)"""
     try:
         prepare(trial)
     except Exception:  # noqa: BLE001 - the trial itself will raise it, and be recorded
@@ -311,45 +340,27 @@ def _spawn(trial: dict) -> tuple[int, int]:
         finally:
             os._exit(0)
     os.close(write_fd)
-    return pid, read_fd
-
-
-def _collect(
-    running: dict, store: Store, timeout: float, counts: dict, progress, config_hash: str
-) -> None:
-    now = time.monotonic()
-    wait = min(max(start + timeout - now, 0.0) for _, _, start, _ in running.values())
-    fds = {fd: pid for pid, (_, fd, _, _) in running.items()}
-    ready, _, _ = select.select(list(fds), [], [], min(wait, 1.0))
-    for fd in ready:
-        pid = fds[fd]
-        trial, _, start, chunks = running[pid]
-        data = os.read(fd, 1 << 20)
-        if data:
+    deadline = time.monotonic() + timeout
+    chunks: list[bytes] = []
+    try:
+        while True:
+            left = deadline - time.monotonic()
+            ready, _, _ = select.select([read_fd], [], [], max(left, 0.0))
+            if not ready:
+                _kill(pid)
+                return failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
+            data = os.read(read_fd, 1 << 20)
+            if not data:
+                break
             chunks.append(data)
-            continue
-        os.close(fd)
-        _, status = os.waitpid(pid, 0)
-        del running[pid]
-        if chunks:
-            tag, value = pickle.loads(b"".join(chunks))
-            row = value if tag == "ok" else failed_row(trial, value)
-        else:
-            sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
-            row = failed_row(trial, f"crashed (signal {sig})" if sig else "no result")
-        store.add(trial["kind"], dict(row, config_hash=config_hash))
-        counts["ok" if row.get("ok") else "failed"] += 1
-        progress.update(trial.get("label") or f"{trial.get('attacker')} v {trial.get('hider')}")
-    now = time.monotonic()
-    for pid, (trial, fd, start, _) in list(running.items()):
-        if now - start > timeout:
-            _kill(pid)
-            os.close(fd)
-            del running[pid]
-            row = failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
-            store.add(trial["kind"], dict(row, config_hash=config_hash))
-            counts["failed"] += 1
-            progress.update("timeout")
+    finally:
+        os.close(read_fd)
+    _, status = os.waitpid(pid, 0)
+    if not chunks:
+        sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
+        return failed_row(trial, f"crashed (signal {sig})" if sig else "no result")
+    tag, value = pickle.loads(b"".join(chunks))
+    return value if tag == "ok" else failed_row(trial, value)
 
 
 def _kill(pid: int) -> None:

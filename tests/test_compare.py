@@ -247,8 +247,10 @@ def test_the_report_names_every_planner_and_experiment(tmp_path):
 
 
 def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path):
-    text = SMALL.replace('planner = "asia"\nperception = "truth"',
-                         'planner = "asia"\nperception = "truth"\ncontroller = "mpc"')
+    text = SMALL.replace(
+        'planner = "asia"\nperception = "truth"',
+        'planner = "asia"\nperception = "truth"\ncontroller = "mpc"',
+    )
     config = cfg.parse(text, "mpc")
     store = Store(tmp_path / "results.sqlite")
     sweep.run(config, store, workers=2, quiet=True)
