@@ -150,7 +150,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     try:
-        counts = sweep.run(config, store, workers=args.workers, quiet=args.quiet)
+        counts = sweep.run(config, store, workers=args.workers, quiet=args.quiet,
+                           scheduler=args.scheduler)
     except KeyboardInterrupt:
         print(
             "interrupted: finished trials are stored; run the same command to resume",
@@ -178,6 +179,35 @@ def _cmd_report(args: argparse.Namespace) -> int:
     store = Store(db)
     md, page = report.build(store, Path(args.out) if args.out else db.parent)
     print(f"report: {page} and {md}")
+    return 0
+
+
+def _cmd_cluster(args: argparse.Namespace) -> int:
+    try:
+        from distributed import LocalCluster
+    except ImportError:
+        raise ValueError("arena cluster needs Dask: pip install 'arena-planners[dask]'") from None
+    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=args.threads,
+                           host=args.host, scheduler_port=args.port, dashboard_address=None,
+                           processes=True)
+    print(f"Dask cluster at {cluster.scheduler_address} with {args.workers} workers; run\n"
+          f"  arena compare --scheduler {cluster.scheduler_address}\nCtrl-C stops it.",
+          flush=True)
+    try:
+        import time
+
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        cluster.close()
+    return 0
+
+
+def _cmd_export_ompl(args: argparse.Namespace) -> int:
+    from arena.ompl_export import export
+
+    db = export(args.results, args.out, args.version)
+    print(f"wrote OMPL benchmark logs and {db} (open it in Planner Arena)")
     return 0
 
 
@@ -291,8 +321,35 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the embedded default config to stdout and stop",
     )
     p.add_argument("--no-report", action="store_true", help="run the trials only")
+    p.add_argument("--scheduler", help="run the trials on a Dask cluster (tcp://HOST:8786); "
+                   "results still stream into the one local results.sqlite")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser(
+        "cluster",
+        help="start a local Dask cluster for arena compare --scheduler",
+        description="Start a Dask scheduler and workers on this machine (for a real "
+        "cluster, run `dask scheduler` on one host and `dask worker tcp://HOST:8786` on "
+        "each of the others, each with arena-planners installed).",
+    )
+    p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--threads", type=int, default=1, help="threads per worker (default 1)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on")
+    p.add_argument("--port", type=int, default=8786, help="scheduler port (default 8786)")
+    p.set_defaults(func=_cmd_cluster)
+
+    p = sub.add_parser(
+        "export-ompl",
+        help="write planning results as OMPL benchmark logs and a Planner Arena database",
+        description="Write one OMPL benchmark log per scenario family and build "
+        "OUT/benchmark.db with OMPL's ompl_benchmark_statistics, for Planner Arena.",
+    )
+    p.add_argument("results", help="a results.sqlite written by arena compare")
+    p.add_argument("--out", default="ompl-export", help="output folder (default ompl-export)")
+    p.add_argument("--version", help="the version string Planner Arena groups by, e.g. "
+                   "'OMPL 2.0.1' to sit beside OMPL's own benchmarks")
+    p.set_defaults(func=_cmd_export_ompl)
 
     p = sub.add_parser(
         "report",

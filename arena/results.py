@@ -52,6 +52,8 @@ MATCH_COLUMNS = {
     "hider": "TEXT",
     "attacker_spec": "TEXT",
     "hider_spec": "TEXT",
+    "noise": "REAL",
+    "lighting": "REAL",
     "ok": "INTEGER",
     "error": "TEXT",
     "outcome": "TEXT",

@@ -187,6 +187,8 @@ def _run_match(t: dict) -> dict:
         "hider": t["hider"],
         "attacker_spec": t["attacker_spec"],
         "hider_spec": t["hider_spec"],
+        "noise": t["noise"],
+        "lighting": t["lighting"],
         "outcome": result.outcome,
         "winner": result.winner,
         "time": result.time,

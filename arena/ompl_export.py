@@ -1,0 +1,131 @@
+"""Planner Arena export: planning results as OMPL benchmark logs, and OMPL's own database.
+
+``export(results, out)`` writes one OMPL benchmark log per scenario family (an experiment),
+with one planner block per planner and one run per seed, in the log grammar that OMPL's
+``ompl_benchmark_statistics`` script (shipped in the ompl wheel) reads; then it runs that
+script to build ``benchmark.db``, which Planner Arena opens. The run status is an enum (as
+Planner Arena wants, a column named ``status``). Planner Arena shows planners side by side
+when their experiments share a name and a version string: ``version`` sets ours, e.g. to the
+``OMPL 2.0.1`` of a benchmark made with OMPL's own ``ompl.tools.Benchmark``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from importlib import metadata
+from pathlib import Path
+
+from arena.results import Store
+
+#: the enum of run statuses, in the order of their values
+STATUS_ENUM = ("exact", "approximate", "failed", "timeout", "crash")
+_STATUS_TEXT = ("Exact solution", "Approximate solution", "Failed", "Timeout", "Crash")
+#: (column, OMPL type, how to get it from a stored row)
+PROPERTIES = (
+    ("time", "REAL", lambda r: r["time"]),
+    ("solved", "BOOLEAN", lambda r: r["solved"]),
+    ("status", "ENUM", lambda r: _status(r)),
+    ("length", "REAL", lambda r: r["length"]),
+    ("length_over_optimum", "REAL", lambda r: r["length_ratio"]),
+    ("min_clearance", "REAL", lambda r: r["min_clearance"]),
+    ("turning", "REAL", lambda r: r["turning"]),
+    ("collision_checks", "INTEGER", lambda r: r["collision_checks"]),
+    ("cuts_obstacle", "BOOLEAN", lambda r: r["cuts_obstacle"]),
+    ("seed", "INTEGER", lambda r: r["seed"]),
+)
+
+
+def _status(row: dict) -> int:
+    if not row["ok"]:
+        return STATUS_ENUM.index("timeout" if str(row["error"]).startswith("timeout")
+                                 else "crash")
+    return STATUS_ENUM.index(row["status"]) if row["status"] in STATUS_ENUM else 2
+
+
+def _value(v) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "nan"
+    if isinstance(v, float):
+        return repr(v)
+    return str(int(v)) if isinstance(v, bool) else str(v)
+
+
+def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[Path]:
+    """One OMPL benchmark log per (experiment, family); returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    if version is None:
+        version = f"arena-planners {metadata.version('arena-planners')}"
+    lib, ver = version.split(" ", 1) if " " in version else ("arena-planners", version)
+    groups: dict = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        groups[(r["experiment"], r["family"])][r["planner"]].append(r)
+    paths = []
+    for (experiment, family), planners in sorted(groups.items()):
+        name = f"{experiment}-{family}".replace(" ", "_")
+        limits = {r["time_limit"] for rs in planners.values() for r in rs}
+        total = sum((r["time"] or 0.0) for rs in planners.values() for r in rs)
+        runs = max(len(rs) for rs in planners.values())
+        lines = [
+            f"{lib} version {ver}",
+            f"Experiment {name}",
+            "0 experiment properties",
+            f"Running on {platform.node() or 'localhost'}",
+            f"Starting at {time.strftime('%Y-%m-%d %H:%M:%S')}",
+            "<<<|",
+            f"arena-planners planning experiment {experiment!r}, scenario family {family!r}",
+            "|>>>",
+            "<<<|",
+            platform.processor() or platform.machine(),
+            "|>>>",
+            "0 is the random seed",
+            f"{max(limits):g} seconds per run",
+            "0 MB per run",
+            f"{runs} runs per planner",
+            f"{total:g} seconds spent to collect the data",
+            "1 enum type",
+            "status|" + "|".join(_STATUS_TEXT),
+            f"{len(planners)} planners",
+        ]
+        for planner, rs in sorted(planners.items()):
+            params = json.loads(rs[0]["params"]) if isinstance(rs[0]["params"], str) else \
+                (rs[0]["params"] or {})
+            lines.append(planner.replace(" ", "_"))
+            lines.append(f"{len(params)} common properties")
+            lines += [f"{k} = {v}" for k, v in sorted(params.items())]
+            lines.append(f"{len(PROPERTIES)} properties for each run")
+            lines += [f"{col} {kind}" for col, kind, _ in PROPERTIES]
+            lines.append(f"{len(rs)} runs")
+            for r in sorted(rs, key=lambda r: r["seed"]):
+                lines.append("".join(f"{_value(get(r))}; " for _, _, get in PROPERTIES))
+            lines.append(".")
+        path = out / f"{name}.log"
+        path.write_text("\n".join(lines) + "\n")
+        paths.append(path)
+    return paths
+
+
+def export(results: str | Path, out: str | Path, version: str | None = None) -> Path:
+    """Write the logs of ``results`` (a results.sqlite) into ``out`` and build
+    ``out/benchmark.db`` with OMPL's ``ompl_benchmark_statistics``; returns the database."""
+    store = Store(results)
+    rows = store.rows("planning")
+    store.close()
+    if not rows:
+        raise ValueError(f"{results}: no planning results to export")
+    out = Path(out)
+    logs = write_logs(rows, out, version)
+    db = out / "benchmark.db"
+    if db.exists():
+        db.unlink()
+    cmd = [sys.executable, "-m", "ompl.ompl_benchmark_statistics", *map(str, logs), "-d",
+           str(db)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"ompl_benchmark_statistics failed: {proc.stderr.strip()[-500:]}")
+    return db

@@ -1,0 +1,52 @@
+"""Planner Arena export: OMPL logs converted by OMPL's own script."""
+
+import sqlite3
+
+from arena import config as cfg
+from arena import sweep
+from arena.cli import main
+from arena.ompl_export import STATUS_ENUM
+from arena.results import Store
+from tests.test_compare import SMALL
+
+
+def test_export_builds_the_database_planner_arena_reads(tmp_path):
+    config = cfg.parse(SMALL, "small")
+    store = Store(tmp_path / "results.sqlite")
+    sweep.run(config, store, workers=2, quiet=True)
+    rows = store.rows("planning")
+    store.close()
+    out = tmp_path / "export"
+    assert main(["export-ompl", str(tmp_path / "results.sqlite"), "--out", str(out),
+                 "--version", "OMPL 2.0.1"]) == 0
+    logs = sorted(p.name for p in out.glob("*.log"))
+    assert logs == ["plan-small-course.log", "plan-small-trap.log"]  # one per family
+    db = sqlite3.connect(out / "benchmark.db")
+
+    def columns(table):
+        return [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
+
+    assert columns("experiments")[:12] == ["id", "name", "totaltime", "timelimit",
+                                           "memorylimit", "runcount", "version", "hostname",
+                                           "cpuinfo", "date", "seed", "setup"]
+    assert columns("plannerConfigs") == ["id", "name", "settings"]
+    assert columns("enums") == ["name", "value", "description"]
+    assert columns("runs")[:3] == ["id", "experimentid", "plannerid"]
+    assert {"time", "solved", "status", "length"} <= set(columns("runs"))
+    assert columns("progress")[0] == "runid"
+    versions = {v for (v,) in db.execute("SELECT version FROM experiments")}
+    assert versions == {"OMPL 2.0.1"}  # grouped with OMPL's own benchmarks of that version
+    enum = db.execute("SELECT value, description FROM enums WHERE name = 'status'").fetchall()
+    assert len(enum) == len(STATUS_ENUM)
+    planners = {n for (n,) in db.execute("SELECT name FROM plannerConfigs")}
+    assert planners == {"asia", "asia-escape", "rrtconnect(max_checks=400)"}
+    # every stored run is there, with its time and status
+    runs = db.execute("SELECT p.name, r.seed, r.time, r.status, e.name FROM runs r JOIN "
+                      "plannerConfigs p ON r.plannerid = p.id JOIN experiments e ON "
+                      "r.experimentid = e.id").fetchall()
+    assert len(runs) == len(rows) == 12
+    stored = {(r["planner"], r["seed"], "plan-small-" + r["family"]): r for r in rows}
+    for name, seed, t, status, exp in runs:
+        row = stored[name, seed, exp]
+        assert abs(t - row["time"]) < 1e-9
+        assert STATUS_ENUM[status] == row["status"]
