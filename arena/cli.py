@@ -150,8 +150,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     try:
-        counts = sweep.run(config, store, workers=args.workers, quiet=args.quiet,
-                           scheduler=args.scheduler)
+        counts = sweep.run(
+            config, store, workers=args.workers, quiet=args.quiet, scheduler=args.scheduler
+        )
     except KeyboardInterrupt:
         print(
             "interrupted: finished trials are stored; run the same command to resume",
@@ -187,12 +188,19 @@ def _cmd_cluster(args: argparse.Namespace) -> int:
         from distributed import LocalCluster
     except ImportError:
         raise ValueError("arena cluster needs Dask: pip install 'arena-planners[dask]'") from None
-    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=args.threads,
-                           host=args.host, scheduler_port=args.port, dashboard_address=None,
-                           processes=True)
-    print(f"Dask cluster at {cluster.scheduler_address} with {args.workers} workers; run\n"
-          f"  arena compare --scheduler {cluster.scheduler_address}\nCtrl-C stops it.",
-          flush=True)
+    cluster = LocalCluster(
+        n_workers=args.workers,
+        threads_per_worker=args.threads,
+        host=args.host,
+        scheduler_port=args.port,
+        dashboard_address=None,
+        processes=True,
+    )
+    print(
+        f"Dask cluster at {cluster.scheduler_address} with {args.workers} workers; run\n"
+        f"  arena compare --scheduler {cluster.scheduler_address}\nCtrl-C stops it.",
+        flush=True,
+    )
     try:
         import time
 
@@ -321,8 +329,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the embedded default config to stdout and stop",
     )
     p.add_argument("--no-report", action="store_true", help="run the trials only")
-    p.add_argument("--scheduler", help="run the trials on a Dask cluster (tcp://HOST:8786); "
-                   "results still stream into the one local results.sqlite")
+    p.add_argument(
+        "--scheduler",
+        help="run the trials on a Dask cluster (tcp://HOST:8786); "
+        "results still stream into the one local results.sqlite",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_compare)
 
@@ -347,8 +358,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("results", help="a results.sqlite written by arena compare")
     p.add_argument("--out", default="ompl-export", help="output folder (default ompl-export)")
-    p.add_argument("--version", help="the version string Planner Arena groups by, e.g. "
-                   "'OMPL 2.0.1' to sit beside OMPL's own benchmarks")
+    p.add_argument(
+        "--version",
+        help="the version string Planner Arena groups by, e.g. "
+        "'OMPL 2.0.1' to sit beside OMPL's own benchmarks",
+    )
     p.set_defaults(func=_cmd_export_ompl)
 
     p = sub.add_parser(

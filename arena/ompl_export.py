@@ -43,8 +43,7 @@ PROPERTIES = (
 
 def _status(row: dict) -> int:
     if not row["ok"]:
-        return STATUS_ENUM.index("timeout" if str(row["error"]).startswith("timeout")
-                                 else "crash")
+        return STATUS_ENUM.index("timeout" if str(row["error"]).startswith("timeout") else "crash")
     return STATUS_ENUM.index(row["status"]) if row["status"] in STATUS_ENUM else 2
 
 
@@ -93,8 +92,11 @@ def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[
             f"{len(planners)} planners",
         ]
         for planner, rs in sorted(planners.items()):
-            params = json.loads(rs[0]["params"]) if isinstance(rs[0]["params"], str) else \
-                (rs[0]["params"] or {})
+            params = (
+                json.loads(rs[0]["params"])
+                if isinstance(rs[0]["params"], str)
+                else (rs[0]["params"] or {})
+            )
             lines.append(planner.replace(" ", "_"))
             lines.append(f"{len(params)} common properties")
             lines += [f"{k} = {v}" for k, v in sorted(params.items())]
@@ -123,8 +125,7 @@ def export(results: str | Path, out: str | Path, version: str | None = None) -> 
     db = out / "benchmark.db"
     if db.exists():
         db.unlink()
-    cmd = [sys.executable, "-m", "ompl.ompl_benchmark_statistics", *map(str, logs), "-d",
-           str(db)]
+    cmd = [sys.executable, "-m", "ompl.ompl_benchmark_statistics", *map(str, logs), "-d", str(db)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"ompl_benchmark_statistics failed: {proc.stderr.strip()[-500:]}")

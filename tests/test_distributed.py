@@ -13,8 +13,9 @@ def test_dask_cluster_rows_equal_a_local_runs(tmp_path):
     local = Store(tmp_path / "local" / "results.sqlite")
     sweep.run(config, local, workers=2, quiet=True)
     local.close()
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                      dashboard_address=None, processes=True) as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None, processes=True
+    ) as cluster:
         remote = Store(tmp_path / "dask" / "results.sqlite")
         counts = sweep.run(config, remote, quiet=True, scheduler=cluster.scheduler_address)
         assert counts["ok"] == 13 and counts["failed"] == 0
@@ -22,4 +23,5 @@ def test_dask_cluster_rows_equal_a_local_runs(tmp_path):
         assert again["skipped"] == 13  # resume works the same way
         remote.close()
     assert key_rows(tmp_path / "dask" / "results.sqlite") == key_rows(
-        tmp_path / "local" / "results.sqlite")
+        tmp_path / "local" / "results.sqlite"
+    )

@@ -17,8 +17,19 @@ def test_export_builds_the_database_planner_arena_reads(tmp_path):
     rows = store.rows("planning")
     store.close()
     out = tmp_path / "export"
-    assert main(["export-ompl", str(tmp_path / "results.sqlite"), "--out", str(out),
-                 "--version", "OMPL 2.0.1"]) == 0
+    assert (
+        main(
+            [
+                "export-ompl",
+                str(tmp_path / "results.sqlite"),
+                "--out",
+                str(out),
+                "--version",
+                "OMPL 2.0.1",
+            ]
+        )
+        == 0
+    )
     logs = sorted(p.name for p in out.glob("*.log"))
     assert logs == ["plan-small-course.log", "plan-small-trap.log"]  # one per family
     db = sqlite3.connect(out / "benchmark.db")
@@ -26,9 +37,20 @@ def test_export_builds_the_database_planner_arena_reads(tmp_path):
     def columns(table):
         return [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
 
-    assert columns("experiments")[:12] == ["id", "name", "totaltime", "timelimit",
-                                           "memorylimit", "runcount", "version", "hostname",
-                                           "cpuinfo", "date", "seed", "setup"]
+    assert columns("experiments")[:12] == [
+        "id",
+        "name",
+        "totaltime",
+        "timelimit",
+        "memorylimit",
+        "runcount",
+        "version",
+        "hostname",
+        "cpuinfo",
+        "date",
+        "seed",
+        "setup",
+    ]
     assert columns("plannerConfigs") == ["id", "name", "settings"]
     assert columns("enums") == ["name", "value", "description"]
     assert columns("runs")[:3] == ["id", "experimentid", "plannerid"]
@@ -41,9 +63,11 @@ def test_export_builds_the_database_planner_arena_reads(tmp_path):
     planners = {n for (n,) in db.execute("SELECT name FROM plannerConfigs")}
     assert planners == {"asia", "asia-escape", "rrtconnect(max_checks=400)"}
     # every stored run is there, with its time and status
-    runs = db.execute("SELECT p.name, r.seed, r.time, r.status, e.name FROM runs r JOIN "
-                      "plannerConfigs p ON r.plannerid = p.id JOIN experiments e ON "
-                      "r.experimentid = e.id").fetchall()
+    runs = db.execute(
+        "SELECT p.name, r.seed, r.time, r.status, e.name FROM runs r JOIN "
+        "plannerConfigs p ON r.plannerid = p.id JOIN experiments e ON "
+        "r.experimentid = e.id"
+    ).fetchall()
     assert len(runs) == len(rows) == 12
     stored = {(r["planner"], r["seed"], "plan-small-" + r["family"]): r for r in rows}
     for name, seed, t, status, exp in runs:
