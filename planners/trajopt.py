@@ -322,6 +322,14 @@ class UnicycleTrajOpt(Planner):
         max_iter: int = 300,
     ):
         super().__init__("analytic")
+        if not (isinstance(waypoints, int) and waypoints >= 2):
+            raise ValueError(
+                f"trajopt-unicycle: waypoints must be an integer >= 2, got {waypoints!r}"
+            )
+        if margin < 0 or not (wheel_base > 0 and max_wheel_speed > 0):
+            raise ValueError(
+                "trajopt-unicycle: margin must be >= 0, wheel_base and max_wheel_speed > 0"
+            )
         self.waypoints, self.margin = waypoints, float(margin)
         self.wheel_base, self.max_wheel_speed, self.max_iter = wheel_base, max_wheel_speed, max_iter
         self.path_planner = TrajOpt(waypoints=waypoints + 1, margin=margin)

@@ -20,17 +20,7 @@ from multiprocessing import get_context
 import numpy as np
 
 from arena.match import MatchSpec, Team, play
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion k / n."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    den = 1 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return mid - half, mid + half
+from arena.metrics import wilson
 
 
 def speed() -> None:
