@@ -427,24 +427,36 @@ def _fallback_plan(problem: planners.Problem) -> planners.Plan | None:
 
 def _edge_escape(side: _Side, pose: np.ndarray, image: tuple) -> tuple[float, float] | None:
     """Too near the image edge to turn in place (a corner would leave the image and lose
-    the match): drive straight, forwards or backwards, whichever gains distance from the
-    nearest edge, until there is room. ``None`` when there is room already."""
+    the match): of a few short straight and gently curving moves, forwards and backwards,
+    take the one that leaves the footprint's corners farthest inside the image, until the
+    robot has room to turn. ``None`` when it has room already."""
+    x, y = float(pose[0]), float(pose[1])
     reach = side.spec.circumscribed_radius
-    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-    gaps = {
-        (-1.0, 0.0): x - image[0],
-        (1.0, 0.0): image[2] - x,
-        (0.0, -1.0): y - image[1],
-        (0.0, 1.0): image[3] - y,
-    }
-    outward, gap = min(gaps.items(), key=lambda kv: kv[1])
-    if gap >= reach:
+    if min(x - image[0], image[2] - x, y - image[1], image[3] - y) >= reach:
         return None
-    along = math.cos(th) * outward[0] + math.sin(th) * outward[1]
-    if abs(along) < 0.2:
-        return None  # the edge runs along the body: moving straight does not help
-    speed = -0.6 * side.spec.max_wheel_speed * math.copysign(1.0, along)
-    return speed, speed
+    speed = 0.6 * side.spec.max_wheel_speed
+    base = side.spec.wheel_base
+
+    def margin(p: np.ndarray) -> float:
+        c = side.spec.corners(p)
+        return float(
+            min(
+                c[:, 0].min() - image[0],
+                image[2] - c[:, 0].max(),
+                c[:, 1].min() - image[1],
+                image[3] - c[:, 1].max(),
+            )
+        )
+
+    best, best_margin = None, margin(pose)
+    for v in (speed, -speed):
+        for radius in (math.inf, 400.0, -400.0):
+            w = 0.0 if math.isinf(radius) else v / radius
+            left, right = v - base / 2 * w, v + base / 2 * w
+            m = margin(control.integrate(pose, left, right, base, 0.2))
+            if m > best_margin:
+                best, best_margin = (left, right), m
+    return best
 
 
 def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Command:
