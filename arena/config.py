@@ -9,6 +9,7 @@ planner is just another name. Errors name the file, the key and the allowed valu
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import tomllib
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from arena import scenarios, tactics
 from arena.match import PERCEPTIONS, Team
 
 KINDS = ("planning", "match")
-_RUN_KEYS = {"trial_timeout", "workers", "out"}
+_RUN_KEYS = {"trial_timeout", "workers", "out", "imports"}
 _PLANNING_KEYS = {"name", "kind", "families", "seeds", "robot_radius", "time_limit", "planners"}
 _MATCH_KEYS = {
     "name",
@@ -90,6 +91,7 @@ class Config:
     out: str | None = None
     source: str = "<default>"
     text: str = ""
+    imports: tuple[str, ...] = ()
 
     @property
     def hash(self) -> str:
@@ -126,6 +128,14 @@ def parse(text: str, source: str = "<config>") -> Config:
     run = data.get("run", {})
     _keys(run, _RUN_KEYS, f"{source}: [run]")
     timeout = _number(run.get("trial_timeout", 60.0), f"{source}: run.trial_timeout", lo=0.0)
+    imports = run.get("imports", [])
+    if not (isinstance(imports, list) and all(isinstance(m, str) for m in imports)):
+        raise ConfigError(f"{source}: run.imports must be a list of module names")
+    for module in imports:  # modules that register the user's own planners, tactics...
+        try:
+            importlib.import_module(module)
+        except Exception as e:  # noqa: BLE001 - any import failure is a config error
+            raise ConfigError(f"{source}: run.imports: cannot import {module!r}: {e}") from None
     workers = run.get("workers")
     if workers is not None and not (isinstance(workers, int) and workers >= 1):
         raise ConfigError(f"{source}: run.workers must be an integer >= 1, got {workers!r}")
@@ -139,7 +149,7 @@ def parse(text: str, source: str = "<config>") -> Config:
             raise ConfigError(f"{source}: experiment[{i}].name {exp.name!r} is used twice")
         names.add(exp.name)
         out.append(exp)
-    return Config(tuple(out), timeout, workers, run.get("out"), source, text)
+    return Config(tuple(out), timeout, workers, run.get("out"), source, text, tuple(imports))
 
 
 def _experiment(t: dict, where: str) -> Experiment:

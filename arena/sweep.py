@@ -11,6 +11,7 @@ Trials already in the results database are skipped, so an interrupted sweep resu
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import math
 import os
@@ -72,6 +73,7 @@ def trials(config: Config) -> list[dict]:
                                 }
                             )
     for t in out:
+        t["imports"] = list(config.imports)  # a cluster worker imports them too
         t["trial_id"] = trial_id(t)
     return sorted(out, key=lambda t: (t["seed"], t["experiment"]))
 
@@ -323,6 +325,8 @@ def run_isolated(trial: dict, timeout: float) -> dict:
     """Run one trial in a forked child under a wall-clock ``timeout``: the row, or a failed
     row when the trial raises, crashes or overruns. (Its one-time setup, such as building an
     NLP, happens here first, so that children inherit it rather than time it.)"""
+    for module in trial.get("imports", ()):  # the user's own planners, on any worker
+        importlib.import_module(module)
     try:
         prepare(trial)
     except Exception:  # noqa: BLE001 - the trial itself will raise it, and be recorded

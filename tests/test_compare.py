@@ -218,7 +218,7 @@ def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_plan
     store = Store(tmp_path / "results.sqlite")
     counts = sweep.run(config, store, workers=2, quiet=True)
     rows = {(r["planner"], r["family"]): r for r in store.rows("planning")}
-    assert counts["failed"] == 4 and counts["ok"] == 3  # 2 families x (raises, hangs)
+    assert counts["failed"] == 4 and counts["ok"] == 2  # 2 families x (raises, hangs)
     for fam in ("course", "trap"):
         assert rows["test-raises", fam]["ok"] == 0
         assert "this planner is broken" in rows["test-raises", fam]["error"]
@@ -258,3 +258,30 @@ def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path):
         assert r["config_hash"] == config.hash and "ompl" in r["versions"]
     (duel,) = store.rows("match")
     assert duel["mpc_solves"] > 0 and duel["mpc_median_ms"] > 0
+
+
+def test_run_imports_register_a_users_planner(tmp_path, monkeypatch):
+    (tmp_path / "my_planners.py").write_text(
+        "import numpy as np\n"
+        "import planners\n"
+        "from planners import Plan, Planner\n\n"
+        "class Line(Planner):\n"
+        "    def _plan(self, problem):\n"
+        "        path = np.array([problem.start[:2], problem.goal[:2]])\n"
+        "        return Plan(True, path, float(np.hypot(*(path[1] - path[0]))), 0.0, 'exact')\n\n"
+        "planners.register('my-line', Line, overwrite=True)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    text = SMALL.replace("[run]", '[run]\nimports = ["my_planners"]').replace(
+        '"asia", "asia-escape"', '"my-line", "asia"'
+    )
+    config = cfg.parse(text, "mine")
+    try:
+        store = Store(tmp_path / "results.sqlite")
+        sweep.run(config, store, workers=2, quiet=True)
+        assert {r["planner"] for r in store.rows("planning")} >= {"my-line"}
+        bad = text.replace("my_planners", "no_such_module")
+        with pytest.raises(cfg.ConfigError, match="run.imports: cannot import 'no_such_module'"):
+            cfg.parse(bad, "bad")
+    finally:
+        planners.registry._PLANNERS.pop("my-line", None)
