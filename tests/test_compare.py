@@ -214,6 +214,7 @@ def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_plan
         )
         .replace("seeds = 2", "seeds = 1")
     )
+    text = text[: text.index('[[experiment]]\nname = "duel"')]  # planning only: fast trials
     config = cfg.parse(text, "user")
     store = Store(tmp_path / "results.sqlite")
     counts = sweep.run(config, store, workers=2, quiet=True)
