@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import inspect
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -187,7 +188,7 @@ def hide_points(
 # --- tactics ------------------------------------------------------------------------------
 
 
-class Tactic:
+class Tactic(ABC):
     """Base class: ``reset(seed)`` at the start of a match, ``decide(obs)`` every tick."""
 
     name = "tactic"
@@ -195,8 +196,8 @@ class Tactic:
     def reset(self, seed: int = 0) -> None:
         self._rng = np.random.default_rng(seed)
 
-    def decide(self, obs: Observation) -> Decision:
-        raise NotImplementedError
+    @abstractmethod
+    def decide(self, obs: Observation) -> Decision: ...
 
 
 class Hide(Tactic):
