@@ -64,13 +64,20 @@ def in_shadow(p: np.ndarray, enemy: np.ndarray, disc: np.ndarray, tol: float = 0
     return float(np.hypot(*(enemy + t * d - disc[:2]))) <= disc[2] + tol
 
 
-def _valid(p, enemy, disc, clearance, box, obstacles) -> bool:
+def _valid(points: np.ndarray, enemy, disc, clearance, box, obstacles) -> np.ndarray:
+    """Which of ``points`` (``(K, 2)``) are hidden behind ``disc``, clear of every obstacle
+    and inside ``box`` (candidates lie on those boundaries: a hair's slack, 1e-6 px)."""
     xmin, ymin, xmax, ymax = box
-    if not (xmin - 1e-6 <= p[0] <= xmax + 1e-6 and ymin - 1e-6 <= p[1] <= ymax + 1e-6):
-        return False
-    if np.any(np.hypot(*(obstacles[:, :2] - p).T) < obstacles[:, 2] + clearance - 1e-6):
-        return False
-    return in_shadow(p, enemy, disc, tol=1e-6)  # candidates lie on the boundary: a hair's slack
+    x, y = points[:, 0], points[:, 1]
+    ok = (x >= xmin - 1e-6) & (x <= xmax + 1e-6) & (y >= ymin - 1e-6) & (y <= ymax + 1e-6)
+    for ox, oy, r in obstacles:
+        ok &= np.hypot(x - ox, y - oy) >= r + clearance - 1e-6
+    # in the shadow: the segment from the enemy to the point meets the disc
+    d = points - enemy
+    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+    t = np.clip(((disc[:2] - enemy) @ d.T) / dd, 0.0, 1.0)
+    gap = np.hypot(enemy[0] + t * d[:, 0] - disc[0], enemy[1] + t * d[:, 1] - disc[1])
+    return ok & (gap <= disc[2] + 1e-6)
 
 
 def _shadow_candidates(own, enemy, disc, clearance, box, obstacles) -> list[np.ndarray]:
@@ -173,13 +180,10 @@ def hide_points(
     box = (xmin + robot_radius, ymin + robot_radius, xmax - robot_radius, ymax - robot_radius)
     out = {}
     for i, disc in enumerate(obstacles):
-        best, best_d = None, math.inf
-        for p in _shadow_candidates(own, enemy, disc, robot_radius, box, obstacles):
-            if _valid(p, enemy, disc, robot_radius, box, obstacles):
-                d = float(np.hypot(*(p - own)))
-                if d < best_d - 1e-9:
-                    best, best_d = p, d
-        if best is not None:
+        candidates = np.array(_shadow_candidates(own, enemy, disc, robot_radius, box, obstacles))
+        valid = candidates[_valid(candidates, enemy, disc, robot_radius, box, obstacles)]
+        if len(valid):
+            best = valid[int(np.argmin(np.hypot(*(valid - own).T)))]
             away = math.atan2(best[1] - enemy[1], best[0] - enemy[0])
             out[i] = np.array([best[0], best[1], away])
     return out
