@@ -1,0 +1,57 @@
+"""Exhaustive runs, behind the ``slow`` marker (``python -m pytest -m slow``; CI runs them)."""
+
+import numpy as np
+import pytest
+
+import planners
+import vision
+from arena import World, render
+from arena.perception_eval import evaluate
+from arena.problems import planning_problem
+from arena.scenarios import families, generate
+from planners import CollisionChecker
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.mark.parametrize("family", families())
+@pytest.mark.parametrize(("noise", "lighting"), [(0.0, 0.0), (8.0, 0.3)])
+def test_vision_goals_over_100_frames(family, noise, lighting):
+    ident = total = 0
+    pos, radius = [], []
+    for seed in range(100, 200):
+        world = World(generate(family, seed))
+        e = evaluate(
+            vision.perceive(render(world, noise=noise, lighting=lighting, seed=seed)), world
+        )
+        ident, total = ident + e.identified, total + e.objects
+        pos += [e.self_position, e.enemy_position]
+        radius += e.radius_errors
+    if noise == 0:
+        assert ident == total and np.median(pos) <= 0.3 and np.median(radius) <= 0.5
+    else:
+        assert ident >= 0.995 * total and np.nanmedian(pos) <= 1.0
+
+
+@pytest.mark.parametrize("family", families())
+def test_planners_valid_and_never_shorter_than_tangent_over_20_seeds(family):
+    names = [
+        "asia-segment",
+        "asia-escape",
+        "asia+shortcut",
+        "rrtconnect+shortcut",
+        "rrtconnect+trajopt",
+        "trajopt",
+        "fmt",
+    ]
+    for seed in range(20, 40):
+        problem = planning_problem(
+            generate(family, seed), robot_radius=35.0, seed=seed, time_limit=0.2
+        )
+        best = planners.make("tangent").plan(problem)
+        checker = CollisionChecker(problem.obstacles, problem.bounds, 35.0, backend="fcl")
+        for name in names:
+            plan = planners.make(name).plan(problem)
+            if plan.solved:
+                assert best.solved and checker.path_free(plan.path), (name, family, seed)
+                assert plan.length >= best.length - 1e-6
