@@ -10,14 +10,6 @@ import numpy as np
 from planners import CollisionChecker
 
 
-def path_length(path: np.ndarray) -> float:
-    """Sum of the path's straight segments, px."""
-    path = np.asarray(path, dtype=float)
-    if len(path) < 2:
-        return math.nan
-    return float(np.sum(np.hypot(*np.diff(path[:, :2], axis=0).T)))
-
-
 def length_ratio(length: float, optimum: float) -> float:
     """A path's length over the exact shortest (``tangent``); nan when either is missing."""
     if not (math.isfinite(length) and math.isfinite(optimum)) or optimum <= 0:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib
-import json
 import math
 import os
 import pickle
@@ -375,8 +374,3 @@ def _kill(pid: int) -> None:
         os.waitpid(pid, 0)
     except (ProcessLookupError, ChildProcessError):
         pass
-
-
-def stored_json(value: str | None):
-    """Decode a JSON column."""
-    return None if value is None else json.loads(value)

@@ -351,7 +351,16 @@ class Idle(Tactic):
         return Decision(None, note="idle")
 
 
-class Wander(Tactic):
+class _Roaming(Tactic):
+    """A tactic that picks a goal now and then: the goal and when it was picked."""
+
+    def reset(self, seed: int = 0) -> None:
+        super().reset(seed)
+        self._goal: np.ndarray | None = None
+        self._since = -math.inf
+
+
+class Wander(_Roaming):
     """Drive to seeded random free points, a new one on arrival or every ``period`` s."""
 
     name = "wander"
@@ -359,11 +368,6 @@ class Wander(Tactic):
     def __init__(self, robot_radius: float = 45.0, period: float = 8.0):
         self.robot_radius, self.period = robot_radius, period
         self.reset()
-
-    def reset(self, seed: int = 0) -> None:
-        super().reset(seed)
-        self._goal: np.ndarray | None = None
-        self._since = -math.inf
 
     def decide(self, obs: Observation) -> Decision:
         if obs.own is None:
@@ -375,7 +379,7 @@ class Wander(Tactic):
         return Decision(self._goal, note="wandering")
 
 
-class Flee(Tactic):
+class Flee(_Roaming):
     """Go to the free point farthest from the enemy (of ``samples`` seeded candidates)."""
 
     name = "flee"
@@ -383,11 +387,6 @@ class Flee(Tactic):
     def __init__(self, robot_radius: float = 45.0, samples: int = 64, period: float = 2.0):
         self.robot_radius, self.samples, self.period = robot_radius, samples, period
         self.reset()
-
-    def reset(self, seed: int = 0) -> None:
-        super().reset(seed)
-        self._goal: np.ndarray | None = None
-        self._since = -math.inf
 
     def decide(self, obs: Observation) -> Decision:
         if obs.own is None or obs.enemy is None:

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from planners.base import Planner, failed_plan, solved_plan
-from planners.collision import CollisionChecker
+from planners.collision import CollisionChecker, segments_in_collision
 from planners.problem import Plan, Problem
 
 CHECKS = ("point", "segment")
@@ -166,7 +166,9 @@ class ASIA(Planner):
             stats.update(
                 collision_checks=checker.checks,
                 nodes=len(pts),
-                segments_in_collision=_segments_in_collision(problem, pts),
+                segments_in_collision=segments_in_collision(
+                    problem.obstacles, problem.bounds, problem.robot_radius, pts
+                ),
             )
             if reason is None:
                 return solved_plan(pts, stats)
@@ -225,13 +227,3 @@ class _Visited:
                     if (q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2 < r2:
                         return True
         return False
-
-
-def _segments_in_collision(problem: Problem, path: np.ndarray) -> int:
-    """How many of the path's segments cut an obstacle (exact check, for the record)."""
-    if len(path) < 2:
-        return 0
-    exact = CollisionChecker(
-        problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
-    )
-    return int(np.sum(~exact.segments_free(path[:-1], path[1:])))

@@ -18,11 +18,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from planners.asia import ASIA
 from planners.collision import CollisionChecker
-from planners.problem import Plan, Problem
+from planners.problem import Plan, Problem, path_length
 from planners.shortcut import greedy_shortcut
 
 
@@ -87,7 +85,7 @@ class ASIAEscape(ASIA):
         return Plan(
             True,
             path,
-            float(np.sum(np.hypot(*np.diff(path, axis=0).T))),
+            path_length(path),
             0.0,
             plan.status,
             plan.reason,

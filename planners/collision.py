@@ -228,3 +228,18 @@ def _segment_clear(
         if px * px + py * py < (rad - TOL) ** 2:
             return False
     return True
+
+
+def segments_in_collision(
+    obstacles: np.ndarray,
+    bounds: tuple[float, float, float, float],
+    robot_radius: float,
+    path: np.ndarray,
+) -> int:
+    """How many of a path's segments cut an obstacle or leave the bounds (exact; for the
+    record of planners whose own checks may miss it, like ASIA's point-only test)."""
+    path = np.asarray(path, dtype=float)
+    if len(path) < 2:
+        return 0
+    exact = CollisionChecker(obstacles, bounds, robot_radius, backend="analytic")
+    return int(np.sum(~exact.segments_free(path[:-1], path[1:])))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from planners.base import Planner
-from planners.collision import CollisionChecker
+from planners.collision import CollisionChecker, segments_in_collision
 from planners.problem import Plan, Problem, path_length
 
 
@@ -93,9 +93,8 @@ class Shortcut(Planner):
         stats["nodes_before_shortcut"] = len(plan.path)
         stats["nodes"] = len(path)
         if "segments_in_collision" in stats:
-            exact = CollisionChecker(
-                problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
+            stats["segments_in_collision"] = segments_in_collision(
+                problem.obstacles, problem.bounds, problem.robot_radius, path
             )
-            stats["segments_in_collision"] = int(np.sum(~exact.segments_free(path[:-1], path[1:])))
         length = path_length(path) if plan.solved else float("inf")
         return Plan(plan.solved, path, length, 0.0, plan.status, plan.reason, stats)
