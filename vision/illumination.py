@@ -8,56 +8,88 @@ palette's background, lets every colour comparison be made as if under even ligh
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def fit_gain(
-    small: np.ndarray, scale: float, background: tuple[int, int, int], chroma_max: float = 40.0
+    frame: np.ndarray,
+    background: tuple[int, int, int],
+    step: int = 16,
+    chroma_max: float = 40.0,
 ) -> np.ndarray:
-    """Plane coefficients ``(a, b, c)`` of the gain, from a downscaled frame ``small``
-    (``scale`` full-resolution px per small px).
+    """Plane coefficients ``(a, b, c)`` of the gain in full-resolution pixel coordinates,
+    from point samples of ``frame`` every ``step`` px (about a thousand on 640x480).
 
-    Samples: low-chroma pixels (background and grey bodies) on a sparse grid; bodies are
-    darker than the background, so robust passes drop the samples far from the fit.
+    Samples: low-chroma pixels (background and grey bodies); bodies are darker than the
+    background, so robust passes drop the samples far from the fit.
     """
-    h, w = small.shape[:2]
-    step = max(1, min(h, w) // 30)  # about a thousand samples
-    sub = small[::step, ::step]
-    ny, nx = sub.shape[:2]
-    r, g, b = (sub[..., k].astype(np.float32).ravel() for k in range(3))
-    chroma = np.maximum(np.maximum(r, g), b) - np.minimum(np.minimum(r, g), b)
-    gain = (r + g + b) / (3.0 * float(np.mean(background)))
-    cx = np.tile((np.arange(nx, dtype=np.float32) * step + 0.5) * scale / 1000.0, ny)
-    cy = np.repeat((np.arange(ny, dtype=np.float32) * step + 0.5) * scale / 1000.0, nx)
-    keep = (chroma < chroma_max) & (gain > 0.4)
-    coef = (1.0, 0.0, 0.0)
+    return _fit_plane(frame, step, float(np.mean(background)), chroma_max)
+
+
+@njit(cache=True, nogil=True)
+def _fit_plane(frame, step, background, chroma_max):  # pragma: no cover - compiled
+    h, w = frame.shape[0], frame.shape[1]
+    half = step // 2
+    n_max = ((h - half + step - 1) // step) * ((w - half + step - 1) // step)
+    xs = np.empty(n_max)
+    ys = np.empty(n_max)
+    zs = np.empty(n_max)
+    n = 0
+    for y in range(half, h, step):
+        for x in range(half, w, step):
+            r, g, b = int(frame[y, x, 0]), int(frame[y, x, 1]), int(frame[y, x, 2])
+            if max(r, g, b) - min(r, g, b) >= chroma_max:
+                continue
+            z = (r + g + b) / (3.0 * background)
+            if z <= 0.4:
+                continue
+            # coordinates in thousands of px keep the normal equations well conditioned
+            xs[n], ys[n], zs[n] = (x + 0.5) / 1000.0, (y + 0.5) / 1000.0, z
+            n += 1
+    keep = np.ones(n, dtype=np.bool_)
+    coef = np.array([1.0, 0.0, 0.0])
     for _ in range(3):
-        n = int(keep.sum())
-        if n < 10:
+        # the normal equations of z ~ a + b x + c y over the kept samples
+        m = np.zeros((3, 3))
+        v = np.zeros(3)
+        count = 0
+        for i in range(n):
+            if keep[i]:
+                count += 1
+                x, y, z = xs[i], ys[i], zs[i]
+                m[0, 1] += x
+                m[0, 2] += y
+                m[1, 1] += x * x
+                m[1, 2] += x * y
+                m[2, 2] += y * y
+                v[0] += z
+                v[1] += x * z
+                v[2] += y * z
+        if count < 10:
             return np.array([1.0, 0.0, 0.0])
-        x, y, z = cx[keep], cy[keep], gain[keep]
-        # the normal equations of z ~ a + b x + c y, solved by Cramer's rule (a 3x3 system:
-        # numpy's solver costs more than the sums here)
-        sx, sy, sz = float(x.sum()), float(y.sum()), float(z.sum())
-        sxx, syy, sxy = float(x @ x), float(y @ y), float(x @ y)
-        sxz, syz = float(x @ z), float(y @ z)
-        m = ((n, sx, sy), (sx, sxx, sxy), (sy, sxy, syy))
+        m[0, 0] = count
+        m[1, 0], m[2, 0], m[2, 1] = m[0, 1], m[0, 2], m[1, 2]
         det = _det3(m)
         if abs(det) < 1e-12:
-            return np.array([sz / n, 0.0, 0.0])
-        rhs = (sz, sxz, syz)
-        coef = tuple(_det3(_column(m, k, rhs)) / det for k in range(3))
-        model = coef[0] + coef[1] * cx + coef[2] * cy
-        keep &= np.abs(gain / model - 1.0) < 0.1
+            return np.array([v[0] / count, 0.0, 0.0])
+        for k in range(3):  # Cramer's rule
+            mk = m.copy()
+            mk[:, k] = v
+            coef[k] = _det3(mk) / det
+        for i in range(n):
+            model = coef[0] + coef[1] * xs[i] + coef[2] * ys[i]
+            if keep[i] and abs(zs[i] / model - 1.0) >= 0.1:
+                keep[i] = False
     return np.array([coef[0], coef[1] / 1000.0, coef[2] / 1000.0])
 
 
-def _det3(m) -> float:
-    (a, b, c), (d, e, f), (g, h, i) = m
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-
-
-def _column(m, k: int, v) -> tuple:
-    return tuple(tuple(v[r] if j == k else m[r][j] for j in range(3)) for r in range(3))
+@njit(cache=True, nogil=True)
+def _det3(m):  # pragma: no cover - compiled
+    return (
+        m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
+        - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+        + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0])
+    )
 
 
 def gain_at(coef: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:

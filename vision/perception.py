@@ -27,12 +27,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from vision.discs import fit_edges, moments, seeds
+from vision.discs import fit_edges, moments, seeds, whole_discs
+from vision.grid import Grid
 from vision.illumination import fit_gain, gain_at
 from vision.palette import Palette
 from vision.scene import Scene, SceneObject
 
-SCALE = 4  # the detection stage's downscaling
+SCALE = 4  # px per cell of the detection grid
 _MIN_RADIUS = 4.0  # px: smaller regions are noise
 _RING_BODY = 0.6  # a region whose surround is mostly body grey is a marker
 _MIX_RESIDUAL = 30.0  # grey levels: farther than this from the colour/under mix: occluded
@@ -54,24 +55,34 @@ def perceive(
     _check(frame, team, palette, marker_offsets)
     h, w = frame.shape[:2]
     classes = _Classes(palette, team)
-    small = _downscale(frame)
-    coef = fit_gain(small, w / small.shape[1], palette.background)
-    candidates = _candidate_regions(small, coef, w / small.shape[1], classes)
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=8)
-
-    found: list[_Disc] = []
-    sx, sy = w / small.shape[1], h / small.shape[0]
-    for k in range(1, count):
-        x0, y0, bw, bh, area = stats[k]
+    coef = fit_gain(frame, palette.background)
+    grid = Grid(frame, coef, classes.rgb64, classes.chroma_threshold, classes.dark_threshold, SCALE)
+    discs, fallback = whole_discs(
+        frame, coef, classes.rgb64, grid.count, grid.mean, grid.box, SCALE,
+        _MIN_RADIUS, _RING_BODY, _MIX_RESIDUAL,
+    )  # fmt: skip
+    found = [
+        _Disc(
+            x,
+            y,
+            r,
+            classes.roles.get(int(c), "obstacle") if marker else "obstacle",
+            classes.names[int(c)],
+            (red, green, blue),
+        )  # fmt: skip
+        for _, c, x, y, r, marker, red, green, blue in discs.tolist()
+    ]
+    for k in np.flatnonzero(fallback):  # the general path: occluded, cut, merged discs
+        x0, y0, bw, bh, area = grid.stats[k]
         if area < 2:
             continue
         roi = (
-            max(int(x0 * sx) - 6, 0),
-            max(int(y0 * sy) - 6, 0),
-            min(int((x0 + bw) * sx) + 6, w),
-            min(int((y0 + bh) * sy) + 6, h),
+            max(int(x0 * SCALE) - 6, 0),
+            max(int(y0 * SCALE) - 6, 0),
+            min(int((x0 + bw) * SCALE) + 6, w),
+            min(int((y0 + bh) * SCALE) + 6, h),
         )
-        found += _analyse(frame, roi, coef, classes, labels, k, (sx, sy))
+        found += _analyse(frame, roi, coef, classes, grid.labels, int(k), (SCALE, SCALE))
 
     found = sorted(_dedupe(found), key=lambda d: (round(d.y, 3), round(d.x, 3)))
     objects = [
@@ -90,17 +101,12 @@ def perceive(
         enemy_pose,
         self_why,
         enemy_why,
-        stats={"regions": count - 1, "gain": tuple(float(c) for c in coef)},
+        stats={
+            "regions": grid.regions - 1,
+            "general_path": int(fallback.sum()),
+            "gain": tuple(float(c) for c in coef),
+        },
     )
-
-
-def _downscale(frame: np.ndarray) -> np.ndarray:
-    """Area-average by SCALE in halving steps (OpenCV's 2x area resize is much faster)."""
-    out = frame
-    for _ in range(int(math.log2(SCALE))):
-        h, w = out.shape[:2]
-        out = cv2.resize(out, (max(w // 2, 1), max(h // 2, 1)), interpolation=cv2.INTER_AREA)
-    return out
 
 
 @dataclass(frozen=True)
@@ -138,6 +144,7 @@ class _Classes:
                     names.append(f"{t}-{part}")
                 roles[[tuple(c) for c in rgbs].index(tuple(rgb))] = f"{side}_{part}"
         self.rgb = np.array(rgbs, dtype=np.float32)
+        self.rgb64 = self.rgb.astype(np.float64)
         self._norm2 = (self.rgb**2).sum(axis=1)
         self.names = names
         self.roles = roles
@@ -177,26 +184,6 @@ def _check(
         raise ValueError(
             f"marker_offsets must be (front, rear) with front + rear > 0, got {marker_offsets!r}"
         )
-
-
-# --- stage 1: candidate regions ---------------------------------------------------------
-
-
-def _candidate_regions(
-    small: np.ndarray, coef: np.ndarray, scale: float, classes: _Classes
-) -> np.ndarray:
-    h, w = small.shape[:2]
-    gx = (np.arange(w, dtype=np.float32) + 0.5) * scale
-    gy = (np.arange(h, dtype=np.float32) + 0.5) * scale
-    gain = np.maximum(coef[0] + coef[1] * gx[None, :] + coef[2] * gy[:, None], 0.05)
-    r, g, b = cv2.split(small)
-    mx = cv2.max(cv2.max(r, g), b)
-    mn = cv2.min(cv2.min(r, g), b)
-    chroma = cv2.subtract(mx, mn).astype(np.float32) / gain
-    bright = mx.astype(np.float32) / gain
-    mask = (chroma > classes.chroma_threshold) | (bright < classes.dark_threshold)
-    mask = mask.astype(np.uint8)
-    return cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
 
 
 # --- stage 2: coverage and circles at full resolution -------------------------------------

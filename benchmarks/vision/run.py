@@ -3,8 +3,10 @@
 Run: ``python benchmarks/vision/run.py [--frames 500]``. For every scenario family, noise-
 free and with ``noise=8, lighting=0.3``: identification of every visible object's kind,
 spurious objects, own and enemy pose errors, obstacle centre and radius errors; then the
-median time of ``perceive`` on a 640x480 frame, split into the whole-frame stage (downscale,
-illumination fit, candidate regions) and the per-region stage. One core.
+median time of ``perceive`` on a 640x480 frame and of its stages (illumination fit,
+detection grid, whole-disc fits; the rest is the general path for occluded, cut or merged
+discs, and building the scene), with the share of regions that needed the general path.
+One core.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from arena import World, render
 from arena.perception_eval import evaluate
 from arena.scenarios import families, generate
 from vision import perception
+from vision.discs import whole_discs
+from vision.grid import Grid
 from vision.illumination import fit_gain
 
 
@@ -54,24 +58,31 @@ def accuracy(family: str, frames: int, noise: float, lighting: float) -> dict:
     }
 
 
-def stages(family: str, n: int = 200) -> tuple[float, float]:
-    """Median seconds of the whole-frame stage and of the whole call."""
-    world = World(generate(family, 0))
-    frame = render(world)
+def stages(family: str, n: int = 200) -> dict:
+    """Median microseconds of each stage of ``perceive`` on one frame of ``family``, and the
+    share of regions that took the general path (over ``n`` seeds)."""
     palette = vision.Palette()
     classes = perception._Classes(palette, "A")
-    whole, total = [], []
-    for _ in range(n):
-        t = time.perf_counter()
-        small = perception._downscale(frame)
-        coef = fit_gain(small, 4.0, palette.background)
-        cand = perception._candidate_regions(small, coef, 4.0, classes)
-        cv2.connectedComponentsWithStats(cand, connectivity=8)
-        whole.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        vision.perceive(frame, "A")
-        total.append(time.perf_counter() - t)
-    return float(np.median(whole)), float(np.median(total))
+    times: dict[str, list[float]] = {"gain": [], "grid": [], "discs": [], "total": []}
+    general = regions = 0
+    for seed in range(n):
+        frame = render(World(generate(family, seed)))
+        t0 = time.perf_counter()
+        coef = fit_gain(frame, palette.background)
+        t1 = time.perf_counter()
+        g = Grid(frame, coef, classes.rgb64, classes.chroma_threshold, classes.dark_threshold)
+        t2 = time.perf_counter()
+        whole_discs(frame, coef, classes.rgb64, g.count, g.mean, g.box, 4, 4.0, 0.6, 30.0)
+        t3 = time.perf_counter()
+        scene = vision.perceive(frame, "A")
+        t4 = time.perf_counter()
+        for k, v in zip(times, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+            times[k].append(v * 1e6)
+        general += scene.stats["general_path"]
+        regions += scene.stats["regions"]
+    out = {k: float(np.median(v)) for k, v in times.items()}
+    out["general"] = general / max(regions, 1)
+    return out
 
 
 def main() -> None:
@@ -96,11 +107,18 @@ def main() -> None:
                 f"{a['time'] * 1e3:.2f} |",
                 flush=True,
             )
-    print("\n| family | whole-frame stage (ms) | per-region stage (ms) | total (ms) |")
-    print("|---|---|---|---|")
+    print(
+        "\n| family | perceive median (us) | illumination fit | detection grid | whole discs "
+        "| rest (general path, scene) | regions on the general path |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for family in families():
-        whole, total = stages(family)
-        print(f"| {family} | {whole * 1e3:.2f} | {(total - whole) * 1e3:.2f} | {total * 1e3:.2f} |")
+        s = stages(family)
+        rest = s["total"] - s["gain"] - s["grid"] - s["discs"]
+        print(
+            f"| {family} | {s['total']:.0f} | {s['gain']:.0f} | {s['grid']:.0f} | "
+            f"{s['discs']:.0f} | {rest:.0f} | {100 * s['general']:.1f}% |"
+        )
 
 
 if __name__ == "__main__":
