@@ -29,52 +29,132 @@ def nearest(r, g, b, rgb, norm2):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _sample(frame, step, coef, rgb, norm2, chroma_min, dark_max):  # pragma: no cover
+def _sample(frame, step, coef, chroma_min, dark_max):  # pragma: no cover - compiled
     h, w = frame.shape[0], frame.shape[1]
     gh, gw = h // step, w // step
     half = step // 2
     mask = np.zeros((gh, gw), np.uint8)
-    cls = np.zeros((gh, gw), np.int8)
     for i in range(gh):
         y = i * step + half
+        g0 = coef[0] + coef[2] * (y + 0.5)
         for j in range(gw):
             x = j * step + half
-            r, g, b = int(frame[y, x, 0]), int(frame[y, x, 1]), int(frame[y, x, 2])
-            gain = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
-            hi, lo = max(r, g, b), min(r, g, b)
-            if hi - lo > chroma_min * gain or hi < dark_max * gain:
-                mask[i, j] = 1
-                cls[i, j] = nearest(r / gain, g / gain, b / gain, rgb, norm2)
-    return mask, cls
+            r, g, b = np.int32(frame[y, x, 0]), np.int32(frame[y, x, 1]), np.int32(frame[y, x, 2])
+            gain = max(g0 + coef[1] * (x + 0.5), 0.05)
+            hi, lo = max(max(r, g), b), min(min(r, g), b)
+            mask[i, j] = (hi - lo > chroma_min * gain) | (hi < dark_max * gain)
+    return mask
 
 
 @njit(cache=True, nogil=True)
-def _tally(labels, cls, count, classes, step):  # pragma: no cover - compiled
+def _label(mask):  # pragma: no cover - compiled
+    """8-connected components of ``mask`` by runs and union-find: labels (0 is
+    background; regions numbered in raster order of their first cell) and OpenCV's stats
+    (x, y, width, height, area)."""
+    gh, gw = mask.shape
+    labels = np.zeros((gh, gw), np.int32)
+    most = gh * ((gw + 1) // 2) + 1
+    row, first, last = np.empty(most, np.int32), np.empty(most, np.int32), np.empty(most, np.int32)
+    parent = np.empty(most + 1, np.int32)
+    n = 0
+    for i in range(gh):
+        j = 0
+        while j < gw:
+            if mask[i, j] == 0:
+                j += 1
+                continue
+            start = j
+            while j < gw and mask[i, j]:
+                j += 1
+            n += 1
+            row[n], first[n], last[n], parent[n] = i, start, j, n
+            if i > 0:  # merge with every run of the row above touching [start - 1, j]
+                for jj in range(max(start - 1, 0), min(j + 1, gw)):
+                    other = labels[i - 1, jj]
+                    if other:
+                        a, b = _find(parent, n), _find(parent, other)
+                        if a != b:
+                            parent[max(a, b)] = min(a, b)
+            labels[i, start:j] = n
+    final = np.zeros(n + 1, np.int32)
+    count = 1
+    for k in range(1, n + 1):
+        root = _find(parent, k)
+        if root == k:
+            final[k] = count
+            count += 1
+        else:
+            final[k] = final[root]
+    stats = np.zeros((count, 5), np.int32)
+    stats[:, 0], stats[:, 1] = gw, gh
+    stats[:, 2], stats[:, 3] = -1, -1  # the right and bottom edges, for now
+    for k in range(1, n + 1):
+        f = final[k]
+        labels[row[k], first[k] : last[k]] = f
+        stats[f, 0] = min(stats[f, 0], first[k])
+        stats[f, 1] = min(stats[f, 1], row[k])
+        stats[f, 2] = max(stats[f, 2], last[k] - 1)
+        stats[f, 3] = max(stats[f, 3], row[k])
+        stats[f, 4] += last[k] - first[k]
+    stats[0, 0], stats[0, 1], stats[0, 2], stats[0, 3], stats[0, 4] = 0, 0, gw, gh, gh * gw
+    for k in range(1, count):  # as OpenCV's: widths and heights; the background's row
+        stats[k, 2] = stats[k, 2] - stats[k, 0] + 1
+        stats[k, 3] = stats[k, 3] - stats[k, 1] + 1
+        stats[0, 4] -= stats[k, 4]
+    return count, labels, stats
+
+
+@njit(cache=True, nogil=True)
+def _find(parent, k):  # pragma: no cover - compiled
+    while parent[k] != k:
+        parent[k] = parent[parent[k]]
+        k = parent[k]
+    return k
+
+
+@njit(cache=True, nogil=True)
+def _tally(frame, coef, rgb, labels, count, step):  # pragma: no cover - compiled
+    """Each labelled cell's palette class; per region and class the samples' count, mean
+    position and box (x min, y min, x max, y max)."""
+    norm2 = np.zeros(rgb.shape[0])
+    for k in range(rgb.shape[0]):
+        norm2[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    classes = rgb.shape[0]
     half = step // 2
     n = np.zeros((count, classes), np.int64)
     sx = np.zeros((count, classes))
     sy = np.zeros((count, classes))
-    box = np.zeros((count, classes, 4))  # x min, y min, x max, y max of the sample points
+    box = np.zeros((count, classes, 4))
     box[:, :, 0] = np.inf
     box[:, :, 1] = np.inf
     box[:, :, 2] = -np.inf
     box[:, :, 3] = -np.inf
     for i in range(labels.shape[0]):
-        y = i * step + half + 0.5
+        y = i * step + half
         for j in range(labels.shape[1]):
             k = labels[i, j]
             if k == 0:
                 continue
-            c = cls[i, j]
-            x = j * step + half + 0.5
+            x = j * step + half
+            g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
+            c = nearest(frame[y, x, 0] / g, frame[y, x, 1] / g, frame[y, x, 2] / g, rgb, norm2)
+            px, py = x + 0.5, y + 0.5
             n[k, c] += 1
-            sx[k, c] += x
-            sy[k, c] += y
-            box[k, c, 0] = min(box[k, c, 0], x)
-            box[k, c, 1] = min(box[k, c, 1], y)
-            box[k, c, 2] = max(box[k, c, 2], x)
-            box[k, c, 3] = max(box[k, c, 3], y)
-    return n, sx, sy, box
+            sx[k, c] += px
+            sy[k, c] += py
+            box[k, c, 0] = min(box[k, c, 0], px)
+            box[k, c, 1] = min(box[k, c, 1], py)
+            box[k, c, 2] = max(box[k, c, 2], px)
+            box[k, c, 3] = max(box[k, c, 3], py)
+    mean = np.full((count, classes, 2), np.nan)
+    for k in range(count):
+        for c in range(classes):
+            if n[k, c]:
+                mean[k, c, 0], mean[k, c, 1] = sx[k, c] / n[k, c], sy[k, c] / n[k, c]
+    return n, mean, box
+
+
+_KERNEL = np.ones((3, 3), np.uint8)
 
 
 class Grid:
@@ -92,14 +172,7 @@ class Grid:
         step: int = 4,
     ):
         self.step = step
-        norm2 = (rgb**2).sum(axis=1)
-        mask, self.cls = _sample(frame, step, coef, rgb, norm2, chroma_min, dark_max)
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-        self.regions, self.labels, self.stats, _ = cv2.connectedComponentsWithStats(
-            mask, connectivity=8
-        )
-        self.count, sx, sy, self.box = _tally(
-            self.labels, self.cls, self.regions, rgb.shape[0], step
-        )
-        with np.errstate(invalid="ignore", divide="ignore"):
-            self.mean = np.stack([sx / self.count, sy / self.count], axis=-1)
+        mask = _sample(frame, step, coef, chroma_min, dark_max)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _KERNEL)
+        self.regions, self.labels, self.stats = _label(mask)
+        self.count, self.mean, self.box = _tally(frame, coef, rgb, self.labels, self.regions, step)

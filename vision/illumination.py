@@ -23,7 +23,7 @@ def fit_gain(
     Samples: low-chroma pixels (background and grey bodies); bodies are darker than the
     background, so robust passes drop the samples far from the fit.
     """
-    return _fit_plane(frame, step, float(np.mean(background)), chroma_max)
+    return _fit_plane(frame, step, sum(background) / 3.0, chroma_max)
 
 
 @njit(cache=True, nogil=True)

@@ -51,10 +51,10 @@ def perceive(
     in ``palette.markers`` is the enemy. ``marker_offsets`` are the front and rear markers'
     distances from the pose point (the axle) along the body axis.
     """
-    palette = palette or Palette()
+    palette = palette or _DEFAULT_PALETTE
     _check(frame, team, palette, marker_offsets)
     h, w = frame.shape[:2]
-    classes = _Classes(palette, team)
+    classes = _classes(palette, team)
     coef = fit_gain(frame, palette.background)
     grid = Grid(frame, coef, classes.rgb64, classes.chroma_threshold, classes.dark_threshold, SCALE)
     discs, fallback = whole_discs(
@@ -72,7 +72,8 @@ def perceive(
         )  # fmt: skip
         for _, c, x, y, r, marker, red, green, blue in discs.tolist()
     ]
-    for k in np.flatnonzero(fallback):  # the general path: occluded, cut, merged discs
+    general = np.flatnonzero(fallback).tolist()
+    for k in general:  # the general path: occluded, cut, merged discs
         x0, y0, bw, bh, area = grid.stats[k]
         if area < 2:
             continue
@@ -82,9 +83,10 @@ def perceive(
             min(int((x0 + bw) * SCALE) + 6, w),
             min(int((y0 + bh) * SCALE) + 6, h),
         )
-        found += _analyse(frame, roi, coef, classes, grid.labels, int(k), (SCALE, SCALE))
-
-    found = sorted(_dedupe(found), key=lambda d: (round(d.y, 3), round(d.x, 3)))
+        found += _analyse(frame, roi, coef, classes, grid.labels, k, (SCALE, SCALE))
+    if general:
+        found = _dedupe(found)
+    found.sort(key=lambda d: (round(d.y, 3), round(d.x, 3)))
     objects = [
         SceneObject(i, (d.x, d.y), math.pi * d.r**2, d.r, d.mean, d.colour, d.kind)
         for i, d in enumerate(found)
@@ -103,8 +105,8 @@ def perceive(
         enemy_why,
         stats={
             "regions": grid.regions - 1,
-            "general_path": int(fallback.sum()),
-            "gain": tuple(float(c) for c in coef),
+            "general_path": len(general),
+            "gain": tuple(coef.tolist()),
         },
     )
 
@@ -122,6 +124,28 @@ class _Disc:
 
 
 # --- palette classes ----------------------------------------------------------------------
+
+_DEFAULT_PALETTE = Palette()
+
+
+def _classes(palette: Palette, team: str) -> _Classes:
+    """The palette's classes for ``team``, built once per distinct palette and team."""
+    key = (
+        tuple(palette.background),
+        tuple(palette.body),
+        tuple((k, tuple(v)) for k, v in palette.obstacles.items()),
+        tuple((t, tuple(f), tuple(r)) for t, (f, r) in palette.markers.items()),
+        team,
+    )
+    classes = _CLASSES.get(key)
+    if classes is None:
+        if len(_CLASSES) > 64:
+            _CLASSES.clear()
+        classes = _CLASSES[key] = _Classes(palette, team)
+    return classes
+
+
+_CLASSES: dict[tuple, _Classes] = {}
 
 
 class _Classes:
@@ -304,22 +328,22 @@ def _dedupe(found: list[_Disc]) -> list[_Disc]:
 def _pose(
     objects: list[SceneObject], side: str, offsets: tuple[float, float]
 ) -> tuple[np.ndarray | None, str]:
-    fronts = [o for o in objects if o.kind == f"{side}_front"]
-    rears = [o for o in objects if o.kind == f"{side}_rear"]
+    fronts = [o.centroid for o in objects if o.kind == f"{side}_front"]
+    rears = [o.centroid for o in objects if o.kind == f"{side}_rear"]
     who = "own robot" if side == "own" else "enemy robot"
     if not fronts and not rears:
         return None, f"{who}: no marker seen"
     if not fronts or not rears:
         return None, f"{who}: {'front' if not fronts else 'rear'} marker not seen"
     f_off, r_off = offsets
-    best = min(
+    span = f_off + r_off
+    front, rear = min(
         ((a, b) for a in fronts for b in rears),
-        key=lambda ab: abs(math.dist(ab[0].centroid, ab[1].centroid) - f_off - r_off),
+        key=lambda ab: abs(math.dist(ab[0], ab[1]) - span),
     )
-    front, rear = np.array(best[0].centroid), np.array(best[1].centroid)
-    span = float(np.hypot(*(front - rear)))
-    if abs(span - f_off - r_off) > 0.25 * (f_off + r_off):
-        return None, f"{who}: its markers are {span:.1f} px apart, expected {f_off + r_off:g}"
-    axle = (r_off * front + f_off * rear) / (f_off + r_off)
-    theta = math.atan2(front[1] - rear[1], front[0] - rear[0])
-    return np.array([axle[0], axle[1], theta]), ""
+    d = math.dist(front, rear)
+    if abs(d - span) > 0.25 * span:
+        return None, f"{who}: its markers are {d:.1f} px apart, expected {span:g}"
+    x = (r_off * front[0] + f_off * rear[0]) / span  # the axle, between the markers
+    y = (r_off * front[1] + f_off * rear[1]) / span
+    return np.array([x, y, math.atan2(front[1] - rear[1], front[0] - rear[0])]), ""
