@@ -5,7 +5,7 @@ none of them imports it.
 """
 
 from arena import scenarios
-from arena.render import render
+from arena.render import Camera, render
 from arena.robot import TEAMS, Command, RobotSpec
 from arena.scenario import Scenario, ScenarioError
 from arena.world import Event, Outcome, World
@@ -20,5 +20,6 @@ __all__ = [
     "ScenarioError",
     "World",
     "render",
+    "Camera",
     "scenarios",
 ]

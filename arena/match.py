@@ -20,7 +20,7 @@ import control
 import planners
 import vision
 from arena import tactics as tactic_registry
-from arena.render import render
+from arena.render import Camera, render
 from arena.robot import Command, RobotSpec
 from arena.scenario import Scenario
 from arena.scenarios import generate
@@ -192,15 +192,14 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     frames: list[np.ndarray] = []
     tick = 0
     truth_free = None
+    camera = Camera(world)
     while world.outcome is None:
         t0 = time.perf_counter()
-        frame = render(
-            world, noise=spec.noise, lighting=spec.lighting, seed=spec.seed * 1_000_003 + tick
-        )
+        frame = camera.frame(spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick)
         t1 = time.perf_counter()
         timings["render"] += t1 - t0
         if record and tick % frame_every == 0:
-            frames.append(frame)
+            frames.append(frame.copy())
         scene = None
         if any(s.team.perception == "vision" for s in sides):
             scene = vision.perceive(

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from functools import lru_cache
 
 import cv2
 import numpy as np
+from numba import njit
 
 from arena.world import World
 from vision.palette import Palette
@@ -31,50 +31,44 @@ def _fixed(x: float, y: float) -> tuple[int, int]:
     return int(round((x - 0.5) * _SCALE)), int(round((y - 0.5) * _SCALE))
 
 
-def _coverage(r: float, ox: float, oy: float, n: int) -> np.ndarray:
-    """Covered fraction ``clip(r + 1/2 - d, 0, 1)`` of the pixels ``-n..n`` around a disc
-    centred ``(ox, oy)`` past a pixel corner, as a 3-channel float32 alpha."""
-    dx = np.arange(-n, n + 1, dtype=np.float32) + np.float32(0.5 - ox)
-    dy = np.arange(-n, n + 1, dtype=np.float32) + np.float32(0.5 - oy)
-    alpha = dx[None, :] ** 2 + dy[:, None] ** 2
-    np.sqrt(alpha, out=alpha)
-    np.subtract(np.float32(r + 0.5), alpha, out=alpha)
-    np.clip(alpha, 0.0, 1.0, out=alpha)
-    return cv2.merge([alpha, alpha, alpha])
-
-
-@lru_cache(maxsize=4096)
-def _coverage_cached(r_fixed: int, ox_fixed: int, oy_fixed: int) -> np.ndarray:
-    r = r_fixed / _SCALE
-    return _coverage(r, ox_fixed / _SCALE, oy_fixed / _SCALE, int(r) + 2)
-
-
 def _disc(
     img: np.ndarray, x: float, y: float, r: float, rgb: tuple[int, int, int], exact: bool = False
 ) -> None:
-    """Blend a disc into ``img``, each pixel by its covered fraction.
+    """Blend a disc into ``img``, each pixel by its covered fraction ``clip(r + 1/2 - d, 0,
+    1)`` (``d``: the pixel centre's distance from the disc's centre).
 
-    Moving discs (markers) snap to 1/16 px, as OpenCV's ``shift=4`` does, and reuse cached
-    coverage masks; ``exact`` discs (obstacles, drawn once per scenario) do not snap.
+    Moving discs (markers) snap to 1/16 px, as OpenCV's ``shift=4`` does; ``exact`` discs
+    (obstacles, drawn once per scenario) do not snap.
     """
-    if exact:
-        ix, iy, n = math.floor(x), math.floor(y), int(r) + 2
-        alpha = _coverage(r, x - ix, y - iy, n)
-    else:
-        fx, fy = round(x * _SCALE), round(y * _SCALE)
-        ix, iy = fx // _SCALE, fy // _SCALE
-        alpha = _coverage_cached(round(r * _SCALE), fx - ix * _SCALE, fy - iy * _SCALE)
-        n = alpha.shape[0] // 2
-    h, w = img.shape[:2]
-    x0, y0 = max(ix - n, 0), max(iy - n, 0)
-    x1, y1 = min(ix + n + 1, w), min(iy + n + 1, h)
-    if x0 >= x1 or y0 >= y1:
-        return
-    alpha = alpha[y0 - (iy - n) : y1 - (iy - n), x0 - (ix - n) : x1 - (ix - n)]
-    patch = img[y0:y1, x0:x1].astype(np.float32)
-    # (OpenCV per-channel ops: numpy's broadcast over a last axis of 3 is 4x slower here)
-    patch -= cv2.subtract(patch, (*map(float, rgb), 0.0)) * alpha
-    img[y0:y1, x0:x1] = patch + 0.5
+    if not exact:
+        x, y = round(x * _SCALE) / _SCALE, round(y * _SCALE) / _SCALE
+    _blend_disc(img, x, y, r, rgb[0], rgb[1], rgb[2])
+
+
+@njit(cache=True, nogil=True)
+def _blend_disc(img, cx, cy, r, red, green, blue):  # pragma: no cover - compiled
+    h, w = img.shape[0], img.shape[1]
+    colour = (np.float32(red), np.float32(green), np.float32(blue))
+    solid = (np.uint8(red), np.uint8(green), np.uint8(blue))
+    outer, inner = r + 0.5, r - 0.5  # alpha is 0 beyond ``outer``, 1 within ``inner``
+    for y in range(max(int(math.floor(cy - outer)), 0), min(int(math.ceil(cy + outer)) + 1, h)):
+        dy = y + 0.5 - cy
+        if dy * dy >= outer * outer:
+            continue
+        half = math.sqrt(outer * outer - dy * dy)
+        core = math.sqrt(inner * inner - dy * dy) if dy * dy < inner * inner else -1.0
+        for x in range(
+            max(int(math.floor(cx - half - 0.5)), 0), min(int(math.ceil(cx + half - 0.5)) + 1, w)
+        ):
+            dx = x + 0.5 - cx
+            if abs(dx) < core - 1e-6:
+                img[y, x, 0], img[y, x, 1], img[y, x, 2] = solid
+                continue
+            a = np.float32(min(max(outer - math.sqrt(dx * dx + dy * dy), 0.0), 1.0))
+            if a > 0:
+                for k in range(3):
+                    p = np.float32(img[y, x, k])
+                    img[y, x, k] = np.uint8(p - (p - colour[k]) * a + np.float32(0.5))
 
 
 _static_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
@@ -94,11 +88,12 @@ def _static_layer(world: World, palette: Palette) -> np.ndarray:
         layer = np.full((h, w, 3), palette.background, dtype=np.uint8)
         for (x, y, r), colour in zip(world.obstacles, world.scenario.colours, strict=True):
             _disc(layer, x, y, r, palette.obstacle(colour), exact=True)
+        layer.flags.writeable = False
         _static_cache[key] = layer
         while len(_static_cache) > 16:
             _static_cache.popitem(last=False)
     _static_cache.move_to_end(key)
-    return layer.copy()
+    return layer
 
 
 def _gradient(size: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
@@ -125,18 +120,36 @@ def render(
     Both are drawn from ``seed``; ``None`` derives it from the world's time, so successive
     frames of one match differ but the match stays reproducible.
     """
-    if noise < 0 or lighting < 0 or not (math.isfinite(noise) and math.isfinite(lighting)):
-        raise ValueError(f"noise and lighting must be finite and >= 0, got {noise}, {lighting}")
+    _check_effects(noise, lighting)
     palette = palette or Palette()
-    img = _static_layer(world, palette)
+    img = _static_layer(world, palette).copy()
+    _draw_moving(img, world, palette)
+    return _camera_effects(img, world, noise, lighting, seed)
+
+
+def _draw_moving(img: np.ndarray, world: World, palette: Palette) -> list[tuple]:
+    """Draw both robots and any laser beam; returns the boxes ``(x0, y0, x1, y1)`` (pixels,
+    exclusive ends) that hold every pixel drawn. (Plain floats: numpy's per-call cost
+    would dominate at this size.)"""
+    boxes = []
+    h, w = img.shape[:2]
     for team in ("A", "B"):
-        spec, pose = world.specs[team], world.pose(team)
-        corners = np.array([_fixed(*c) for c in spec.corners(pose)], dtype=np.int32)
-        cv2.fillConvexPoly(img, corners, palette.body, cv2.LINE_AA, _SHIFT)
-        front, rear = spec.marker_points(pose)
+        spec = world.specs[team]
+        x, y, th = world.pose(team).tolist()
+        c, s = math.cos(th), math.sin(th)
+        hl, hw = spec.length / 2, spec.width / 2
+        corners = [(x + u * c - v * s, y + u * s + v * c) for u, v in _body_corners(hl, hw)]
+        fixed = np.array([_fixed(px, py) for px, py in corners], dtype=np.int32)
+        cv2.fillConvexPoly(img, fixed, palette.body, cv2.LINE_AA, _SHIFT)
+        r = spec.marker_radius
+        front = (x + spec.marker_front * c, y + spec.marker_front * s)
+        rear = (x - spec.marker_rear * c, y - spec.marker_rear * s)
         front_rgb, rear_rgb = palette.markers[team]
-        _disc(img, *front, spec.marker_radius, front_rgb)
-        _disc(img, *rear, spec.marker_radius, rear_rgb)
+        _disc(img, *front, r, front_rgb)
+        _disc(img, *rear, r, rear_rgb)
+        xs = [p[0] for p in corners] + [front[0] - r, front[0] + r, rear[0] - r, rear[0] + r]
+        ys = [p[1] for p in corners] + [front[1] - r, front[1] + r, rear[1] - r, rear[1] + r]
+        boxes.append(_box(xs, ys, w, h, 3))
     for team in ("A", "B"):
         beam = world.beam(team)
         if beam is not None:
@@ -149,6 +162,31 @@ def render(
                 cv2.LINE_AA,
                 _SHIFT,
             )
+            xs, ys = (beam[0][0], beam[1][0]), (beam[0][1], beam[1][1])
+            boxes.append(_box(xs, ys, w, h, _BEAM_WIDTH + 3))
+    return boxes
+
+
+def _body_corners(hl: float, hw: float) -> tuple:
+    """The footprint's corners in the body frame, counter-clockwise in the image (as
+    :meth:`RobotSpec.corners`)."""
+    return ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))
+
+
+def _box(xs, ys, w: int, h: int, margin: int) -> tuple[int, int, int, int]:
+    """The pixel box around points ``xs, ys`` grown by ``margin`` px, inside the image."""
+    return (
+        min(max(math.floor(min(xs)) - margin, 0), w),
+        min(max(math.floor(min(ys)) - margin, 0), h),
+        min(max(math.ceil(max(xs)) + margin + 1, 0), w),
+        min(max(math.ceil(max(ys)) + margin + 1, 0), h),
+    )
+
+
+def _camera_effects(
+    img: np.ndarray, world: World, noise: float, lighting: float, seed: int | None
+) -> np.ndarray:
+    """Lighting gradient and pixel noise, drawn from ``seed``."""
     if noise > 0 or lighting > 0:
         seed = int(round(world.time * 1000)) if seed is None else int(seed)
         out = img.astype(np.float32)
@@ -163,6 +201,51 @@ def render(
             out += grain
         img = np.clip(out + 0.5, 0, 255).astype(np.uint8)
     return img
+
+
+def _check_effects(noise: float, lighting: float) -> None:
+    if noise < 0 or lighting < 0 or not (math.isfinite(noise) and math.isfinite(lighting)):
+        raise ValueError(f"noise and lighting must be finite and >= 0, got {noise}, {lighting}")
+
+
+class Camera:
+    """Successive frames of one world, each equal to :func:`render`'s, drawn faster: the
+    static layer (background, obstacles) is restored only where the previous frame drew
+    robots or a beam, and those are drawn anew.
+
+    ``frame()`` returns the camera's own buffer, overwritten by the next call (copy it to
+    keep it); ``changed`` lists the boxes ``(x0, y0, x1, y1)`` where it may differ from the
+    previous frame. Noise and lighting touch every pixel: such frames are drawn whole.
+    """
+
+    def __init__(self, world: World, palette: Palette | None = None):
+        self.world = world
+        self.palette = palette or Palette()
+        self._buffer: np.ndarray | None = None
+        self._drawn: list[tuple] = []
+        self.changed: list[tuple] = []
+
+    def frame(
+        self, noise: float = 0.0, lighting: float = 0.0, seed: int | None = None
+    ) -> np.ndarray:
+        """The current frame (see :func:`render` for ``noise``, ``lighting``, ``seed``)."""
+        _check_effects(noise, lighting)
+        static = _static_layer(self.world, self.palette)
+        if self._buffer is None or self._buffer.shape != static.shape:
+            self._buffer = static.copy()
+            self._drawn = []
+            previous = [(0, 0, static.shape[1], static.shape[0])]
+        else:
+            previous = self._drawn
+            for x0, y0, x1, y1 in previous:
+                self._buffer[y0:y1, x0:x1] = static[y0:y1, x0:x1]
+        self._drawn = _draw_moving(self._buffer, self.world, self.palette)
+        self.changed = previous + self._drawn
+        if noise > 0 or lighting > 0:
+            h, w = static.shape[:2]
+            self.changed = [(0, 0, w, h)]
+            return _camera_effects(self._buffer.copy(), self.world, noise, lighting, seed)
+        return self._buffer
 
 
 def save_png(frame: np.ndarray, path: str) -> None:

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arena import Command, RobotSpec, World, render
+from arena import Camera, Command, RobotSpec, World, render
 from vision import Palette
 
 PAL = Palette()
@@ -100,3 +100,48 @@ def test_disc_area_and_centroid_are_exact(scenario_factory, r):
     assert area == pytest.approx(math.pi * r * r, rel=2e-3)
     assert (cover * xs).sum() / area == pytest.approx(x, abs=0.01)
     assert (cover * ys).sum() / area == pytest.approx(y, abs=0.01)
+
+
+def test_camera_frames_equal_render_and_changes_stay_in_their_boxes(scenario_factory):
+    """The incremental camera draws exactly what ``render`` draws, frame after frame
+    (robots turning, crossing the image edge, the beam on and off), and every pixel that
+    differs from the previous frame lies in a ``changed`` box."""
+    world = World(
+        scenario_factory(
+            a=(120.0, 400.0, 0.0),
+            b=(500.0, 90.0, math.pi),
+            obstacles=[(320.0, 240.0, 35.5)],
+            colours=("green",),
+        ),
+        spec=RobotSpec(shots=3),
+    )
+    camera = Camera(world)
+    previous = None
+    for tick in range(60):
+        frame = camera.frame()
+        assert np.array_equal(frame, render(world)), tick
+        if previous is not None:
+            differs = np.zeros(frame.shape[:2], bool)
+            differs |= (frame != previous).any(axis=2)
+            covered = np.zeros_like(differs)
+            for x0, y0, x1, y1 in camera.changed:
+                covered[y0:y1, x0:x1] = True
+            assert not (differs & ~covered).any(), tick
+            assert differs.any()
+        previous = frame.copy()
+        fire = tick in (5, 40)
+        world.step({"A": Command(90.0, 60.0, fire=fire), "B": Command(-40.0, 70.0)}, 1 / 30)
+        if world.outcome is not None:
+            break
+    assert tick > 20
+
+
+def test_camera_with_noise_matches_render(scenario_factory):
+    world = World(scenario_factory())
+    camera = Camera(world)
+    a = camera.frame(noise=8.0, lighting=0.3, seed=4)
+    assert np.array_equal(a, render(world, noise=8.0, lighting=0.3, seed=4))
+    assert camera.changed == [(0, 0, 640, 480)]
+    assert np.array_equal(camera.frame(), render(world))  # the clean buffer survives
+    with pytest.raises(ValueError, match="noise"):
+        camera.frame(noise=-1)
