@@ -80,65 +80,66 @@ def _valid(points: np.ndarray, enemy, disc, clearance, box, obstacles) -> np.nda
     return ok & (gap <= disc[2] + 1e-6)
 
 
-def _shadow_candidates(own, enemy, disc, clearance, box, obstacles) -> list[np.ndarray]:
-    """Points where the nearest point of the hidden region can lie.
+def _shadow_candidates(own, enemy, disc, clearance, box, obstacles) -> list[tuple]:
+    """Points ``(x, y)`` where the nearest point of the hidden region can lie.
 
     The region (behind ``disc`` as seen from the enemy, clear of every obstacle by
     ``clearance``, inside the box) is bounded by the two tangent rays from the enemy, the
     obstacles' keep-out circles and the box edges; the nearest point to ``own`` is
     ``own`` itself, a projection of ``own`` onto one of those pieces, or a corner where two
-    meet. All are generated here; the caller keeps the valid ones.
+    meet. All are generated here (in plain floats: a few hundred small operations, which
+    numpy would make 20x slower); the caller keeps the valid ones.
     """
-    b, r = disc[:2], disc[2]
-    to_b = b - enemy
-    dist = float(np.hypot(*to_b))
-    out = [own.copy()]
+    px, py = float(own[0]), float(own[1])
+    ex, ey = float(enemy[0]), float(enemy[1])
+    bx, by, r = float(disc[0]), float(disc[1]), float(disc[2])
+    out = [(px, py)]
+    dist = math.hypot(bx - ex, by - ey)
     if dist <= r:
         return out
     half = math.asin(min(r / dist, 1.0))
-    base = math.atan2(to_b[1], to_b[0])
-    rays = [
-        (enemy, np.array([math.cos(base + s * half), math.sin(base + s * half)])) for s in (1, -1)
-    ]
+    base = math.atan2(by - ey, bx - ex)
     xmin, ymin, xmax, ymax = box
-    edges = [
-        (np.array([xmin, ymin]), np.array([1.0, 0.0])),
-        (np.array([xmin, ymax]), np.array([1.0, 0.0])),
-        (np.array([xmin, ymin]), np.array([0.0, 1.0])),
-        (np.array([xmax, ymin]), np.array([0.0, 1.0])),
-    ]
-    lines = rays + edges
-    circles = [(o[:2], o[2] + clearance) for o in obstacles]
-    for o, u in lines:  # projections onto the lines
-        out.append(o + float((own - o) @ u) * u)
-    for c, rad in circles:  # projections onto the keep-out circles
-        rel = own - c
-        n = float(np.hypot(*rel))
-        out.append(c + (rel / n if n > 1e-12 else np.array([1.0, 0.0])) * rad)
-    for o, u in lines:  # line / circle corners
-        for c, rad in circles:
-            f = o - c
-            bq = float(f @ u)
-            disc_ = bq * bq - (float(f @ f) - rad * rad)
+    # lines as (origin x, origin y, unit x, unit y): the tangent rays, then the box edges
+    lines = [(ex, ey, math.cos(base + s * half), math.sin(base + s * half)) for s in (1, -1)]
+    lines += [(xmin, ymin, 1.0, 0.0), (xmin, ymax, 1.0, 0.0)]
+    lines += [(xmin, ymin, 0.0, 1.0), (xmax, ymin, 0.0, 1.0)]
+    circles = [(float(o[0]), float(o[1]), float(o[2]) + clearance) for o in obstacles]
+    for ox, oy, ux, uy in lines:  # projections onto the lines
+        t = (px - ox) * ux + (py - oy) * uy
+        out.append((ox + t * ux, oy + t * uy))
+    for cx, cy, rad in circles:  # projections onto the keep-out circles
+        n = math.hypot(px - cx, py - cy)
+        ux, uy = ((px - cx) / n, (py - cy) / n) if n > 1e-12 else (1.0, 0.0)
+        out.append((cx + ux * rad, cy + uy * rad))
+    for ox, oy, ux, uy in lines:  # line / circle corners
+        for cx, cy, rad in circles:
+            fx, fy = ox - cx, oy - cy
+            bq = fx * ux + fy * uy
+            disc_ = bq * bq - (fx * fx + fy * fy - rad * rad)
             if disc_ >= 0:
-                out += [o + (-bq + s * math.sqrt(disc_)) * u for s in (-1, 1)]
+                root = math.sqrt(disc_)
+                for t in (-bq - root, -bq + root):
+                    out.append((ox + t * ux, oy + t * uy))
     for i in range(len(lines)):  # line / line corners
+        o1x, o1y, u1x, u1y = lines[i]
         for j in range(i + 1, len(lines)):
-            (o1, u1), (o2, u2) = lines[i], lines[j]
-            den = u1[0] * u2[1] - u1[1] * u2[0]
+            o2x, o2y, u2x, u2y = lines[j]
+            den = u1x * u2y - u1y * u2x
             if abs(den) > 1e-12:
-                t = ((o2[0] - o1[0]) * u2[1] - (o2[1] - o1[1]) * u2[0]) / den
-                out.append(o1 + t * u1)
+                t = ((o2x - o1x) * u2y - (o2y - o1y) * u2x) / den
+                out.append((o1x + t * u1x, o1y + t * u1y))
     for i in range(len(circles)):  # circle / circle corners
+        c1x, c1y, r1 = circles[i]
         for j in range(i + 1, len(circles)):
-            (c1, r1), (c2, r2) = circles[i], circles[j]
-            d = float(np.hypot(*(c2 - c1)))
+            c2x, c2y, r2 = circles[j]
+            d = math.hypot(c2x - c1x, c2y - c1y)
             if abs(r1 - r2) < d < r1 + r2:
                 a_ = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
                 h = math.sqrt(max(r1 * r1 - a_ * a_, 0.0))
-                m = c1 + a_ * (c2 - c1) / d
-                perp = np.array([-(c2 - c1)[1], (c2 - c1)[0]]) / d
-                out += [m + h * perp, m - h * perp]
+                mx, my = c1x + a_ * (c2x - c1x) / d, c1y + a_ * (c2y - c1y) / d
+                qx, qy = -(c2y - c1y) / d, (c2x - c1x) / d
+                out += [(mx + h * qx, my + h * qy), (mx - h * qx, my - h * qy)]
     return out
 
 

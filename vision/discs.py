@@ -20,18 +20,7 @@ import numpy as np
 from numba import njit
 
 from vision.grid import nearest
-
-
-def moments(alpha: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]:
-    """``(cx, cy, area, roundness)`` of a coverage map; ``roundness`` is 1 for a whole disc
-    (its second moment is ``area^2 / 2 pi``), more for elongated or merged shapes."""
-    area = float(alpha.sum())
-    if area <= 0:
-        return math.nan, math.nan, 0.0, math.inf
-    cx = float((alpha * xs).sum() / area)
-    cy = float((alpha * ys).sum() / area)
-    second = float((alpha * ((xs - cx) ** 2 + (ys - cy) ** 2)).sum())
-    return cx, cy, area, 2 * math.pi * second / (area * area)
+from vision.linalg import solve3
 
 
 def seeds(mask: np.ndarray, min_radius: float) -> list[tuple[float, float, float]]:
@@ -74,48 +63,172 @@ def fit_edges(
     band_mask = cv2.dilate(half, kernel).astype(bool) & ~cv2.erode(half, kernel).astype(bool)
     edge = valid & band_mask & (alpha > 0.02) & (alpha < 0.98)
     ex, ey, ea = xs[edge], ys[edge], alpha[edge]
-    out = list(circles)
+    if not circles:
+        return []
+    seeds_ = np.array(circles, dtype=float).reshape(-1, 3)
+    fitted = _fit_points(
+        ex.astype(float), ey.astype(float), ea.astype(float), seeds_, np.array(bands, float)
+    )
+    return [tuple(c) for c in fitted.tolist()]
+
+
+@njit(cache=True, nogil=True)
+def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
+    """:func:`fit_edges`' passes over the edge points ``(ex, ey)`` of coverage ``ea``."""
+    out = circles.copy()
+    n = len(ex)
+    owner = np.empty(n, np.int64)
+    rim = np.empty(n)
     for band in bands:
-        if not out or len(ex) < 8:
+        if len(out) == 0 or n < 8:
             break
-        rim = np.stack([np.abs(np.hypot(ex - cx, ey - cy) - r) for cx, cy, r in out])
-        owner = np.argmin(rim, axis=0)
-        new = []
-        for k, (cx, cy, r) in enumerate(out):
-            mine = (owner == k) & (rim[k] < band)
-            if mine.sum() < 8:
-                new.append((cx, cy, r))
+        for i in range(n):  # each point goes to the circle whose rim is nearest
+            best, arg = np.inf, 0
+            for k in range(len(out)):
+                d = abs(math.hypot(ex[i] - out[k, 0], ey[i] - out[k, 1]) - out[k, 2])
+                if d < best:
+                    best, arg = d, k
+            owner[i], rim[i] = arg, best
+        new = out.copy()
+        for k in range(len(out)):
+            cx, cy = out[k, 0], out[k, 1]
+            # Kasa's fit, x^2 + y^2 + D x + E y + F = 0, about the points' mean
+            count = 0
+            mx = my = 0.0
+            for i in range(n):
+                if owner[i] == k and rim[i] < band:
+                    count += 1
+                    mx += ex[i]
+                    my += ey[i]
+            if count < 8:
                 continue
-            px, py, pa = ex[mine], ey[mine], ea[mine]
-            d = np.maximum(np.hypot(px - cx, py - cy), 1e-9)
-            shift = pa - 0.5
-            qx, qy = px + shift * (px - cx) / d, py + shift * (py - cy) / d
-            a = np.column_stack([qx, qy, np.ones_like(qx)])
-            b = -(qx * qx + qy * qy)
-            (dd, ee, ff), *_ = np.linalg.lstsq(a, b, rcond=None)
-            ncx, ncy = -dd / 2, -ee / 2
-            rr = ncx * ncx + ncy * ncy - ff
-            new.append((float(ncx), float(ncy), float(math.sqrt(rr))) if rr > 0 else (cx, cy, r))
+            mx, my = mx / count, my / count
+            sxx = sxy = syy = sx = sy = sz = sxz = syz = 0.0
+            for i in range(n):
+                if owner[i] == k and rim[i] < band:
+                    # the edge lies alpha - 1/2 px beyond the pixel centre, radially
+                    d = max(math.hypot(ex[i] - cx, ey[i] - cy), 1e-9)
+                    shift = ea[i] - 0.5
+                    qx = ex[i] + shift * (ex[i] - cx) / d - mx
+                    qy = ey[i] + shift * (ey[i] - cy) / d - my
+                    z = qx * qx + qy * qy
+                    sxx += qx * qx
+                    sxy += qx * qy
+                    syy += qy * qy
+                    sx += qx
+                    sy += qy
+                    sz += z
+                    sxz += qx * z
+                    syz += qy * z
+            m = np.array([[sxx, sxy, sx], [sxy, syy, sy], [sx, sy, float(count)]])
+            v = np.array([-sxz, -syz, -sz])
+            sol, regular = solve3(m, v)
+            if not regular:
+                continue
+            ncx, ncy = -sol[0] / 2, -sol[1] / 2
+            rr = ncx * ncx + ncy * ncy - sol[2]
+            if rr > 0:
+                new[k, 0], new[k, 1], new[k, 2] = ncx + mx, ncy + my, math.sqrt(rr)
         out = _merge_close(new)
     return out
 
 
-def _merge_close(circles: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+@njit(cache=True, nogil=True)
+def _merge_close(circles):  # pragma: no cover - compiled
     """Two seeds on one partly hidden disc fit two circles near its centre: merge circles
     closer than ~their radius (neighbours in a chain sit ~1.5 radii apart)."""
-    out: list[tuple[float, float, float]] = []
-    for c in sorted(circles, key=lambda c: -c[2]):
-        near = [
-            k
-            for k, o in enumerate(out)
-            if math.hypot(c[0] - o[0], c[1] - o[1]) < 0.8 * max(c[2], o[2])
-        ]
-        if near:
-            o = out[near[0]]
-            out[near[0]] = ((o[0] + c[0]) / 2, (o[1] + c[1]) / 2, max(o[2], c[2]))
-        else:
-            out.append(c)
-    return out
+    order = np.argsort(-circles[:, 2], kind="mergesort")
+    out = np.empty_like(circles)
+    m = 0
+    for i in order:
+        x, y, r = circles[i, 0], circles[i, 1], circles[i, 2]
+        merged = False
+        for k in range(m):
+            if math.hypot(x - out[k, 0], y - out[k, 1]) < 0.8 * max(r, out[k, 2]):
+                out[k, 0], out[k, 1] = (out[k, 0] + x) / 2, (out[k, 1] + y) / 2
+                out[k, 2] = max(out[k, 2], r)
+                merged = True
+                break
+        if not merged:
+            out[m] = circles[i]
+            m += 1
+    return out[:m]
+
+
+@njit(cache=True, nogil=True)
+def coverage_map(
+    even, cls, blob, support, ring, c, rgb, resid_max, ring_body, x0, y0
+):  # pragma: no cover - compiled
+    """The coverage of class ``c`` over a window (``even``: the pixels under even light,
+    ``cls``: their nearest classes), for the general path. What lies under the disc is the
+    robot body if most of the ``ring`` around it is body grey (a marker), else the
+    background. Within ``support``, a pixel that is no mix of the colour and what lies
+    under it (farther than ``resid_max``) is hidden: not ``valid``, coverage 0.
+
+    Returns ``marker, alpha, valid, stats`` with ``stats`` = ``cx, cy, area, roundness``
+    (the coverage moments; ``x0, y0``: the window's origin in the frame), the hidden and
+    support pixel counts, whether the support touches the window's left, top, right and
+    bottom edges, and the blob's mean colour.
+    """
+    h, w = cls.shape
+    body = ground = 0
+    for y in range(h):
+        for x in range(w):
+            if ring[y, x] and not support[y, x]:
+                body += cls[y, x] == 1
+                ground += cls[y, x] == 0
+    marker = body > ring_body * max(body + ground, 1)
+    u = 1 if marker else 0
+    ar, ag, ab = rgb[c, 0] - rgb[u, 0], rgb[c, 1] - rgb[u, 1], rgb[c, 2] - rgb[u, 2]
+    aa = ar * ar + ag * ag + ab * ab
+    alpha = np.zeros((h, w), np.float32)
+    valid = np.zeros((h, w), np.bool_)
+    s0 = sx = sy = sxx = 0.0
+    hidden = count = blob_n = 0
+    mr = mg = mb = 0.0
+    edges = np.zeros(4, np.bool_)
+    for y in range(h):
+        for x in range(w):
+            if blob[y, x]:
+                blob_n += 1
+                mr += even[y, x, 0]
+                mg += even[y, x, 1]
+                mb += even[y, x, 2]
+            if not support[y, x]:
+                continue
+            count += 1
+            edges[0] |= x == 0
+            edges[1] |= y == 0
+            edges[2] |= x == w - 1
+            edges[3] |= y == h - 1
+            qr, qg = even[y, x, 0] - rgb[u, 0], even[y, x, 1] - rgb[u, 1]
+            qb = even[y, x, 2] - rgb[u, 2]
+            a = min(max((qr * ar + qg * ag + qb * ab) / aa, 0.0), 1.0)
+            tr, tg, tb = qr - a * ar, qg - a * ag, qb - a * ab
+            if tr * tr + tg * tg + tb * tb >= resid_max * resid_max:
+                hidden += 1
+                continue
+            valid[y, x] = True
+            alpha[y, x] = a
+            px, py = x0 + x + 0.5, y0 + y + 0.5
+            s0 += a
+            sx += a * px
+            sy += a * py
+            sxx += a * (px * px + py * py)
+    stats = np.full(13, np.nan)
+    if s0 > 0:
+        cx, cy = sx / s0, sy / s0
+        second = sxx - s0 * (cx * cx + cy * cy)
+        stats[0], stats[1], stats[2] = cx, cy, s0
+        stats[3] = 2 * math.pi * second / (s0 * s0)
+    else:
+        stats[2], stats[3] = 0.0, math.inf
+    stats[4], stats[5] = hidden, count
+    for k in range(4):
+        stats[6 + k] = edges[k]
+    n = max(blob_n, 1)
+    stats[10], stats[11], stats[12] = mr / n, mg / n, mb / n
+    return marker, alpha, valid, stats
 
 
 # --- whole discs, compiled ----------------------------------------------------------------

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from vision.linalg import solve3
+
 
 def fit_gain(
     frame: np.ndarray,
@@ -69,29 +71,11 @@ def _fit_plane(frame, step, background, chroma_max):  # pragma: no cover - compi
             return np.array([1.0, 0.0, 0.0])
         m[0, 0] = count
         m[1, 0], m[2, 0], m[2, 1] = m[0, 1], m[0, 2], m[1, 2]
-        det = _det3(m)
-        if abs(det) < 1e-12:
+        coef, regular = solve3(m, v)
+        if not regular:
             return np.array([v[0] / count, 0.0, 0.0])
-        for k in range(3):  # Cramer's rule
-            mk = m.copy()
-            mk[:, k] = v
-            coef[k] = _det3(mk) / det
         for i in range(n):
             model = coef[0] + coef[1] * xs[i] + coef[2] * ys[i]
             if keep[i] and abs(zs[i] / model - 1.0) >= 0.1:
                 keep[i] = False
     return np.array([coef[0], coef[1] / 1000.0, coef[2] / 1000.0])
-
-
-@njit(cache=True, nogil=True)
-def _det3(m):  # pragma: no cover - compiled
-    return (
-        m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
-        - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
-        + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0])
-    )
-
-
-def gain_at(coef: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """The gain at points ``(x, y)`` (full-resolution pixel coordinates)."""
-    return coef[0] + coef[1] * x + coef[2] * y

@@ -26,10 +26,11 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 
-from vision.discs import fit_edges, moments, seeds, whole_discs
-from vision.grid import Grid
-from vision.illumination import fit_gain, gain_at
+from vision.discs import coverage_map, fit_edges, seeds, whole_discs
+from vision.grid import Grid, nearest
+from vision.illumination import fit_gain
 from vision.palette import Palette
 from vision.scene import Scene, SceneObject
 
@@ -169,7 +170,6 @@ class _Classes:
                 roles[[tuple(c) for c in rgbs].index(tuple(rgb))] = f"{side}_{part}"
         self.rgb = np.array(rgbs, dtype=np.float32)
         self.rgb64 = self.rgb.astype(np.float64)
-        self._norm2 = (self.rgb**2).sum(axis=1)
         self.names = names
         self.roles = roles
         chroma = self.rgb.max(axis=1) - self.rgb.min(axis=1)
@@ -183,12 +183,6 @@ class _Classes:
         light = min(self.rgb[0].max(), self.rgb[1].max())
         dark = objects[~coloured].max(axis=1) if (~coloured).any() else np.array([0.0])
         self.dark_threshold = float((dark.max() + light) / 2)
-
-    def nearest(self, pixels: np.ndarray) -> np.ndarray:
-        """Index of the nearest class colour: argmin |c|^2 - 2 p.c (one matrix product)."""
-        flat = pixels.reshape(-1, 3)
-        score = self._norm2 - 2.0 * (flat @ self.rgb.T)
-        return np.argmin(score, axis=1).reshape(pixels.shape[:-1])
 
 
 def _check(
@@ -224,77 +218,84 @@ def _analyse(
 ) -> list:
     x0, y0, x1, y1 = roi
     h, w = frame.shape[:2]
-    pix = frame[y0:y1, x0:x1].astype(np.float32)
-    xs = np.arange(x0, x1, dtype=np.float32)[None, :] + 0.5
-    ys = np.arange(y0, y1, dtype=np.float32)[:, None] + 0.5
-    xs, ys = np.broadcast_to(xs, pix.shape[:2]), np.broadcast_to(ys, pix.shape[:2])
-    gain = np.maximum(gain_at(coef, xs, ys), 0.05)
-    even = pix / gain[..., None]  # as under even light
-    cls = classes.nearest(even)
+    even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64)
+    xs = np.broadcast_to(np.arange(x0, x1, dtype=np.float32)[None, :] + 0.5, cls.shape)
+    ys = np.broadcast_to(np.arange(y0, y1, dtype=np.float32)[:, None] + 0.5, cls.shape)
     out = []
-    counts = np.bincount(cls.ravel(), minlength=len(classes.rgb))
-    for c in np.flatnonzero(counts):
-        if c < 2 or counts[c] < math.pi * _MIN_RADIUS**2:
+    counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()
+    for c, count in enumerate(counts):
+        if c < 2 or count < math.pi * _MIN_RADIUS**2:
             continue
-        core = (cls == c).astype(np.uint8)
-        core = cv2.morphologyEx(
-            core, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
-        )
-        n, comp = cv2.connectedComponents(core, connectivity=8)
+        core = cv2.morphologyEx((cls == c).view(np.uint8), cv2.MORPH_OPEN, _ELLIPSE5)
+        n, comp, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
         for j in range(1, n):
-            blob = comp == j
-            if blob.sum() < math.pi * _MIN_RADIUS**2:
+            bx0, by0, bw, bh, area = stats[j].tolist()
+            if area < math.pi * _MIN_RADIUS**2:
                 continue
             # keep blobs of this region only (neighbouring regions' boxes overlap): the
             # region most of its pixels fall in at the detection scale
-            by, bx = np.nonzero(blob)
-            ly = np.minimum(((by + y0) / scale[1]).astype(int), labels.shape[0] - 1)
-            lx = np.minimum(((bx + x0) / scale[0]).astype(int), labels.shape[1] - 1)
-            votes = np.bincount(labels[ly, lx].ravel())
-            votes[0] = 0
-            if votes.argmax() != region:
+            if _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale[0]) != region:
                 continue
             # work in the blob's own window: a chain's box holds many blobs
-            wy0, wy1 = max(by.min() - 8, 0), min(by.max() + 9, blob.shape[0])
-            wx0, wx1 = max(bx.min() - 8, 0), min(bx.max() + 9, blob.shape[1])
+            wy0, wy1 = max(by0 - 8, 0), min(by0 + bh + 8, cls.shape[0])
+            wx0, wx1 = max(bx0 - 8, 0), min(bx0 + bw + 8, cls.shape[1])
             win = np.s_[wy0:wy1, wx0:wx1]
+            blob = comp[win] == j
             sub_roi = (x0 + wx0, y0 + wy0, x0 + wx1, y0 + wy1)
             out += _circles(
-                even[win], cls[win], int(c), blob[win], xs[win], ys[win], classes, sub_roi, (w, h)
+                even[win], cls[win], c, blob, xs[win], ys[win], classes, sub_roi, (w, h)
             )
     return out
 
 
-def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
-    support = cv2.dilate(blob.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
-    ring = cv2.dilate(support.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
-    ring &= ~support
-    on_body = np.count_nonzero(ring & (cls == 1))
-    on_ground = np.count_nonzero(ring & (cls == 0))
-    marker = on_body > _RING_BODY * max(on_body + on_ground, 1)
-    under = classes.rgb[1 if marker else 0]
-    colour = classes.rgb[c]
-    axis = colour - under
-    rel = even - under
-    alpha = np.clip((rel @ axis) / float(axis @ axis), 0.0, 1.0)
-    # a pixel this disc covers is a mix of its colour and what lies under; one that is not
-    # (another object's colour) hides the disc's edge and is no evidence of it
-    resid = rel - alpha[..., None] * axis
-    mine = np.einsum("ijk,ijk->ij", resid, resid) < _MIX_RESIDUAL**2
-    valid = support & mine
-    alpha = np.where(valid, alpha, 0.0)
+_ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
 
+
+@njit(cache=True, nogil=True)
+def _classify(frame, x0, y0, x1, y1, coef, rgb):  # pragma: no cover - compiled
+    """The box ``x0..x1, y0..y1`` as under even light (float32 RGB) and each pixel's
+    nearest palette class."""
+    norm2 = np.zeros(rgb.shape[0])
+    for k in range(rgb.shape[0]):
+        norm2[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    even = np.empty((y1 - y0, x1 - x0, 3), np.float32)
+    cls = np.empty((y1 - y0, x1 - x0), np.uint8)
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
+            r, gr, b = frame[y, x, 0] / g, frame[y, x, 1] / g, frame[y, x, 2] / g
+            even[y - y0, x - x0, 0], even[y - y0, x - x0, 1] = r, gr
+            even[y - y0, x - x0, 2] = b
+            cls[y - y0, x - x0] = nearest(r, gr, b, rgb, norm2)
+    return even, cls
+
+
+@njit(cache=True, nogil=True)
+def _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale):  # pragma: no cover
+    """The detection-grid region most of blob ``j``'s pixels fall in (0: none)."""
+    votes = np.zeros(labels.max() + 1, np.int64)
+    gh, gw = labels.shape
+    for y in range(by0, by0 + bh):
+        ly = min(int((y + y0) / scale), gh - 1)
+        for x in range(bx0, bx0 + bw):
+            if comp[y, x] == j:
+                votes[labels[ly, min(int((x + x0) / scale), gw - 1)]] += 1
+    votes[0] = 0
+    return int(np.argmax(votes)) if votes.max() > 0 else 0
+
+
+def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
+    blob8 = blob.view(np.uint8)
+    support = cv2.dilate(blob8, _SQUARE5)
+    ring = cv2.dilate(support, _SQUARE9)
     x0, y0, x1, y1 = roi
-    w, h = size
-    cut = (
-        (x0 == 0 and support[:, 0].any())
-        or (y0 == 0 and support[0, :].any())
-        or (x1 == w and support[:, -1].any())
-        or (y1 == h and support[-1, :].any())
+    marker, alpha, valid, st = coverage_map(
+        even, cls, blob8, support, ring, c, classes.rgb64, _MIX_RESIDUAL, _RING_BODY, x0, y0
     )
-    hidden = np.count_nonzero(support & ~mine)
-    cx, cy, area, roundness = moments(alpha, xs, ys)
-    if not cut and hidden <= 0.01 * np.count_nonzero(support) and roundness < 1.03:
+    cx, cy, area, roundness, hidden, count, left, top, right, bottom = st[:10].tolist()
+    w, h = size
+    cut = (x0 == 0 and left) or (y0 == 0 and top) or (x1 == w and right) or (y1 == h and bottom)
+    if not cut and hidden <= 0.01 * count and roundness < 1.03:
         circles = [(cx, cy, math.sqrt(area / math.pi))]
     else:
         init = seeds(blob, _MIN_RADIUS)
@@ -303,8 +304,12 @@ def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
         ]
         circles = fit_edges(alpha, valid, xs, ys, circles)
     kind = classes.roles.get(c, "obstacle") if marker else "obstacle"
-    mean = tuple(float(v) for v in cv2.mean(even, mask=blob.astype(np.uint8))[:3])
+    mean = tuple(st[10:13].tolist())
     return [_Disc(x, y, r, kind, classes.names[c], mean) for x, y, r in circles]
+
+
+_SQUARE5 = np.ones((5, 5), np.uint8)
+_SQUARE9 = np.ones((9, 9), np.uint8)
 
 
 def _dedupe(found: list[_Disc]) -> list[_Disc]:
