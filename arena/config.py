@@ -44,6 +44,7 @@ _TEAM_KEYS = {
     "perception",
     "robot_radius",
     "replan_period",
+    "replan_shift",
     "planning_time",
     "tactic_params",
     "planner_params",

@@ -34,9 +34,12 @@ STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
 @dataclass(frozen=True)
 class Team:
     """One side: its tactic, planner and controller (registry names with parameters), its
-    perception (``vision`` or ``truth``), its replanning period (s), and the robot radius
-    its planner inflates obstacles by (a trade-off the harness can sweep: the circumscribed
-    disc, ~80 px, is safe but leaves little room). ``edge_margin`` keeps the robot's centre
+    perception (``vision`` or ``truth``), its replanning policy, and the robot radius its
+    planner inflates obstacles by (a trade-off the harness can sweep: the circumscribed
+    disc, ~80 px, is safe but leaves little room). It replans every ``replan_period`` s,
+    when the path is blocked, and when the goal moves by more than ``replan_shift`` of its
+    distance from the robot (at least 10 px): a far goal that drifts a little does not
+    change the way there. ``edge_margin`` keeps the robot's centre
     this far from the image edge (default: the circumscribed radius, so that no heading
     takes the footprint out of the image, which loses the match)."""
 
@@ -46,6 +49,7 @@ class Team:
     perception: str = "vision"
     robot_radius: float = 45.0
     replan_period: float = 1.0
+    replan_shift: float = 0.2
     tactic_params: dict = field(default_factory=dict)
     planner_params: dict = field(default_factory=dict)
     controller_params: dict = field(default_factory=dict)
@@ -63,6 +67,8 @@ class Team:
             )
         if not self.replan_period > 0:
             raise ValueError(f"replan_period must be > 0, got {self.replan_period!r}")
+        if not self.replan_shift >= 0:
+            raise ValueError(f"replan_shift must be >= 0, got {self.replan_shift!r}")
         if self.tactic not in tactic_registry.available():
             raise ValueError(
                 f"unknown tactic {self.tactic!r}; available: {tactic_registry.available()}"
@@ -161,6 +167,7 @@ class _Side:
         self.path: np.ndarray | None = None
         self.goal: np.ndarray | None = None
         self.planned_at = -math.inf
+        self.plan_obstacles: np.ndarray | None = None
         self.fire_held = False
         self.image = (0.0, 0.0, 640.0, 480.0)
 
@@ -318,12 +325,20 @@ def _replan(
         side.goal, side.path, side.follower = None, None, None
         return
     goal = decision.goal
-    moved = side.goal is None or math.dist(goal[:2], side.goal[:2]) > 10.0
+    shift = side.team.replan_shift * math.dist(goal[:2], obs.own[:2])
+    moved = side.goal is None or math.dist(goal[:2], side.goal[:2]) > max(10.0, shift)
     due = now - side.planned_at >= side.team.replan_period
-    blocked = side.path is not None and not _path_clear(side, obs)
+    # the path was planned clear of the obstacles then seen: it can be blocked only if they
+    # have changed since (a new one seen, one moved)
+    blocked = (
+        side.path is not None
+        and _moved(side.plan_obstacles, obs.obstacles)
+        and not _path_clear(side, obs)
+    )
     if not (moved or due or blocked or side.path is None):
         return
     side.goal, side.planned_at = goal.copy(), now
+    side.plan_obstacles = obs.obstacles
     counts["replans"] += 1
     radius = side.team.robot_radius
     start = _nearest_free(obs.own[:2], obs.obstacles, radius, obs.bounds)
@@ -355,6 +370,13 @@ def _replan(
     side.path = path
     side.follower = control.PathFollower(side.controller, path)
     paths.append((now, side.role, path[:, :2].copy()))
+
+
+def _moved(before: np.ndarray | None, now: np.ndarray, tolerance: float = 0.5) -> bool:
+    """Whether the obstacle discs differ (in number, or by more than ``tolerance`` px)."""
+    if before is None or before.shape != now.shape:
+        return True
+    return bool(len(now)) and float(np.abs(before - now).max()) > tolerance
 
 
 def _path_clear(side: _Side, obs: Observation) -> bool:

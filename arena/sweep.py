@@ -28,6 +28,7 @@ import numpy as np
 from arena import metrics
 from arena.config import Config, canonical
 from arena.results import Store, versions
+from planners import isolation
 
 
 def trials(config: Config) -> list[dict]:
@@ -121,10 +122,18 @@ def _problem(t: dict):
 def prepare(trial: dict) -> None:
     """One-time setup a planner would time as planning (NLP builds), done in the parent
     process before the trial's child is forked, so every child inherits it."""
-    if trial["kind"] == "planning":
-        import planners
+    import planners
 
+    if trial["kind"] == "planning":
         planners.make(trial["planner"], **trial["params"]).prepare(_problem(trial))
+    else:  # a match: its planners' helper processes, started once per thread
+        for side in ("attacker_spec", "hider_spec"):
+            spec = trial[side]
+            planner = planners.make(
+                spec.get("planner", "rrtconnect"), **spec.get("planner_params", {})
+            )
+            if isinstance(planner, planners.OMPLPlanner):
+                planner.prepare(None)
 
 
 def _run_planning(t: dict) -> dict:
@@ -334,6 +343,7 @@ def run_isolated(trial: dict, timeout: float) -> dict:
     pid = os.fork()
     if pid == 0:
         os.close(read_fd)
+        isolation.adopt()  # this thread's planning helper: this thread waits for us
         try:
             payload = pickle.dumps(("ok", run_trial(trial)))
         except BaseException as e:  # noqa: BLE001 - any error is a failed trial
@@ -353,6 +363,7 @@ def run_isolated(trial: dict, timeout: float) -> dict:
             ready, _, _ = select.select([read_fd], [], [], max(left, 0.0))
             if not ready:
                 _kill(pid)
+                isolation.discard()  # the child may have left half an answer in its pipes
                 return failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
             data = os.read(read_fd, 1 << 20)
             if not data:

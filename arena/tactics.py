@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from control import aim_laser
 
@@ -328,18 +329,25 @@ def line_free(free_mask: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float
     """The report's ``freepath()``/``checkspace()``: every pixel on the segment from ``a``
     to ``b`` is free (sampled at half-pixel steps over the free-space mask); with a
     ``margin``, the two segments beside it, ``margin`` px to either side, too."""
+    return _line_free(free_mask, float(a[0]), float(a[1]), float(b[0]), float(b[1]), margin)
+
+
+@njit(cache=True, nogil=True)
+def _line_free(free_mask, ax, ay, bx, by, margin):  # pragma: no cover - compiled
     h, w = free_mask.shape
-    d = b - a
-    length = float(np.hypot(*d))
+    dx, dy = bx - ax, by - ay
+    length = math.hypot(dx, dy)
     n = max(int(math.ceil(length * 2)), 1)
-    t = np.linspace(0.0, 1.0, n + 1)
-    normal = np.array([-d[1], d[0]]) / max(length, 1e-9)
-    for offset in (0.0, margin, -margin) if margin > 0 else (0.0,):
-        xs = np.floor(a[0] + offset * normal[0] + t * d[0]).astype(int)
-        ys = np.floor(a[1] + offset * normal[1] + t * d[1]).astype(int)
-        inside = (xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)
-        if not inside.all() or not free_mask[ys, xs].all():
-            return False
+    nx, ny = -dy / max(length, 1e-9), dx / max(length, 1e-9)
+    for offset in (0.0, margin, -margin):
+        if offset != 0.0 and margin <= 0:
+            continue
+        for k in range(n + 1):
+            t = k / n
+            x = int(math.floor(ax + offset * nx + t * dx))
+            y = int(math.floor(ay + offset * ny + t * dy))
+            if not (0 <= x < w and 0 <= y < h) or not free_mask[y, x]:
+                return False
     return True
 
 

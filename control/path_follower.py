@@ -32,6 +32,7 @@ class PathFollower:
             raise ValueError("switch_radius and goal_tolerance must be > 0")
         self.controller = controller
         self.path = path
+        self._xy = [tuple(p) for p in path[:, :2].tolist()]
         self.switch_radius = float(switch_radius)
         self.goal_tolerance = float(goal_tolerance)
         self.index = min(1, len(path) - 1)
@@ -39,11 +40,13 @@ class PathFollower:
         controller.reset()
 
     def _segment_gap(self, pose: np.ndarray, i: int) -> float:
-        """Distance from the robot to the segment ending at waypoint ``i``."""
-        a, b = self.path[i - 1, :2], self.path[i, :2]
-        ab = b - a
-        t = float(np.clip(np.dot(pose[:2] - a, ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-        return float(np.hypot(*(a + t * ab - pose[:2])))
+        """Distance from the robot to the segment ending at waypoint ``i`` (plain floats:
+        numpy's per-call cost dominates at this size)."""
+        (ax, ay), (bx, by) = self._xy[i - 1], self._xy[i]
+        px, py = float(pose[0]), float(pose[1])
+        dx, dy = bx - ax, by - ay
+        t = min(max(((px - ax) * dx + (py - ay) * dy) / max(dx * dx + dy * dy, 1e-12), 0.0), 1.0)
+        return math.hypot(ax + t * dx - px, ay + t * dy - py)
 
     @property
     def waypoint(self) -> np.ndarray:
@@ -54,7 +57,7 @@ class PathFollower:
         """Wheel speeds ``(left, right)`` for this tick."""
         last = len(self.path) - 1
         while self.index < last and (
-            math.dist(pose[:2], self.path[self.index, :2]) < self.switch_radius
+            math.dist(pose[:2], self._xy[self.index]) < self.switch_radius
             or self._segment_gap(pose, self.index + 1) < self._segment_gap(pose, self.index)
         ):
             self.index += 1  # within reach of the waypoint, or nearer the next segment

@@ -9,10 +9,11 @@ path-length objective, and a termination condition.
 Facts from ../shared/FIELD-NOTES.md that shape it:
 
 - OMPL's RNG can be seeded only once per process, and ``solve`` holds the GIL. So by default
-  (``isolate=True``) each ``plan`` forks a child process that seeds OMPL with the problem's
+  (``isolate=True``) each ``plan`` runs in a fresh child process (:mod:`planners.isolation`:
+  forked from a small helper process, ~2 ms a plan) that seeds OMPL with the problem's
   seed, plans, and sends the result back: the same seed then gives the same path for runs
   bounded by iterations (``max_checks``), a crash in OMPL cannot take the caller down, and
-  the ``time`` reported is the planning inside the child (the fork's ~2 ms is in
+  the ``time`` reported is the planning inside the child (the rest is in
   ``stats["overhead_s"]``).
 - A termination condition written in Python hangs PRM, PRM* and FMT: ``max_checks`` is not
   offered there (FMT is bounded by ``num_samples`` anyway).
@@ -22,10 +23,6 @@ Facts from ../shared/FIELD-NOTES.md that shape it:
 from __future__ import annotations
 
 import math
-import os
-import pickle
-import select
-import signal
 import time
 
 import numpy as np
@@ -33,6 +30,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from planners import isolation
 from planners.base import Planner, failed_plan
 from planners.collision import CollisionChecker
 from planners.problem import Plan, Problem, path_length
@@ -132,6 +130,11 @@ class OMPLPlanner(Planner):
         self.resolution = float(resolution)
         self.isolate = isolate
 
+    def prepare(self, problem: Problem | None) -> None:
+        """Start the helper process isolated plans fork from (once per thread)."""
+        if self.isolate:
+            isolation.warm(_PRELOAD)
+
     def _plan(self, problem: Problem) -> Plan:
         t0 = time.perf_counter()
         result = _in_child(self, problem) if self.isolate else _solve(self, problem)
@@ -155,45 +158,16 @@ class OMPLPlanner(Planner):
 
 
 def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
-    """Run :func:`_solve` in a forked child; a crash or hang becomes a failed result."""
-    read_fd, write_fd = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: plan, send, leave without running any exit handler
-        os.close(read_fd)
-        try:
-            payload = pickle.dumps(_solve(planner, problem))
-        except BaseException as e:  # noqa: BLE001 - anything becomes a failed trial
-            payload = pickle.dumps({"error": f"{type(e).__name__}: {e}"})
-        with os.fdopen(write_fd, "wb") as f:
-            f.write(payload)
-        os._exit(0)
-    os.close(write_fd)
-    deadline = time.monotonic() + 2 * problem.time_limit + 10.0
-    chunks = []
-    with os.fdopen(read_fd, "rb") as f:
-        while True:
-            left = deadline - time.monotonic()
-            ready, _, _ = select.select([f], [], [], max(left, 0.0))
-            if not ready:
-                os.kill(pid, signal.SIGKILL)
-                os.waitpid(pid, 0)
-                return {
-                    "error": "timeout: OMPL did not return within twice its time limit",
-                    "stats": {},
-                    "status": "timeout",
-                }
-            chunk = os.read(f.fileno(), 1 << 16)
-            if not chunk:
-                break
-            chunks.append(chunk)
-    _, status = os.waitpid(pid, 0)
-    if not chunks:
-        sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
-        return {
-            "error": f"OMPL crashed (signal {sig})" if sig else "OMPL returned nothing",
-            "stats": {},
-        }
-    return pickle.loads(b"".join(chunks))
+    """Run :func:`_solve` in a fresh child process; a crash or hang becomes a failed
+    result."""
+    try:
+        return isolation.call(_solve, (planner, problem), 2 * problem.time_limit + 10.0, _PRELOAD)
+    except isolation.IsolationError as e:
+        status = "timeout" if str(e).startswith("timeout") else "failed"
+        return {"error": f"OMPL {e}", "stats": {}, "status": status}
+
+
+_PRELOAD = ("planners.ompl_planners",)
 
 
 def _solve(planner: OMPLPlanner, problem: Problem) -> dict:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 KINDS = ("own_front", "own_rear", "enemy_front", "enemy_rear", "obstacle")
 
@@ -50,16 +51,7 @@ class Scene:
     def free_mask(self) -> np.ndarray:
         """``(H, W)`` bool: True where a pixel's centre lies outside every obstacle circle."""
         w, h = self.size
-        free = np.ones((h, w), dtype=bool)
-        for x, y, r in self.obstacles:
-            x0, x1 = max(int(x - r) - 1, 0), min(int(x + r) + 2, w)
-            y0, y1 = max(int(y - r) - 1, 0), min(int(y + r) + 2, h)
-            if x0 >= x1 or y0 >= y1:
-                continue
-            dx = np.arange(x0, x1) + 0.5 - x  # pixel (i, j) has its centre at (i + .5, j + .5)
-            dy = np.arange(y0, y1) + 0.5 - y
-            free[y0:y1, x0:x1] &= dx[None, :] ** 2 + dy[:, None] ** 2 >= r * r
-        return free
+        return free_mask(w, h, np.ascontiguousarray(self.obstacles, dtype=float))
 
     def is_free(self, x: float, y: float) -> bool:
         """Whether the pixel holding point ``(x, y)`` is free of obstacles (False outside)."""
@@ -89,3 +81,19 @@ class Scene:
         for x, y in queries:
             lines.append(f"is {x:g}, {y:g} free? {int(self.is_free(x, y))}")
         return "\n".join(lines)
+
+
+@njit(cache=True, nogil=True)
+def free_mask(w, h, obstacles):  # pragma: no cover - compiled
+    """``(h, w)`` bool: True where a pixel's centre lies outside every disc ``x, y, r``
+    (pixel ``(i, j)`` has its centre at ``(i + 1/2, j + 1/2)``)."""
+    free = np.ones((h, w), np.bool_)
+    for k in range(obstacles.shape[0]):
+        x, y, r = obstacles[k, 0], obstacles[k, 1], obstacles[k, 2]
+        for j in range(max(int(y - r) - 1, 0), min(int(y + r) + 2, h)):
+            dy = j + 0.5 - y
+            for i in range(max(int(x - r) - 1, 0), min(int(x + r) + 2, w)):
+                dx = i + 0.5 - x
+                if dx * dx + dy * dy < r * r:
+                    free[j, i] = False
+    return free

@@ -1,0 +1,312 @@
+"""Run a function in a fresh forked child: seedable, crash-proof planning for OMPL.
+
+OMPL's random generator can be seeded only once per process, and a crash inside OMPL
+would take the caller down, so each OMPL plan runs in a child process of its own. Forking
+costs about as much as the forking process's memory map (5-8 ms for one that has loaded
+numpy, OpenCV, CasADi and a match, and its children pay again on every page they touch),
+so the children are forked from a *zygote*: a small helper interpreter that imported only
+what planning needs (about 50 MB), started once per process and reused. A call sends the
+function and its arguments to the zygote over a pipe; the zygote forks a child that runs
+it and writes the result straight back, then reaps the child while the caller goes on.
+
+:func:`call` is the one entry point. Where the zygote cannot run (no ``fork``, no
+interpreter to start), it falls back to forking the caller itself.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import pickle
+import select
+import signal
+import struct
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+_HEADER = struct.Struct("<QQ")  # request id, payload length
+
+
+class IsolationError(RuntimeError):
+    """The child crashed, overran its time, or sent nothing back."""
+
+
+def call(fn: Callable, args: tuple, timeout: float, preload: tuple[str, ...] = ()) -> Any:
+    """``fn(*args)`` in a fresh child process, within ``timeout`` seconds of wall time.
+
+    ``fn`` and ``args`` must be picklable (``fn`` a module-level function); ``preload``
+    names modules the zygote imports once, so that children do not. An exception in
+    ``fn`` is raised again here; a crash or an overrun raises :class:`IsolationError`.
+    """
+    try:
+        zygote = _zygote(preload)
+    except OSError:
+        zygote = None
+    if zygote is None:
+        tag, value = _fork_call(fn, args, timeout)
+    else:
+        tag, value = zygote.call(fn, args, timeout)
+    if tag == "ok":
+        return value
+    if tag == "raised":
+        raise value
+    raise IsolationError(value)
+
+
+# --- the zygote ---------------------------------------------------------------------------
+
+
+class _Zygote:
+    """The caller's side of one zygote process."""
+
+    def __init__(self, preload: tuple[str, ...]):
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", "import sys; from planners.isolation import serve; serve()"]
+            + list(preload),
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            env=env,
+            start_new_session=True,  # its own process group: a timeout kills it whole
+        )
+        self.pid = os.getpid()
+        self.adopted = False
+        self.preload = preload
+        self.next_id = 0
+
+    def alive(self) -> bool:
+        if self.pid != os.getpid():
+            return False
+        if not self.adopted:
+            return self.proc.poll() is None
+        try:  # not our child: it can only be asked whether it exists
+            os.kill(self.proc.pid, 0)
+            return True
+        except OSError:
+            return False
+
+    def call(self, fn: Callable, args: tuple, timeout: float) -> tuple[str, Any]:
+        payload = pickle.dumps((fn, args))
+        # ids carry the caller's pid: answers meant for an adopting child that died are
+        # never taken for this process's own
+        self.next_id += 1
+        rid = (os.getpid() << 32) | (self.next_id & 0xFFFFFFFF)
+        try:
+            self.proc.stdin.write(_HEADER.pack(rid, len(payload)) + payload)
+            self.proc.stdin.flush()
+            return self._answer(rid, time.monotonic() + timeout, timeout)
+        except (BrokenPipeError, EOFError, OSError, pickle.UnpicklingError) as e:
+            self.close()
+            return "error", f"the planning process failed: {type(e).__name__}: {e}"
+
+    def _answer(self, rid: int, deadline: float, timeout: float) -> tuple[str, Any]:
+        fd = self.proc.stdout.fileno()
+        while True:
+            head = self._read(fd, _HEADER.size, deadline)
+            if head is None:
+                self.close()
+                return "error", f"timeout: no result within {timeout:g} s"
+            got, size = _HEADER.unpack(head)
+            body = self._read(fd, size, deadline)
+            if body is None:
+                self.close()
+                return "error", f"timeout: no result within {timeout:g} s"
+            if got == rid:
+                return pickle.loads(body)
+            # an answer to an earlier call, abandoned: skip it
+
+    @staticmethod
+    def _read(fd: int, n: int, deadline: float) -> bytes | None:
+        chunks, left = [], n
+        while left:
+            wait = deadline - time.monotonic()
+            if wait <= 0 or not select.select([fd], [], [], wait)[0]:
+                return None
+            chunk = os.read(fd, left)
+            if not chunk:
+                raise EOFError("the zygote exited")
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+
+    def close(self) -> None:
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        try:
+            self.proc.wait(timeout=5)
+        except (subprocess.TimeoutExpired, ChildProcessError):
+            pass
+        for f in (self.proc.stdin, self.proc.stdout):
+            try:
+                f.close()
+            except OSError:
+                pass
+
+
+#: one zygote per (process, thread, preload): a thread has its own, used by it alone
+_zygotes: dict[tuple[int, int, tuple[str, ...]], _Zygote] = {}
+_zygotes_lock = threading.Lock()
+
+
+def _zygote(preload: tuple[str, ...]) -> _Zygote | None:
+    if not hasattr(os, "fork"):
+        return None
+    key = (os.getpid(), threading.get_ident(), tuple(preload))
+    with _zygotes_lock:
+        z = _zygotes.get(key)
+    if z is None or not z.alive():
+        z = _Zygote(tuple(preload))
+        with _zygotes_lock:
+            _zygotes[key] = z
+    return z
+
+
+def warm(preload: tuple[str, ...] = ()) -> None:
+    """Start this thread's zygote now (it takes a few tenths of a second), not on the
+    first :func:`call`."""
+    try:
+        _zygote(tuple(preload))
+    except OSError:
+        pass
+
+
+def adopt() -> None:
+    """In a child just forked (by one thread of a process that waits for it): take over
+    that thread's zygotes, so that the child's calls need not start their own."""
+    me, tid = os.getpid(), threading.get_ident()
+    with _zygotes_lock:
+        mine = {k: z for k, z in _zygotes.items() if k[1] == tid and k[0] != me}
+        _zygotes.clear()
+        for (_, _, preload), z in mine.items():
+            z.pid, z.adopted = me, True
+            _zygotes[(me, tid, preload)] = z
+
+
+def discard() -> None:
+    """Close this thread's zygotes (after killing a child that had adopted them: its
+    pipes may hold half an answer)."""
+    me, tid = os.getpid(), threading.get_ident()
+    with _zygotes_lock:
+        gone = [k for k in _zygotes if k[0] == me and k[1] == tid]
+        zs = [_zygotes.pop(k) for k in gone]
+    for z in zs:
+        z.close()
+
+
+@atexit.register
+def _close_all() -> None:
+    for z in list(_zygotes.values()):
+        if z.pid == os.getpid():
+            z.close()
+    _zygotes.clear()
+
+
+def serve() -> None:
+    """The zygote's loop: read a request, fork a child to answer it; reap children as they
+    end (not waiting for each: a big child takes a while to tear down), and answer for any
+    that died without answering."""
+    import gc
+    import importlib
+
+    for module in sys.argv[1:]:
+        importlib.import_module(module)
+    gc.freeze()  # children then touch fewer pages
+    inp, out = sys.stdin.fileno(), sys.stdout.fileno()
+    pending: dict[int, int] = {}  # child pid -> request id
+    while True:
+        ready = select.select([inp], [], [], 0.01 if pending else None)[0]
+        while pending:
+            pid, status = os.waitpid(-1, os.WNOHANG)
+            if pid == 0:
+                break
+            rid = pending.pop(pid, None)
+            if rid is not None and not (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0):
+                sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
+                why = f"crashed (signal {sig})" if sig else "exited without a result"
+                _write(out, rid, pickle.dumps(("error", why)))
+        if not ready:
+            continue
+        head = _read_exactly(inp, _HEADER.size)
+        if head is None:
+            return  # the caller has gone
+        rid, size = _HEADER.unpack(head)
+        payload = _read_exactly(inp, size)
+        if payload is None:
+            return
+        pid = os.fork()
+        if pid == 0:
+            gc.disable()
+            _write(out, rid, _run(payload))
+            os._exit(0)
+        pending[pid] = rid
+
+
+def _read_exactly(fd: int, n: int) -> bytes | None:
+    chunks = []
+    while n:
+        chunk = os.read(fd, n)
+        if not chunk:
+            return None
+        chunks.append(chunk)
+        n -= len(chunk)
+    return b"".join(chunks)
+
+
+def _run(payload: bytes) -> bytes:
+    try:
+        fn, args = pickle.loads(payload)
+        return pickle.dumps(("ok", fn(*args)))
+    except BaseException as e:  # noqa: BLE001 - any error goes back to the caller
+        try:
+            return pickle.dumps(("raised", e))
+        except Exception:  # noqa: BLE001 - an unpicklable exception: its text
+            return pickle.dumps(("error", f"{type(e).__name__}: {e}"))
+
+
+def _write(fd: int, rid: int, data: bytes) -> None:
+    view = memoryview(_HEADER.pack(rid, len(data)) + data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
+# --- the fallback: fork the caller --------------------------------------------------------
+
+
+def _fork_call(fn: Callable, args: tuple, timeout: float) -> tuple[str, Any]:
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read_fd)
+        data = _run(pickle.dumps((fn, args)))
+        view = memoryview(data)
+        while view:
+            view = view[os.write(write_fd, view) :]
+        os._exit(0)
+    os.close(write_fd)
+    deadline = time.monotonic() + timeout
+    chunks = []
+    try:
+        while True:
+            wait = deadline - time.monotonic()
+            if wait <= 0 or not select.select([read_fd], [], [], wait)[0]:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                return "error", f"timeout: no result within {timeout:g} s"
+            chunk = os.read(read_fd, 1 << 16)
+            if not chunk:
+                break
+            chunks.append(chunk)
+    finally:
+        os.close(read_fd)
+    _, status = os.waitpid(pid, 0)
+    if not chunks:
+        sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
+        return "error", f"crashed (signal {sig})" if sig else "exited without a result"
+    return pickle.loads(b"".join(chunks))

@@ -1,0 +1,70 @@
+"""Fresh-process calls through the planning helper (planners.isolation)."""
+
+import operator
+import os
+import signal
+import time
+
+import pytest
+
+from planners import isolation
+
+
+def crash():
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def sleep(seconds):
+    time.sleep(seconds)
+    return seconds
+
+
+def fails():
+    raise KeyError("no such thing")
+
+
+def whoami():
+    return os.getpid()
+
+
+def helper():
+    return os.getppid()  # the zygote that forked this call's child
+
+
+def test_a_call_returns_its_value_from_another_process():
+    assert isolation.call(operator.add, (2, 3), 10.0) == 5
+    assert isolation.call(whoami, (), 10.0) != os.getpid()
+    # every call is a fresh child
+    assert isolation.call(whoami, (), 10.0) != isolation.call(whoami, (), 10.0)
+
+
+def test_an_exception_comes_back_as_itself():
+    with pytest.raises(KeyError, match="no such thing"):
+        isolation.call(fails, (), 10.0)
+
+
+def test_a_crash_is_an_error_and_the_helper_survives_it():
+    with pytest.raises(isolation.IsolationError, match="crashed"):
+        isolation.call(crash, (), 10.0)
+    assert isolation.call(operator.mul, (6, 7), 10.0) == 42
+
+
+def test_an_overrun_is_a_timeout_and_the_next_call_works():
+    t = time.monotonic()
+    with pytest.raises(isolation.IsolationError, match="timeout"):
+        isolation.call(sleep, (5.0,), 0.3)
+    assert time.monotonic() - t < 3.0
+    assert isolation.call(sleep, (0.0,), 10.0) == 0.0
+
+
+def test_a_forked_child_adopts_its_threads_helper():
+    zygote = isolation.call(helper, (), 10.0)
+    assert isolation.call(helper, (), 10.0) == zygote  # one helper, reused
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - runs in the child
+        isolation.adopt()
+        ok = isolation.call(helper, (), 10.0) == zygote  # the same one, not a new one
+        os._exit(0 if ok else 1)
+    _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+    assert isolation.call(helper, (), 10.0) == zygote  # and the parent's still works
