@@ -81,7 +81,9 @@ class Team:
 class MatchSpec:
     """A match: the scenario (a family name with ``scenario_seed``, a TOML path, or a
     :class:`Scenario`), the attacker (robot A) and the hider (robot B), the control period,
-    the time limit, camera noise and lighting, and the seed every random choice flows from."""
+    the time limit, camera noise and lighting, and the seed every random choice flows from.
+    Vision follows the markers between full looks at the frame every ``vision_refresh`` s
+    (:class:`vision.Tracker`; 0: a full :func:`vision.perceive` every frame)."""
 
     scenario: str | Scenario = "course"
     scenario_seed: int = 0
@@ -92,6 +94,11 @@ class MatchSpec:
     seed: int = 0
     noise: float = 0.0
     lighting: float = 0.0
+    vision_refresh: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.vision_refresh >= 0:
+            raise ValueError(f"vision_refresh must be >= 0 s, got {self.vision_refresh!r}")
 
     def build_scenario(self) -> Scenario:
         if isinstance(self.scenario, Scenario):
@@ -200,6 +207,13 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     tick = 0
     truth_free = None
     camera = Camera(world)
+    tracker = None
+    if any(s.team.perception == "vision" for s in sides):
+        # one perception from A's point of view serves both (B's view swaps own and
+        # enemy); markers followed between full looks every vision_refresh s
+        refresh = max(int(round(spec.vision_refresh / spec.control_period)), 1)
+        offsets = (robot.marker_front, robot.marker_rear)
+        tracker = vision.Tracker("A", marker_offsets=offsets, refresh=refresh)
     while world.outcome is None:
         t0 = time.perf_counter()
         frame = camera.frame(spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick)
@@ -208,10 +222,8 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         if record and tick % frame_every == 0:
             frames.append(frame.copy())
         scene = None
-        if any(s.team.perception == "vision" for s in sides):
-            scene = vision.perceive(
-                frame, "A", marker_offsets=(robot.marker_front, robot.marker_rear)
-            )
+        if tracker is not None:
+            scene = tracker.track(frame)
         if truth_free is None and any(s.team.perception == "truth" for s in sides):
             truth_free = _truth_free(world)
         timings["vision"] += time.perf_counter() - t1

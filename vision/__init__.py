@@ -3,6 +3,8 @@
     >>> import vision
     >>> scene = vision.perceive(frame, team="A")        # frame: (H, W, 3) uint8 RGB
     >>> scene.self_pose, scene.enemy_pose, scene.obstacles, scene.is_free(100, 100)
+    >>> tracker = vision.Tracker(team="A")                # over a video: faster
+    >>> scene = tracker.track(frame)
 
 A leaf package: it imports none of ``planners``, ``control`` or ``arena``.
 """
@@ -10,5 +12,6 @@ A leaf package: it imports none of ``planners``, ``control`` or ``arena``.
 from vision.palette import Palette
 from vision.perception import perceive
 from vision.scene import KINDS, Scene, SceneObject
+from vision.tracker import Tracker
 
-__all__ = ["KINDS", "Palette", "Scene", "SceneObject", "perceive"]
+__all__ = ["KINDS", "Palette", "Scene", "SceneObject", "Tracker", "perceive"]

@@ -237,6 +237,9 @@ def coverage_map(
 DISC_FIELDS = ("region", "colour", "x", "y", "r", "marker", "red", "green", "blue")
 _RING_POINTS = 64
 _SATURATED = 250.0  # grey levels: above this a channel may be clipped at 255
+_FINE_MARGIN = (
+    1.5  # px beyond the rim: partial pixels reach 0.71 px; a neighbour 1.5 px off is no hindrance
+)
 
 
 @njit(cache=True, nogil=True)
@@ -381,7 +384,7 @@ def _whole_disc(
         return res
     for fine in range(2):
         # coarse: every third row, a wide support; fine: every row, 2.5 px beyond the rim
-        stride, rs = (1, r0 + 2.5) if fine else (3, r0 + 6.0)
+        stride, rs = (1, r0 + _FINE_MARGIN) if fine else (3, r0 + 6.0)
         s0 = sx = sy = s2 = seen = core = mr = mg = mb = 0.0
         support = 0
         y0, y1 = int(math.floor(cy - rs)), int(math.ceil(cy + rs))

@@ -1,0 +1,68 @@
+"""vision.Tracker against vision.perceive on the same video frames."""
+
+import math
+
+import numpy as np
+import pytest
+
+import vision
+from arena import Camera, Command, RobotSpec, World
+from arena.scenarios import generate
+
+
+def video(world, commands, ticks, fire_at=()):
+    camera = Camera(world)
+    for tick in range(ticks):
+        yield tick, camera.frame()
+        cmd = dict(commands)
+        if tick in fire_at:
+            cmd["A"] = Command(cmd["A"].left, cmd["A"].right, fire=True)
+        world.step(cmd, 1 / 30)
+        if world.outcome is not None:
+            return
+
+
+def same_scene(a, b, tol=0.01):
+    """Markers within ``tol`` px; obstacles (kept from the last full look, while a robot
+    moving beside one nudges its fit) within 0.05 px."""
+    assert [o.kind for o in a.objects] == [o.kind for o in b.objects]
+    for p, q in zip(a.objects, b.objects, strict=True):
+        t = 0.05 if p.kind == "obstacle" else tol
+        assert math.dist(p.centroid, q.centroid) < t
+        assert abs(p.radius - q.radius) < t
+    for pa, pb in ((a.self_pose, b.self_pose), (a.enemy_pose, b.enemy_pose)):
+        assert (pa is None) == (pb is None)
+        if pa is not None:
+            assert np.hypot(*(pa[:2] - pb[:2])) < tol
+            assert abs(math.remainder(pa[2] - pb[2], 2 * math.pi)) < 1e-3
+
+
+@pytest.mark.parametrize("family, seed", [("course", 1), ("course", 4), ("cluttered", 2)])
+def test_tracked_scenes_are_the_perceived_ones(family, seed):
+    world = World(generate(family, seed), spec=RobotSpec(shots=2))
+    tracker = vision.Tracker("A", refresh=30)
+    commands = {"A": Command(70.0, 90.0), "B": Command(-60.0, -35.0)}
+    n = 0
+    for _, frame in video(world, commands, 90, fire_at=(20,)):
+        same_scene(tracker.track(frame), vision.perceive(frame, "A"))
+        n += 1
+    assert n > 30
+    assert tracker.full_looks < tracker.frames / 3  # it did follow, not look every time
+
+
+def test_up_to_the_image_edge(scenario_factory):
+    sc = scenario_factory(
+        a=(120.0, 240.0, 0.0), b=(540.0, 240.0, 0.0), obstacles=[(320.0, 240.0, 35.5)]
+    )
+    world = World(sc)
+    tracker = vision.Tracker("A", refresh=1000)
+    commands = {"A": Command(), "B": Command(100.0, 100.0)}  # B drives out on the right
+    for _, frame in video(world, commands, 60):
+        same_scene(tracker.track(frame), vision.perceive(frame, "A"))
+    assert world.outcome is not None and world.outcome.kind == "out_of_bounds"
+    assert tracker.full_looks == 1
+
+
+def test_refresh_is_validated():
+    with pytest.raises(ValueError, match="refresh"):
+        vision.Tracker(refresh=0)
