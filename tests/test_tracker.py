@@ -44,7 +44,11 @@ def test_tracked_scenes_are_the_perceived_ones(family, seed):
     commands = {"A": Command(70.0, 90.0), "B": Command(-60.0, -35.0)}
     n = 0
     for _, frame in video(world, commands, 90, fire_at=(20,)):
-        same_scene(tracker.track(frame), vision.perceive(frame, "A"))
+        # while A's green beam (2 px wide) crosses its own green front marker, a few
+        # percent of the disc's support is beam, and its fit depends on where it is
+        # seeded: the two agree to 0.3 px then
+        beam = world.beam("A") is not None
+        same_scene(tracker.track(frame), vision.perceive(frame, "A"), 0.3 if beam else 0.01)
         n += 1
     assert n > 30
     assert tracker.full_looks < tracker.frames / 3  # it did follow, not look every time

@@ -296,6 +296,22 @@ def whole_discs(
     return out[:m], fallback
 
 
+@njit(cache=True, nogil=True)
+def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body):  # pragma: no cover
+    """Whole discs fitted again from seeds ``(x, y, r, class)`` (rows), as
+    :func:`whole_discs` fits them from the detection grid: one row of ``x, y, area,
+    roundness, hidden, support, marker, cut, mean r, g, b`` each, for the caller to vouch
+    for."""
+    norm2 = np.zeros(rgb.shape[0])
+    for k in range(rgb.shape[0]):
+        norm2[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    out = np.empty((len(seeds), 11))
+    for i in range(len(seeds)):
+        x, y, r, c = seeds[i, 0], seeds[i, 1], seeds[i, 2], int(seeds[i, 3])
+        out[i] = _whole_disc(frame, coef, rgb, norm2, c, x, y, r, resid_max, ring_body)
+    return out
+
+
 @njit(cache=True, nogil=True, fastmath=True)
 def _row(row, x0, x1, cx, gain, slope, under, axis, use, resid_max):  # pragma: no cover
     """Coverage sums over pixels ``x0..x1`` of one row: ``sum a, sum a dx, sum a dx^2``,

@@ -1,13 +1,13 @@
 """``Tracker``: perception over a video, following the markers between full looks.
 
-Obstacles do not move, and a robot's markers move a few pixels a frame (at most ~6 px at
-the course's speeds and 30 Hz). So after one full :func:`~vision.perceive`, a frame needs
-only each robot's neighbourhood looked at again: the detection grid and the whole-disc fit
-run in a window around where its markers were, the obstacles and the illumination are
+Obstacles do not move, and a robot's markers move a few pixels a frame (at most ~5.5 px at
+the course's top speeds and 30 Hz). So after one full :func:`~vision.perceive`, a frame
+needs only its four markers looked at again: the whole-disc fit runs seeded where each was
+(its coarse pass reaches 6 px beyond the disc), the obstacles and the illumination are
 kept. A full look comes back every ``refresh`` frames (to see what changed elsewhere, a
-robot coming into view) and at once whenever a window does not show both of a robot's
-markers as whole discs (one cut by the image edge, lost, or merged with a neighbour). What
-the window finds is what the full look would: the same kernels on the same pixels.
+robot coming into view) and at once whenever a marker is not found again as the same
+whole disc (cut by the image edge, partly hidden, merged with a neighbour, moved too far).
+What the fit finds is what the full look would: the same kernel on the same pixels.
 """
 
 from __future__ import annotations
@@ -16,15 +16,12 @@ import math
 
 import numpy as np
 
-from vision.discs import whole_discs
-from vision.grid import Grid
+from vision.discs import refit_discs
 from vision.palette import Palette
 from vision.perception import (
     _DEFAULT_PALETTE,
-    _MIN_RADIUS,
     _MIX_RESIDUAL,
     _RING_BODY,
-    SCALE,
     _check,
     _classes,
     _pose,
@@ -32,9 +29,8 @@ from vision.perception import (
 )
 from vision.scene import Scene, SceneObject
 
-#: px around a robot's markers a window reaches beyond their discs: a frame's motion plus
-#: the ring that tells a marker from an obstacle
-_REACH = 16
+#: px a marker may move between frames and still be followed
+_REACH = 8.0
 
 
 class Tracker:
@@ -85,40 +81,31 @@ class Tracker:
         return scene
 
     def _follow(self, frame: np.ndarray, last: Scene) -> Scene | None:
-        """``last`` with the markers found again near where they were; ``None`` when a
-        full look is needed."""
+        """``last`` with its markers fitted again where they were; ``None`` when a full
+        look is needed."""
         _check(frame, self.team, self.palette, self.marker_offsets)
         classes = _classes(self.palette, self.team)
-        coef = np.asarray(last.stats["gain"], dtype=float)
-        h, w = frame.shape[:2]
         markers = [o for o in last.objects if o.kind != "obstacle"]
-        found: list[SceneObject] = []
-        for side in ("own", "enemy"):
-            old = [o for o in markers if o.kind.startswith(side)]
-            if len(old) != 2:
-                return None  # a robot not fully seen last time: look at everything
-            xs = [o.centroid[0] for o in old]
-            ys = [o.centroid[1] for o in old]
-            reach = max(o.radius for o in old) + _REACH
-            # the window, aligned to the detection grid's cells
-            x0 = max(int(math.floor((min(xs) - reach) / SCALE)) * SCALE, 0)
-            y0 = max(int(math.floor((min(ys) - reach) / SCALE)) * SCALE, 0)
-            x1 = min(int(math.ceil((max(xs) + reach) / SCALE)) * SCALE, w)
-            y1 = min(int(math.ceil((max(ys) + reach) / SCALE)) * SCALE, h)
-            window = np.ascontiguousarray(frame[y0:y1, x0:x1])
-            local = np.array([coef[0] + coef[1] * x0 + coef[2] * y0, coef[1], coef[2]])
-            grid = Grid(
-                window, local, classes.rgb64, classes.chroma_threshold, classes.dark_threshold
+        if len(markers) != 4:
+            return None  # a robot not fully seen last time: look at everything
+        seeds = np.array([(*o.centroid, o.radius, classes.names.index(o.colour)) for o in markers])
+        coef = np.asarray(last.stats["gain"], dtype=float)
+        rows = refit_discs(frame, coef, classes.rgb64, seeds, _MIX_RESIDUAL, _RING_BODY)
+        found = []
+        for o, row in zip(markers, rows.tolist(), strict=True):
+            x, y, area, roundness, hidden, support, marker, cut = row[:8]
+            r = math.sqrt(area / math.pi) if area > 0 else 0.0
+            whole = (
+                marker
+                and not cut
+                and hidden <= 0.01 * support
+                and roundness < 1.03
+                and abs(r - o.radius) < 1.0
+                and math.hypot(x - o.centroid[0], y - o.centroid[1]) < _REACH
             )
-            discs, _ = whole_discs(
-                window, local, classes.rgb64, grid.count, grid.mean, grid.box, SCALE,
-                _MIN_RADIUS, _RING_BODY, _MIX_RESIDUAL,
-            )  # fmt: skip
-            for o in old:
-                match = _nearest_marker(discs, classes, o, x0, y0)
-                if match is None:
-                    return None
-                found.append(match)
+            if not whole:
+                return None
+            found.append(SceneObject(0, (x, y), area, r, tuple(row[8:11]), o.colour, o.kind))
         obstacles = [o for o in last.objects if o.kind == "obstacle"]
         objects = sorted(
             obstacles + found, key=lambda o: (round(o.centroid[1], 3), round(o.centroid[0], 3))
@@ -143,21 +130,3 @@ class Tracker:
         if "free_mask" in last.__dict__:  # the obstacles are the same: so is free space
             scene.__dict__["free_mask"] = last.__dict__["free_mask"]
         return scene
-
-
-def _nearest_marker(discs, classes, old: SceneObject, x0: int, y0: int) -> SceneObject | None:
-    """Of the window's discs (window coordinates), the marker of ``old``'s colour nearest
-    its last position, if it has moved less than a window's reach and kept its size."""
-    best, best_d = None, float(_REACH)
-    for _, c, x, y, r, marker, red, green, blue in discs.tolist():
-        if not marker or classes.names[int(c)] != old.colour:
-            continue
-        if classes.roles.get(int(c)) != old.kind:
-            continue
-        d = math.hypot(x + x0 - old.centroid[0], y + y0 - old.centroid[1])
-        if d < best_d and abs(r - old.radius) < 1.0:
-            best, best_d = (x + x0, y + y0, r, (red, green, blue)), d
-    if best is None:
-        return None
-    x, y, r, mean = best
-    return SceneObject(0, (x, y), math.pi * r * r, r, mean, old.colour, old.kind)

@@ -2,9 +2,11 @@
 
 Run: ``python benchmarks/match/run.py [--speed] [--hits] [--seeds 50] [--workers 2]``.
 
-- ``--speed``: simulated seconds per wall second for perception vision/truth x controller
-  PI/MPC (attacker ``rrtconnect`` + attack against hider ``rrtconnect`` + hide, ``course``
-  seeds 0-4, 20 s each), with each stage's share of the wall time. One core.
+- ``--speed``: simulated seconds per wall second, for planners ``asia`` and ``rrtconnect``
+  (attack against hide, both teams alike) x perception (vision through the tracker, a full
+  perceive every frame, ground truth) x controller PI/MPC, ``course`` seeds 0-4, 60 s time
+  limit (most end in a hit earlier), with each stage's share of the wall time ("rest": the
+  match loop itself). One core.
 - ``--hits``: attacker planners ``asia``, ``asia-segment``, ``rrtstar``, ``rrtconnect``
   against an ``idle`` and a ``hide`` opponent, ``course`` seeds 0..N-1, 60 s matches,
   ground-truth perception, PI control; hit rate with a 95 % Wilson interval.
@@ -23,37 +25,52 @@ from arena.match import MatchSpec, Team, play
 from arena.metrics import wilson
 
 
-def speed() -> None:
+def speed(seeds: int = 5) -> None:
     print(
-        "| perception | controller | sim s per wall s | render | vision | tactic | plan "
-        "| control | physics |"
+        "| planner | perception | controller | sim s per wall s | ms per tick | render "
+        "| vision | tactic | plan | control | physics | rest |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
-    for perception in ("vision", "truth"):
-        for controller in ("pi", "mpc"):
-            sim = wall = 0.0
-            stages: dict[str, float] = {}
-            for seed in range(5):
-                spec = MatchSpec(
-                    "course",
-                    seed,
-                    Team("attack", "rrtconnect", controller, perception),
-                    Team("hide", "rrtconnect", controller, perception),
-                    time_limit=20.0,
-                    seed=seed,
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    # compiled kernels load (or compile) on first use: one short match first
+    play(MatchSpec("course", 0, Team("attack", "asia"), Team("hide", "asia"), time_limit=1.0))
+    for planner in ("asia", "rrtconnect"):
+        for perception, refresh in (("vision", 1.0), ("vision", 0.0), ("truth", 1.0)):
+            for controller in ("pi", "mpc"):
+                sim = wall = 0.0
+                ticks = 0
+                stages: dict[str, float] = {}
+                for seed in range(seeds):
+                    spec = MatchSpec(
+                        "course",
+                        seed,
+                        Team("attack", planner, controller, perception),
+                        Team("hide", planner, controller, perception),
+                        time_limit=60.0,
+                        seed=seed,
+                        vision_refresh=refresh,
+                    )
+                    t = time.perf_counter()
+                    result = play(spec)
+                    wall += time.perf_counter() - t
+                    sim += result.time
+                    ticks += result.ticks
+                    for k, v in result.timings.items():
+                        stages[k] = stages.get(k, 0.0) + v
+                stages["rest"] = wall - sum(stages.values())
+                shares = " | ".join(
+                    f"{100 * stages[k] / wall:.0f}%"
+                    for k in ("render", "vision", "tactic", "plan", "control", "physics", "rest")
                 )
-                t = time.perf_counter()
-                result = play(spec)
-                wall += time.perf_counter() - t
-                sim += result.time
-                for k, v in result.timings.items():
-                    stages[k] = stages.get(k, 0.0) + v
-            total = sum(stages.values())
-            shares = " | ".join(
-                f"{100 * stages[k] / total:.0f}%"
-                for k in ("render", "vision", "tactic", "plan", "control", "physics")
-            )
-            print(f"| {perception} | {controller} | {sim / wall:.1f} | {shares} |", flush=True)
+                label = (
+                    perception
+                    if perception == "truth"
+                    else ("vision (tracker)" if refresh else "vision (every frame)")
+                )
+                print(
+                    f"| {planner} | {label} | {controller} | {sim / wall:.1f} | "
+                    f"{1e3 * wall / ticks:.2f} | {shares} |",
+                    flush=True,
+                )
 
 
 def _one(args: tuple[str, str, int]) -> tuple[str, str, int, str, float]:
