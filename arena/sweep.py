@@ -126,7 +126,8 @@ def prepare(trial: dict) -> None:
 
     if trial["kind"] == "planning":
         planners.make(trial["planner"], **trial["params"]).prepare(_problem(trial))
-    else:  # a match: its planners' helper processes, started once per thread
+    else:  # a match: compiled kernels loaded, planning helpers started, once
+        _warm_kernels()
         for side in ("attacker_spec", "hider_spec"):
             spec = trial[side]
             planner = planners.make(
@@ -134,6 +135,29 @@ def prepare(trial: dict) -> None:
             )
             if isinstance(planner, planners.OMPLPlanner):
                 planner.prepare(None)
+
+
+_warm = False
+
+
+def _warm_kernels() -> None:
+    """Load (in a fresh environment: compile) the camera's and vision's compiled kernels in
+    this process, so that forked trials inherit them instead of each paying for it inside
+    its time budget."""
+    global _warm
+    if _warm:
+        return
+    import vision
+    from arena.render import Camera
+    from arena.scenarios import generate
+    from arena.world import World
+
+    world = World(generate("course", 0))
+    frame = Camera(world).frame()
+    tracker = vision.Tracker()
+    tracker.track(frame)
+    tracker.track(frame)
+    _warm = True
 
 
 def _run_planning(t: dict) -> dict:

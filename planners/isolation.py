@@ -234,12 +234,12 @@ def serve() -> None:
         if not ready:
             continue
         head = _read_exactly(inp, _HEADER.size)
-        if head is None:
-            return  # the caller has gone
-        rid, size = _HEADER.unpack(head)
-        payload = _read_exactly(inp, size)
+        payload = None if head is None else _read_exactly(inp, _HEADER.unpack(head)[1])
         if payload is None:
-            return
+            # the caller has gone: leave at once (an interpreter teardown with frozen
+            # objects only makes nanobind report OMPL's types as leaked)
+            os._exit(0)
+        rid = _HEADER.unpack(head)[0]
         pid = os.fork()
         if pid == 0:
             gc.disable()
