@@ -17,6 +17,7 @@ import os
 import pickle
 import select
 import signal
+import struct
 import sys
 import time
 import traceback
@@ -374,31 +375,38 @@ def run_isolated(trial: dict, timeout: float) -> dict:
             tb = traceback.format_exc(limit=3)
             payload = pickle.dumps(("error", f"{type(e).__name__}: {e}\n{tb}"))
         try:
-            with os.fdopen(write_fd, "wb") as f:
-                f.write(payload)
+            # length first: a sibling forked meanwhile by another thread may hold this
+            # pipe's write end too, so the parent cannot wait for end-of-file
+            view = memoryview(struct.pack("<Q", len(payload)) + payload)
+            while view:
+                view = view[os.write(write_fd, view) :]
         finally:
             os._exit(0)
     os.close(write_fd)
     deadline = time.monotonic() + timeout
-    chunks: list[bytes] = []
+    data = b""
+    need = 8
     try:
-        while True:
+        while len(data) < need:
             left = deadline - time.monotonic()
             ready, _, _ = select.select([read_fd], [], [], max(left, 0.0))
             if not ready:
                 _kill(pid)
                 isolation.discard()  # the child may have left half an answer in its pipes
                 return failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
-            data = os.read(read_fd, 1 << 20)
-            if not data:
+            chunk = os.read(read_fd, 1 << 20)
+            if not chunk:
                 break
-            chunks.append(data)
+            data += chunk
+            if need == 8 and len(data) >= 8:
+                need = 8 + struct.unpack("<Q", data[:8])[0]
     finally:
         os.close(read_fd)
     _, status = os.waitpid(pid, 0)
-    if not chunks:
+    if len(data) < need or need == 8:
         sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
         return failed_row(trial, f"crashed (signal {sig})" if sig else "no result")
+    chunks = [data[8:need]]
     tag, value = pickle.loads(b"".join(chunks))
     return value if tag == "ok" else failed_row(trial, value)
 

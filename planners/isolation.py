@@ -284,29 +284,25 @@ def _fork_call(fn: Callable, args: tuple, timeout: float) -> tuple[str, Any]:
     pid = os.fork()
     if pid == 0:
         os.close(read_fd)
-        data = _run(pickle.dumps((fn, args)))
-        view = memoryview(data)
-        while view:
-            view = view[os.write(write_fd, view) :]
+        _write(write_fd, 0, _run(pickle.dumps((fn, args))))
         os._exit(0)
     os.close(write_fd)
     deadline = time.monotonic() + timeout
-    chunks = []
     try:
-        while True:
-            wait = deadline - time.monotonic()
-            if wait <= 0 or not select.select([read_fd], [], [], wait)[0]:
-                os.kill(pid, signal.SIGKILL)
-                os.waitpid(pid, 0)
-                return "error", f"timeout: no result within {timeout:g} s"
-            chunk = os.read(read_fd, 1 << 16)
-            if not chunk:
-                break
-            chunks.append(chunk)
+        # framed, not read to end-of-file: a sibling forked meanwhile by another thread
+        # may hold this pipe's write end too
+        head = _Zygote._read(read_fd, _HEADER.size, deadline)
+        body = None if head is None else _Zygote._read(read_fd, _HEADER.unpack(head)[1], deadline)
+    except EOFError:
+        head = body = b""
     finally:
         os.close(read_fd)
+    if body is None:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        return "error", f"timeout: no result within {timeout:g} s"
     _, status = os.waitpid(pid, 0)
-    if not chunks:
+    if not body:
         sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
         return "error", f"crashed (signal {sig})" if sig else "exited without a result"
-    return pickle.loads(b"".join(chunks))
+    return pickle.loads(body)

@@ -68,3 +68,14 @@ def test_a_forked_child_adopts_its_threads_helper():
     _, status = os.waitpid(pid, 0)
     assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
     assert isolation.call(helper, (), 10.0) == zygote  # and the parent's still works
+
+
+def test_the_fallback_fork_gives_the_same_answers(monkeypatch):
+    monkeypatch.setattr(isolation, "_zygote", lambda preload: None)
+    assert isolation.call(operator.add, (2, 3), 10.0) == 5
+    with pytest.raises(KeyError):
+        isolation.call(fails, (), 10.0)
+    with pytest.raises(isolation.IsolationError, match="crashed"):
+        isolation.call(crash, (), 10.0)
+    with pytest.raises(isolation.IsolationError, match="timeout"):
+        isolation.call(sleep, (5.0,), 0.3)
