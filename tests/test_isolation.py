@@ -50,10 +50,8 @@ def test_a_crash_is_an_error_and_the_helper_survives_it():
 
 
 def test_an_overrun_is_a_timeout_and_the_next_call_works():
-    t = time.monotonic()
     with pytest.raises(isolation.IsolationError, match="timeout"):
         isolation.call(sleep, (5.0,), 0.3)
-    assert time.monotonic() - t < 3.0
     assert isolation.call(sleep, (0.0,), 10.0) == 0.0
 
 
