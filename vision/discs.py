@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 from numba import njit
 
-from vision.grid import nearest
+from vision.grid import nearest, squared_norms
 from vision.linalg import solve3
 
 
@@ -255,9 +255,7 @@ def whole_discs(
     nor what lies under it), not round (second moment 3 % over a disc's), or inconsistent
     with its samples.
     """
-    norm2 = np.zeros(rgb.shape[0])
-    for k in range(rgb.shape[0]):
-        norm2[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    norm2 = squared_norms(rgb)
     regions, classes = count.shape
     out = np.zeros((regions * classes, len(DISC_FIELDS)))
     fallback = np.zeros(regions, np.bool_)
@@ -302,9 +300,7 @@ def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body):  # pragma: no co
     :func:`whole_discs` fits them from the detection grid: one row of ``x, y, area,
     roundness, hidden, support, marker, cut, mean r, g, b`` each, for the caller to vouch
     for."""
-    norm2 = np.zeros(rgb.shape[0])
-    for k in range(rgb.shape[0]):
-        norm2[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    norm2 = squared_norms(rgb)
     out = np.empty((len(seeds), 11))
     for i in range(len(seeds)):
         x, y, r, c = seeds[i, 0], seeds[i, 1], seeds[i, 2], int(seeds[i, 3])

@@ -29,6 +29,15 @@ def nearest(r, g, b, rgb, norm2):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def squared_norms(rgb):  # pragma: no cover - compiled
+    """``|c|^2`` of each palette colour (row of ``rgb``), for :func:`nearest`."""
+    out = np.zeros(rgb.shape[0])
+    for k in range(rgb.shape[0]):
+        out[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _sample(frame, step, coef, chroma_min, dark_max):  # pragma: no cover - compiled
     h, w = frame.shape[0], frame.shape[1]
     gh, gw = h // step, w // step
@@ -116,9 +125,7 @@ def _find(parent, k):  # pragma: no cover - compiled
 def _tally(frame, coef, rgb, labels, count, step):  # pragma: no cover - compiled
     """Each labelled cell's palette class; per region and class the samples' count, mean
     position and box (x min, y min, x max, y max)."""
-    norm2 = np.zeros(rgb.shape[0])
-    for k in range(rgb.shape[0]):
-        norm2[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    norm2 = squared_norms(rgb)
     classes = rgb.shape[0]
     half = step // 2
     n = np.zeros((count, classes), np.int64)

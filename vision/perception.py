@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from vision.discs import coverage_map, fit_edges, seeds, whole_discs
-from vision.grid import Grid, nearest
+from vision.grid import Grid, nearest, squared_norms
 from vision.illumination import fit_gain
 from vision.palette import Palette
 from vision.scene import Scene, SceneObject
@@ -255,9 +255,7 @@ _ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
 def _classify(frame, x0, y0, x1, y1, coef, rgb):  # pragma: no cover - compiled
     """The box ``x0..x1, y0..y1`` as under even light (float32 RGB) and each pixel's
     nearest palette class."""
-    norm2 = np.zeros(rgb.shape[0])
-    for k in range(rgb.shape[0]):
-        norm2[k] = rgb[k, 0] ** 2 + rgb[k, 1] ** 2 + rgb[k, 2] ** 2
+    norm2 = squared_norms(rgb)
     even = np.empty((y1 - y0, x1 - x0, 3), np.float32)
     cls = np.empty((y1 - y0, x1 - x0), np.uint8)
     for y in range(y0, y1):

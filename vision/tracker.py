@@ -52,6 +52,8 @@ class Tracker:
             raise ValueError(f"refresh must be an integer >= 1 (frames), got {refresh!r}")
         self.team, self.palette = team, palette or _DEFAULT_PALETTE
         self.marker_offsets, self.refresh = marker_offsets, refresh
+        _check(np.zeros((8, 8, 3), np.uint8), team, self.palette, marker_offsets)
+        self._classes = _classes(self.palette, team)
         self.frames = self.full_looks = 0
         self._last: Scene | None = None
         self._since = 0
@@ -84,7 +86,7 @@ class Tracker:
         """``last`` with its markers fitted again where they were; ``None`` when a full
         look is needed."""
         _check(frame, self.team, self.palette, self.marker_offsets)
-        classes = _classes(self.palette, self.team)
+        classes = self._classes
         markers = [o for o in last.objects if o.kind != "obstacle"]
         if len(markers) != 4:
             return None  # a robot not fully seen last time: look at everything
