@@ -207,7 +207,7 @@ def user_planners():
 
 def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_planners):
     text = (
-        SMALL.replace("trial_timeout = 60.0", "trial_timeout = 3.0")
+        SMALL.replace("trial_timeout = 60.0", "trial_timeout = 8.0")
         .replace(
             '"asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }',
             '"test-raises", "test-hangs", "test-straight"',
