@@ -386,6 +386,8 @@ def _replan(
 
 def _moved(before: np.ndarray | None, now: np.ndarray, tolerance: float = 0.5) -> bool:
     """Whether the obstacle discs differ (in number, or by more than ``tolerance`` px)."""
+    if before is now:  # the same perception's discs (the tracker keeps the full look's)
+        return False
     if before is None or before.shape != now.shape:
         return True
     return bool(len(now)) and float(np.abs(before - now).max()) > tolerance

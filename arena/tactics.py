@@ -227,7 +227,7 @@ class Hide(Tactic):
         super().reset(seed)
         self._goal: np.ndarray | None = None
         self._obstacle: int | None = None
-        self._seen: tuple[np.ndarray, np.ndarray] | None = None
+        self._seen: tuple[list[float], list[float]] | None = None
 
     def decide(self, obs: Observation) -> Decision:
         if obs.own is None:
@@ -237,11 +237,11 @@ class Hide(Tactic):
         if (
             self._seen is not None
             and self._goal is not None
-            and np.hypot(*(obs.enemy[:2] - self._seen[1])) < self.recompute
-            and np.hypot(*(obs.own[:2] - self._seen[0])) < self.recompute
+            and math.dist(obs.enemy[:2].tolist(), self._seen[1]) < self.recompute
+            and math.dist(obs.own[:2].tolist(), self._seen[0]) < self.recompute
         ):
             return Decision(self._goal, note="hiding")
-        self._seen = (obs.own[:2].copy(), obs.enemy[:2].copy())
+        self._seen = (obs.own[:2].tolist(), obs.enemy[:2].tolist())
         points = hide_points(obs.own, obs.enemy, obs.obstacles, self.robot_radius, obs.bounds)
         options = [(math.dist(p[:2], obs.own[:2]), i, p) for i, p in points.items()]
         if not options:
@@ -298,14 +298,16 @@ class Attack(Tactic):
     def decide(self, obs: Observation) -> Decision:
         if obs.own is None or obs.enemy is None or not obs.enemy_markers:
             return Decision(None, self._servo, note="robot or enemy not seen")
-        own = obs.own
-        laser = own[:2] + self.laser_offset * np.array([math.cos(own[2]), math.sin(own[2])])
-        target = min(obs.enemy_markers, key=lambda m: math.dist(m, laser))
-        angle, error = aim_laser(own, self.laser_offset, target, self.servo_limit)
+        # plain floats: numpy's per-call cost would dominate at this size
+        x, y, theta = obs.own.tolist()
+        ex, ey = obs.enemy[:2].tolist()
+        lx, ly = x + self.laser_offset * math.cos(theta), y + self.laser_offset * math.sin(theta)
+        target = min(obs.enemy_markers, key=lambda m: math.dist(m, (lx, ly)))
+        angle, error = aim_laser(obs.own, self.laser_offset, target, self.servo_limit)
         aimed = abs(error) < 1e-9 and abs(self._servo - angle) < self.aim_tolerance
-        target = np.array(target)
-        span = float(np.hypot(*(target - laser)))
-        clear = line_free(obs.free_mask, laser, target, self.margin + self.aim_tolerance * span)
+        span = math.dist(target, (lx, ly))
+        corridor = self.margin + self.aim_tolerance * span
+        clear = _line_free(obs.free_mask, lx, ly, float(target[0]), float(target[1]), corridor)
         fire = aimed and clear and not self.fired
         self.fired |= fire
         if fire:
@@ -313,15 +315,14 @@ class Attack(Tactic):
         # the servo moves towards the command at its slew rate (locked while firing)
         step = self.slew_rate * self.control_period
         self._servo += min(max(angle - self._servo, -step), step)
-        to_enemy = obs.enemy[:2] - own[:2]
-        d = float(np.hypot(*to_enemy))
+        dx, dy = ex - x, ey - y
+        d = math.hypot(dx, dy)
         if clear and d <= self.standoff + 10:
             goal = None  # in range with a clear line: stand and aim
         else:
-            goal_xy = obs.enemy[:2] - to_enemy / max(d, 1e-9) * min(self.standoff, d)
-            if not clear:
-                goal_xy = obs.enemy[:2].copy()  # no line of sight: close in
-            goal = np.array([goal_xy[0], goal_xy[1], math.atan2(to_enemy[1], to_enemy[0])])
+            back = min(self.standoff, d) / max(d, 1e-9)
+            gx, gy = (ex - dx * back, ey - dy * back) if clear else (ex, ey)  # else close in
+            goal = np.array([gx, gy, math.atan2(dy, dx)])
         return Decision(goal, angle, fire, "fire" if fire else ("aiming" if clear else "chase"))
 
 

@@ -70,3 +70,23 @@ def test_up_to_the_image_edge(scenario_factory):
 def test_refresh_is_validated():
     with pytest.raises(ValueError, match="refresh"):
         vision.Tracker(refresh=0)
+
+
+def test_markers_overtaking_in_the_object_order(scenario_factory):
+    # spinning in place, A's front and rear markers swap places in the objects' (y, x)
+    # order twice a turn, and pass the obstacle's row: the tracker renumbers them as a
+    # full look would, without looking at the whole frame again
+    sc = scenario_factory(
+        a=(200.0, 250.0, 0.0), b=(480.0, 150.0, 0.0), obstacles=[(330.0, 250.0, 30.0)]
+    )
+    world = World(sc)
+    tracker = vision.Tracker("A", refresh=1000)
+    commands = {"A": Command(-60.0, 60.0), "B": Command()}
+    orders = set()
+    for _, frame in video(world, commands, 150):
+        tracked, perceived = tracker.track(frame), vision.perceive(frame, "A")
+        same_scene(tracked, perceived)
+        assert [o.label for o in tracked.objects] == list(range(len(tracked.objects)))
+        orders.add(tuple(o.kind for o in tracked.objects))
+    assert len(orders) >= 3  # the order did change
+    assert tracker.full_looks == 1

@@ -236,6 +236,8 @@ def coverage_map(
 #: columns of :func:`whole_discs`' result
 DISC_FIELDS = ("region", "colour", "x", "y", "r", "marker", "red", "green", "blue")
 _RING_POINTS = 64
+_RING_COS = np.array([math.cos(2.0 * math.pi * i / _RING_POINTS) for i in range(_RING_POINTS)])
+_RING_SIN = np.array([math.sin(2.0 * math.pi * i / _RING_POINTS) for i in range(_RING_POINTS)])
 _SATURATED = 250.0  # grey levels: above this a channel may be clipped at 255
 _FINE_MARGIN = (
     1.5  # px beyond the rim: partial pixels reach 0.71 px; a neighbour 1.5 px off is no hindrance
@@ -369,8 +371,7 @@ def _whole_disc(
     res = np.full(11, np.nan)
     body = ground = 0
     for i in range(_RING_POINTS):
-        a = 2.0 * math.pi * i / _RING_POINTS
-        px, py = cx + (r0 + 6.0) * math.cos(a), cy + (r0 + 6.0) * math.sin(a)
+        px, py = cx + (r0 + 6.0) * _RING_COS[i], cy + (r0 + 6.0) * _RING_SIN[i]
         x, y = int(math.floor(px)), int(math.floor(py))
         if 0 <= x < w and 0 <= y < h:
             g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)

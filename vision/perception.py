@@ -188,6 +188,11 @@ class _Classes:
 def _check(
     frame: np.ndarray, team: str, palette: Palette, marker_offsets: tuple[float, float]
 ) -> None:
+    _check_frame(frame)
+    _check_settings(team, palette, marker_offsets)
+
+
+def _check_frame(frame: np.ndarray) -> None:
     if not isinstance(frame, np.ndarray):
         raise ValueError(f"frame must be a numpy array, got {type(frame).__name__}")
     if frame.dtype != np.uint8:
@@ -196,6 +201,9 @@ def _check(
         raise ValueError(f"frame must have shape (H, W, 3) (RGB), got {frame.shape}")
     if frame.shape[0] < SCALE or frame.shape[1] < SCALE:
         raise ValueError(f"frame is empty or too small: shape {frame.shape}")
+
+
+def _check_settings(team: str, palette: Palette, marker_offsets: tuple[float, float]) -> None:
     if team not in palette.markers:
         raise ValueError(f"unknown team {team!r}; the palette has {sorted(palette.markers)}")
     if len(marker_offsets) != 2 or sum(marker_offsets) <= 0:
@@ -338,12 +346,22 @@ def _pose(
         return None, f"{who}: no marker seen"
     if not fronts or not rears:
         return None, f"{who}: {'front' if not fronts else 'rear'} marker not seen"
-    f_off, r_off = offsets
-    span = f_off + r_off
+    span = offsets[0] + offsets[1]
     front, rear = min(
         ((a, b) for a in fronts for b in rears),
         key=lambda ab: abs(math.dist(ab[0], ab[1]) - span),
     )
+    return _axle_pose(front, rear, offsets, who)
+
+
+def _axle_pose(
+    front: tuple[float, float], rear: tuple[float, float], offsets: tuple[float, float], who: str
+) -> tuple[np.ndarray | None, str]:
+    """The pose of the robot whose markers are ``front`` and ``rear``: the axle between
+    them, the heading from rear to front; ``None`` when they are not ``offsets`` apart
+    (within 25 %)."""
+    f_off, r_off = offsets
+    span = f_off + r_off
     d = math.dist(front, rear)
     if abs(d - span) > 0.25 * span:
         return None, f"{who}: its markers are {d:.1f} px apart, expected {span:g}"

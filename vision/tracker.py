@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from vision.discs import refit_discs
 from vision.palette import Palette
@@ -22,12 +23,13 @@ from vision.perception import (
     _DEFAULT_PALETTE,
     _MIX_RESIDUAL,
     _RING_BODY,
-    _check,
+    _axle_pose,
+    _check_frame,
+    _check_settings,
     _classes,
-    _pose,
     perceive,
 )
-from vision.scene import Scene, SceneObject
+from vision.scene import KINDS, Scene, SceneObject
 
 #: px a marker may move between frames and still be followed
 _REACH = 8.0
@@ -52,83 +54,144 @@ class Tracker:
             raise ValueError(f"refresh must be an integer >= 1 (frames), got {refresh!r}")
         self.team, self.palette = team, palette or _DEFAULT_PALETTE
         self.marker_offsets, self.refresh = marker_offsets, refresh
-        _check(np.zeros((8, 8, 3), np.uint8), team, self.palette, marker_offsets)
+        _check_settings(team, self.palette, marker_offsets)
         self._classes = _classes(self.palette, team)
         self.frames = self.full_looks = 0
         self._last: Scene | None = None
         self._since = 0
+        self._markers: list[int] | None = None  # where the last scene's markers are in it
+        self._seeds = np.zeros((4, 4))  # and their x, y, r, class
+        self._pairs: dict[str, tuple[int, int]] = {}
+        self._keys: list[tuple[float, float]] = []  # per side, its front and rear marker
+        self._coef = np.zeros(3)
 
     def track(self, frame: np.ndarray) -> Scene:
         """The scene in ``frame``, the next frame of the video."""
+        _check_frame(frame)
         self.frames += 1
         last = self._last
         scene = None
         if (
-            last is not None
+            self._markers is not None
             and self._since < self.refresh - 1
-            and frame.shape[:2]
-            == (
-                last.size[1],
-                last.size[0],
-            )
+            and frame.shape[:2] == (last.size[1], last.size[0])
         ):
             scene = self._follow(frame, last)
         if scene is None:
             scene = perceive(frame, self.team, self.palette, self.marker_offsets)
             self.full_looks += 1
             self._since = 0
+            self._prepare(scene)
         else:
             self._since += 1
         self._last = scene
         return scene
 
+    def _prepare(self, scene: Scene) -> None:
+        """Note where a full look's markers are; following needs all four, one of each
+        kind (else every frame is a full look until they are seen so)."""
+        self._markers = [i for i, o in enumerate(scene.objects) if o.kind != "obstacle"]
+        self._keys = [_key(o) for o in scene.objects]
+        kinds = [scene.objects[i].kind for i in self._markers]
+        if sorted(kinds) != sorted(KINDS[:4]):
+            self._markers = None
+            return
+        names = self._classes.names
+        for j, i in enumerate(self._markers):
+            o = scene.objects[i]
+            self._seeds[j] = (*o.centroid, o.radius, names.index(o.colour))
+        self._pairs = _pairs(kinds)
+        self._coef = np.asarray(scene.stats["gain"], dtype=float)
+
     def _follow(self, frame: np.ndarray, last: Scene) -> Scene | None:
         """``last`` with its markers fitted again where they were; ``None`` when a full
         look is needed."""
-        _check(frame, self.team, self.palette, self.marker_offsets)
-        classes = self._classes
-        markers = [o for o in last.objects if o.kind != "obstacle"]
-        if len(markers) != 4:
-            return None  # a robot not fully seen last time: look at everything
-        seeds = np.array([(*o.centroid, o.radius, classes.names.index(o.colour)) for o in markers])
-        coef = np.asarray(last.stats["gain"], dtype=float)
-        rows = refit_discs(frame, coef, classes.rgb64, seeds, _MIX_RESIDUAL, _RING_BODY)
+        rgb = self._classes.rgb64
+        rows = refit_discs(frame, self._coef, rgb, self._seeds, _MIX_RESIDUAL, _RING_BODY)
+        if not _vouch(rows, self._seeds, _REACH):
+            return None
+        objects = list(last.objects)
         found = []
-        for o, row in zip(markers, rows.tolist(), strict=True):
-            x, y, area, roundness, hidden, support, marker, cut = row[:8]
-            r = math.sqrt(area / math.pi) if area > 0 else 0.0
-            whole = (
-                marker
-                and not cut
-                and hidden <= 0.01 * support
-                and roundness < 1.03
-                and abs(r - o.radius) < 1.0
-                and math.hypot(x - o.centroid[0], y - o.centroid[1]) < _REACH
+        for i, (x, y, area, *_, red, green, blue) in zip(self._markers, rows.tolist(), strict=True):
+            o = objects[i]
+            r = math.sqrt(area / math.pi)
+            objects[i] = SceneObject(o.label, (x, y), area, r, (red, green, blue), o.colour, o.kind)
+            found.append(objects[i])
+        keys = list(self._keys)  # the objects' order, (y, x) rounded as perceive's
+        for i, f in zip(self._markers, found, strict=True):
+            keys[i] = _key(f)
+        if keys != sorted(keys):  # a marker overtook
+            ordered = sorted(zip(keys, objects, strict=True), key=lambda ko: ko[0])
+            keys = [k for k, _ in ordered]
+            objects = [
+                SceneObject(i, o.centroid, o.area, o.radius, o.mean_colour, o.colour, o.kind)
+                for i, (_, o) in enumerate(ordered)
+            ]
+            old = [f.kind for f in found]
+            self._markers = [i for i, o in enumerate(objects) if o.kind != "obstacle"]
+            found = [objects[i] for i in self._markers]
+            self._seeds[:] = self._seeds[[old.index(f.kind) for f in found]]  # same order
+            self._pairs = _pairs([f.kind for f in found])
+        self._keys = keys
+        poses = {
+            side: _axle_pose(
+                found[f].centroid,
+                found[r].centroid,
+                self.marker_offsets,
+                "own robot" if side == "own" else "enemy robot",
             )
-            if not whole:
-                return None
-            found.append(SceneObject(0, (x, y), area, r, tuple(row[8:11]), o.colour, o.kind))
-        obstacles = [o for o in last.objects if o.kind == "obstacle"]
-        objects = sorted(
-            obstacles + found, key=lambda o: (round(o.centroid[1], 3), round(o.centroid[0], 3))
-        )
-        objects = [
-            SceneObject(i, o.centroid, o.area, o.radius, o.mean_colour, o.colour, o.kind)
-            for i, o in enumerate(objects)
-        ]
-        self_pose, self_why = _pose(objects, "own", self.marker_offsets)
-        enemy_pose, enemy_why = _pose(objects, "enemy", self.marker_offsets)
+            for side, (f, r) in self._pairs.items()
+        }
         scene = Scene(
             self.team,
             last.size,
             tuple(objects),
             last.obstacles,
-            self_pose,
-            enemy_pose,
-            self_why,
-            enemy_why,
+            poses["own"][0],
+            poses["enemy"][0],
+            poses["own"][1],
+            poses["enemy"][1],
             stats={**last.stats, "tracked": True},
         )
         if "free_mask" in last.__dict__:  # the obstacles are the same: so is free space
             scene.__dict__["free_mask"] = last.__dict__["free_mask"]
         return scene
+
+
+def _key(o: SceneObject) -> tuple[float, float]:
+    """Where ``o`` goes in a scene's objects, as :func:`~vision.perceive` orders them."""
+    return round(o.centroid[1], 3), round(o.centroid[0], 3)
+
+
+def _pairs(kinds: list[str]) -> dict[str, tuple[int, int]]:
+    """Per side, where its front and rear markers are in ``kinds``."""
+    return {
+        side: (kinds.index(f"{side}_front"), kinds.index(f"{side}_rear"))
+        for side in ("own", "enemy")
+    }
+
+
+@njit(cache=True, nogil=True)
+def _vouch(rows, seeds, reach):  # pragma: no cover - compiled
+    """Whether every refitted disc is its marker again, whole (not cut by the image edge,
+    not partly hidden, round), of the same size and no farther than ``reach`` px; if so the
+    seeds move to where the discs are now."""
+    for i in range(len(rows)):
+        x, y, area, roundness, hidden, support, marker, cut = rows[i, :8]
+        r = math.sqrt(area / math.pi) if area > 0 else 0.0
+        if not (
+            marker
+            and not cut
+            and hidden <= 0.01 * support
+            and roundness < 1.03
+            and abs(r - seeds[i, 2]) < 1.0
+            and math.hypot(x - seeds[i, 0], y - seeds[i, 1]) < reach
+        ):
+            return False
+    for i in range(len(rows)):
+        seeds[i, 0], seeds[i, 1], seeds[i, 2] = (
+            rows[i, 0],
+            rows[i, 1],
+            math.sqrt(rows[i, 2] / math.pi),
+        )
+    return True
