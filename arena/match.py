@@ -20,6 +20,7 @@ import control
 import planners
 import vision
 from arena import tactics as tactic_registry
+from arena.recovery import Recovery
 from arena.render import Camera, render
 from arena.robot import Command, RobotSpec
 from arena.scenario import Scenario
@@ -29,6 +30,7 @@ from arena.world import Event, World
 
 PERCEPTIONS = ("vision", "truth")
 STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
+_WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
 
 
 @dataclass(frozen=True)
@@ -41,7 +43,9 @@ class Team:
     distance from the robot (at least 10 px): a far goal that drifts a little does not
     change the way there. ``edge_margin`` keeps the robot's centre
     this far from the image edge (default: the circumscribed radius, so that no heading
-    takes the footprint out of the image, which loses the match)."""
+    takes the footprint out of the image, which loses the match). A robot that drives for
+    ``stuck_time`` s without getting anywhere (its footprint against an obstacle) backs off
+    and plans afresh (:mod:`arena.recovery`; 0: never)."""
 
     tactic: str = "attack"
     planner: str = "rrtconnect"
@@ -55,6 +59,7 @@ class Team:
     controller_params: dict = field(default_factory=dict)
     planning_time: float = 0.1
     edge_margin: float = RobotSpec().circumscribed_radius
+    stuck_time: float = 1.0
 
     def __post_init__(self) -> None:
         if self.perception not in PERCEPTIONS:
@@ -67,6 +72,10 @@ class Team:
             )
         if not self.replan_period > 0:
             raise ValueError(f"replan_period must be > 0, got {self.replan_period!r}")
+        if not self.stuck_time >= 0:
+            raise ValueError(
+                f"stuck_time must be >= 0 s (0: never recover), got {self.stuck_time!r}"
+            )
         if not self.replan_shift >= 0:
             raise ValueError(f"replan_shift must be >= 0, got {self.replan_shift!r}")
         if self.tactic not in tactic_registry.available():
@@ -113,8 +122,8 @@ class MatchResult:
     """How a match went: ``outcome`` (``hit``, ``miss``, ``timeout``, ``out_of_bounds``),
     ``winner`` (``attacker`` or ``hider``), simulated ``time``, every event, both robots'
     trajectories (``times`` and ``(T, 3)`` poses), the planned paths over time, wall-clock
-    seconds per stage, and counts (replans, planner failures, fallbacks, collisions, MPC
-    failures)."""
+    seconds per stage, and counts (replans, planner failures, fallbacks, collisions,
+    recoveries from being stuck, MPC failures)."""
 
     outcome: str
     winner: str
@@ -142,6 +151,7 @@ class MatchResult:
             f"outcome {self.outcome} (winner: {self.winner}) at {self.time:.2f} s; "
             f"replans {c['replans']}, planner failures {c['planner_failures']}, "
             f"fallbacks {c['fallbacks']}, collisions {c['collisions']}, "
+            f"recoveries {c['recoveries']}, "
             f"mpc failures {c['mpc_failures']}; ms per tick: {stages}"
         )
 
@@ -176,6 +186,8 @@ class _Side:
         self.planned_at = -math.inf
         self.plan_obstacles: np.ndarray | None = None
         self.fire_held = False
+        self.recovery = Recovery(spec, team.stuck_time)
+        self.wide_until = -math.inf  # plans go round wider until then (after a recovery)
         self.image = (0.0, 0.0, 640.0, 480.0)
 
 
@@ -197,6 +209,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         "planner_failures": 0,
         "fallbacks": 0,
         "collisions": 0,
+        "recoveries": 0,
         "mpc_failures": 0,
     }
     events: list[Event] = []
@@ -256,6 +269,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
             traj[r].append(world.pose(r))
     solve_times: list[float] = []
     for side in sides:
+        counts["recoveries"] += side.recovery.recoveries
         if side.team.controller == "mpc":
             counts["mpc_failures"] += side.controller.stats["failures"]
             solve_times += side.controller.stats["solve_times"]
@@ -352,27 +366,28 @@ def _replan(
     side.goal, side.planned_at = goal.copy(), now
     side.plan_obstacles = obs.obstacles
     counts["replans"] += 1
-    radius = side.team.robot_radius
-    start = _nearest_free(obs.own[:2], obs.obstacles, radius, obs.bounds)
-    target = _nearest_free(goal[:2], obs.obstacles, radius, obs.bounds)
-    if start is None or target is None:  # no room at all for this radius: turn in place
-        counts["planner_failures"] += 1
-        side.path, side.follower = None, None
-        return
-    problem = planners.Problem(
-        start,
-        target,
-        obs.obstacles,
-        bounds=obs.bounds,
-        robot_radius=radius,
-        time_limit=side.team.planning_time,
-        seed=int(now * 1000) % 2**31,
-    )
-    plan = side.planner.plan(problem)
-    if not plan.solved:
-        counts["planner_failures"] += 1
-        plan = _fallback_plan(problem)
-        counts["fallbacks"] += 1
+    plan = None
+    if now < side.wide_until:
+        # backed off after getting stuck: the way that went was too tight for the
+        # footprint; go round wider (the circumscribed disc) if there is room
+        wide = min(side.spec.circumscribed_radius, side.team.edge_margin)
+        grow = wide - side.team.robot_radius
+        if grow > 0:
+            x0, y0, x1, y1 = obs.bounds
+            bounds = (x0 - grow, y0 - grow, x1 + grow, y1 + grow)  # same edge margin
+            answer = _plan_at(side, obs, goal, wide, bounds, now)
+            plan = answer[0] if answer is not None and answer[0].solved else None
+    if plan is None:
+        answer = _plan_at(side, obs, goal, side.team.robot_radius, obs.bounds, now)
+        if answer is None:  # no room at all for this radius: turn in place
+            counts["planner_failures"] += 1
+            side.path, side.follower = None, None
+            return
+        plan, problem = answer
+        if not plan.solved:
+            counts["planner_failures"] += 1
+            plan = _fallback_plan(problem)
+            counts["fallbacks"] += 1
     if plan is None or not plan.solved:
         side.path, side.follower = None, None  # turn in place to aim
         return
@@ -382,6 +397,28 @@ def _replan(
     side.path = path
     side.follower = control.PathFollower(side.controller, path)
     paths.append((now, side.role, path[:, :2].copy()))
+
+
+def _plan_at(
+    side: _Side, obs: Observation, goal: np.ndarray, radius: float, bounds: tuple, now: float
+) -> tuple[planners.Plan, planners.Problem] | None:
+    """The team's plan from its pose to ``goal`` (each moved into free space) for a disc of
+    ``radius`` within ``bounds``, and its problem; ``None`` when there is no free space for
+    it."""
+    start = _nearest_free(obs.own[:2], obs.obstacles, radius, bounds)
+    target = _nearest_free(goal[:2], obs.obstacles, radius, bounds)
+    if start is None or target is None:
+        return None
+    problem = planners.Problem(
+        start,
+        target,
+        obs.obstacles,
+        bounds=bounds,
+        robot_radius=radius,
+        time_limit=side.team.planning_time,
+        seed=int(now * 1000) % 2**31,
+    )
+    return side.planner.plan(problem), problem
 
 
 def _moved(before: np.ndarray | None, now: np.ndarray, tolerance: float = 0.5) -> bool:
@@ -515,4 +552,11 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
                 left, right = side.controller.command(
                     obs.own, (obs.own[0], obs.own[1], decision.goal[2]), dt
                 )
+    if obs.own is not None:
+        left, right, fresh = side.recovery.step(
+            obs.time, obs.own, obs.obstacles, side.image, left, right
+        )
+        if fresh:  # backed off: plan afresh from here, wider for a while
+            side.path, side.follower = None, None
+            side.wide_until = obs.time + _WIDE_TIME
     return Command(left, right, decision.laser_angle, fire)

@@ -66,6 +66,7 @@ MATCH_COLUMNS = {
     "replans": "INTEGER",
     "planner_failures": "INTEGER",
     "fallbacks": "INTEGER",
+    "recoveries": "INTEGER",
     "mpc_failures": "INTEGER",
     "ticks": "INTEGER",
     "ms_render": "REAL",
@@ -113,6 +114,11 @@ class Store:
         for table, columns in TABLES.items():
             cols = ", ".join(f"{k} {v}" for k, v in columns.items())
             self.db.execute(f"CREATE TABLE IF NOT EXISTS {table} ({cols})")
+            # a database from an older version lacks the columns added since: add them
+            have = {r[1] for r in self.db.execute(f"PRAGMA table_info({table})")}
+            for k, v in columns.items():
+                if k not in have:
+                    self.db.execute(f"ALTER TABLE {table} ADD COLUMN {k} {v}")
         self.db.commit()
 
     def done(self) -> set[str]:

@@ -234,6 +234,7 @@ def _run_match(t: dict) -> dict:
         "replans": result.counts["replans"],
         "planner_failures": result.counts["planner_failures"],
         "fallbacks": result.counts["fallbacks"],
+        "recoveries": result.counts["recoveries"],
         "mpc_failures": result.counts["mpc_failures"],
         "ticks": result.ticks,
         **per_tick,

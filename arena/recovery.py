@@ -1,0 +1,150 @@
+"""Getting unstuck: a robot that drives yet does not move backs off, then plans afresh.
+
+A path planned for a disc of the team's ``robot_radius`` can lead the rectangular
+footprint into an obstacle (turning beside one, its corners sweep wider than the disc).
+The world stops a robot at contact, and without a way out it would push there until the
+match ends. As navigation stacks do (ROS ``move_base``'s recovery behaviours), a robot that
+has commanded motion for ``stuck_time`` s without moving ``min_move`` px or turning
+``min_turn`` rad (in its own perception) drives for ``duration`` s along the short move,
+forwards or backwards, straight, curving or turning in place, that leaves its footprint
+clearest of the obstacles it sees without leaving the image (which loses the match); then
+its planner starts again from there.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from arena.robot import RobotSpec
+from control import integrate
+
+
+class Recovery:
+    """Watches one robot's progress and overrides its wheel speeds while it backs off.
+
+    ``recoveries`` counts the manoeuvres. ``stuck_time = 0`` turns recovery off.
+    """
+
+    def __init__(
+        self,
+        spec: RobotSpec,
+        stuck_time: float = 1.0,
+        duration: float = 0.6,
+        min_move: float = 2.0,
+        min_turn: float = 0.05,
+    ):
+        if not (stuck_time >= 0 and duration > 0 and min_move >= 0 and min_turn >= 0):
+            raise ValueError(
+                "stuck_time must be >= 0, duration > 0, min_move and min_turn >= 0; got "
+                f"{stuck_time!r}, {duration!r}, {min_move!r}, {min_turn!r}"
+            )
+        self.spec, self.stuck_time, self.duration = spec, stuck_time, duration
+        self.min_move, self.min_turn = min_move, min_turn
+        self.recoveries = 0
+        self._anchor: tuple[tuple[float, float, float], float] | None = None
+        self._move: tuple[float, float] | None = None
+        self._until = -math.inf
+
+    def step(
+        self,
+        now: float,
+        pose: np.ndarray,
+        obstacles: np.ndarray,
+        image: tuple[float, float, float, float],
+        left: float,
+        right: float,
+    ) -> tuple[float, float, bool]:
+        """The wheel speeds to apply instead of ``left, right`` (the same unless backing
+        off), and whether a manoeuvre has just ended (the path is to be planned afresh)."""
+        if now < self._until:
+            return *self._move, False
+        if self._move is not None:
+            self._move, self._anchor = None, None
+            return left, right, True
+        x, y, theta = (float(v) for v in pose)
+        if self.stuck_time <= 0 or abs(left) + abs(right) < 1e-6:
+            self._anchor = None  # standing still on purpose
+            return left, right, False
+        if self._anchor is not None:
+            (ax, ay, at), since = self._anchor
+            moved = math.hypot(x - ax, y - ay) > self.min_move
+            turned = abs(math.remainder(theta - at, 2 * math.pi)) > self.min_turn
+            if not (moved or turned):
+                if now - since < self.stuck_time:
+                    return left, right, False
+                move = best_move(self.spec, pose, obstacles, image, self.duration)
+                if move is not None:  # else: no safe way out; keep trying as it is
+                    self._move, self._until = move, now + self.duration
+                    self.recoveries += 1
+                    return *move, False
+        self._anchor = ((x, y, theta), now)
+        return left, right, False
+
+
+def best_move(
+    spec: RobotSpec,
+    pose: np.ndarray,
+    obstacles: np.ndarray,
+    image: tuple[float, float, float, float],
+    duration: float,
+) -> tuple[float, float] | None:
+    """Of short moves at 60 % of top speed (backwards, forwards, straight or on a 300 px
+    radius either way, or turning in place), the wheel speeds whose footprint stays
+    clearest of the obstacles all along (sampled at quarters of ``duration``), of those
+    that keep it ``_EDGE_MARGIN`` px inside the image (leaving it loses the match);
+    ``None`` when none does."""
+    speed = 0.6 * spec.max_wheel_speed
+    moves = [(-speed, speed), (speed, -speed)]  # turning in place
+    for v in (-speed, speed):
+        for radius in (math.inf, 300.0, -300.0):
+            w = 0.0 if math.isinf(radius) else v / radius
+            moves.append((v - spec.wheel_base / 2 * w, v + spec.wheel_base / 2 * w))
+    best, best_gap = None, -math.inf
+    for left, right in moves:
+        poses = [
+            integrate(pose, left, right, spec.wheel_base, duration * k / 4) for k in (1, 2, 3, 4)
+        ]
+        if min(edge_clearance(spec, p, image) for p in poses) < _EDGE_MARGIN:
+            continue
+        gap = min(clearance(spec, p, obstacles) for p in poses)
+        if gap > best_gap + 1e-9:
+            best, best_gap = (left, right), gap
+    return best
+
+
+#: px the footprint's corners keep from the image edge while backing off
+_EDGE_MARGIN = 3.0
+
+
+def edge_clearance(
+    spec: RobotSpec, pose: np.ndarray, image: tuple[float, float, float, float]
+) -> float:
+    """How far the footprint at ``pose`` lies inside the ``image`` ``(xmin, ymin, xmax,
+    ymax)``, px (negative: partly outside)."""
+    corners = spec.corners(pose)
+    return float(
+        min(
+            corners[:, 0].min() - image[0],
+            image[2] - corners[:, 0].max(),
+            corners[:, 1].min() - image[1],
+            image[3] - corners[:, 1].max(),
+        )
+    )
+
+
+def clearance(spec: RobotSpec, pose: np.ndarray, obstacles: np.ndarray) -> float:
+    """The footprint's smallest gap at ``pose`` to a disc of ``obstacles`` ``(N, 3)``, px
+    (negative: overlapping; ``inf`` with no obstacles)."""
+    x, y, theta = (float(v) for v in pose)
+    c, s = math.cos(theta), math.sin(theta)
+    hl, hw = spec.length / 2, spec.width / 2
+    gap = math.inf
+    for ox, oy, r in np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist():
+        # the disc's centre in the body frame; its distance to the rectangle, less r
+        u, v = (ox - x) * c + (oy - y) * s, -(ox - x) * s + (oy - y) * c
+        du, dv = abs(u) - hl, abs(v) - hw
+        inside = min(max(du, dv), 0.0)
+        gap = min(gap, math.hypot(max(du, 0.0), max(dv, 0.0)) + inside - r)
+    return gap

@@ -1,0 +1,120 @@
+"""Getting unstuck: the footprint's clearances against FCL and closed forms, the stuck
+detector, the choice of manoeuvre, and whole matches that would stall without it."""
+
+import math
+
+import numpy as np
+import pytest
+
+from arena import RobotSpec
+from arena.footprint import FootprintCollider
+from arena.match import MatchSpec, Team, play
+from arena.recovery import Recovery, best_move, clearance, edge_clearance
+from control import integrate
+
+SPEC = RobotSpec()
+IMAGE = (0.0, 0.0, 640.0, 480.0)
+
+
+def test_clearance_against_sampled_outlines_and_fcl():
+    rng = np.random.default_rng(4)
+    obstacles = np.array([[320.0, 240.0, 35.5]])
+    fcl = FootprintCollider(obstacles, {"A": (SPEC.length, SPEC.width)})
+    checked = 0
+    for _ in range(200):
+        pose = np.array([*rng.uniform((150, 80), (490, 400)), rng.uniform(-math.pi, math.pi)])
+        gap = clearance(SPEC, pose, obstacles)
+        d, _ = fcl.obstacle_distance("A", pose)
+        if d > 0:
+            # the outline sampled every 0.01 px: within that of the closed form
+            c = SPEC.corners(pose)
+            outline = np.concatenate([np.linspace(c[i], c[(i + 1) % 4], 14000) for i in range(4)])
+            brute = np.hypot(*(outline - obstacles[0, :2]).T).min() - obstacles[0, 2]
+            assert gap == pytest.approx(brute, abs=1e-3)
+            assert gap == pytest.approx(d, abs=0.05)  # FCL's GJK stops within ~0.01 px
+            checked += 1
+        else:
+            assert gap <= 1e-6  # FCL answers 0 for any overlap; ours goes negative
+    assert checked > 50
+    assert clearance(SPEC, np.array([100.0, 100.0, 0.0]), np.zeros((0, 3))) == math.inf
+
+
+def test_edge_clearance_closed_form():
+    # axis-aligned at (100, 100): corners x 31..169, y 59..141
+    assert edge_clearance(SPEC, np.array([100.0, 100.0, 0.0]), IMAGE) == pytest.approx(31.0)
+    # turned by 90 degrees the long side runs along y: y 31..169, x 59..141
+    assert edge_clearance(SPEC, np.array([100.0, 100.0, math.pi / 2]), IMAGE) == pytest.approx(31.0)
+    assert edge_clearance(SPEC, np.array([20.0, 240.0, 0.0]), IMAGE) == pytest.approx(-49.0)
+
+
+def test_stuck_robot_backs_off_then_plans_afresh():
+    r = Recovery(SPEC, stuck_time=1.0, duration=0.6)
+    pose = np.array([300.0, 240.0, 0.0])
+    obstacles = np.array([[300.0 + 69.0 + 35.5, 240.0, 35.5]])  # touching the front
+    dt, t = 1 / 30, 0.0
+    while t < 0.99:  # driving into it, not moving: not yet
+        assert r.step(t, pose, obstacles, IMAGE, 80.0, 80.0) == (80.0, 80.0, False)
+        t += dt
+    left, right, fresh = r.step(t + dt, pose, obstacles, IMAGE, 80.0, 80.0)
+    assert r.recoveries == 1 and not fresh
+    # the manoeuvre opens the gap to the obstacle it was pushing against
+    after = integrate(pose, left, right, SPEC.wheel_base, 0.6)
+    assert clearance(SPEC, after, obstacles) > 10.0
+    assert r.step(t + 0.3, pose, obstacles, IMAGE, 80.0, 80.0) == (left, right, False)
+    assert r.step(t + 0.7, pose, obstacles, IMAGE, 80.0, 80.0) == (80.0, 80.0, True)
+
+
+def test_standing_still_or_moving_is_not_stuck():
+    r = Recovery(SPEC)
+    pose = np.array([300.0, 240.0, 0.0])
+    for k in range(100):
+        assert r.step(k / 30, pose, np.zeros((0, 3)), IMAGE, 0.0, 0.0)[:2] == (0.0, 0.0)
+        moving = pose + np.array([3.0 * k, 0.0, 0.0])
+        assert r.step(k / 30, moving, np.zeros((0, 3)), IMAGE, 0.0, 0.0)[:2] == (0.0, 0.0)
+    r = Recovery(SPEC)
+    for k in range(100):
+        moving = pose + np.array([0.0, 0.0, 0.1 * k])  # turning in place
+        assert r.step(k / 30, moving, np.zeros((0, 3)), IMAGE, -50.0, 50.0)[:2] == (-50.0, 50.0)
+    assert r.recoveries == 0
+    off = Recovery(SPEC, stuck_time=0.0)
+    for k in range(100):
+        off.step(k / 30, pose, np.zeros((0, 3)), IMAGE, 80.0, 80.0)
+    assert off.recoveries == 0
+
+
+def test_the_manoeuvre_never_leaves_the_image():
+    rng = np.random.default_rng(7)
+    obstacles = np.array([[320.0, 240.0, 35.5]])
+    for _ in range(100):
+        pose = np.array([*rng.uniform((82, 82), (558, 398)), rng.uniform(-math.pi, math.pi)])
+        move = best_move(SPEC, pose, obstacles, IMAGE, 0.6)
+        if move is None:
+            continue
+        for t in np.linspace(0, 0.6, 25):
+            assert edge_clearance(SPEC, integrate(pose, *move, SPEC.wheel_base, t), IMAGE) > 0
+    # a footprint that fills the image has no way out
+    tight = (0.0, 0.0, SPEC.length + 2.0, SPEC.width + 2.0)
+    pose = np.array([SPEC.length / 2 + 1, SPEC.width / 2 + 1, 0.0])
+    assert best_move(SPEC, pose, np.zeros((0, 3)), tight, 0.6) is None
+
+
+def test_recovery_validation():
+    with pytest.raises(ValueError, match="stuck_time"):
+        Recovery(SPEC, stuck_time=-1.0)
+    with pytest.raises(ValueError, match="stuck_time"):
+        Team(stuck_time=-1.0)
+
+
+def test_a_match_that_stalls_without_it():
+    # course seed 1: the attacker's corner catches an obstacle on its way round; pinned
+    # there it would push until the time limit
+    def match(stuck_time):
+        teams = [Team(t, "asia", "pi", "truth", stuck_time=stuck_time) for t in ("attack", "hide")]
+        return play(MatchSpec("course", 1, *teams, time_limit=30.0, seed=1))
+
+    stalled, freed = match(0.0), match(1.0)
+    assert stalled.outcome == "timeout" and stalled.counts["recoveries"] == 0
+    pinned = stalled.trajectories["A"][-300:]
+    assert np.ptp(pinned[:, :2], axis=0).max() < 2.0  # the last 10 s in one place
+    assert freed.counts["recoveries"] >= 1
+    assert freed.outcome == "hit"
