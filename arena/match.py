@@ -20,7 +20,7 @@ import control
 import planners
 import vision
 from arena import tactics as tactic_registry
-from arena.recovery import Recovery
+from arena.recovery import Recovery, edge_clearance
 from arena.render import Camera, render
 from arena.robot import Command, RobotSpec
 from arena.scenario import Scenario
@@ -449,10 +449,11 @@ def _nearest_free(
     if np.any(lo > hi):
         return None
 
+    discs = obstacles.tolist()
+
     def free(q: np.ndarray) -> bool:
-        return not len(obstacles) or bool(
-            np.all(np.hypot(*(q - obstacles[:, :2]).T) >= obstacles[:, 2] + radius)
-        )
+        qx, qy = float(q[0]), float(q[1])
+        return all(math.hypot(qx - ox, qy - oy) >= r + radius for ox, oy, r in discs)
 
     q = np.clip(np.array(p[:2], dtype=float), lo, hi)
     for _ in range(10):
@@ -508,26 +509,14 @@ def _edge_escape(side: _Side, pose: np.ndarray, image: tuple) -> tuple[float, fl
         return None
     speed = 0.6 * side.spec.max_wheel_speed
     base = side.spec.wheel_base
-
-    def margin(p: np.ndarray) -> float:
-        c = side.spec.corners(p)
-        return float(
-            min(
-                c[:, 0].min() - image[0],
-                image[2] - c[:, 0].max(),
-                c[:, 1].min() - image[1],
-                image[3] - c[:, 1].max(),
-            )
-        )
-
-    best, best_margin = None, margin(pose)
+    theta = float(pose[2])
+    best, best_margin = None, edge_clearance(side.spec, (x, y, theta), image)
     for v in (speed, -speed):
         for radius in (math.inf, 400.0, -400.0):
             w = 0.0 if math.isinf(radius) else v / radius
-            left, right = v - base / 2 * w, v + base / 2 * w
-            m = margin(control.integrate(pose, left, right, base, 0.2))
+            m = edge_clearance(side.spec, control.integrate_twist(x, y, theta, v, w, 0.2), image)
             if m > best_margin:
-                best, best_margin = (left, right), m
+                best, best_margin = (v - base / 2 * w, v + base / 2 * w), m
     return best
 
 

@@ -63,7 +63,7 @@ class Recovery:
         if self._move is not None:
             self._move, self._anchor = None, None
             return left, right, True
-        x, y, theta = (float(v) for v in pose)
+        x, y, theta = pose.tolist()
         if self.stuck_time <= 0 or abs(left) + abs(right) < 1e-6:
             self._anchor = None  # standing still on purpose
             return left, right, False
@@ -118,20 +118,14 @@ def best_move(
 _EDGE_MARGIN = 3.0
 
 
-def edge_clearance(
-    spec: RobotSpec, pose: np.ndarray, image: tuple[float, float, float, float]
-) -> float:
+def edge_clearance(spec: RobotSpec, pose, image: tuple[float, float, float, float]) -> float:
     """How far the footprint at ``pose`` lies inside the ``image`` ``(xmin, ymin, xmax,
     ymax)``, px (negative: partly outside)."""
-    corners = spec.corners(pose)
-    return float(
-        min(
-            corners[:, 0].min() - image[0],
-            image[2] - corners[:, 0].max(),
-            corners[:, 1].min() - image[1],
-            image[3] - corners[:, 1].max(),
-        )
-    )
+    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+    c, s = abs(math.cos(theta)), abs(math.sin(theta))
+    ex = 0.5 * (spec.length * c + spec.width * s)  # half extents of the turned rectangle
+    ey = 0.5 * (spec.length * s + spec.width * c)
+    return min(x - ex - image[0], image[2] - x - ex, y - ey - image[1], image[3] - y - ey)
 
 
 def clearance(spec: RobotSpec, pose: np.ndarray, obstacles: np.ndarray) -> float:

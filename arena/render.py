@@ -135,21 +135,15 @@ def _draw_moving(img: np.ndarray, world: World, palette: Palette) -> list[tuple]
     h, w = img.shape[:2]
     for team in ("A", "B"):
         spec = world.specs[team]
-        x, y, th = world.pose(team).tolist()
-        c, s = math.cos(th), math.sin(th)
-        hl, hw = spec.length / 2, spec.width / 2
-        corners = [(x + u * c - v * s, y + u * s + v * c) for u, v in _body_corners(hl, hw)]
-        fixed = np.array([_fixed(px, py) for px, py in corners], dtype=np.int32)
+        x, y, th = world.pose_tuple(team)
+        fixed, discs, box = _robot_geometry(
+            x, y, th, spec.length / 2, spec.width / 2, spec.marker_front, spec.marker_rear,
+            spec.marker_radius, w, h, 3,
+        )  # fmt: skip
         cv2.fillConvexPoly(img, fixed, palette.body, cv2.LINE_AA, _SHIFT)
-        r = spec.marker_radius
-        front = (x + spec.marker_front * c, y + spec.marker_front * s)
-        rear = (x - spec.marker_rear * c, y - spec.marker_rear * s)
-        front_rgb, rear_rgb = palette.markers[team]
-        _disc(img, *front, r, front_rgb)
-        _disc(img, *rear, r, rear_rgb)
-        xs = [p[0] for p in corners] + [front[0] - r, front[0] + r, rear[0] - r, rear[0] + r]
-        ys = [p[1] for p in corners] + [front[1] - r, front[1] + r, rear[1] - r, rear[1] + r]
-        boxes.append(_box(xs, ys, w, h, 3))
+        for (cx, cy), rgb in zip(discs, palette.markers[team], strict=True):
+            _blend_disc(img, cx, cy, spec.marker_radius, rgb[0], rgb[1], rgb[2])
+        boxes.append(box)
     for team in ("A", "B"):
         beam = world.beam(team)
         if beam is not None:
@@ -167,10 +161,36 @@ def _draw_moving(img: np.ndarray, world: World, palette: Palette) -> list[tuple]
     return boxes
 
 
-def _body_corners(hl: float, hw: float) -> tuple:
-    """The footprint's corners in the body frame, counter-clockwise in the image (as
-    :meth:`RobotSpec.corners`)."""
-    return ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))
+@njit(cache=True, nogil=True)
+def _robot_geometry(x, y, th, hl, hw, front, rear, r, w, h, margin):  # pragma: no cover
+    """A robot's body corners in OpenCV's fixed point (``(4, 2)`` int32, as :func:`_fixed`),
+    its markers' centres snapped to 1/16 px (as :func:`_disc`), and the pixel box that
+    holds them all (as :func:`_box`)."""
+    c, s = math.cos(th), math.sin(th)
+    fixed = np.empty((4, 2), np.int32)
+    lo_x = lo_y = math.inf
+    hi_x = hi_y = -math.inf
+    for k in range(4):
+        u = hl if k == 0 or k == 3 else -hl  # counter-clockwise, as RobotSpec.corners
+        v = hw if k < 2 else -hw
+        px, py = x + u * c - v * s, y + u * s + v * c
+        fixed[k, 0] = np.int32(np.rint((px - 0.5) * _SCALE))
+        fixed[k, 1] = np.int32(np.rint((py - 0.5) * _SCALE))
+        lo_x, hi_x, lo_y, hi_y = min(lo_x, px), max(hi_x, px), min(lo_y, py), max(hi_y, py)
+    fx, fy, bx, by = x + front * c, y + front * s, x - rear * c, y - rear * s
+    lo_x, hi_x = min(lo_x, fx - r, bx - r), max(hi_x, fx + r, bx + r)
+    lo_y, hi_y = min(lo_y, fy - r, by - r), max(hi_y, fy + r, by + r)
+    discs = (
+        (np.rint(fx * _SCALE) / _SCALE, np.rint(fy * _SCALE) / _SCALE),
+        (np.rint(bx * _SCALE) / _SCALE, np.rint(by * _SCALE) / _SCALE),
+    )
+    box = (
+        min(max(math.floor(lo_x) - margin, 0), w),
+        min(max(math.floor(lo_y) - margin, 0), h),
+        min(max(math.ceil(hi_x) + margin + 1, 0), w),
+        min(max(math.ceil(hi_y) + margin + 1, 0), h),
+    )
+    return fixed, discs, box
 
 
 def _box(xs, ys, w: int, h: int, margin: int) -> tuple[int, int, int, int]:

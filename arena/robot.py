@@ -104,6 +104,8 @@ class Command:
     def __post_init__(self) -> None:
         for name in ("left", "right", "laser_angle"):
             value = getattr(self, name)
+            if type(value) is float and math.isfinite(value):
+                continue  # the common case, checked first: a command is built every tick
             if not (
                 isinstance(value, int | float | np.floating | np.integer) and math.isfinite(value)
             ):

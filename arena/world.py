@@ -133,6 +133,11 @@ class World:
         """``[x, y, theta]`` of ``team``'s axle centre (a copy)."""
         return np.array(self._robot(team).pose)
 
+    def pose_tuple(self, team: str) -> tuple[float, float, float]:
+        """``(x, y, theta)`` of ``team``'s axle centre as plain floats (cheaper than
+        :meth:`pose` where it is read every tick)."""
+        return self._robot(team).pose
+
     def servo_angle(self, team: str) -> float:
         """The laser servo's current angle relative to the body axis."""
         return self._robot(team).servo
