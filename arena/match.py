@@ -185,6 +185,7 @@ class _Side:
         self.goal: np.ndarray | None = None
         self.planned_at = -math.inf
         self.plan_obstacles: np.ndarray | None = None
+        self.same_obstacles: np.ndarray | None = None  # seen to be plan_obstacles' discs
         self.fire_held = False
         self.recovery = Recovery(spec, team.stuck_time)
         self.wide_until = -math.inf  # plans go round wider until then (after a recovery)
@@ -351,20 +352,22 @@ def _replan(
         side.goal, side.path, side.follower = None, None, None
         return
     goal = decision.goal
-    shift = side.team.replan_shift * math.dist(goal[:2], obs.own[:2])
-    moved = side.goal is None or math.dist(goal[:2], side.goal[:2]) > max(10.0, shift)
+    gx, gy = float(goal[0]), float(goal[1])
+    shift = side.team.replan_shift * math.hypot(gx - obs.own[0], gy - obs.own[1])
+    moved = side.goal is None or math.hypot(gx - side.goal[0], gy - side.goal[1]) > max(10.0, shift)
     due = now - side.planned_at >= side.team.replan_period
     # the path was planned clear of the obstacles then seen: it can be blocked only if they
     # have changed since (a new one seen, one moved)
-    blocked = (
-        side.path is not None
-        and _moved(side.plan_obstacles, obs.obstacles)
-        and not _path_clear(side, obs)
-    )
+    changed = False
+    if side.path is not None and obs.obstacles is not side.same_obstacles:
+        changed = _moved(side.plan_obstacles, obs.obstacles)
+        # the tracker hands the same array on until its next full look: compare it once
+        side.same_obstacles = None if changed else obs.obstacles
+    blocked = changed and not _path_clear(side, obs)
     if not (moved or due or blocked or side.path is None):
         return
     side.goal, side.planned_at = goal.copy(), now
-    side.plan_obstacles = obs.obstacles
+    side.plan_obstacles = side.same_obstacles = obs.obstacles
     counts["replans"] += 1
     plan = None
     if now < side.wide_until:
@@ -445,32 +448,34 @@ def _nearest_free(
     discs; where pushing out of one disc lands in another, the nearest free point on rings
     round ``p``. ``None`` when there is none within the arena."""
     xmin, ymin, xmax, ymax = bounds
-    lo, hi = np.array([xmin + radius, ymin + radius]), np.array([xmax - radius, ymax - radius])
-    if np.any(lo > hi):
+    lo_x, lo_y, hi_x, hi_y = xmin + radius, ymin + radius, xmax - radius, ymax - radius
+    if lo_x > hi_x or lo_y > hi_y:
         return None
+    discs = obstacles.tolist()  # plain floats: numpy's per-call cost would dominate here
 
-    discs = obstacles.tolist()
+    def clip(qx: float, qy: float) -> tuple[float, float]:
+        return min(max(qx, lo_x), hi_x), min(max(qy, lo_y), hi_y)
 
-    def free(q: np.ndarray) -> bool:
-        qx, qy = float(q[0]), float(q[1])
+    def free(qx: float, qy: float) -> bool:
         return all(math.hypot(qx - ox, qy - oy) >= r + radius for ox, oy, r in discs)
 
-    q = np.clip(np.array(p[:2], dtype=float), lo, hi)
+    px, py = float(p[0]), float(p[1])
+    qx, qy = clip(px, py)
     for _ in range(10):
-        if free(q):
-            return q
-        gap = np.hypot(*(q - obstacles[:, :2]).T) - obstacles[:, 2] - radius
-        i = int(np.argmin(gap))
-        u = (q - obstacles[i, :2]) / max(float(np.hypot(*(q - obstacles[i, :2]))), 1e-9)
-        q = np.clip(obstacles[i, :2] + u * (obstacles[i, 2] + radius + 0.5), lo, hi)
-    for r in np.arange(5.0, 800.0, 5.0):
-        ring = [
-            np.clip(q + r * np.array([math.cos(a), math.sin(a)]), lo, hi)
-            for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)
-        ]
-        ok = [c for c in ring if free(c)]
+        if free(qx, qy):
+            return np.array([qx, qy])
+        # out of the disc it overlaps most, along the line from its centre
+        ox, oy, r = min(discs, key=lambda d: math.hypot(qx - d[0], qy - d[1]) - d[2])
+        d = max(math.hypot(qx - ox, qy - oy), 1e-9)
+        qx, qy = clip(
+            ox + (qx - ox) / d * (r + radius + 0.5), oy + (qy - oy) / d * (r + radius + 0.5)
+        )
+    angles = [2 * math.pi * k / 24 for k in range(24)]
+    for ring in range(1, 160):  # rings 5 px apart, out to 800 px
+        ok = [clip(qx + 5.0 * ring * math.cos(a), qy + 5.0 * ring * math.sin(a)) for a in angles]
+        ok = [c for c in ok if free(*c)]
         if ok:
-            return min(ok, key=lambda c: math.dist(c, p[:2]))
+            return np.array(min(ok, key=lambda c: math.hypot(c[0] - px, c[1] - py)))
     return None
 
 
