@@ -65,35 +65,50 @@ def in_shadow(p: np.ndarray, enemy: np.ndarray, disc: np.ndarray, tol: float = 0
     return float(np.hypot(*(enemy + t * d - disc[:2]))) <= disc[2] + tol
 
 
-def _valid(points: np.ndarray, enemy, disc, clearance, box, obstacles) -> np.ndarray:
-    """Which of ``points`` (``(K, 2)``) are hidden behind ``disc``, clear of every obstacle
-    and inside ``box`` (candidates lie on those boundaries: a hair's slack, 1e-6 px)."""
+@njit(cache=True, nogil=True)
+def _nearest_hidden(px, py, ex, ey, obstacles, i, clearance, box):  # pragma: no cover
+    """Of the candidates behind obstacle ``i``, the nearest to ``(px, py)`` that is hidden
+    behind it (the segment from the enemy meets the disc), clear of every obstacle by
+    ``clearance`` and inside ``box`` (candidates lie on those boundaries: a hair's slack,
+    1e-6 px). Returns ``(found, x, y)``."""
     xmin, ymin, xmax, ymax = box
-    x, y = points[:, 0], points[:, 1]
-    ok = (x >= xmin - 1e-6) & (x <= xmax + 1e-6) & (y >= ymin - 1e-6) & (y <= ymax + 1e-6)
-    for ox, oy, r in obstacles:
-        ok &= np.hypot(x - ox, y - oy) >= r + clearance - 1e-6
-    # in the shadow: the segment from the enemy to the point meets the disc
-    d = points - enemy
-    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
-    t = np.clip(((disc[:2] - enemy) @ d.T) / dd, 0.0, 1.0)
-    gap = np.hypot(enemy[0] + t * d[:, 0] - disc[0], enemy[1] + t * d[:, 1] - disc[1])
-    return ok & (gap <= disc[2] + 1e-6)
+    bx, by, br = obstacles[i, 0], obstacles[i, 1], obstacles[i, 2]
+    best, bx_, by_ = math.inf, 0.0, 0.0
+    for x, y in _shadow_candidates(px, py, ex, ey, bx, by, br, clearance, box, obstacles):
+        if not (xmin - 1e-6 <= x <= xmax + 1e-6 and ymin - 1e-6 <= y <= ymax + 1e-6):
+            continue
+        clear = True
+        for k in range(len(obstacles)):
+            if (
+                math.hypot(x - obstacles[k, 0], y - obstacles[k, 1])
+                < obstacles[k, 2] + clearance - 1e-6
+            ):
+                clear = False
+                break
+        if not clear:
+            continue
+        dx, dy = x - ex, y - ey
+        dd = max(dx * dx + dy * dy, 1e-300)
+        t = min(max(((bx - ex) * dx + (by - ey) * dy) / dd, 0.0), 1.0)
+        if math.hypot(ex + t * dx - bx, ey + t * dy - by) > br + 1e-6:
+            continue  # not in the shadow
+        d = math.hypot(x - px, y - py)
+        if d < best:
+            best, bx_, by_ = d, x, y
+    return best < math.inf, bx_, by_
 
 
-def _shadow_candidates(own, enemy, disc, clearance, box, obstacles) -> list[tuple]:
-    """Points ``(x, y)`` where the nearest point of the hidden region can lie.
+@njit(cache=True, nogil=True)
+def _shadow_candidates(px, py, ex, ey, bx, by, r, clearance, box, obstacles):  # pragma: no cover
+    """Points ``(x, y)`` where the nearest point to ``(px, py)`` of the region hidden
+    behind the disc ``(bx, by, r)`` can lie.
 
-    The region (behind ``disc`` as seen from the enemy, clear of every obstacle by
-    ``clearance``, inside the box) is bounded by the two tangent rays from the enemy, the
-    obstacles' keep-out circles and the box edges; the nearest point to ``own`` is
-    ``own`` itself, a projection of ``own`` onto one of those pieces, or a corner where two
-    meet. All are generated here (in plain floats: a few hundred small operations, which
-    numpy would make 20x slower); the caller keeps the valid ones.
+    The region (behind the disc as seen from the enemy at ``(ex, ey)``, clear of every
+    obstacle by ``clearance``, inside the box) is bounded by the two tangent rays from the
+    enemy, the obstacles' keep-out circles and the box edges; the nearest point is the
+    robot's own, a projection of it onto one of those pieces, or a corner where two meet.
+    All are generated here; the caller keeps the valid ones.
     """
-    px, py = float(own[0]), float(own[1])
-    ex, ey = float(enemy[0]), float(enemy[1])
-    bx, by, r = float(disc[0]), float(disc[1]), float(disc[2])
     out = [(px, py)]
     dist = math.hypot(bx - ex, by - ey)
     if dist <= r:
@@ -105,7 +120,7 @@ def _shadow_candidates(own, enemy, disc, clearance, box, obstacles) -> list[tupl
     lines = [(ex, ey, math.cos(base + s * half), math.sin(base + s * half)) for s in (1, -1)]
     lines += [(xmin, ymin, 1.0, 0.0), (xmin, ymax, 1.0, 0.0)]
     lines += [(xmin, ymin, 0.0, 1.0), (xmax, ymin, 0.0, 1.0)]
-    circles = [(float(o[0]), float(o[1]), float(o[2]) + clearance) for o in obstacles]
+    circles = [(o[0], o[1], o[2] + clearance) for o in obstacles]
     for ox, oy, ux, uy in lines:  # projections onto the lines
         t = (px - ox) * ux + (py - oy) * uy
         out.append((ox + t * ux, oy + t * uy))
@@ -181,13 +196,12 @@ def hide_points(
     xmin, ymin, xmax, ymax = bounds
     box = (xmin + robot_radius, ymin + robot_radius, xmax - robot_radius, ymax - robot_radius)
     out = {}
-    for i, disc in enumerate(obstacles):
-        candidates = np.array(_shadow_candidates(own, enemy, disc, robot_radius, box, obstacles))
-        valid = candidates[_valid(candidates, enemy, disc, robot_radius, box, obstacles)]
-        if len(valid):
-            best = valid[int(np.argmin(np.hypot(*(valid - own).T)))]
-            away = math.atan2(best[1] - enemy[1], best[0] - enemy[0])
-            out[i] = np.array([best[0], best[1], away])
+    px, py, ex, ey = float(own[0]), float(own[1]), float(enemy[0]), float(enemy[1])
+    box = tuple(float(b) for b in box)
+    for i in range(len(obstacles)):
+        found, x, y = _nearest_hidden(px, py, ex, ey, obstacles, i, float(robot_radius), box)
+        if found:
+            out[i] = np.array([x, y, math.atan2(y - ey, x - ex)])
     return out
 
 
