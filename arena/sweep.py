@@ -142,13 +142,14 @@ _warm = False
 
 
 def _warm_kernels() -> None:
-    """Load (in a fresh environment: compile) the camera's and vision's compiled kernels in
-    this process, so that forked trials inherit them instead of each paying for it inside
-    its time budget."""
+    """Load (in a fresh environment: compile) the camera's, vision's and the tactics'
+    compiled kernels in this process, so that forked trials inherit them instead of each
+    paying for it inside its time budget."""
     global _warm
     if _warm:
         return
     import vision
+    from arena import tactics
     from arena.render import Camera
     from arena.scenarios import generate
     from arena.world import World
@@ -157,7 +158,10 @@ def _warm_kernels() -> None:
     frame = Camera(world).frame()
     tracker = vision.Tracker()
     tracker.track(frame)
-    tracker.track(frame)
+    scene = tracker.track(frame)
+    own, enemy = world.pose("A"), world.pose("B")
+    tactics.hide_points(own, enemy, world.obstacles, 45.0, (0.0, 0.0, 640.0, 480.0))
+    tactics.line_free(scene.free_mask, own[:2], enemy[:2], 4.0)
     _warm = True
 
 

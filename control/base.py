@@ -9,6 +9,7 @@ also take a ``(K, 2+)`` array of the path still to follow.
 from __future__ import annotations
 
 import inspect
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 
@@ -75,8 +76,8 @@ def _lookup(name: str) -> Callable[..., Controller]:
 def as_target(target) -> np.ndarray:
     """A target as a float array ``(2,)``, ``(3,)`` or a path ``(K, 2+)``; clear errors."""
     t = np.asarray(target, dtype=float)
-    if t.ndim == 1 and t.shape[0] in (2, 3) and np.all(np.isfinite(t)):
-        return t
+    if t.ndim == 1 and t.shape[0] in (2, 3) and all(math.isfinite(v) for v in t.tolist()):
+        return t  # (a waypoint, every tick: checked without numpy's per-call cost)
     if t.ndim == 2 and t.shape[0] >= 1 and t.shape[1] >= 2 and np.all(np.isfinite(t)):
         return t
     raise ValueError(f"target must be (x, y), (x, y, theta) or a (K, 2+) path, got shape {t.shape}")

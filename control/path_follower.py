@@ -39,11 +39,10 @@ class PathFollower:
         self.done = False
         controller.reset()
 
-    def _segment_gap(self, pose: np.ndarray, i: int) -> float:
-        """Distance from the robot to the segment ending at waypoint ``i`` (plain floats:
-        numpy's per-call cost dominates at this size)."""
+    def _segment_gap(self, px: float, py: float, i: int) -> float:
+        """Distance from the robot at ``(px, py)`` to the segment ending at waypoint ``i``
+        (plain floats: numpy's per-call cost dominates at this size)."""
         (ax, ay), (bx, by) = self._xy[i - 1], self._xy[i]
-        px, py = float(pose[0]), float(pose[1])
         dx, dy = bx - ax, by - ay
         t = min(max(((px - ax) * dx + (py - ay) * dy) / max(dx * dx + dy * dy, 1e-12), 0.0), 1.0)
         return math.hypot(ax + t * dx - px, ay + t * dy - py)
@@ -56,14 +55,15 @@ class PathFollower:
     def command(self, pose: np.ndarray, dt: float) -> tuple[float, float]:
         """Wheel speeds ``(left, right)`` for this tick."""
         last = len(self.path) - 1
+        px, py, theta = float(pose[0]), float(pose[1]), float(pose[2])
         while self.index < last and (
-            math.dist(pose[:2], self._xy[self.index]) < self.switch_radius
-            or self._segment_gap(pose, self.index + 1) < self._segment_gap(pose, self.index)
+            math.dist((px, py), self._xy[self.index]) < self.switch_radius
+            or self._segment_gap(px, py, self.index + 1) < self._segment_gap(px, py, self.index)
         ):
             self.index += 1  # within reach of the waypoint, or nearer the next segment
         goal = self.path[last]
-        near = math.dist(pose[:2], goal[:2]) < self.goal_tolerance
-        heading_ok = len(goal) < 3 or abs(math.remainder(goal[2] - pose[2], 2 * math.pi)) < 0.05
+        near = math.dist((px, py), self._xy[last]) < self.goal_tolerance
+        heading_ok = len(goal) < 3 or abs(math.remainder(goal[2] - theta, 2 * math.pi)) < 0.05
         if self.index == last and near and heading_ok:
             self.done = True
             return 0.0, 0.0

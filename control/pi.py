@@ -92,7 +92,7 @@ class PIController(Controller):
         t = as_target(target)
         if t.ndim != 1:
             raise ValueError("pi: target must be one point (use control.PathFollower for paths)")
-        key = tuple(float(v) for v in t)
+        key = tuple(t.tolist())
         if key != self._target:  # a new target: forget the old integral
             self._target, self._integral, self.reached = key, 0.0, False
         x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
