@@ -286,3 +286,17 @@ def test_run_imports_register_a_users_planner(tmp_path, monkeypatch):
             cfg.parse(bad, "bad")
     finally:
         planners.registry._PLANNERS.pop("my-line", None)
+
+
+def test_an_older_database_gains_the_columns_added_since(tmp_path):
+    path = tmp_path / "results.sqlite"
+    db = sqlite3.connect(path)
+    db.execute("CREATE TABLE match (trial_id TEXT PRIMARY KEY, outcome TEXT)")  # no recoveries
+    db.execute("INSERT INTO match VALUES ('old', 'hit')")
+    db.commit()
+    db.close()
+    store = Store(path)
+    store.add("match", {"trial_id": "new", "outcome": "timeout", "recoveries": 3})
+    rows = dict(store.db.execute("SELECT trial_id, recoveries FROM match").fetchall())
+    assert rows == {"old": None, "new": 3}
+    assert store.done() == {"old", "new"}

@@ -1,12 +1,14 @@
 """Match speed and a first hit-rate table.
 
-Run: ``python benchmarks/match/run.py [--speed] [--hits] [--seeds 50] [--workers 2]``.
+Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--seeds 50]
+[--workers 2]``.
 
 - ``--speed``: simulated seconds per wall second, for planners ``asia`` and ``rrtconnect``
   (attack against hide, both teams alike) x perception (vision through the tracker, a full
-  perceive every frame, ground truth) x controller PI/MPC, ``course`` seeds 0-4, 60 s time
-  limit (most end in a hit earlier), with each stage's share of the wall time ("rest": the
-  match loop itself). One core.
+  perceive every frame, ground truth) x controller PI/MPC, ``course`` seeds
+  0..``speed-seeds``-1, 60 s time limit (most end in a hit earlier; the simulated seconds
+  and ticks are printed), with each stage's share of the wall time ("rest": the match loop
+  itself). One core.
 - ``--hits``: attacker planners ``asia``, ``asia-segment``, ``rrtstar``, ``rrtconnect``
   against an ``idle`` and a ``hide`` opponent, ``course`` seeds 0..N-1, 60 s matches,
   ground-truth perception, PI control; hit rate with a 95 % Wilson interval.
@@ -25,12 +27,12 @@ from arena.match import MatchSpec, Team, play
 from arena.metrics import wilson
 
 
-def speed(seeds: int = 5) -> None:
+def speed(seeds: int = 20) -> None:
     print(
-        "| planner | perception | controller | sim s per wall s | ms per tick | render "
-        "| vision | tactic | plan | control | physics | rest |"
+        "| planner | perception | controller | simulated s | ticks | sim s per wall s "
+        "| ms per tick | render | vision | tactic | plan | control | physics | rest |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     # compiled kernels load (or compile) on first use: one short match first
     play(MatchSpec("course", 0, Team("attack", "asia"), Team("hide", "asia"), time_limit=1.0))
     for planner in ("asia", "rrtconnect"):
@@ -67,8 +69,8 @@ def speed(seeds: int = 5) -> None:
                     else ("vision (tracker)" if refresh else "vision (every frame)")
                 )
                 print(
-                    f"| {planner} | {label} | {controller} | {sim / wall:.1f} | "
-                    f"{1e3 * wall / ticks:.2f} | {shares} |",
+                    f"| {planner} | {label} | {controller} | {sim:.0f} | {ticks} | "
+                    f"{sim / wall:.1f} | {1e3 * wall / ticks:.2f} | {shares} |",
                     flush=True,
                 )
 
@@ -119,13 +121,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--speed", action="store_true")
     parser.add_argument("--hits", action="store_true")
-    parser.add_argument("--seeds", type=int, default=50)
+    parser.add_argument("--speed-seeds", type=int, default=20, help="course seeds, --speed")
+    parser.add_argument("--seeds", type=int, default=50, help="course seeds, --hits")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     if not (args.speed or args.hits):
         args.speed = args.hits = True
     if args.speed:
-        speed()
+        speed(args.speed_seeds)
     if args.hits:
         hits(args.seeds, args.workers)
 
