@@ -30,6 +30,7 @@ from arena.world import Event, World
 
 PERCEPTIONS = ("vision", "truth")
 STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
+_EDGE_SAFE = 1.0  # px a robot's own commands keep its footprint inside the image
 _WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
 
 
@@ -525,6 +526,41 @@ def _edge_escape(side: _Side, pose: np.ndarray, image: tuple) -> tuple[float, fl
     return best
 
 
+def _keep_inside(
+    spec: RobotSpec, pose: np.ndarray, left: float, right: float, dt: float, image: tuple
+) -> tuple[float, float]:
+    """``left, right``, unless in the next tick they would bring the footprint nearer than
+    ``_EDGE_SAFE`` px to the image edge (nearer than it is, if it is nearer already):
+    leaving the image loses the match, and no tactic or controller should do it by
+    accident. Then, of turning in place either way and a few short straight and curving
+    moves, the one that leaves the most room after 0.2 s among those that are safe; else
+    standing still (always safe: nothing pushes a robot)."""
+    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+    floor = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE) - 1e-9
+    vmax, base = spec.max_wheel_speed, spec.wheel_base
+
+    def after(le: float, ri: float, t: float) -> float:
+        le, ri = min(max(le, -vmax), vmax), min(max(ri, -vmax), vmax)  # as the world does
+        v, w = control.body_twist(le, ri, base)
+        return edge_clearance(spec, control.integrate_twist(x, y, theta, v, w, t), image)
+
+    if after(left, right, dt / 2) >= floor and after(left, right, dt) >= floor:
+        return left, right
+    speed = 0.6 * vmax
+    moves = [(-speed, speed), (speed, -speed)]
+    for v in (speed, -speed):
+        for radius in (math.inf, 400.0, -400.0):
+            w = 0.0 if math.isinf(radius) else v / radius
+            moves.append((v - base / 2 * w, v + base / 2 * w))
+    best, room = (0.0, 0.0), floor
+    for le, ri in moves:
+        if after(le, ri, dt / 2) >= floor and after(le, ri, dt) >= floor:
+            gain = after(le, ri, 0.2)
+            if gain > room:
+                best, room = (le, ri), gain
+    return best
+
+
 def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Command:
     fire = decision.fire and not side.fire_held
     side.fire_held = decision.fire
@@ -553,4 +589,5 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
         if fresh:  # backed off: plan afresh from here, wider for a while
             side.path, side.follower = None, None
             side.wide_until = obs.time + _WIDE_TIME
+        left, right = _keep_inside(side.spec, obs.own, left, right, dt, side.image)
     return Command(left, right, decision.laser_angle, fire)

@@ -6,9 +6,9 @@ The world stops a robot at contact, and without a way out it would push there un
 match ends. As navigation stacks do (ROS ``move_base``'s recovery behaviours), a robot that
 has commanded motion for ``stuck_time`` s without moving ``min_move`` px or turning
 ``min_turn`` rad (in its own perception) drives for ``duration`` s along the short move,
-forwards or backwards, straight, curving or turning in place, that leaves its footprint
-clearest of the obstacles it sees without leaving the image (which loses the match); then
-its planner starts again from there.
+forwards or backwards, straight, curving or turning in place, that does not leave the
+image (which loses the match), does not push further into an obstacle, and leaves the
+most room to turn in place; then its planner starts again from there.
 """
 
 from __future__ import annotations
@@ -91,27 +91,50 @@ def best_move(
     duration: float,
 ) -> tuple[float, float] | None:
     """Of short moves at 60 % of top speed (backwards, forwards, straight or on a 300 px
-    radius either way, or turning in place), the wheel speeds whose footprint stays
-    clearest of the obstacles all along (sampled at quarters of ``duration``), of those
-    that keep it ``_EDGE_MARGIN`` px inside the image (leaving it loses the match);
-    ``None`` when none does."""
+    radius either way, or turning in place) that keep the footprint ``_EDGE_MARGIN`` px
+    inside the image all along (leaving it loses the match), the wheel speeds that do not
+    push the footprint into an obstacle (sampled from a sixteenth of ``duration`` on),
+    preferring those that leave more room to turn in place at the end (the way on may
+    start with a turn, and turning beside an obstacle is what pinned it), then the
+    clearest; ``None`` when none keeps inside the image."""
     speed = 0.6 * spec.max_wheel_speed
     moves = [(-speed, speed), (speed, -speed)]  # turning in place
     for v in (-speed, speed):
         for radius in (math.inf, 300.0, -300.0):
             w = 0.0 if math.isinf(radius) else v / radius
             moves.append((v - spec.wheel_base / 2 * w, v + spec.wheel_base / 2 * w))
-    best, best_gap = None, -math.inf
+    room = min(turning_room(spec, pose, obstacles, image), 0.0)
+    best, best_key = None, None
     for left, right in moves:
         poses = [
-            integrate(pose, left, right, spec.wheel_base, duration * k / 4) for k in (1, 2, 3, 4)
+            integrate(pose, left, right, spec.wheel_base, duration * k)
+            for k in (1 / 16, 1 / 4, 1 / 2, 3 / 4, 1)
         ]
         if min(edge_clearance(spec, p, image) for p in poses) < _EDGE_MARGIN:
             continue
         gap = min(clearance(spec, p, obstacles) for p in poses)
-        if gap > best_gap + 1e-9:
-            best, best_gap = (left, right), gap
+        roomier = min(turning_room(spec, poses[-1], obstacles, image), 0.0) > room + 1.0
+        key = (gap >= -0.5, roomier, gap)
+        if best_key is None or key > best_key:
+            best, best_key = (left, right), key
     return best
+
+
+def turning_room(
+    spec: RobotSpec,
+    pose: np.ndarray,
+    obstacles: np.ndarray,
+    image: tuple[float, float, float, float],
+) -> float:
+    """How far the disc the footprint sweeps turning in place at ``pose`` (the
+    circumscribed disc) keeps from the obstacles and the image edge, px (negative: a turn
+    all the way round would touch)."""
+    x, y = float(pose[0]), float(pose[1])
+    reach = spec.circumscribed_radius
+    room = min(x - image[0], image[2] - x, y - image[1], image[3] - y) - reach
+    for ox, oy, r in np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist():
+        room = min(room, math.hypot(ox - x, oy - y) - r - reach)
+    return room
 
 
 #: px the footprint's corners keep from the image edge while backing off

@@ -332,7 +332,9 @@ class Attack(Tactic):
         dx, dy = ex - x, ey - y
         d = math.hypot(dx, dy)
         if clear and d <= self.standoff + 10:
-            goal = None  # in range with a clear line: stand and aim
+            # in range with a clear line: stand and aim; turn the body towards the marker
+            # when it lies beyond the servo's reach
+            goal = None if abs(error) < 1e-9 else np.array([x, y, math.atan2(dy, dx)])
         else:
             back = min(self.standoff, d) / max(d, 1e-9)
             gx, gy = (ex - dx * back, ey - dy * back) if clear else (ex, ey)  # else close in

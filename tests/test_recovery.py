@@ -8,8 +8,8 @@ import pytest
 
 from arena import RobotSpec
 from arena.footprint import FootprintCollider
-from arena.match import MatchSpec, Team, play
-from arena.recovery import Recovery, best_move, clearance, edge_clearance
+from arena.match import MatchSpec, Team, _keep_inside, play
+from arena.recovery import Recovery, best_move, clearance, edge_clearance, turning_room
 from control import integrate
 
 SPEC = RobotSpec()
@@ -118,3 +118,50 @@ def test_a_match_that_stalls_without_it():
     assert np.ptp(pinned[:, :2], axis=0).max() < 2.0  # the last 10 s in one place
     assert freed.counts["recoveries"] >= 1
     assert freed.outcome == "hit"
+
+
+def test_turning_room_closed_form():
+    reach = SPEC.circumscribed_radius
+    pose = np.array([200.0, 240.0, 1.0])
+    assert turning_room(SPEC, pose, np.zeros((0, 3)), IMAGE) == pytest.approx(200.0 - reach)
+    disc = np.array([[200.0, 140.0, 10.0]])  # 100 px above
+    assert turning_room(SPEC, pose, disc, IMAGE) == pytest.approx(100.0 - 10.0 - reach)
+
+
+def test_a_pinned_robot_backs_out_to_where_it_can_turn():
+    # between two discs: turning in place would sweep its corners into the nearer one,
+    # driving back along its axis takes it where it can
+    pose = np.array([300.0, 240.0, -math.pi / 2])  # facing up the image
+    obstacles = np.array([[380.0, 290.0, 35.5], [190.0, 280.0, 35.5]])
+    assert turning_room(SPEC, pose, obstacles, IMAGE) < 0
+    move = best_move(SPEC, pose, obstacles, IMAGE, 0.6)
+    after = integrate(pose, *move, SPEC.wheel_base, 0.6)
+    assert turning_room(SPEC, after, obstacles, IMAGE) > turning_room(SPEC, pose, obstacles, IMAGE)
+    assert (
+        min(
+            clearance(SPEC, integrate(pose, *move, SPEC.wheel_base, t), obstacles)
+            for t in np.linspace(0, 0.6, 13)
+        )
+        > 0
+    )
+
+
+def test_no_command_takes_the_footprint_out_of_the_image(scenario_factory):
+    # random poses near the edges and random wheel speeds: one tick in the world with the
+    # filtered command never ends out of bounds
+    rng = np.random.default_rng(11)
+    from arena import Command, World
+
+    tried = 0
+    while tried < 150:
+        pose = np.array([*rng.uniform((60, 60), (580, 420)), rng.uniform(-math.pi, math.pi)])
+        gap = edge_clearance(SPEC, pose, IMAGE)
+        if not 0.2 < gap < 12.0:
+            continue
+        tried += 1
+        left, right = rng.uniform(-100, 100, 2)
+        safe = _keep_inside(SPEC, pose, float(left), float(right), 1 / 30, IMAGE)
+        world = World(scenario_factory(a=tuple(pose), b=(320.0, 240.0, 0.0)))
+        world.step({"A": Command(*safe)}, 1 / 30)
+        assert world.outcome is None, (pose, left, right, safe)
+        assert edge_clearance(SPEC, world.pose("A"), IMAGE) >= min(gap, 1.0) - 1e-6

@@ -162,3 +162,17 @@ def test_tactic_registry():
         tactics.make("dance")
     with pytest.raises(ValueError, match=r"unknown parameters \['speed'\]"):
         tactics.make("hide", speed=2)
+
+
+def test_the_attacker_turns_its_body_to_a_target_beyond_the_servo():
+    # the enemy 120 px straight behind, in the open: the servo reaches +-pi/2 only
+    attack = tactics.make("attack")
+    attack.reset(0)
+    decision = attack.decide(observation((300.0, 240.0, 0.0), (180.0, 240.0, 0.0), []))
+    assert not decision.fire and decision.goal is not None
+    assert decision.goal[:2] == pytest.approx([300.0, 240.0])  # turn where it stands
+    assert abs(math.remainder(decision.goal[2] - math.pi, 2 * math.pi)) < 1e-9
+    # within the servo's reach: stand and aim with the servo alone
+    attack.reset(0)
+    decision = attack.decide(observation((300.0, 240.0, 0.0), (300.0, 120.0, 0.0), []))
+    assert decision.goal is None
