@@ -19,6 +19,7 @@ import select
 import signal
 import struct
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Iterable
@@ -125,8 +126,13 @@ def prepare(trial: dict) -> None:
     process before the trial's child is forked, so every child inherits it."""
     import planners
 
+    global _warm_reference
     if trial["kind"] == "planning":
-        planners.make(trial["planner"], **trial["params"]).prepare(_problem(trial))
+        problem = _problem(trial)
+        planners.make(trial["planner"], **trial["params"]).prepare(problem)
+        if not _warm_reference:  # the exact reference every planning trial runs
+            planners.make("tangent").plan(problem)
+            _warm_reference = True
     else:  # a match: compiled kernels loaded, planning helpers started, once
         _warm_kernels()
         for side in ("attacker_spec", "hider_spec"):
@@ -139,6 +145,8 @@ def prepare(trial: dict) -> None:
 
 
 _warm = False
+_warm_reference = False
+_FORK_LOCK = threading.Lock()
 
 
 def _warm_kernels() -> None:
@@ -363,14 +371,18 @@ def run_isolated(trial: dict, timeout: float) -> dict:
     """Run one trial in a forked child under a wall-clock ``timeout``: the row, or a failed
     row when the trial raises, crashes or overruns. (Its one-time setup, such as building an
     NLP, happens here first, so that children inherit it rather than time it.)"""
-    for module in trial.get("imports", ()):  # the user's own planners, on any worker
-        importlib.import_module(module)
-    try:
-        prepare(trial)
-    except Exception:  # noqa: BLE001 - the trial itself will raise it, and be recorded
-        pass
-    read_fd, write_fd = os.pipe()
-    pid = os.fork()
+    # One thread at a time imports, compiles and forks: a child forked while another
+    # thread holds the import lock or numba's compiler lock would wait for it forever
+    # (seen: a trial that raises at once, timed out while formatting its traceback).
+    with _FORK_LOCK:
+        for module in trial.get("imports", ()):  # the user's own planners, on any worker
+            importlib.import_module(module)
+        try:
+            prepare(trial)
+        except Exception:  # noqa: BLE001 - the trial itself will raise it, and be recorded
+            pass
+        read_fd, write_fd = os.pipe()
+        pid = os.fork()
     if pid == 0:
         os.close(read_fd)
         isolation.adopt()  # this thread's planning helper: this thread waits for us
