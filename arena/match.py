@@ -20,7 +20,7 @@ import control
 import planners
 import vision
 from arena import tactics as tactic_registry
-from arena.recovery import Recovery, edge_clearance
+from arena.recovery import Recovery, clearance, edge_clearance
 from arena.render import Camera, render
 from arena.robot import Command, RobotSpec
 from arena.scenario import Scenario
@@ -504,25 +504,41 @@ def _fallback_plan(problem: planners.Problem) -> planners.Plan | None:
     return None
 
 
-def _edge_escape(side: _Side, pose: np.ndarray, image: tuple) -> tuple[float, float] | None:
-    """Too near the image edge to turn in place (a corner would leave the image and lose
-    the match): of a few short straight and gently curving moves, forwards and backwards,
-    take the one that leaves the footprint's corners farthest inside the image, until the
-    robot has room to turn. ``None`` when it has room already."""
-    x, y = float(pose[0]), float(pose[1])
-    reach = side.spec.circumscribed_radius
-    if min(x - image[0], image[2] - x, y - image[1], image[3] - y) >= reach:
+def _edge_escape(
+    side: _Side, pose: np.ndarray, image: tuple, obstacles: np.ndarray
+) -> tuple[float, float] | None:
+    """Too near the image edge to turn in place (the disc a turn sweeps, the circumscribed
+    one, crosses the edge, and a corner out of the image loses the match): of a few short
+    straight and curving moves, forwards and backwards, take the one that gains the most
+    room to turn (the axle's distance from the edges), keeping the corners inside and the
+    footprint off the obstacles. Room only grows, so alternating arcs make a many-point
+    turn rather than a dither. ``None`` when it has room already, or no move gains any."""
+    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+    spec = side.spec
+    reach = spec.circumscribed_radius
+
+    def room(px: float, py: float) -> float:
+        return min(px - image[0], image[2] - px, py - image[1], image[3] - py) - reach
+
+    now = room(x, y)
+    if now >= 0:
         return None
-    speed = 0.6 * side.spec.max_wheel_speed
-    base = side.spec.wheel_base
-    theta = float(pose[2])
-    best, best_margin = None, edge_clearance(side.spec, (x, y, theta), image)
+    margin = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE)
+    gap = min(clearance(spec, (x, y, theta), obstacles), 1.0)
+    speed, base = 0.6 * spec.max_wheel_speed, spec.wheel_base
+    best, best_room = None, now + 0.25
     for v in (speed, -speed):
-        for radius in (math.inf, 400.0, -400.0):
+        for radius in (math.inf, 400.0, -400.0, 150.0, -150.0):
             w = 0.0 if math.isinf(radius) else v / radius
-            m = edge_clearance(side.spec, control.integrate_twist(x, y, theta, v, w, 0.2), image)
-            if m > best_margin:
-                best, best_margin = (v - base / 2 * w, v + base / 2 * w), m
+            half = control.integrate_twist(x, y, theta, v, w, 0.1)
+            end = control.integrate_twist(x, y, theta, v, w, 0.2)
+            if min(edge_clearance(spec, half, image), edge_clearance(spec, end, image)) < margin:
+                continue
+            if clearance(spec, end, obstacles) < gap:
+                continue
+            gained = room(end[0], end[1])
+            if gained > best_room:
+                best, best_room = (v - base / 2 * w, v + base / 2 * w), gained
     return best
 
 
@@ -567,7 +583,7 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
     left = right = 0.0
     escape = None
     if obs.own is not None and (decision.goal is not None or side.path is not None):
-        escape = _edge_escape(side, obs.own, side.image)
+        escape = _edge_escape(side, obs.own, side.image, obs.obstacles)
     if escape is not None:
         left, right = escape
     elif obs.own is not None:

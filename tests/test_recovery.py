@@ -165,3 +165,30 @@ def test_no_command_takes_the_footprint_out_of_the_image(scenario_factory):
         world.step({"A": Command(*safe)}, 1 / 30)
         assert world.outcome is None, (pose, left, right, safe)
         assert edge_clearance(SPEC, world.pose("A"), IMAGE) >= min(gap, 1.0) - 1e-6
+
+
+def test_the_edge_escape_gains_room_and_ends():
+    # from random poses too near the edge to turn in place, the escape's moves (applied
+    # tick by tick, as the match does) only ever gain room to turn, keep every corner
+    # inside the image, and end: no dithering back and forth
+    from arena.match import _edge_escape, _Side
+
+    side = _Side("attacker", Team(), "A", SPEC, 0, 1 / 30)
+    rng = np.random.default_rng(3)
+    reach = SPEC.circumscribed_radius
+    ran = 0
+    for _ in range(400):
+        pose = np.array([*rng.uniform((45, 45), (595, 435)), rng.uniform(-math.pi, math.pi)])
+        if edge_clearance(SPEC, pose, IMAGE) < 2.0:
+            continue
+        room = min(pose[0], 640 - pose[0], pose[1], 480 - pose[1]) - reach
+        moves = 0
+        while (move := _edge_escape(side, pose, IMAGE, np.zeros((0, 3)))) is not None:
+            pose = integrate(pose, *move, SPEC.wheel_base, 1 / 30)
+            assert edge_clearance(SPEC, pose, IMAGE) > 0
+            now = min(pose[0], 640 - pose[0], pose[1], 480 - pose[1]) - reach
+            assert now >= room - 1e-6  # room never shrinks: no dither
+            room, moves = now, moves + 1
+            assert moves < 300
+        ran += moves > 0
+    assert ran >= 10
