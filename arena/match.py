@@ -252,7 +252,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
             if (
                 side.role == "hider"
                 and decision.goal is not None
-                and (not hides or not np.array_equal(hides[-1][1], decision.goal))
+                and (not hides or hides[-1][1].tolist() != decision.goal.tolist())
             ):
                 hides.append((world.time, decision.goal.copy()))
             _replan(side, obs, decision, world.time, counts, paths)
@@ -552,8 +552,11 @@ def _keep_inside(
     moves, the one that leaves the most room after 0.2 s among those that are safe; else
     standing still (always safe: nothing pushes a robot)."""
     x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
-    floor = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE) - 1e-9
     vmax, base = spec.max_wheel_speed, spec.wheel_base
+    axle = min(x - image[0], image[2] - x, y - image[1], image[3] - y)
+    if axle - spec.circumscribed_radius > vmax * dt + _EDGE_SAFE:
+        return left, right  # no point of the footprint can reach the edge this tick
+    floor = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE) - 1e-9
 
     def after(le: float, ri: float, t: float) -> float:
         le, ri = min(max(le, -vmax), vmax), min(max(ri, -vmax), vmax)  # as the world does

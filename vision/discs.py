@@ -270,7 +270,7 @@ def whole_discs(
                 continue  # too few samples for a disc of the smallest size
             row = _whole_disc(
                 frame, coef, rgb, norm2, c, mean[k, c, 0], mean[k, c, 1],
-                math.sqrt(n * step * step / math.pi), resid_max, ring_body,
+                math.sqrt(n * step * step / math.pi), resid_max, ring_body, -1,
             )  # fmt: skip
             x, y, area, roundness, hidden, support, marker, cut = row[:8]
             r = math.sqrt(max(area, 0.0) / math.pi)
@@ -297,16 +297,17 @@ def whole_discs(
 
 
 @njit(cache=True, nogil=True)
-def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body):  # pragma: no cover
+def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, under):  # pragma: no cover
     """Whole discs fitted again from seeds ``(x, y, r, class)`` (rows), as
     :func:`whole_discs` fits them from the detection grid: one row of ``x, y, area,
     roundness, hidden, support, marker, cut, mean r, g, b`` each, for the caller to vouch
-    for."""
+    for. ``under``: the class every disc is known to lie on (1: a marker on its robot's
+    body), so that the ring of points that would tell is not looked at; -1: look."""
     norm2 = squared_norms(rgb)
     out = np.empty((len(seeds), 11))
     for i in range(len(seeds)):
         x, y, r, c = seeds[i, 0], seeds[i, 1], seeds[i, 2], int(seeds[i, 3])
-        out[i] = _whole_disc(frame, coef, rgb, norm2, c, x, y, r, resid_max, ring_body)
+        out[i] = _whole_disc(frame, coef, rgb, norm2, c, x, y, r, resid_max, ring_body, under)
     return out
 
 
@@ -360,7 +361,7 @@ def _row(row, x0, x1, cx, gain, slope, under, axis, use, resid_max):  # pragma: 
 
 @njit(cache=True, nogil=True, fastmath=True)
 def _whole_disc(
-    frame, coef, rgb, norm2, c, cx, cy, r0, resid_max, ring_body
+    frame, coef, rgb, norm2, c, cx, cy, r0, resid_max, ring_body, under_known
 ):  # pragma: no cover - compiled
     """One disc of class ``c`` seeded at ``(cx, cy, r0)``: what lies under it (a marker sits
     on a robot's grey body, an obstacle on the background: a ring of points just outside
@@ -370,7 +371,7 @@ def _whole_disc(
     h, w = frame.shape[0], frame.shape[1]
     res = np.full(11, np.nan)
     body = ground = 0
-    for i in range(_RING_POINTS):
+    for i in range(_RING_POINTS if under_known < 0 else 0):
         px, py = cx + (r0 + 6.0) * _RING_COS[i], cy + (r0 + 6.0) * _RING_SIN[i]
         x, y = int(math.floor(px)), int(math.floor(py))
         if 0 <= x < w and 0 <= y < h:
@@ -378,7 +379,7 @@ def _whole_disc(
             q = nearest(frame[y, x, 0] / g, frame[y, x, 1] / g, frame[y, x, 2] / g, rgb, norm2)
             body += q == 1
             ground += q == 0
-    marker = body > ring_body * max(body + ground, 1)
+    marker = body > ring_body * max(body + ground, 1) if under_known < 0 else under_known == 1
     u = 1 if marker else 0
     cut = False
     s0 = s2 = seen = core = mr = mg = mb = 0.0

@@ -107,7 +107,8 @@ class Tracker:
         """``last`` with its markers fitted again where they were; ``None`` when a full
         look is needed."""
         rgb = self._classes.rgb64
-        rows = refit_discs(frame, self._coef, rgb, self._seeds, _MIX_RESIDUAL, _RING_BODY)
+        # markers: on their robot's body (class 1), as the full look found them
+        rows = refit_discs(frame, self._coef, rgb, self._seeds, _MIX_RESIDUAL, _RING_BODY, 1)
         if not _vouch(rows, self._seeds, _REACH):
             return None
         objects = list(last.objects)
