@@ -215,7 +215,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         "mpc_failures": 0,
     }
     events: list[Event] = []
-    times, traj = [0.0], {"A": [world.pose("A")], "B": [world.pose("B")]}
+    times, traj = [0.0], {"A": [world.pose_tuple("A")], "B": [world.pose_tuple("B")]}
     paths: list[tuple[float, str, np.ndarray]] = []
     hides: list[tuple[float, np.ndarray]] = []
     frames: list[np.ndarray] = []
@@ -264,11 +264,12 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         step_events = world.step(commands, spec.control_period)
         timings["physics"] += time.perf_counter() - t5
         events += step_events
-        counts["collisions"] += sum(e.kind == "collision" for e in step_events)
+        if step_events:
+            counts["collisions"] += sum(e.kind == "collision" for e in step_events)
         tick += 1
         times.append(world.time)
         for r in ("A", "B"):
-            traj[r].append(world.pose(r))
+            traj[r].append(world.pose_tuple(r))
     solve_times: list[float] = []
     for side in sides:
         counts["recoveries"] += side.recovery.recoveries
