@@ -20,7 +20,7 @@ import control
 import planners
 import vision
 from arena import tactics as tactic_registry
-from arena.recovery import Recovery, clearance, edge_clearance
+from arena.recovery import Recovery, clearance, edge_clearance, short_moves
 from arena.render import Camera, render
 from arena.robot import Command, RobotSpec
 from arena.scenario import Scenario
@@ -526,20 +526,18 @@ def _edge_escape(
         return None
     margin = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE)
     gap = min(clearance(spec, (x, y, theta), obstacles), 1.0)
-    speed, base = 0.6 * spec.max_wheel_speed, spec.wheel_base
     best, best_room = None, now + 0.25
-    for v in (speed, -speed):
-        for radius in (math.inf, 400.0, -400.0, 150.0, -150.0):
-            w = 0.0 if math.isinf(radius) else v / radius
-            half = control.integrate_twist(x, y, theta, v, w, 0.1)
-            end = control.integrate_twist(x, y, theta, v, w, 0.2)
-            if min(edge_clearance(spec, half, image), edge_clearance(spec, end, image)) < margin:
-                continue
-            if clearance(spec, end, obstacles) < gap:
-                continue
-            gained = room(end[0], end[1])
-            if gained > best_room:
-                best, best_room = (v - base / 2 * w, v + base / 2 * w), gained
+    for left, right in short_moves(spec, (math.inf, 400.0, -400.0, 150.0, -150.0)):
+        v, w = control.body_twist(left, right, spec.wheel_base)
+        half = control.integrate_twist(x, y, theta, v, w, 0.1)
+        end = control.integrate_twist(x, y, theta, v, w, 0.2)
+        if min(edge_clearance(spec, half, image), edge_clearance(spec, end, image)) < margin:
+            continue
+        if clearance(spec, end, obstacles) < gap:
+            continue
+        gained = room(end[0], end[1])
+        if gained > best_room:
+            best, best_room = (left, right), gained
     return best
 
 
@@ -566,14 +564,8 @@ def _keep_inside(
 
     if after(left, right, dt / 2) >= floor and after(left, right, dt) >= floor:
         return left, right
-    speed = 0.6 * vmax
-    moves = [(-speed, speed), (speed, -speed)]
-    for v in (speed, -speed):
-        for radius in (math.inf, 400.0, -400.0):
-            w = 0.0 if math.isinf(radius) else v / radius
-            moves.append((v - base / 2 * w, v + base / 2 * w))
     best, room = (0.0, 0.0), floor
-    for le, ri in moves:
+    for le, ri in short_moves(spec, (math.inf, 400.0, -400.0), in_place=True):
         if after(le, ri, dt / 2) >= floor and after(le, ri, dt) >= floor:
             gain = after(le, ri, 0.2)
             if gain > room:

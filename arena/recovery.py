@@ -97,12 +97,7 @@ def best_move(
     preferring those that leave more room to turn in place at the end (the way on may
     start with a turn, and turning beside an obstacle is what pinned it), then the
     clearest; ``None`` when none keeps inside the image."""
-    speed = 0.6 * spec.max_wheel_speed
-    moves = [(-speed, speed), (speed, -speed)]  # turning in place
-    for v in (-speed, speed):
-        for radius in (math.inf, 300.0, -300.0):
-            w = 0.0 if math.isinf(radius) else v / radius
-            moves.append((v - spec.wheel_base / 2 * w, v + spec.wheel_base / 2 * w))
+    moves = short_moves(spec, (math.inf, 300.0, -300.0), in_place=True)
     room = min(turning_room(spec, pose, obstacles, image), 0.0)
     best, best_key = None, None
     for left, right in moves:
@@ -118,6 +113,21 @@ def best_move(
         if best_key is None or key > best_key:
             best, best_key = (left, right), key
     return best
+
+
+def short_moves(
+    spec: RobotSpec, radii: tuple[float, ...], in_place: bool = False, share: float = 0.6
+) -> list[tuple[float, float]]:
+    """Wheel speeds ``(left, right)`` at ``share`` of top speed: turning in place either
+    way (if ``in_place``), then backwards and forwards along each turning radius of
+    ``radii`` (px; ``inf``: straight)."""
+    speed = share * spec.max_wheel_speed
+    moves = [(-speed, speed), (speed, -speed)] if in_place else []
+    for v in (-speed, speed):
+        for radius in radii:
+            w = 0.0 if math.isinf(radius) else v / radius
+            moves.append((v - spec.wheel_base / 2 * w, v + spec.wheel_base / 2 * w))
+    return moves
 
 
 def turning_room(
