@@ -57,10 +57,16 @@ class FootprintCollider:
         self._request = fcl.DistanceRequest()
         self._collide_request = fcl.CollisionRequest()
         self.queries = 0  # narrow-phase calls, a machine-independent cost count
+        self._quat, self._where = np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3)
 
     def _place(self, team: str, pose: np.ndarray) -> fcl.CollisionObject:
         box = self._boxes[team]
-        box.setTransform(_transform(float(pose[0]), float(pose[1]), float(pose[2])))
+        # in place, into arrays kept for it: the pose changes every query
+        half = 0.5 * float(pose[2])
+        self._quat[0], self._quat[3] = math.cos(half), math.sin(half)
+        self._where[0], self._where[1] = float(pose[0]), float(pose[1])
+        box.setTranslation(self._where)
+        box.setQuatRotation(self._quat)
         return box
 
     def _distance(self, a: fcl.CollisionObject, b: fcl.CollisionObject) -> float:
