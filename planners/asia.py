@@ -24,6 +24,7 @@ local minima.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -147,12 +148,7 @@ class ASIA(Planner):
         """Steps 3-4: take the first free sample as the next path point; iterate."""
         goal = (float(problem.goal[0]), float(problem.goal[1]))
         current = (float(problem.start[0]), float(problem.start[1]))
-        samples = [
-            tuple(s)
-            for s in sampling_array(
-                self.sampling_distance, self.sampling_interval, self.total_radian
-            )
-        ]
+        samples = _samples(self.sampling_distance, self.sampling_interval, self.total_radian)
         revisit = (
             0.5 * self.sampling_distance if self.revisit_radius is None else self.revisit_radius
         )
@@ -205,6 +201,12 @@ class ASIA(Planner):
             visited.add(chosen)
             current = chosen
         return finish(f"iteration limit ({self.max_iterations}) reached")
+
+
+@lru_cache(maxsize=64)
+def _samples(distance: float, interval: float, total: float) -> tuple[tuple[float, float], ...]:
+    """:func:`sampling_array` as plain floats, built once per parameter set."""
+    return tuple(tuple(p) for p in sampling_array(distance, interval, total).tolist())
 
 
 class _Visited:

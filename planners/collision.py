@@ -185,6 +185,16 @@ class CollisionChecker:
                 [self.segment_free(p, q) for p, q in zip(a, b, strict=True)], dtype=bool
             )
         self.checks += len(a)
+        if len(a) <= 64:  # a path's few segments: plain floats beat numpy's per-call cost
+            return np.array(
+                [
+                    self._inside(ax, ay)
+                    and self._inside(bx, by)
+                    and _segment_clear(ax, ay, bx, by, self._discs)
+                    for (ax, ay), (bx, by) in zip(a.tolist(), b.tolist(), strict=True)
+                ],
+                dtype=bool,
+            )
         xmin, ymin, xmax, ymax = self.cspace_bounds
         free = np.ones(len(a), dtype=bool)
         for p in (a, b):
