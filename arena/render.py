@@ -242,6 +242,7 @@ class Camera:
         self.world = world
         self.palette = palette or Palette()
         self._buffer: np.ndarray | None = None
+        self._static: np.ndarray | None = None
         self._drawn: list[tuple] = []
         self.changed: list[tuple] = []
 
@@ -250,7 +251,9 @@ class Camera:
     ) -> np.ndarray:
         """The current frame (see :func:`render` for ``noise``, ``lighting``, ``seed``)."""
         _check_effects(noise, lighting)
-        static = _static_layer(self.world, self.palette)
+        if self._static is None:  # a world's obstacles never move: looked up once
+            self._static = _static_layer(self.world, self.palette)
+        static = self._static
         if self._buffer is None or self._buffer.shape != static.shape:
             self._buffer = static.copy()
             self._drawn = []
