@@ -113,7 +113,8 @@ class World:
         )
         self._discs = [tuple(map(float, row)) for row in scenario.obstacles]
         self._radius = {t: s.circumscribed_radius for t, s in self.specs.items()}
-        self._grid = {t: _disc_grid(self._discs, self._radius[t], scenario.size) for t in TEAMS}
+        # the broad phase's cells, filled in as the robots visit them
+        self._grid: dict[str, dict[tuple[int, int], tuple[int, ...]]] = {t: {} for t in TEAMS}
         self._robots = {
             t: _Robot(pose=tuple(map(float, scenario.starts[t])), shots_left=self.specs[t].shots)
             for t in TEAMS
@@ -279,7 +280,7 @@ class World:
         candidates = None
         if abs(m.v) * dt <= _GRID_STEP:
             cell = (int(x // _GRID_CELL), int(y // _GRID_CELL))
-            candidates = self._grid[m.team].get(cell)
+            candidates = self._cell_discs(m.team, cell)
         if candidates is None:  # a long step, or an axle off the grid: scan them all
             candidates = range(len(self._discs))
         near = []
@@ -300,6 +301,17 @@ class World:
         m.t_free = t
         if contact:
             m.cause, m.obstacle = "obstacle", hit["i"]
+
+    def _cell_discs(self, team: str, cell: tuple[int, int]) -> tuple[int, ...] | None:
+        """The discs a short step from ``cell`` could touch (:func:`_cell_discs`),
+        computed on the first visit; ``None`` off the grid (the caller scans them all)."""
+        found = self._grid[team].get(cell)
+        if found is None:
+            w, h = self.size
+            if not (-1 <= cell[0] <= w // _GRID_CELL + 1 and -1 <= cell[1] <= h // _GRID_CELL + 1):
+                return None
+            found = self._grid[team][cell] = _cell_discs(self._discs, self._radius[team], cell)
+        return found
 
     def _cut_at_robots(self, motions: dict[str, _Motion], dt: float) -> None:
         a, b = motions["A"], motions["B"]
@@ -324,23 +336,18 @@ class World:
                     m.cause, m.obstacle = "robot", -1
 
 
-def _disc_grid(
-    discs: list[tuple[float, float, float]], radius: float, size: tuple[int, int]
-) -> dict[tuple[int, int], tuple[int, ...]]:
-    """For each grid cell the robot's axle can be in, the discs a step of up to
-    ``_GRID_STEP`` px from anywhere in it could bring the footprint (within ``radius`` of
-    the axle) to touch."""
+def _cell_discs(
+    discs: list[tuple[float, float, float]], radius: float, cell: tuple[int, int]
+) -> tuple[int, ...]:
+    """The discs a step of up to ``_GRID_STEP`` px from anywhere in grid ``cell`` could
+    bring the footprint (within ``radius`` of the axle) to touch."""
     half_diag = _GRID_CELL * math.sqrt(0.5)
-    grid = {}
-    for cx in range(-1, int(size[0] // _GRID_CELL) + 2):
-        for cy in range(-1, int(size[1] // _GRID_CELL) + 2):
-            mx, my = (cx + 0.5) * _GRID_CELL, (cy + 0.5) * _GRID_CELL
-            grid[cx, cy] = tuple(
-                i
-                for i, (ox, oy, r) in enumerate(discs)
-                if math.hypot(ox - mx, oy - my) < r + radius + _GRID_STEP + CONTACT_TOL + half_diag
-            )
-    return grid
+    mx, my = (cell[0] + 0.5) * _GRID_CELL, (cell[1] + 0.5) * _GRID_CELL
+    return tuple(
+        i
+        for i, (ox, oy, r) in enumerate(discs)
+        if math.hypot(ox - mx, oy - my) < r + radius + _GRID_STEP + CONTACT_TOL + half_diag
+    )
 
 
 def _advance(distance: Callable[[float], float], bound: float, dt: float) -> tuple[float, bool]:

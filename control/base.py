@@ -12,6 +12,7 @@ import inspect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 
@@ -46,11 +47,17 @@ def available() -> list[str]:
 
 def parameters(name: str) -> dict[str, object]:
     """The parameters ``make(name)`` accepts, with their defaults."""
-    factory = _lookup(name)
-    return {
-        k: (None if p.default is inspect.Parameter.empty else p.default)
+    return dict(_signature(_lookup(name)))
+
+
+@lru_cache(maxsize=64)
+def _signature(factory) -> tuple[tuple[str, object], ...]:
+    """A factory's parameters and defaults, read once (``inspect`` is slow, and every team
+    validates its controller's)."""
+    return tuple(
+        (k, None if p.default is inspect.Parameter.empty else p.default)
         for k, p in inspect.signature(factory).parameters.items()
-    }
+    )
 
 
 def make(name: str, **params) -> Controller:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable
+from functools import lru_cache
 
 from planners.base import Planner
 
@@ -94,9 +95,16 @@ def _lookup(name: str, table: dict, kind: str) -> Callable[..., Planner]:
 
 
 def _params(factory: Callable) -> dict[str, object]:
+    return dict(_signature(factory))
+
+
+@lru_cache(maxsize=256)
+def _signature(factory: Callable) -> tuple[tuple[str, object], ...]:
+    """A factory's keyword parameters and defaults, read once (``inspect`` is slow, and
+    every team and trial validates its planner's)."""
     sig = inspect.signature(factory)
-    return {
-        k: (None if p.default is inspect.Parameter.empty else p.default)
+    return tuple(
+        (k, None if p.default is inspect.Parameter.empty else p.default)
         for k, p in sig.parameters.items()
         if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
-    }
+    )

@@ -210,7 +210,7 @@ def test_broad_phase_grid_agrees_with_a_full_scan():
     for seed in range(3):
         with_grid = drive(World(generate("trap", seed)))
         full = World(generate("trap", seed))
-        full._grid = {"A": {}, "B": {}}  # every lookup misses: scan all discs
+        full._cell_discs = lambda team, cell: None  # every lookup misses: scan all discs
         without = drive(full)
         assert np.array_equal(with_grid[0], without[0]) and with_grid[1] == without[1]
         collided = collided or with_grid[1] > 0
