@@ -409,7 +409,10 @@ def run_isolated(trial: dict, timeout: float) -> dict:
             ready, _, _ = select.select([read_fd], [], [], max(left, 0.0))
             if not ready:
                 _kill(pid)
-                isolation.discard()  # the child may have left half an answer in its pipes
+                # the killed child's pipes may hold half an answer: close its zygotes (not
+                # while another thread forks: that child would copy their lock held)
+                with _FORK_LOCK:
+                    isolation.discard()
                 return failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
             chunk = os.read(read_fd, 1 << 20)
             if not chunk:

@@ -155,6 +155,17 @@ _zygotes: dict[tuple[int, int, tuple[str, ...]], _Zygote] = {}
 _zygotes_lock = threading.Lock()
 
 
+def _fresh_lock_in_child() -> None:
+    # another thread of the parent may have held the lock at the fork: in the child it
+    # would stay held for ever (the child has no such thread to release it)
+    global _zygotes_lock
+    _zygotes_lock = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_fresh_lock_in_child)
+
+
 def _zygote(preload: tuple[str, ...]) -> _Zygote | None:
     if not hasattr(os, "fork"):
         return None
