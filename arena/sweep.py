@@ -10,6 +10,7 @@ Trials already in the results database are skipped, so an interrupted sweep resu
 
 from __future__ import annotations
 
+import faulthandler
 import hashlib
 import importlib
 import math
@@ -19,6 +20,7 @@ import select
 import signal
 import struct
 import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -382,9 +384,11 @@ def run_isolated(trial: dict, timeout: float) -> dict:
         except Exception:  # noqa: BLE001 - the trial itself will raise it, and be recorded
             pass
         read_fd, write_fd = os.pipe()
+        stacks = tempfile.TemporaryFile()  # where a child that overruns says where it was
         pid = os.fork()
     if pid == 0:
         os.close(read_fd)
+        faulthandler.dump_traceback_later(max(0.9 * timeout, timeout - 1.0), file=stacks)
         isolation.adopt()  # this thread's planning helper: this thread waits for us
         try:
             payload = pickle.dumps(("ok", run_trial(trial)))
@@ -409,11 +413,12 @@ def run_isolated(trial: dict, timeout: float) -> dict:
             ready, _, _ = select.select([read_fd], [], [], max(left, 0.0))
             if not ready:
                 _kill(pid)
+                where = _stuck_at(stacks)
                 # the killed child's pipes may hold half an answer: close its zygotes (not
                 # while another thread forks: that child would copy their lock held)
                 with _FORK_LOCK:
                     isolation.discard()
-                return failed_row(trial, f"timeout: over the trial budget of {timeout:g} s")
+                return failed_row(trial, f"timeout: over the trial budget of {timeout:g} s{where}")
             chunk = os.read(read_fd, 1 << 20)
             if not chunk:
                 break
@@ -422,6 +427,7 @@ def run_isolated(trial: dict, timeout: float) -> dict:
                 need = 8 + struct.unpack("<Q", data[:8])[0]
     finally:
         os.close(read_fd)
+        stacks.close()
     _, status = os.waitpid(pid, 0)
     if len(data) < need or need == 8:
         sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
@@ -429,6 +435,15 @@ def run_isolated(trial: dict, timeout: float) -> dict:
     chunks = [data[8:need]]
     tag, value = pickle.loads(b"".join(chunks))
     return value if tag == "ok" else failed_row(trial, value)
+
+
+def _stuck_at(stacks) -> str:
+    """The innermost frames of the overrunning child's main thread, as ``faulthandler``
+    wrote them shortly before the budget ran out ("" if it did not get to)."""
+    stacks.seek(0)
+    lines = stacks.read().decode(errors="replace").splitlines()
+    frames = [ln.strip() for ln in lines if ln.strip().startswith("File ")]
+    return "; stuck at: " + " <- ".join(frames[:4]) if frames else ""
 
 
 def _kill(pid: int) -> None:
