@@ -225,6 +225,9 @@ def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_plan
         assert "this planner is broken" in rows["test-raises", fam]["error"]
         assert rows["test-hangs", fam]["ok"] == 0
         assert rows["test-hangs", fam]["error"].startswith("timeout")
+        # and where it was stuck: the hanging planner's own loop
+        assert "stuck at" in rows["test-hangs", fam]["error"]
+        assert "test_compare.py" in rows["test-hangs", fam]["error"]
         assert rows["test-straight", fam]["ok"] == 1
     # a straight line through obstacles: solved by its own account, and the harness sees
     # that it cuts an obstacle between its points
