@@ -11,6 +11,7 @@ Trials already in the results database are skipped, so an interrupted sweep resu
 from __future__ import annotations
 
 import faulthandler
+import gc
 import hashlib
 import importlib
 import math
@@ -387,6 +388,11 @@ def run_isolated(trial: dict, timeout: float) -> dict:
         stacks = tempfile.TemporaryFile()  # where a child that overruns says where it was
         pid = os.fork()
     if pid == 0:
+        # What other threads left behind is garbage to collect here too, and its
+        # finalizers may take locks those threads held at the fork, which no thread in
+        # this process will release: seen, a trial stuck for its whole budget in an
+        # allocation (a collection). The child collects only what it makes itself.
+        gc.freeze()
         os.close(read_fd)
         faulthandler.dump_traceback_later(max(0.9 * timeout, timeout - 1.0), file=stacks)
         isolation.adopt()  # this thread's planning helper: this thread waits for us

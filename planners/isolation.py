@@ -16,6 +16,7 @@ interpreter to start), it falls back to forking the caller itself.
 from __future__ import annotations
 
 import atexit
+import gc
 import os
 import pickle
 import select
@@ -294,6 +295,7 @@ def _fork_call(fn: Callable, args: tuple, timeout: float) -> tuple[str, Any]:
     read_fd, write_fd = os.pipe()
     pid = os.fork()
     if pid == 0:
+        gc.freeze()  # inherited garbage: its finalizers may want locks no thread here holds
         os.close(read_fd)
         _write(write_fd, 0, _run(pickle.dumps((fn, args))))
         os._exit(0)
