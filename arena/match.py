@@ -20,7 +20,7 @@ import control
 import planners
 import vision
 from arena import tactics as tactic_registry
-from arena.recovery import Recovery, clearance, edge_clearance, short_moves
+from arena.recovery import Recovery, clearance, edge_clearance, edge_room, short_moves
 from arena.render import Camera, render
 from arena.robot import Command, RobotSpec
 from arena.scenario import Scenario
@@ -516,12 +516,7 @@ def _edge_escape(
     turn rather than a dither. ``None`` when it has room already, or no move gains any."""
     x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
     spec = side.spec
-    reach = spec.circumscribed_radius
-
-    def room(px: float, py: float) -> float:
-        return min(px - image[0], image[2] - px, py - image[1], image[3] - py) - reach
-
-    now = room(x, y)
+    now = edge_room(spec, x, y, image)
     if now >= 0:
         return None
     margin = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE)
@@ -535,7 +530,7 @@ def _edge_escape(
             continue
         if clearance(spec, end, obstacles) < gap:
             continue
-        gained = room(end[0], end[1])
+        gained = edge_room(spec, end[0], end[1], image)
         if gained > best_room:
             best, best_room = (left, right), gained
     return best
@@ -552,8 +547,7 @@ def _keep_inside(
     standing still (always safe: nothing pushes a robot)."""
     x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
     vmax, base = spec.max_wheel_speed, spec.wheel_base
-    axle = min(x - image[0], image[2] - x, y - image[1], image[3] - y)
-    if axle - spec.circumscribed_radius > vmax * dt + _EDGE_SAFE:
+    if edge_room(spec, x, y, image) > vmax * dt + _EDGE_SAFE:
         return left, right  # no point of the footprint can reach the edge this tick
     floor = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE) - 1e-9
 

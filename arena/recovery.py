@@ -130,6 +130,14 @@ def short_moves(
     return moves
 
 
+def edge_room(
+    spec: RobotSpec, x: float, y: float, image: tuple[float, float, float, float]
+) -> float:
+    """How far the disc a turn in place sweeps (the circumscribed one) about an axle at
+    ``(x, y)`` keeps inside the ``image``, px (negative: a turn could take a corner out)."""
+    return min(x - image[0], image[2] - x, y - image[1], image[3] - y) - spec.circumscribed_radius
+
+
 def turning_room(
     spec: RobotSpec,
     pose: np.ndarray,
@@ -141,7 +149,7 @@ def turning_room(
     all the way round would touch)."""
     x, y = float(pose[0]), float(pose[1])
     reach = spec.circumscribed_radius
-    room = min(x - image[0], image[2] - x, y - image[1], image[3] - y) - reach
+    room = edge_room(spec, x, y, image)
     for ox, oy, r in np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist():
         room = min(room, math.hypot(ox - x, oy - y) - r - reach)
     return room
