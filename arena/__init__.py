@@ -4,11 +4,11 @@
 none of them imports it.
 """
 
-from arena import scenarios
-from arena.render import Camera, render
-from arena.robot import TEAMS, Command, RobotSpec
-from arena.scenario import Scenario, ScenarioError
-from arena.world import Event, Outcome, World
+from arena.game import scenarios
+from arena.game.render import Camera, render
+from arena.game.robot import TEAMS, Command, RobotSpec
+from arena.game.scenario import Scenario, ScenarioError
+from arena.game.world import Event, Outcome, World
 
 __all__ = [
     "TEAMS",

@@ -8,8 +8,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from arena import scenarios
-from arena.scenario import Scenario
+from arena.game import scenarios
+from arena.game.scenario import Scenario
 
 
 def load_scenario(name: str, seed: int) -> Scenario:
@@ -30,8 +30,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from arena.render import render, save_png
-    from arena.world import World
+    from arena.game.render import render, save_png
+    from arena.game.world import World
 
     world = World(load_scenario(args.scenario, args.seed))
     frame = render(world, noise=args.noise, lighting=args.lighting, seed=args.seed)
@@ -45,10 +45,10 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     import planners
-    from arena.plot import draw_plans
-    from arena.problems import planning_problem
-    from arena.render import render, save_png
-    from arena.world import World
+    from arena.compare.figures import draw_plans
+    from arena.compare.problems import planning_problem
+    from arena.game.render import render, save_png
+    from arena.game.world import World
 
     scenario = load_scenario(args.scenario, args.seed)
     problem = planning_problem(
@@ -81,8 +81,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_see(args: argparse.Namespace) -> int:
     import vision
-    from arena.plot import draw_scene
-    from arena.render import load_png, save_png
+    from arena.compare.figures import draw_scene
+    from arena.game.render import load_png, save_png
 
     frame = load_png(args.frame)
     scene = vision.perceive(frame, team=args.team)
@@ -108,7 +108,7 @@ def _team(args: argparse.Namespace, role: str, tactic: str):
 
 def _cmd_play(args: argparse.Namespace) -> int:
     from arena.match import MatchSpec, play
-    from arena.plot import match_frames, save_gif
+    from arena.compare.figures import match_frames, save_gif
 
     spec = MatchSpec(
         scenario=args.scenario,
@@ -133,9 +133,9 @@ def _cmd_play(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from arena import config as config_mod
-    from arena import report, sweep
-    from arena.results import Store
+    from arena.compare import config as config_mod
+    from arena.compare import report, runner
+    from arena.compare.store import Store
 
     if args.print_default_config:
         print(config_mod.default_text(), end="")
@@ -150,7 +150,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     try:
-        counts = sweep.run(
+        counts = runner.run(
             config, store, workers=args.workers, quiet=args.quiet, scheduler=args.scheduler
         )
     except KeyboardInterrupt:
@@ -171,8 +171,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from arena import report
-    from arena.results import Store
+    from arena.compare import report
+    from arena.compare.store import Store
 
     db = Path(args.results)
     if not db.is_file():
@@ -212,7 +212,7 @@ def _cmd_cluster(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_ompl(args: argparse.Namespace) -> int:
-    from arena.ompl_export import export
+    from arena.compare.ompl_export import export
 
     db = export(args.results, args.out, args.version)
     print(f"wrote OMPL benchmark logs and {db} (open it in Planner Arena)")

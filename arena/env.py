@@ -17,11 +17,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from arena.render import render
-from arena.robot import Command, RobotSpec
-from arena.scenario import Scenario
-from arena.scenarios import generate
-from arena.world import World
+from arena.game.render import render
+from arena.game.robot import Command, RobotSpec
+from arena.game.scenario import Scenario
+from arena.game.scenarios import generate
+from arena.game.world import World
 
 AGENTS = ("attacker", "hider")
 _ROBOT = {"attacker": "A", "hider": "B"}

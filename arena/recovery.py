@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from arena.robot import RobotSpec
+from arena.game.robot import RobotSpec
 from control import integrate
 
 

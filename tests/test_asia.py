@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import planners
-from arena.problems import planning_problem
-from arena.scenarios import generate
+from arena.compare.problems import planning_problem
+from arena.game.scenarios import generate
 from planners import CollisionChecker, Problem
 from planners.asia import rotation_array, sampling_array
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from arena.cli import main
-from arena.render import load_png
-from arena.scenarios import generate
+from arena.game.render import load_png
+from arena.game.scenarios import generate
 
 
 def test_render_writes_the_scenarios_frame(tmp_path, capsys):

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import planners
-from arena import config as cfg
-from arena import report, sweep
+from arena.compare import config as cfg
+from arena.compare import report, runner
 from arena.cli import main
-from arena.results import Store
+from arena.compare.store import Store
 from planners import Plan, Planner
 
 SMALL = """
@@ -113,8 +113,8 @@ def test_same_config_same_rows(tmp_path):
     config = cfg.parse(SMALL, "small")
     for name in ("a", "b"):
         store = Store(tmp_path / name / "results.sqlite")
-        counts = sweep.run(config, store, workers=2, quiet=True)
-        assert counts["ok"] == len(sweep.trials(config)) == 13
+        counts = runner.run(config, store, workers=2, quiet=True)
+        assert counts["ok"] == len(runner.trials(config)) == 13
         store.close()
     assert key_rows(tmp_path / "a" / "results.sqlite") == key_rows(
         tmp_path / "b" / "results.sqlite"
@@ -217,7 +217,7 @@ def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_plan
     text = text[: text.index('[[experiment]]\nname = "duel"')]  # planning only: fast trials
     config = cfg.parse(text, "user")
     store = Store(tmp_path / "results.sqlite")
-    counts = sweep.run(config, store, workers=2, quiet=True)
+    counts = runner.run(config, store, workers=2, quiet=True)
     rows = {(r["planner"], r["family"]): r for r in store.rows("planning")}
     assert counts["failed"] == 4 and counts["ok"] == 2  # 2 families x (raises, hangs)
     for fam in ("course", "trap"):
@@ -257,7 +257,7 @@ def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path):
     )
     config = cfg.parse(text, "mpc")
     store = Store(tmp_path / "results.sqlite")
-    sweep.run(config, store, workers=2, quiet=True)
+    runner.run(config, store, workers=2, quiet=True)
     for r in store.rows("planning") + store.rows("match"):
         assert r["config_hash"] == config.hash and "ompl" in r["versions"]
     (duel,) = store.rows("match")
@@ -282,7 +282,7 @@ def test_run_imports_register_a_users_planner(tmp_path, monkeypatch):
     config = cfg.parse(text, "mine")
     try:
         store = Store(tmp_path / "results.sqlite")
-        sweep.run(config, store, workers=2, quiet=True)
+        runner.run(config, store, workers=2, quiet=True)
         assert {r["planner"] for r in store.rows("planning")} >= {"my-line"}
         bad = text.replace("my_planners", "no_such_module")
         with pytest.raises(cfg.ConfigError, match="run.imports: cannot import 'no_such_module'"):

@@ -2,24 +2,24 @@
 
 from distributed import LocalCluster
 
-from arena import config as cfg
-from arena import sweep
-from arena.results import Store
+from arena.compare import config as cfg
+from arena.compare import runner
+from arena.compare.store import Store
 from tests.test_compare import SMALL, key_rows
 
 
 def test_dask_cluster_rows_equal_a_local_runs(tmp_path):
     config = cfg.parse(SMALL, "small")
     local = Store(tmp_path / "local" / "results.sqlite")
-    sweep.run(config, local, workers=2, quiet=True)
+    runner.run(config, local, workers=2, quiet=True)
     local.close()
     with LocalCluster(
         n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None, processes=True
     ) as cluster:
         remote = Store(tmp_path / "dask" / "results.sqlite")
-        counts = sweep.run(config, remote, quiet=True, scheduler=cluster.scheduler_address)
+        counts = runner.run(config, remote, quiet=True, scheduler=cluster.scheduler_address)
         assert counts["ok"] == 13 and counts["failed"] == 0
-        again = sweep.run(config, remote, quiet=True, scheduler=cluster.scheduler_address)
+        again = runner.run(config, remote, quiet=True, scheduler=cluster.scheduler_address)
         assert again["skipped"] == 13  # resume works the same way
         remote.close()
     assert key_rows(tmp_path / "dask" / "results.sqlite") == key_rows(

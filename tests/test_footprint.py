@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arena.footprint import FootprintCollider, footprint_inside
+from arena.game.footprint import FootprintCollider, footprint_inside
 
 L, W = 138.0, 82.0
 

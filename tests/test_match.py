@@ -8,7 +8,7 @@ import pytest
 from arena import Scenario
 from arena.cli import main
 from arena.match import MatchSpec, Team, play
-from arena.world import OUTCOMES
+from arena.game.world import OUTCOMES
 
 
 def test_attacker_hits_an_idle_opponent_in_the_open():

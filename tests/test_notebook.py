@@ -5,9 +5,9 @@ from pathlib import Path
 import nbformat
 from nbclient import NotebookClient
 
-from arena import config as cfg
-from arena import sweep
-from arena.results import Store
+from arena.compare import config as cfg
+from arena.compare import runner
+from arena.compare.store import Store
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "analysis.ipynb"
 
@@ -43,7 +43,7 @@ tactic = "idle"
 
 def test_notebook_executes_without_errors(tmp_path, monkeypatch):
     store = Store(tmp_path / "results.sqlite")
-    sweep.run(cfg.parse(CONFIG, "notebook"), store, workers=2, quiet=True)
+    runner.run(cfg.parse(CONFIG, "notebook"), store, workers=2, quiet=True)
     store.close()
     monkeypatch.setenv("ARENA_RESULTS", str(tmp_path / "results.sqlite"))
     nb = nbformat.read(NOTEBOOK, as_version=4)

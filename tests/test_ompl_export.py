@@ -2,18 +2,18 @@
 
 import sqlite3
 
-from arena import config as cfg
-from arena import sweep
+from arena.compare import config as cfg
+from arena.compare import runner
 from arena.cli import main
-from arena.ompl_export import STATUS_ENUM
-from arena.results import Store
+from arena.compare.ompl_export import STATUS_ENUM
+from arena.compare.store import Store
 from tests.test_compare import SMALL
 
 
 def test_export_builds_the_database_planner_arena_reads(tmp_path):
     config = cfg.parse(SMALL, "small")
     store = Store(tmp_path / "results.sqlite")
-    sweep.run(config, store, workers=2, quiet=True)
+    runner.run(config, store, workers=2, quiet=True)
     rows = store.rows("planning")
     store.close()
     out = tmp_path / "export"

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import planners
-from arena.problems import planning_problem
-from arena.scenarios import families, generate
+from arena.compare.problems import planning_problem
+from arena.game.scenarios import families, generate
 from planners import CollisionChecker
 
 R2_PLANNERS = [

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from arena import RobotSpec
-from arena.footprint import FootprintCollider
+from arena.game.footprint import FootprintCollider
 from arena.match import MatchSpec, Team, _keep_inside, play
 from arena.recovery import Recovery, best_move, clearance, edge_clearance, turning_room
 from control import integrate

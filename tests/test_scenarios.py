@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from arena import RobotSpec, Scenario, ScenarioError, World
-from arena.footprint import FootprintCollider, footprint_inside
-from arena.scenarios import COURSE_RADIUS, families, generate
+from arena.game.footprint import FootprintCollider, footprint_inside
+from arena.game.scenarios import COURSE_RADIUS, families, generate
 
 SPEC = RobotSpec()
 

@@ -6,9 +6,9 @@ import pytest
 import planners
 import vision
 from arena import World, render
-from arena.perception_eval import evaluate
-from arena.problems import planning_problem
-from arena.scenarios import families, generate
+from arena.compare.perception_eval import evaluate
+from arena.compare.problems import planning_problem
+from arena.game.scenarios import families, generate
 from planners import CollisionChecker
 
 pytestmark = pytest.mark.slow

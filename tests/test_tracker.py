@@ -7,7 +7,7 @@ import pytest
 
 import vision
 from arena import Camera, Command, RobotSpec, World
-from arena.scenarios import generate
+from arena.game.scenarios import generate
 
 
 def video(world, commands, ticks, fire_at=()):

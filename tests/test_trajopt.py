@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import planners
-from arena.problems import planning_problem
-from arena.scenarios import families, generate
+from arena.compare.problems import planning_problem
+from arena.game.scenarios import families, generate
 from planners import CollisionChecker, Problem
 
 OPT = ["trajopt", "rrtconnect+trajopt", "asia+trajopt", "trajopt-unicycle"]

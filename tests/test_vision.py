@@ -8,8 +8,8 @@ import pytest
 import arena
 import vision
 from arena import Command, RobotSpec, Scenario, World, render
-from arena.perception_eval import evaluate
-from arena.scenarios import families, generate
+from arena.compare.perception_eval import evaluate
+from arena.game.scenarios import families, generate
 
 
 def frames(family, seeds, noise=0.0, lighting=0.0):
@@ -210,7 +210,7 @@ def test_unknown_team():
 
 
 def test_perceive_is_pure():
-    world = World(arena.scenarios.generate("trap", 1))
+    world = World(arena.game.scenarios.generate("trap", 1))
     frame = render(world, noise=8, lighting=0.3, seed=2)
     before = frame.copy()
     a, b = vision.perceive(frame), vision.perceive(frame)

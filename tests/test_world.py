@@ -173,7 +173,7 @@ def test_invalid_step_arguments(scenario_factory):
 
 
 def test_same_commands_same_match(scenario_factory):
-    from arena.scenarios import generate
+    from arena.game.scenarios import generate
 
     def run():
         world = World(generate("cluttered", 5))
@@ -192,8 +192,8 @@ def test_same_commands_same_match(scenario_factory):
 
 def test_broad_phase_grid_agrees_with_a_full_scan():
     # the same random drive with the grid and with every step scanning all discs
-    from arena import world as world_mod
-    from arena.scenarios import generate
+    from arena.game import world as world_mod
+    from arena.game.scenarios import generate
 
     def drive(world):
         rng = np.random.default_rng(7)

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from arena import Command, World, render
-from arena.scenarios import families, generate
+from arena.game.scenarios import families, generate
 
 
 def _steps(family: str, n: int, seed: int = 0) -> tuple[np.ndarray, int, int]:

@@ -21,16 +21,16 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from arena import config as cfg
-from arena import sweep
-from arena.results import Store
+from arena.compare import config as cfg
+from arena.compare import runner
+from arena.compare.store import Store
 
 
 def timed(config, workers=None, scheduler=None) -> tuple[float, Path, tempfile.TemporaryDirectory]:
     d = tempfile.TemporaryDirectory()
     store = Store(Path(d.name) / "results.sqlite")
     t = time.perf_counter()
-    sweep.run(config, store, workers=workers, quiet=True, scheduler=scheduler)
+    runner.run(config, store, workers=workers, quiet=True, scheduler=scheduler)
     wall = time.perf_counter() - t
     store.close()
     return wall, Path(d.name) / "results.sqlite", d
@@ -44,7 +44,7 @@ def main() -> None:
     base = cfg.load()
     planning = replace(base.experiments[0], seeds=tuple(range(args.seeds)))
     config = replace(base, experiments=(planning,))
-    n = len(sweep.trials(config))
+    n = len(runner.trials(config))
     walls = {}
     for workers in (1, 2):
         walls[workers], _, d = timed(config, workers=workers)

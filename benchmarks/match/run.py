@@ -24,7 +24,7 @@ from multiprocessing import get_context
 import numpy as np
 
 from arena.match import MatchSpec, Team, play
-from arena.metrics import wilson
+from arena.compare.metrics import wilson
 
 
 def speed(seeds: int = 20) -> None:

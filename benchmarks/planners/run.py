@@ -3,7 +3,7 @@ median length / exact optimum (``tangent``) and collision checks; and the batch 
 throughput.
 
 Run: ``python benchmarks/planners/run.py [--seeds 10] [--time-limit 0.5] [--radius 45]
-[--planners asia,tangent,...]``. Problems are ``arena.problems.planning_problem`` on each
+[--planners asia,tangent,...]``. Problems are ``arena.compare.problems.planning_problem`` on each
 family x seed (robot A's position to robot B's). Success counts valid exact solutions;
 the ratio is over solved problems that ``tangent`` finds feasible.
 """
@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 import planners
-from arena.problems import planning_problem
-from arena.scenarios import families, generate
+from arena.compare.problems import planning_problem
+from arena.game.scenarios import families, generate
 
 DEFAULT = [
     "asia",

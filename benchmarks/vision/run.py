@@ -19,8 +19,8 @@ import numpy as np
 
 import vision
 from arena import World, render
-from arena.perception_eval import evaluate
-from arena.scenarios import families, generate
+from arena.compare.perception_eval import evaluate
+from arena.game.scenarios import families, generate
 from vision import perception
 from vision.discs import whole_discs
 from vision.grid import Grid

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from arena import metrics
-from arena.results import Store
+from arena.compare import metrics
+from arena.compare.store import Store
 
 
 def _median(values) -> float:
@@ -174,10 +174,10 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
 def _map(rows: list[dict], exp: str, folder: Path) -> Path:
     """One problem with every planner's path overlaid: the one whose shortest path bends
     most round the obstacles (optimum over the straight line), where planners differ."""
-    from arena.plot import PATH_COLOURS
-    from arena.render import render, save_png
-    from arena.scenarios import generate
-    from arena.world import World
+    from arena.compare.figures import PATH_COLOURS
+    from arena.game.render import render, save_png
+    from arena.game.scenarios import generate
+    from arena.game.world import World
 
     groups: dict = defaultdict(list)
     for r in rows:

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 from numba import njit
 
-from arena.world import World
+from arena.game.world import World
 from vision.palette import Palette
 
 _SHIFT = 4

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from arena.scenario import Scenario
+from arena.game.scenario import Scenario
 from planners import Problem
 
 #: the disc the planners inflate obstacles by when nothing else is said: half the robot's

@@ -21,7 +21,7 @@ from collections import defaultdict
 from importlib import metadata
 from pathlib import Path
 
-from arena.results import Store
+from arena.compare.store import Store
 
 #: the enum of run statuses, in the order of their values
 STATUS_ENUM = ("exact", "approximate", "failed", "timeout", "crash")

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arena.world import World
+from arena.game.world import World
 from vision.scene import Scene
 
 

@@ -12,9 +12,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from arena.footprint import FootprintCollider, footprint_inside
-from arena.robot import TEAMS, RobotSpec
-from arena.scenario import IMAGE_SIZE, Scenario
+from arena.game.footprint import FootprintCollider, footprint_inside
+from arena.game.robot import TEAMS, RobotSpec
+from arena.game.scenario import IMAGE_SIZE, Scenario
 from vision.palette import Palette
 
 COURSE_RADIUS = 35.5

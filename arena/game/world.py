@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arena.footprint import FootprintCollider, footprint_inside
-from arena.laser import BeamStop, cast
-from arena.robot import TEAMS, Command, RobotSpec
-from arena.scenario import Scenario
+from arena.game.footprint import FootprintCollider, footprint_inside
+from arena.game.laser import BeamStop, cast
+from arena.game.robot import TEAMS, Command, RobotSpec
+from arena.game.scenario import Scenario
 from control.kinematics import body_twist, integrate_twist
 
 CONTACT_TOL = 0.05  # px: motion stops this close to a collision

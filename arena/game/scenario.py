@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from arena.footprint import FootprintCollider, footprint_inside
-from arena.robot import TEAMS, RobotSpec
+from arena.game.footprint import FootprintCollider, footprint_inside
+from arena.game.robot import TEAMS, RobotSpec
 from vision.palette import Palette
 
 IMAGE_SIZE = (640, 480)

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import control
 import planners
-from arena import scenarios, tactics
+from arena import tactics
+from arena.game import scenarios
 from arena.match import PERCEPTIONS, Team
 
 KINDS = ("planning", "match")

@@ -30,9 +30,9 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 
-from arena import metrics
-from arena.config import Config, canonical
-from arena.results import Store, versions
+from arena.compare import metrics
+from arena.compare.config import Config, canonical
+from arena.compare.store import Store, versions
 from planners import isolation
 
 
@@ -113,8 +113,8 @@ def run_trial(trial: dict) -> dict:
 
 
 def _problem(t: dict):
-    from arena.problems import planning_problem
-    from arena.scenarios import generate
+    from arena.compare.problems import planning_problem
+    from arena.game.scenarios import generate
 
     return planning_problem(
         generate(t["family"], t["seed"]),
@@ -161,9 +161,9 @@ def _warm_kernels() -> None:
         return
     import vision
     from arena import tactics
-    from arena.render import Camera
-    from arena.scenarios import generate
-    from arena.world import World
+    from arena.game.render import Camera
+    from arena.game.scenarios import generate
+    from arena.game.world import World
 
     world = World(generate("course", 0))
     frame = Camera(world).frame()
