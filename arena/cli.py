@@ -107,8 +107,8 @@ def _team(args: argparse.Namespace, role: str, tactic: str):
 
 
 def _cmd_play(args: argparse.Namespace) -> int:
-    from arena.match import MatchSpec, play
     from arena.compare.figures import match_frames, save_gif
+    from arena.match import MatchSpec, play
 
     spec = MatchSpec(
         scenario=args.scenario,

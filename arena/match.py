@@ -20,13 +20,13 @@ import control
 import planners
 import vision
 from arena import tactics as tactic_registry
-from arena.recovery import Recovery, clearance, edge_clearance, edge_room, short_moves
 from arena.game.render import Camera, render
 from arena.game.robot import Command, RobotSpec
 from arena.game.scenario import Scenario
 from arena.game.scenarios import generate
-from arena.tactics import Decision, Observation
 from arena.game.world import Event, World
+from arena.recovery import Recovery, clearance, edge_clearance, edge_room, short_moves
+from arena.tactics import Decision, Observation
 
 PERCEPTIONS = ("vision", "truth")
 STAGES = ("render", "vision", "tactic", "plan", "control", "physics")

@@ -9,13 +9,16 @@ what planning needs (about 50 MB), started once per process and reused. A call s
 function and its arguments to the zygote over a pipe; the zygote forks a child that runs
 it and writes the result straight back, then reaps the child while the caller goes on.
 
-:func:`call` is the one entry point. Where the zygote cannot run (no ``fork``, no
-interpreter to start), it falls back to forking the caller itself.
+:func:`call` runs a function through the zygote. Where the zygote cannot run (no ``fork``,
+no interpreter to start), it falls back to :func:`fork_call`, which forks the caller itself:
+the way to isolate work that needs all the caller has loaded (the harness's trials).
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
+import faulthandler
 import gc
 import os
 import pickle
@@ -24,6 +27,7 @@ import signal
 import struct
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -48,7 +52,7 @@ def call(fn: Callable, args: tuple, timeout: float, preload: tuple[str, ...] = (
     except OSError:
         zygote = None
     if zygote is None:
-        tag, value = _fork_call(fn, args, timeout)
+        tag, value = fork_call(fn, args, timeout)
     else:
         tag, value = zygote.call(fn, args, timeout)
     if tag == "ok":
@@ -274,6 +278,14 @@ def _read_exactly(fd: int, n: int) -> bytes | None:
 def _run(payload: bytes) -> bytes:
     try:
         fn, args = pickle.loads(payload)
+    except BaseException as e:  # noqa: BLE001 - any error goes back to the caller
+        return pickle.dumps(("error", f"{type(e).__name__}: {e}"))
+    return _answer(fn, args)
+
+
+def _answer(fn: Callable, args: tuple) -> bytes:
+    """``fn(*args)``'s answer, pickled: what it returned, or what it raised."""
+    try:
         return pickle.dumps(("ok", fn(*args)))
     except BaseException as e:  # noqa: BLE001 - any error goes back to the caller
         try:
@@ -288,17 +300,45 @@ def _write(fd: int, rid: int, data: bytes) -> None:
         view = view[os.write(fd, view) :]
 
 
-# --- the fallback: fork the caller --------------------------------------------------------
+# --- forking the caller ------------------------------------------------------------------
 
 
-def _fork_call(fn: Callable, args: tuple, timeout: float) -> tuple[str, Any]:
+def fork_call(
+    fn: Callable,
+    args: tuple,
+    timeout: float,
+    *,
+    lock: threading.Lock | None = None,
+    where_stuck: bool = False,
+) -> tuple[str, Any]:
+    """``fn(*args)`` in a child forked from this very process (which has loaded everything
+    ``fn`` needs), within ``timeout`` s of wall time: ``("ok", value)``, ``("raised",
+    exception)`` or ``("error", why)`` for a crash or an overrun.
+
+    ``lock`` is held while forking, so that a caller can keep other threads from holding
+    the import or compiler locks at that instant (a child would wait for them for ever).
+    With ``where_stuck`` an overrun's reason ends with the innermost frames the child was
+    in shortly before its deadline. The child takes over this thread's zygotes
+    (:func:`adopt`), so its own OMPL plans need not start one; after an overrun they are
+    closed, as the killed child may have left half an answer in their pipes.
+    """
+    guard = lock if lock is not None else contextlib.nullcontext()
+    stacks = tempfile.TemporaryFile() if where_stuck else None
     read_fd, write_fd = os.pipe()
-    pid = os.fork()
+    with guard:
+        pid = os.fork()
     if pid == 0:
-        gc.freeze()  # inherited garbage: its finalizers may want locks no thread here holds
+        # garbage inherited from other threads: its finalizers may want locks that no
+        # thread in this process holds, so the child collects only what it makes itself
+        gc.freeze()
         os.close(read_fd)
-        _write(write_fd, 0, _run(pickle.dumps((fn, args))))
-        os._exit(0)
+        if stacks is not None:
+            faulthandler.dump_traceback_later(max(0.9 * timeout, timeout - 1.0), file=stacks)
+        adopt()
+        try:
+            _write(write_fd, 0, _answer(fn, args))
+        finally:
+            os._exit(0)
     os.close(write_fd)
     deadline = time.monotonic() + timeout
     try:
@@ -310,12 +350,36 @@ def _fork_call(fn: Callable, args: tuple, timeout: float) -> tuple[str, Any]:
         head = body = b""
     finally:
         os.close(read_fd)
-    if body is None:
+    try:
+        if body is None:
+            _kill(pid)
+            with guard:  # not while another thread forks: its child would copy the lock held
+                discard()
+            return "error", f"timeout: no result within {timeout:g} s{_stuck_at(stacks)}"
+        _, status = os.waitpid(pid, 0)
+        if not body:
+            sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
+            return "error", f"crashed (signal {sig})" if sig else "exited without a result"
+        return pickle.loads(body)
+    finally:
+        if stacks is not None:
+            stacks.close()
+
+
+def _stuck_at(stacks) -> str:
+    """The innermost frames of an overrunning child's main thread, as ``faulthandler``
+    wrote them shortly before its deadline ("" if it did not get to)."""
+    if stacks is None:
+        return ""
+    stacks.seek(0)
+    lines = stacks.read().decode(errors="replace").splitlines()
+    frames = [ln.strip() for ln in lines if ln.strip().startswith("File ")]
+    return "; stuck at: " + " <- ".join(frames[:4]) if frames else ""
+
+
+def _kill(pid: int) -> None:
+    try:
         os.kill(pid, signal.SIGKILL)
         os.waitpid(pid, 0)
-        return "error", f"timeout: no result within {timeout:g} s"
-    _, status = os.waitpid(pid, 0)
-    if not body:
-        sig = os.WTERMSIG(status) if os.WIFSIGNALED(status) else None
-        return "error", f"crashed (signal {sig})" if sig else "exited without a result"
-    return pickle.loads(body)
+    except (ProcessLookupError, ChildProcessError):
+        pass

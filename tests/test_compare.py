@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 import planners
+from arena.cli import main
 from arena.compare import config as cfg
 from arena.compare import report, runner
-from arena.cli import main
+from arena.compare.rows import MatchRow
 from arena.compare.store import Store
 from planners import Plan, Planner
 
@@ -299,7 +300,7 @@ def test_an_older_database_gains_the_columns_added_since(tmp_path):
     db.commit()
     db.close()
     store = Store(path)
-    store.add("match", {"trial_id": "new", "outcome": "timeout", "recoveries": 3})
+    store.add(MatchRow("new", "matches", "course", outcome="timeout", recoveries=3))
     rows = dict(store.db.execute("SELECT trial_id, recoveries FROM match").fetchall())
     assert rows == {"old": None, "new": 3}
     assert store.done() == {"old", "new"}

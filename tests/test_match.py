@@ -7,8 +7,8 @@ import pytest
 
 from arena import Scenario
 from arena.cli import main
-from arena.match import MatchSpec, Team, play
 from arena.game.world import OUTCOMES
+from arena.match import MatchSpec, Team, play
 
 
 def test_attacker_hits_an_idle_opponent_in_the_open():

@@ -2,9 +2,9 @@
 
 import sqlite3
 
+from arena.cli import main
 from arena.compare import config as cfg
 from arena.compare import runner
-from arena.cli import main
 from arena.compare.ompl_export import STATUS_ENUM
 from arena.compare.store import Store
 from tests.test_compare import SMALL

@@ -21,23 +21,16 @@ from collections import defaultdict
 from importlib import metadata
 from pathlib import Path
 
+from arena.compare.rows import ompl_properties
 from arena.compare.store import Store
 
 #: the enum of run statuses, in the order of their values
 STATUS_ENUM = ("exact", "approximate", "failed", "timeout", "crash")
 _STATUS_TEXT = ("Exact solution", "Approximate solution", "Failed", "Timeout", "Crash")
-#: (column, OMPL type, how to get it from a stored row)
-PROPERTIES = (
-    ("time", "REAL", lambda r: r["time"]),
-    ("solved", "BOOLEAN", lambda r: r["solved"]),
-    ("status", "ENUM", lambda r: _status(r)),
-    ("length", "REAL", lambda r: r["length"]),
-    ("length_over_optimum", "REAL", lambda r: r["length_ratio"]),
-    ("min_clearance", "REAL", lambda r: r["min_clearance"]),
-    ("turning", "REAL", lambda r: r["turning"]),
-    ("collision_checks", "INTEGER", lambda r: r["collision_checks"]),
-    ("cuts_obstacle", "BOOLEAN", lambda r: r["cuts_obstacle"]),
-    ("seed", "INTEGER", lambda r: r["seed"]),
+#: (column, OMPL type, how to get it from a stored row): the run status, then every
+#: field of a planning row that declares a Planner Arena type
+PROPERTIES = (("status", "ENUM", lambda r: _status(r)),) + tuple(
+    (name, kind, lambda r, key=key: r[key]) for name, kind, key in ompl_properties()
 )
 
 

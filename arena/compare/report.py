@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from arena.compare import metrics
+from arena.compare.rows import STAGES
 from arena.compare.store import Store
 
 
@@ -100,15 +101,7 @@ def match_summary(rows: list[dict]) -> list[dict]:
                 "time_to_hit": _median([r["time_to_hit"] for r in ok if r["hit"]]),
                 "collisions": sum(r["collisions"] or 0 for r in ok),
                 "out_of_bounds": sum(r["out_of_bounds"] or 0 for r in ok),
-                "ms_per_tick": _median(
-                    [
-                        sum(
-                            r[f"ms_{s}"] or 0
-                            for s in ("render", "vision", "tactic", "plan", "control", "physics")
-                        )
-                        for r in ok
-                    ]
-                ),
+                "ms_per_tick": _median([sum(r[f"ms_{s}"] or 0 for s in STAGES) for r in ok]),
             }
         )
     return out

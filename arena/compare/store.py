@@ -6,101 +6,11 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
-from importlib import metadata
 from pathlib import Path
 
-PLANNING_COLUMNS = {
-    "trial_id": "TEXT PRIMARY KEY",
-    "experiment": "TEXT",
-    "config_hash": "TEXT",
-    "family": "TEXT",
-    "seed": "INTEGER",
-    "planner": "TEXT",
-    "planner_name": "TEXT",
-    "params": "TEXT",
-    "robot_radius": "REAL",
-    "time_limit": "REAL",
-    "ok": "INTEGER",
-    "error": "TEXT",
-    "solved": "INTEGER",
-    "status": "TEXT",
-    "reason": "TEXT",
-    "time": "REAL",
-    "length": "REAL",
-    "optimum": "REAL",
-    "feasible": "INTEGER",
-    "length_ratio": "REAL",
-    "min_clearance": "REAL",
-    "turning": "REAL",
-    "collision_checks": "INTEGER",
-    "cuts_obstacle": "INTEGER",
-    "leaves_bounds": "INTEGER",
-    "path": "TEXT",
-    "obstacles": "TEXT",
-    "start_goal": "TEXT",
-    "versions": "TEXT",
-    "created": "REAL",
-    "wall": "REAL",
-}
-MATCH_COLUMNS = {
-    "trial_id": "TEXT PRIMARY KEY",
-    "experiment": "TEXT",
-    "config_hash": "TEXT",
-    "family": "TEXT",
-    "seed": "INTEGER",
-    "attacker": "TEXT",
-    "hider": "TEXT",
-    "attacker_spec": "TEXT",
-    "hider_spec": "TEXT",
-    "noise": "REAL",
-    "lighting": "REAL",
-    "ok": "INTEGER",
-    "error": "TEXT",
-    "outcome": "TEXT",
-    "winner": "TEXT",
-    "time": "REAL",
-    "hit": "INTEGER",
-    "time_to_hit": "REAL",
-    "collisions": "INTEGER",
-    "out_of_bounds": "INTEGER",
-    "replans": "INTEGER",
-    "planner_failures": "INTEGER",
-    "fallbacks": "INTEGER",
-    "recoveries": "INTEGER",
-    "mpc_failures": "INTEGER",
-    "ticks": "INTEGER",
-    "ms_render": "REAL",
-    "ms_vision": "REAL",
-    "ms_tactic": "REAL",
-    "ms_plan": "REAL",
-    "ms_control": "REAL",
-    "ms_physics": "REAL",
-    "mpc_solves": "INTEGER",
-    "mpc_median_ms": "REAL",
-    "mpc_p95_ms": "REAL",
-    "versions": "TEXT",
-    "created": "REAL",
-    "wall": "REAL",
-}
-TABLES = {"planning": PLANNING_COLUMNS, "match": MATCH_COLUMNS}
+from arena.compare.rows import ROWS, Row
 
-
-def versions() -> str:
-    """The versions of the packages a result depends on, as JSON."""
-    out = {}
-    for name in (
-        "arena-planners",
-        "ompl",
-        "casadi",
-        "numpy",
-        "opencv-python-headless",
-        "python-fcl",
-    ):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return json.dumps(out, sort_keys=True)
+TABLES = {kind: row.columns() for kind, row in ROWS.items()}
 
 
 class Store:
@@ -128,10 +38,11 @@ class Store:
             ids |= {r[0] for r in self.db.execute(f"SELECT trial_id FROM {table}")}
         return ids
 
-    def add(self, kind: str, row: dict) -> None:
+    def add(self, row: Row) -> None:
         """Store one trial's row and commit it (a duplicate id is ignored)."""
+        kind = row.kind
         columns = TABLES[kind]
-        row = dict(row)
+        row = row.as_dict()
         row.setdefault("created", time.time())
         keys = [k for k in columns if k in row]
         values = [
@@ -145,6 +56,7 @@ class Store:
         self.db.commit()
 
     def rows(self, kind: str) -> list[dict]:
+        """Every stored row of ``kind`` (``planning`` or ``match``), as plain dicts."""
         cur = self.db.execute(f"SELECT * FROM {kind}")
         names = [d[0] for d in cur.description]
         return [dict(zip(names, r, strict=True)) for r in cur.fetchall()]

@@ -23,8 +23,8 @@ from multiprocessing import get_context
 
 import numpy as np
 
-from arena.match import MatchSpec, Team, play
 from arena.compare.metrics import wilson
+from arena.match import MatchSpec, Team, play
 
 
 def speed(seeds: int = 20) -> None:

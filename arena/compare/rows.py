@@ -1,0 +1,196 @@
+"""The rows the harness stores: one dataclass per trial kind, the one place their fields live.
+
+A planning trial gives a :class:`PlanningRow`, a match a :class:`MatchRow`. Everything else is
+derived from these classes: the SQLite columns (:meth:`Row.columns`), the row of a trial that
+failed (:meth:`Row.failed`: its identity, every measurement left empty), the stage timings a
+report sums (:data:`STAGES`), and the per-run properties of a Planner Arena export (the fields
+with an ``ompl`` type in their metadata, :func:`ompl_properties`). Adding a measurement is
+adding a field.
+"""
+
+from __future__ import annotations
+
+import json
+import types
+import typing
+from dataclasses import asdict, dataclass, field, fields
+from importlib import metadata
+from typing import Any, ClassVar
+
+from arena.match import STAGES as STAGES  # each timed per tick into an ``ms_<stage>`` field
+
+_SQL = {str: "TEXT", int: "INTEGER", float: "REAL", dict: "TEXT", list: "TEXT"}
+
+
+def _ompl(kind: str, name: str | None = None, default: Any = None) -> Any:
+    """A field that a Planner Arena export carries as a run property of OMPL type ``kind``
+    (``REAL``, ``INTEGER``, ``BOOLEAN``), under ``name`` (default: the field's own)."""
+    return field(default=default, metadata={"ompl": kind, "ompl_name": name})
+
+
+def versions() -> str:
+    """The versions of the packages a result depends on, as JSON."""
+    out = {}
+    for name in (
+        "arena-planners",
+        "ompl",
+        "casadi",
+        "numpy",
+        "opencv-python-headless",
+        "python-fcl",
+    ):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return json.dumps(out, sort_keys=True)
+
+
+@dataclass
+class Row:
+    """What every trial's row holds: its identity, whether it ran (``ok``, else ``error``),
+    and its bookkeeping."""
+
+    kind: ClassVar[str]
+    #: the trial's keys a failed row copies (beside the identity)
+    from_trial: ClassVar[tuple[str, ...]] = ()
+
+    trial_id: str
+    experiment: str
+    family: str
+    seed: int = _ompl("INTEGER", default=0)
+    ok: int = 1
+    error: str | None = None
+    config_hash: str | None = None
+    versions: str | None = None
+    created: float | None = None
+    wall: float | None = None
+
+    @classmethod
+    def columns(cls) -> dict[str, str]:
+        """The SQLite columns: each field's name and type (JSON text for dicts and lists)."""
+        hints = typing.get_type_hints(cls)
+        out = {}
+        for f in fields(cls):
+            out[f.name] = _sql_type(hints[f.name])
+        out["trial_id"] += " PRIMARY KEY"
+        return out
+
+    @classmethod
+    def failed(cls, trial: dict, error: str) -> Row:
+        """The row of ``trial`` when it raised, crashed or ran out of time."""
+        names = {f.name for f in fields(cls)}
+        known = {k: trial[k] for k in ("trial_id", "experiment", "family", "seed", *cls.from_trial)}
+        return cls(
+            **{k: v for k, v in known.items() if k in names},
+            **cls._failed_extras(trial),
+            ok=0,
+            error=error,
+            versions=versions(),
+        )
+
+    @classmethod
+    def _failed_extras(cls, trial: dict) -> dict:
+        return {}
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class PlanningRow(Row):
+    """One planner on one problem, measured against the exact optimum."""
+
+    kind: ClassVar[str] = "planning"
+    from_trial: ClassVar[tuple[str, ...]] = ("params", "robot_radius", "time_limit")
+
+    planner: str = ""  # the label: the name, or the name with its parameters
+    planner_name: str = ""
+    params: dict = field(default_factory=dict)
+    robot_radius: float | None = None
+    time_limit: float | None = None
+    solved: int = _ompl("BOOLEAN", default=0)
+    status: str = "failed"
+    reason: str | None = None
+    time: float | None = _ompl("REAL")
+    length: float | None = _ompl("REAL")
+    optimum: float | None = None
+    feasible: int | None = None
+    length_ratio: float | None = _ompl("REAL", "length_over_optimum")
+    min_clearance: float | None = _ompl("REAL")
+    turning: float | None = _ompl("REAL")
+    collision_checks: int | None = _ompl("INTEGER")
+    cuts_obstacle: int | None = _ompl("BOOLEAN")
+    leaves_bounds: int | None = None
+    path: list | None = None
+    obstacles: list | None = None
+    start_goal: list | None = None
+
+    @classmethod
+    def _failed_extras(cls, trial: dict) -> dict:
+        return {"planner": trial["label"], "planner_name": trial["planner"]}
+
+
+@dataclass
+class MatchRow(Row):
+    """One match: its outcome, its counts, and its wall-clock cost per tick and stage."""
+
+    kind: ClassVar[str] = "match"
+    from_trial: ClassVar[tuple[str, ...]] = (
+        "attacker",
+        "hider",
+        "attacker_spec",
+        "hider_spec",
+        "noise",
+        "lighting",
+    )
+
+    attacker: str = ""
+    hider: str = ""
+    attacker_spec: dict = field(default_factory=dict)
+    hider_spec: dict = field(default_factory=dict)
+    noise: float | None = None
+    lighting: float | None = None
+    outcome: str | None = None
+    winner: str | None = None
+    time: float | None = None
+    hit: int | None = None
+    time_to_hit: float | None = None
+    collisions: int | None = None
+    out_of_bounds: int | None = None
+    replans: int | None = None
+    planner_failures: int | None = None
+    fallbacks: int | None = None
+    recoveries: int | None = None
+    mpc_failures: int | None = None
+    ticks: int | None = None
+    ms_render: float | None = None  # the ms_<stage> fields: one per STAGES entry
+    ms_vision: float | None = None
+    ms_tactic: float | None = None
+    ms_plan: float | None = None
+    ms_control: float | None = None
+    ms_physics: float | None = None
+    mpc_solves: int | None = None
+    mpc_median_ms: float | None = None
+    mpc_p95_ms: float | None = None
+
+
+ROWS: dict[str, type[Row]] = {PlanningRow.kind: PlanningRow, MatchRow.kind: MatchRow}
+
+
+def ompl_properties() -> list[tuple[str, str, str]]:
+    """The per-run properties of a Planner Arena export: ``(name, OMPL type, field)``."""
+    return [
+        (f.metadata["ompl_name"] or f.name, f.metadata["ompl"], f.name)
+        for f in fields(PlanningRow)
+        if "ompl" in f.metadata
+    ]
+
+
+def _sql_type(hint: Any) -> str:
+    if typing.get_origin(hint) in (types.UnionType, typing.Union):  # X | None
+        hint = next(a for a in typing.get_args(hint) if a is not type(None))
+    hint = typing.get_origin(hint) or hint
+    if hint not in _SQL:
+        raise TypeError(f"no SQLite type for a row field of type {hint!r}")
+    return _SQL[hint]
