@@ -9,7 +9,6 @@ follower and controller turn the path into wheel speeds; the world steps. The sa
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,13 +24,12 @@ from arena.game.robot import Command, RobotSpec
 from arena.game.scenario import Scenario
 from arena.game.scenarios import generate
 from arena.game.world import Event, World
-from arena.recovery import Recovery, clearance, edge_clearance, edge_room, short_moves
+from arena.navigation import Navigator
+from arena.recovery import Recovery, edge_escape, keep_inside
 from arena.tactics import Decision, Observation
 
 PERCEPTIONS = ("vision", "truth")
 STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
-_EDGE_SAFE = 1.0  # px a robot's own commands keep its footprint inside the image
-_WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
 
 
 @dataclass(frozen=True)
@@ -158,38 +156,29 @@ class MatchResult:
 
 
 class _Side:
-    """The running state of one team in a match."""
+    """The running state of one team in a match: its tactic, its navigation, its recovery
+    and its trigger."""
 
     def __init__(
         self, role: str, team: Team, robot: str, spec: RobotSpec, seed: int, period: float
     ):
         self.role, self.team, self.robot, self.spec = role, team, robot, spec
-        params = dict(team.tactic_params)
-        if team.tactic in ("attack",):
-            params.setdefault("laser_offset", spec.laser_offset)
-            params.setdefault("servo_limit", spec.servo_limit)
-            params.setdefault("slew_rate", spec.servo_slew_rate)
-            params.setdefault("control_period", period)
-        if team.tactic in ("hide", "wander", "flee"):
-            params.setdefault("robot_radius", team.robot_radius)
-        self.tactic = tactic_registry.make(team.tactic, **params)
+        # what a tactic or a controller may ask for by name in its signature
+        offered = {
+            "laser_offset": spec.laser_offset,
+            "servo_limit": spec.servo_limit,
+            "slew_rate": spec.servo_slew_rate,
+            "control_period": period,
+            "robot_radius": team.robot_radius,
+            "max_wheel_speed": spec.max_wheel_speed,
+            "wheel_base": spec.wheel_base,
+        }
+        self.tactic = tactic_registry.TACTICS.make(team.tactic, team.tactic_params, offered)
         self.tactic.reset(seed)
-        self.planner = planners.make(team.planner, **team.planner_params)
-        cparams = dict(team.controller_params)
-        cparams.setdefault("max_wheel_speed", spec.max_wheel_speed)
-        cparams.setdefault("wheel_base", spec.wheel_base)
-        if team.controller == "mpc":
-            cparams.setdefault("robot_radius", team.robot_radius)
-        self.controller = control.make(team.controller, **cparams)
-        self.follower: control.PathFollower | None = None
-        self.path: np.ndarray | None = None
-        self.goal: np.ndarray | None = None
-        self.planned_at = -math.inf
-        self.plan_obstacles: np.ndarray | None = None
-        self.same_obstacles: np.ndarray | None = None  # seen to be plan_obstacles' discs
+        controller = control.CONTROLLERS.make(team.controller, team.controller_params, offered)
+        self.nav = Navigator(team, spec, controller)
         self.fire_held = False
         self.recovery = Recovery(spec, team.stuck_time)
-        self.wide_until = -math.inf  # plans go round wider until then (after a recovery)
         self.image = (0.0, 0.0, 640.0, 480.0)
 
 
@@ -255,7 +244,9 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
                 and (not hides or hides[-1][1].tolist() != decision.goal.tolist())
             ):
                 hides.append((world.time, decision.goal.copy()))
-            _replan(side, obs, decision, world.time, counts, paths)
+            new_path = side.nav.update(obs, decision, world.time, counts)
+            if new_path is not None:
+                paths.append((world.time, side.role, new_path))
             t4 = time.perf_counter()
             timings["plan"] += t4 - t3
             commands[side.robot] = _command(side, obs, decision, spec.control_period)
@@ -273,9 +264,10 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     solve_times: list[float] = []
     for side in sides:
         counts["recoveries"] += side.recovery.recoveries
-        if side.team.controller == "mpc":
-            counts["mpc_failures"] += side.controller.stats["failures"]
-            solve_times += side.controller.stats["solve_times"]
+        stats = getattr(side.nav.controller, "stats", None)
+        if isinstance(stats, dict) and "solve_times" in stats:  # an optimizing controller
+            counts["mpc_failures"] += stats.get("failures", 0)
+            solve_times += stats["solve_times"]
     mpc = {
         "solves": len(solve_times),
         "median_ms": float(np.median(solve_times)) * 1e3 if solve_times else None,
@@ -347,253 +339,20 @@ def _observe(side: _Side, world: World, scene, truth_free, image) -> Observation
     )
 
 
-def _replan(
-    side: _Side, obs: Observation, decision: Decision, now: float, counts: dict, paths: list
-) -> None:
-    if decision.goal is None or obs.own is None:
-        side.goal, side.path, side.follower = None, None, None
-        return
-    goal = decision.goal
-    gx, gy = float(goal[0]), float(goal[1])
-    shift = side.team.replan_shift * math.hypot(gx - obs.own[0], gy - obs.own[1])
-    moved = side.goal is None or math.hypot(gx - side.goal[0], gy - side.goal[1]) > max(10.0, shift)
-    due = now - side.planned_at >= side.team.replan_period
-    # the path was planned clear of the obstacles then seen: it can be blocked only if they
-    # have changed since (a new one seen, one moved)
-    changed = False
-    if side.path is not None and obs.obstacles is not side.same_obstacles:
-        changed = _moved(side.plan_obstacles, obs.obstacles)
-        # the tracker hands the same array on until its next full look: compare it once
-        side.same_obstacles = None if changed else obs.obstacles
-    blocked = changed and not _path_clear(side, obs)
-    if not (moved or due or blocked or side.path is None):
-        return
-    side.goal, side.planned_at = goal.copy(), now
-    side.plan_obstacles = side.same_obstacles = obs.obstacles
-    counts["replans"] += 1
-    plan = None
-    if now < side.wide_until:
-        # backed off after getting stuck: the way that went was too tight for the
-        # footprint; go round wider (the circumscribed disc) if there is room
-        wide = min(side.spec.circumscribed_radius, side.team.edge_margin)
-        grow = wide - side.team.robot_radius
-        if grow > 0:
-            x0, y0, x1, y1 = obs.bounds
-            bounds = (x0 - grow, y0 - grow, x1 + grow, y1 + grow)  # same edge margin
-            answer = _plan_at(side, obs, goal, wide, bounds, now)
-            plan = answer[0] if answer is not None and answer[0].solved else None
-    if plan is None:
-        answer = _plan_at(side, obs, goal, side.team.robot_radius, obs.bounds, now)
-        if answer is None:  # no room at all for this radius: turn in place
-            counts["planner_failures"] += 1
-            side.path, side.follower = None, None
-            return
-        plan, problem = answer
-        if not plan.solved:
-            counts["planner_failures"] += 1
-            plan = _fallback_plan(problem)
-            counts["fallbacks"] += 1
-    if plan is None or not plan.solved:
-        side.path, side.follower = None, None  # turn in place to aim
-        return
-    path = np.vstack([obs.own[None, :2], plan.path[1:, :2]])
-    if len(goal) == 3:
-        path = np.column_stack([path, np.full(len(path), goal[2])])
-    side.path = path
-    side.follower = control.PathFollower(side.controller, path)
-    paths.append((now, side.role, path[:, :2].copy()))
-
-
-def _plan_at(
-    side: _Side, obs: Observation, goal: np.ndarray, radius: float, bounds: tuple, now: float
-) -> tuple[planners.Plan, planners.Problem] | None:
-    """The team's plan from its pose to ``goal`` (each moved into free space) for a disc of
-    ``radius`` within ``bounds``, and its problem; ``None`` when there is no free space for
-    it."""
-    start = _nearest_free(obs.own[:2], obs.obstacles, radius, bounds)
-    target = _nearest_free(goal[:2], obs.obstacles, radius, bounds)
-    if start is None or target is None:
-        return None
-    problem = planners.Problem(
-        start,
-        target,
-        obs.obstacles,
-        bounds=bounds,
-        robot_radius=radius,
-        time_limit=side.team.planning_time,
-        seed=int(now * 1000) % 2**31,
-    )
-    return side.planner.plan(problem), problem
-
-
-def _moved(before: np.ndarray | None, now: np.ndarray, tolerance: float = 0.5) -> bool:
-    """Whether the obstacle discs differ (in number, or by more than ``tolerance`` px)."""
-    if before is now:  # the same perception's discs (the tracker keeps the full look's)
-        return False
-    if before is None or before.shape != now.shape:
-        return True
-    return bool(len(now)) and float(np.abs(before - now).max()) > tolerance
-
-
-def _path_clear(side: _Side, obs: Observation) -> bool:
-    checker = planners.CollisionChecker(
-        obs.obstacles, obs.bounds, side.team.robot_radius * 0.9, backend="analytic"
-    )
-    rest = side.path[max(side.follower.index - 1, 0) :, :2] if side.follower else side.path
-    return len(rest) < 2 or checker.path_free(rest)
-
-
-def _nearest_free(
-    p: np.ndarray, obstacles: np.ndarray, radius: float, bounds: tuple[float, float, float, float]
-) -> np.ndarray | None:
-    """``p`` moved into free space for a disc of ``radius``: into the bounds and out of the
-    discs; where pushing out of one disc lands in another, the nearest free point on rings
-    round ``p``. ``None`` when there is none within the arena."""
-    xmin, ymin, xmax, ymax = bounds
-    lo_x, lo_y, hi_x, hi_y = xmin + radius, ymin + radius, xmax - radius, ymax - radius
-    if lo_x > hi_x or lo_y > hi_y:
-        return None
-    discs = obstacles.tolist()  # plain floats: numpy's per-call cost would dominate here
-
-    def clip(qx: float, qy: float) -> tuple[float, float]:
-        return min(max(qx, lo_x), hi_x), min(max(qy, lo_y), hi_y)
-
-    def free(qx: float, qy: float) -> bool:
-        return all(math.hypot(qx - ox, qy - oy) >= r + radius for ox, oy, r in discs)
-
-    px, py = float(p[0]), float(p[1])
-    qx, qy = clip(px, py)
-    for _ in range(10):
-        if free(qx, qy):
-            return np.array([qx, qy])
-        # out of the disc it overlaps most, along the line from its centre
-        ox, oy, r = min(discs, key=lambda d: math.hypot(qx - d[0], qy - d[1]) - d[2])
-        d = max(math.hypot(qx - ox, qy - oy), 1e-9)
-        qx, qy = clip(
-            ox + (qx - ox) / d * (r + radius + 0.5), oy + (qy - oy) / d * (r + radius + 0.5)
-        )
-    angles = [2 * math.pi * k / 24 for k in range(24)]
-    for ring in range(1, 160):  # rings 5 px apart, out to 800 px
-        ok = [clip(qx + 5.0 * ring * math.cos(a), qy + 5.0 * ring * math.sin(a)) for a in angles]
-        ok = [c for c in ok if free(*c)]
-        if ok:
-            return np.array(min(ok, key=lambda c: math.hypot(c[0] - px, c[1] - py)))
-    return None
-
-
-def _fallback_plan(problem: planners.Problem) -> planners.Plan | None:
-    """The reachable point nearest the goal, by the exact planner: the goal itself if it
-    is reachable, else the nearest of rings of points around it that is."""
-    exact = planners.make("tangent")
-    plan = exact.plan(problem)
-    if plan.solved:
-        return plan
-    gx, gy = problem.goal[:2]
-    for r in np.arange(20.0, 400.0, 20.0):
-        candidates = [
-            (gx + r * math.cos(a), gy + r * math.sin(a))
-            for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)
-        ]
-        for c in sorted(candidates, key=lambda c: math.dist(c, problem.start[:2])):
-            try:
-                sub = problem.replace(goal=np.array(c))
-            except ValueError:
-                continue  # not free
-            plan = exact.plan(sub)
-            if plan.solved:
-                return plan
-    return None
-
-
-def _edge_escape(
-    side: _Side, pose: np.ndarray, image: tuple, obstacles: np.ndarray
-) -> tuple[float, float] | None:
-    """Too near the image edge to turn in place (the disc a turn sweeps, the circumscribed
-    one, crosses the edge, and a corner out of the image loses the match): of a few short
-    straight and curving moves, forwards and backwards, take the one that gains the most
-    room to turn (the axle's distance from the edges), keeping the corners inside and the
-    footprint off the obstacles. Room only grows, so alternating arcs make a many-point
-    turn rather than a dither. ``None`` when it has room already, or no move gains any."""
-    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
-    spec = side.spec
-    now = edge_room(spec, x, y, image)
-    if now >= 0:
-        return None
-    margin = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE)
-    gap = min(clearance(spec, (x, y, theta), obstacles), 1.0)
-    best, best_room = None, now + 0.25
-    for left, right in short_moves(spec, (math.inf, 400.0, -400.0, 150.0, -150.0)):
-        v, w = control.body_twist(left, right, spec.wheel_base)
-        half = control.integrate_twist(x, y, theta, v, w, 0.1)
-        end = control.integrate_twist(x, y, theta, v, w, 0.2)
-        if min(edge_clearance(spec, half, image), edge_clearance(spec, end, image)) < margin:
-            continue
-        if clearance(spec, end, obstacles) < gap:
-            continue
-        gained = edge_room(spec, end[0], end[1], image)
-        if gained > best_room:
-            best, best_room = (left, right), gained
-    return best
-
-
-def _keep_inside(
-    spec: RobotSpec, pose: np.ndarray, left: float, right: float, dt: float, image: tuple
-) -> tuple[float, float]:
-    """``left, right``, unless in the next tick they would bring the footprint nearer than
-    ``_EDGE_SAFE`` px to the image edge (nearer than it is, if it is nearer already):
-    leaving the image loses the match, and no tactic or controller should do it by
-    accident. Then, of turning in place either way and a few short straight and curving
-    moves, the one that leaves the most room after 0.2 s among those that are safe; else
-    standing still (always safe: nothing pushes a robot)."""
-    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
-    vmax, base = spec.max_wheel_speed, spec.wheel_base
-    if edge_room(spec, x, y, image) > vmax * dt + _EDGE_SAFE:
-        return left, right  # no point of the footprint can reach the edge this tick
-    floor = min(edge_clearance(spec, (x, y, theta), image), _EDGE_SAFE) - 1e-9
-
-    def after(le: float, ri: float, t: float) -> float:
-        le, ri = min(max(le, -vmax), vmax), min(max(ri, -vmax), vmax)  # as the world does
-        v, w = control.body_twist(le, ri, base)
-        return edge_clearance(spec, control.integrate_twist(x, y, theta, v, w, t), image)
-
-    if after(left, right, dt / 2) >= floor and after(left, right, dt) >= floor:
-        return left, right
-    best, room = (0.0, 0.0), floor
-    for le, ri in short_moves(spec, (math.inf, 400.0, -400.0), in_place=True):
-        if after(le, ri, dt / 2) >= floor and after(le, ri, dt) >= floor:
-            gain = after(le, ri, 0.2)
-            if gain > room:
-                best, room = (le, ri), gain
-    return best
-
-
 def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Command:
     fire = decision.fire and not side.fire_held
     side.fire_held = decision.fire
     left = right = 0.0
-    escape = None
-    if obs.own is not None and (decision.goal is not None or side.path is not None):
-        escape = _edge_escape(side, obs.own, side.image, obs.obstacles)
-    if escape is not None:
-        left, right = escape
-    elif obs.own is not None:
-        if side.team.controller == "mpc":
-            side.controller.set_obstacles(obs.obstacles)
-        if side.follower is not None and not side.follower.done:
-            left, right = side.follower.command(obs.own, dt)
-        elif decision.goal is not None and len(decision.goal) == 3 and side.path is None:
-            # no path: turn in place towards the goal's heading (to aim, to face away)
-            err = math.remainder(decision.goal[2] - obs.own[2], 2 * math.pi)
-            if abs(err) > 0.05:
-                left, right = side.controller.command(
-                    obs.own, (obs.own[0], obs.own[1], decision.goal[2]), dt
-                )
+    nav = side.nav
     if obs.own is not None:
+        escape = None
+        if decision.goal is not None or nav.path is not None:
+            escape = edge_escape(side.spec, obs.own, side.image, obs.obstacles)
+        left, right = escape if escape is not None else nav.steer(obs, decision, dt)
         left, right, fresh = side.recovery.step(
             obs.time, obs.own, obs.obstacles, side.image, left, right
         )
         if fresh:  # backed off: plan afresh from here, wider for a while
-            side.path, side.follower = None, None
-            side.wide_until = obs.time + _WIDE_TIME
-        left, right = _keep_inside(side.spec, obs.own, left, right, dt, side.image)
+            nav.backed_off(obs.time)
+        left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
     return Command(left, right, decision.laser_angle, fire)

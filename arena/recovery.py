@@ -1,4 +1,5 @@
-"""Getting unstuck: a robot that drives yet does not move backs off, then plans afresh.
+"""Getting unstuck and staying in: a robot that drives yet does not move backs off, then
+plans afresh; one near the image edge makes room to turn; no command takes it out.
 
 A path planned for a disc of the team's ``robot_radius`` can lead the rectangular
 footprint into an obstacle (turning beside one, its corners sweep wider than the disc).
@@ -18,7 +19,9 @@ import math
 import numpy as np
 
 from arena.game.robot import RobotSpec
-from control import integrate
+from control import body_twist, integrate, integrate_twist
+
+EDGE_SAFE = 1.0  # px a robot's own commands keep its footprint inside the image
 
 
 class Recovery:
@@ -183,3 +186,64 @@ def clearance(spec: RobotSpec, pose: np.ndarray, obstacles: np.ndarray) -> float
         inside = min(max(du, dv), 0.0)
         gap = min(gap, math.hypot(max(du, 0.0), max(dv, 0.0)) + inside - r)
     return gap
+
+
+def edge_escape(
+    spec: RobotSpec, pose: np.ndarray, image: tuple, obstacles: np.ndarray
+) -> tuple[float, float] | None:
+    """Too near the image edge to turn in place (the disc a turn sweeps, the circumscribed
+    one, crosses the edge, and a corner out of the image loses the match): of a few short
+    straight and curving moves, forwards and backwards, take the one that gains the most
+    room to turn (the axle's distance from the edges), keeping the corners inside and the
+    footprint off the obstacles. Room only grows, so alternating arcs make a many-point
+    turn rather than a dither. ``None`` when it has room already, or no move gains any."""
+    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+    now = edge_room(spec, x, y, image)
+    if now >= 0:
+        return None
+    margin = min(edge_clearance(spec, (x, y, theta), image), EDGE_SAFE)
+    gap = min(clearance(spec, (x, y, theta), obstacles), 1.0)
+    best, best_room = None, now + 0.25
+    for left, right in short_moves(spec, (math.inf, 400.0, -400.0, 150.0, -150.0)):
+        v, w = body_twist(left, right, spec.wheel_base)
+        half = integrate_twist(x, y, theta, v, w, 0.1)
+        end = integrate_twist(x, y, theta, v, w, 0.2)
+        if min(edge_clearance(spec, half, image), edge_clearance(spec, end, image)) < margin:
+            continue
+        if clearance(spec, end, obstacles) < gap:
+            continue
+        gained = edge_room(spec, end[0], end[1], image)
+        if gained > best_room:
+            best, best_room = (left, right), gained
+    return best
+
+
+def keep_inside(
+    spec: RobotSpec, pose: np.ndarray, left: float, right: float, dt: float, image: tuple
+) -> tuple[float, float]:
+    """``left, right``, unless in the next tick they would bring the footprint nearer than
+    ``EDGE_SAFE`` px to the image edge (nearer than it is, if it is nearer already):
+    leaving the image loses the match, and no tactic or controller should do it by
+    accident. Then, of turning in place either way and a few short straight and curving
+    moves, the one that leaves the most room after 0.2 s among those that are safe; else
+    standing still (always safe: nothing pushes a robot)."""
+    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+    vmax, base = spec.max_wheel_speed, spec.wheel_base
+    if edge_room(spec, x, y, image) > vmax * dt + EDGE_SAFE:
+        return left, right  # no point of the footprint can reach the edge this tick
+    floor = min(edge_clearance(spec, (x, y, theta), image), EDGE_SAFE) - 1e-9
+
+    def after(le: float, ri: float, t: float) -> float:
+        le, ri = min(max(le, -vmax), vmax), min(max(ri, -vmax), vmax)  # as the world does
+        v, w = body_twist(le, ri, base)
+        return edge_clearance(spec, integrate_twist(x, y, theta, v, w, t), image)
+
+    if after(left, right, dt / 2) >= floor and after(left, right, dt) >= floor:
+        return left, right
+    best, room = (0.0, 0.0), floor
+    for le, ri in short_moves(spec, (math.inf, 400.0, -400.0), in_place=True):
+        if after(le, ri, dt / 2) >= floor and after(le, ri, dt) >= floor:
+            gain = after(le, ri, 0.2)
+            if gain > room:
+                best, room = (le, ri), gain
+    return best

@@ -7,7 +7,6 @@ A tactic sees an :class:`Observation` (its own robot's view: from the camera thr
 
 from __future__ import annotations
 
-import inspect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -17,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from control import aim_laser
+from core.registry import Registry
 
 
 @dataclass(frozen=True)
@@ -441,40 +441,35 @@ def _random_free(rng: np.random.Generator, obs: Observation, radius: float) -> n
 
 # --- registry -----------------------------------------------------------------------------
 
-_TACTICS: dict[str, Callable[..., Tactic]] = {
-    "hide": Hide,
-    "attack": Attack,
-    "idle": Idle,
-    "wander": Wander,
-    "flee": Flee,
-}
+TACTICS: Registry[Tactic] = Registry("tactic")
+for _name, _factory in (
+    ("hide", Hide),
+    ("attack", Attack),
+    ("idle", Idle),
+    ("wander", Wander),
+    ("flee", Flee),
+):
+    TACTICS.register(_name, _factory)
 
 
 def register(name: str, factory: Callable[..., Tactic], overwrite: bool = False) -> None:
     """Make ``factory(**params)`` available as ``make(name, **params)``."""
-    if name in _TACTICS and not overwrite:
-        raise ValueError(f"tactic {name!r} is already registered (pass overwrite=True)")
-    _TACTICS[name] = factory
+    TACTICS.register(name, factory, overwrite)
 
 
 def available() -> list[str]:
     """Registered tactic names."""
-    return sorted(_TACTICS)
+    return TACTICS.available()
+
+
+def parameters(name: str) -> dict[str, object]:
+    """The parameters ``make(name)`` accepts, with their defaults."""
+    return TACTICS.parameters(name)
 
 
 def make(name: str, **params) -> Tactic:
     """Build the tactic registered as ``name``; unknown names and parameters are errors."""
-    if name not in _TACTICS:
-        raise ValueError(f"unknown tactic {name!r}; available: {available()}")
-    valid = set(inspect.signature(_TACTICS[name]).parameters)
-    unknown = sorted(set(params) - valid)
-    if unknown:
-        raise ValueError(
-            f"unknown parameters {unknown} for tactic {name!r}; valid: {sorted(valid)}"
-        )
-    tactic = _TACTICS[name](**params)
-    tactic.name = name
-    return tactic
+    return TACTICS.make(name, params)
 
 
 __all__ = [
@@ -492,6 +487,7 @@ __all__ = [
     "in_shadow",
     "line_free",
     "make",
+    "parameters",
     "perpendicular_foot",
     "register",
 ]

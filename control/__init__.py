@@ -7,7 +7,7 @@
 A leaf package: it imports none of ``planners``, ``vision`` or ``arena``.
 """
 
-from control.base import Controller, available, make, parameters, register
+from control.base import CONTROLLERS, Controller, available, make, parameters, register
 from control.kinematics import DiffDrive, body_twist, integrate, integrate_twist, wrap_angle
 from control.laser import aim_laser
 from control.mpc import MPC
@@ -18,6 +18,7 @@ register("pi", PIController)
 register("mpc", MPC)
 
 __all__ = [
+    "CONTROLLERS",
     "MPC",
     "Controller",
     "DiffDrive",

@@ -8,20 +8,23 @@ also take a ``(K, 2+)`` array of the path still to follow.
 
 from __future__ import annotations
 
-import inspect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from functools import lru_cache
 
 import numpy as np
+
+from core.registry import Registry
 
 
 class Controller(ABC):
     """Base class: the constructor stores parameters, ``command`` does the work."""
 
     name = "controller"
+    #: ``command`` takes the rest of the path as its target (see :class:`PathFollower`)
     accepts_path = False
+    #: it has ``set_obstacles(obstacles)``, and a caller should tell it what it sees
+    accepts_obstacles = False
 
     @abstractmethod
     def reset(self) -> None: ...
@@ -30,54 +33,27 @@ class Controller(ABC):
     def command(self, pose: np.ndarray, target: np.ndarray, dt: float) -> tuple[float, float]: ...
 
 
-_CONTROLLERS: dict[str, Callable[..., Controller]] = {}
+CONTROLLERS: Registry[Controller] = Registry("controller")
 
 
 def register(name: str, factory: Callable[..., Controller], overwrite: bool = False) -> None:
     """Make ``factory(**params)`` available as ``make(name, **params)``."""
-    if name in _CONTROLLERS and not overwrite:
-        raise ValueError(f"controller {name!r} is already registered (pass overwrite=True)")
-    _CONTROLLERS[name] = factory
+    CONTROLLERS.register(name, factory, overwrite)
 
 
 def available() -> list[str]:
     """Registered controller names."""
-    return sorted(_CONTROLLERS)
+    return CONTROLLERS.available()
 
 
 def parameters(name: str) -> dict[str, object]:
     """The parameters ``make(name)`` accepts, with their defaults."""
-    return dict(_signature(_lookup(name)))
-
-
-@lru_cache(maxsize=64)
-def _signature(factory) -> tuple[tuple[str, object], ...]:
-    """A factory's parameters and defaults, read once (``inspect`` is slow, and every team
-    validates its controller's)."""
-    return tuple(
-        (k, None if p.default is inspect.Parameter.empty else p.default)
-        for k, p in inspect.signature(factory).parameters.items()
-    )
+    return CONTROLLERS.parameters(name)
 
 
 def make(name: str, **params) -> Controller:
     """Build the controller registered as ``name`` with ``params``."""
-    valid = parameters(name)
-    unknown = sorted(set(params) - set(valid))
-    if unknown:
-        raise ValueError(
-            f"unknown parameters {unknown} for controller {name!r}; valid: {sorted(valid)}"
-        )
-    controller = _lookup(name)(**params)
-    controller.name = name
-    return controller
-
-
-def _lookup(name: str) -> Callable[..., Controller]:
-    try:
-        return _CONTROLLERS[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"unknown controller {name!r}; available: {available()}") from None
+    return CONTROLLERS.make(name, params)
 
 
 def as_target(target) -> np.ndarray:

@@ -60,6 +60,7 @@ class MPC(Controller):
 
     name = "mpc"
     accepts_path = True
+    accepts_obstacles = True
 
     def __init__(
         self,

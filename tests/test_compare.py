@@ -203,7 +203,7 @@ def user_planners():
         planners.register(name, cls, overwrite=True)
     yield
     for name in ("test-raises", "test-hangs", "test-straight"):
-        planners.registry._PLANNERS.pop(name)
+        planners.registry.PLANNERS.unregister(name)
 
 
 def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_planners):
@@ -289,7 +289,7 @@ def test_run_imports_register_a_users_planner(tmp_path, monkeypatch):
         with pytest.raises(cfg.ConfigError, match="run.imports: cannot import 'no_such_module'"):
             cfg.parse(bad, "bad")
     finally:
-        planners.registry._PLANNERS.pop("my-line", None)
+        planners.registry.PLANNERS.unregister("my-line")
 
 
 def test_an_older_database_gains_the_columns_added_since(tmp_path):

@@ -156,9 +156,9 @@ def test_env_rewards_are_zero_sum_on_a_hit():
 
 
 def test_nearest_free_point_leaves_overlapping_discs():
-    from arena.match import _nearest_free
+    from arena.navigation import nearest_free
 
     discs = np.array([[300.0, 240.0, 35.5], [360.0, 240.0, 35.5]])  # inflated, they overlap
-    q = _nearest_free(np.array([330.0, 240.0]), discs, 45.0, (0, 0, 640, 480))
+    q = nearest_free(np.array([330.0, 240.0]), discs, 45.0, (0, 0, 640, 480))
     assert np.all(np.hypot(*(q - discs[:, :2]).T) >= discs[:, 2] + 45.0 - 1e-9)
-    assert _nearest_free(np.array([10.0, 10.0]), discs, 300.0, (0, 0, 640, 480)) is None
+    assert nearest_free(np.array([10.0, 10.0]), discs, 300.0, (0, 0, 640, 480)) is None

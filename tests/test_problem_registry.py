@@ -106,7 +106,7 @@ def test_a_users_planner_is_just_another_name():
         )
         assert plan.solved and plan.planner == "straight-test+shortcut" and plan.time >= 0
     finally:
-        planners.registry._PLANNERS.pop("straight-test")
+        planners.registry.PLANNERS.unregister("straight-test")
 
 
 def test_plan_rejects_non_problems():

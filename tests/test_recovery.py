@@ -8,8 +8,16 @@ import pytest
 
 from arena import RobotSpec
 from arena.game.footprint import FootprintCollider
-from arena.match import MatchSpec, Team, _keep_inside, play
-from arena.recovery import Recovery, best_move, clearance, edge_clearance, turning_room
+from arena.match import MatchSpec, Team, play
+from arena.recovery import (
+    Recovery,
+    best_move,
+    clearance,
+    edge_clearance,
+    edge_escape,
+    keep_inside,
+    turning_room,
+)
 from control import integrate
 
 SPEC = RobotSpec()
@@ -160,7 +168,7 @@ def test_no_command_takes_the_footprint_out_of_the_image(scenario_factory):
             continue
         tried += 1
         left, right = rng.uniform(-100, 100, 2)
-        safe = _keep_inside(SPEC, pose, float(left), float(right), 1 / 30, IMAGE)
+        safe = keep_inside(SPEC, pose, float(left), float(right), 1 / 30, IMAGE)
         world = World(scenario_factory(a=tuple(pose), b=(320.0, 240.0, 0.0)))
         world.step({"A": Command(*safe)}, 1 / 30)
         assert world.outcome is None, (pose, left, right, safe)
@@ -171,9 +179,6 @@ def test_the_edge_escape_gains_room_and_ends():
     # from random poses too near the edge to turn in place, the escape's moves (applied
     # tick by tick, as the match does) only ever gain room to turn, keep every corner
     # inside the image, and end: no dithering back and forth
-    from arena.match import _edge_escape, _Side
-
-    side = _Side("attacker", Team(), "A", SPEC, 0, 1 / 30)
     rng = np.random.default_rng(3)
     reach = SPEC.circumscribed_radius
     ran = 0
@@ -183,7 +188,7 @@ def test_the_edge_escape_gains_room_and_ends():
             continue
         room = min(pose[0], 640 - pose[0], pose[1], 480 - pose[1]) - reach
         moves = 0
-        while (move := _edge_escape(side, pose, IMAGE, np.zeros((0, 3)))) is not None:
+        while (move := edge_escape(SPEC, pose, IMAGE, np.zeros((0, 3)))) is not None:
             pose = integrate(pose, *move, SPEC.wheel_base, 1 / 30)
             assert edge_clearance(SPEC, pose, IMAGE) > 0
             now = min(pose[0], 640 - pose[0], pose[1], 480 - pose[1]) - reach
