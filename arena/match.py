@@ -27,6 +27,7 @@ from arena.game.world import Event, World
 from arena.navigation import Navigator
 from arena.recovery import Recovery, edge_escape, keep_inside
 from arena.tactics import Decision, Observation
+from core.geometry import disc_free_mask
 
 PERCEPTIONS = ("vision", "truth")
 STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
@@ -229,7 +230,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         if tracker is not None:
             scene = tracker.track(frame)
         if truth_free is None and any(s.team.perception == "truth" for s in sides):
-            truth_free = _truth_free(world)
+            truth_free = disc_free_mask(*world.size, world.obstacles)
         timings["vision"] += time.perf_counter() - t1
         commands = {}
         for side in sides:
@@ -297,15 +298,6 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         frames,
         mpc,
     )
-
-
-def _truth_free(world: World) -> np.ndarray:
-    w, h = world.size
-    ys, xs = np.mgrid[0:h, 0:w] + 0.5
-    free = np.ones((h, w), dtype=bool)
-    for x, y, r in world.obstacles:
-        free &= (xs - x) ** 2 + (ys - y) ** 2 >= r * r
-    return free
 
 
 def _observe(side: _Side, world: World, scene, truth_free, image) -> Observation:

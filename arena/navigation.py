@@ -19,6 +19,7 @@ import control
 import planners
 from arena.game.robot import RobotSpec
 from arena.tactics import Decision, Observation
+from core.geometry import wrap_angle
 
 WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
 
@@ -116,7 +117,7 @@ class Navigator:
         if self.follower is not None and not self.follower.done:
             return self.follower.command(obs.own, dt)
         if decision.goal is not None and len(decision.goal) == 3 and self.path is None:
-            err = control.wrap_angle(decision.goal[2] - obs.own[2])
+            err = wrap_angle(decision.goal[2] - obs.own[2])
             if abs(err) > 0.05:
                 return self.controller.command(
                     obs.own, (obs.own[0], obs.own[1], decision.goal[2]), dt

@@ -20,6 +20,7 @@ import numpy as np
 
 from arena.game.robot import RobotSpec
 from control import body_twist, integrate, integrate_twist
+from core.geometry import rectangle_extents, rectangle_point_distance, wrap_angle
 
 EDGE_SAFE = 1.0  # px a robot's own commands keep its footprint inside the image
 
@@ -73,7 +74,7 @@ class Recovery:
         if self._anchor is not None:
             (ax, ay, at), since = self._anchor
             moved = math.hypot(x - ax, y - ay) > self.min_move
-            turned = abs(math.remainder(theta - at, 2 * math.pi)) > self.min_turn
+            turned = abs(wrap_angle(theta - at)) > self.min_turn
             if not (moved or turned):
                 if now - since < self.stuck_time:
                     return left, right, False
@@ -166,9 +167,7 @@ def edge_clearance(spec: RobotSpec, pose, image: tuple[float, float, float, floa
     """How far the footprint at ``pose`` lies inside the ``image`` ``(xmin, ymin, xmax,
     ymax)``, px (negative: partly outside)."""
     x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
-    c, s = abs(math.cos(theta)), abs(math.sin(theta))
-    ex = 0.5 * (spec.length * c + spec.width * s)  # half extents of the turned rectangle
-    ey = 0.5 * (spec.length * s + spec.width * c)
+    ex, ey = rectangle_extents(theta, spec.length / 2, spec.width / 2)
     return min(x - ex - image[0], image[2] - x - ex, y - ey - image[1], image[3] - y - ey)
 
 
@@ -176,15 +175,10 @@ def clearance(spec: RobotSpec, pose: np.ndarray, obstacles: np.ndarray) -> float
     """The footprint's smallest gap at ``pose`` to a disc of ``obstacles`` ``(N, 3)``, px
     (negative: overlapping; ``inf`` with no obstacles)."""
     x, y, theta = (float(v) for v in pose)
-    c, s = math.cos(theta), math.sin(theta)
     hl, hw = spec.length / 2, spec.width / 2
     gap = math.inf
     for ox, oy, r in np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist():
-        # the disc's centre in the body frame; its distance to the rectangle, less r
-        u, v = (ox - x) * c + (oy - y) * s, -(ox - x) * s + (oy - y) * c
-        du, dv = abs(u) - hl, abs(v) - hw
-        inside = min(max(du, dv), 0.0)
-        gap = min(gap, math.hypot(max(du, 0.0), max(dv, 0.0)) + inside - r)
+        gap = min(gap, rectangle_point_distance(x, y, theta, hl, hw, ox, oy) - r)
     return gap
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from control import aim_laser
+from core.geometry import point_segment_distance, segment_closest, tangent_rays
 from core.registry import Registry
 
 
@@ -59,10 +60,14 @@ def perpendicular_foot(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.
 
 def in_shadow(p: np.ndarray, enemy: np.ndarray, disc: np.ndarray, tol: float = 0.0) -> bool:
     """Whether the segment from the enemy to ``p`` meets the disc (the laser is blocked)."""
-    d = p - enemy
-    dd = float(d @ d)
-    t = 0.0 if dd == 0 else min(max(float((disc[:2] - enemy) @ d) / dd, 0.0), 1.0)
-    return float(np.hypot(*(enemy + t * d - disc[:2]))) <= disc[2] + tol
+    ex, ey, px, py = float(enemy[0]), float(enemy[1]), float(p[0]), float(p[1])
+    gap = point_segment_distance(float(disc[0]), float(disc[1]), ex, ey, px, py)
+    return gap <= float(disc[2]) + tol
+
+
+# the shared geometry, compiled for the kernels below
+_segment_closest = njit(cache=True, nogil=True)(segment_closest)
+_tangent_rays = njit(cache=True, nogil=True)(tangent_rays)
 
 
 @njit(cache=True, nogil=True)
@@ -87,10 +92,8 @@ def _nearest_hidden(px, py, ex, ey, obstacles, i, clearance, box):  # pragma: no
                 break
         if not clear:
             continue
-        dx, dy = x - ex, y - ey
-        dd = max(dx * dx + dy * dy, 1e-300)
-        t = min(max(((bx - ex) * dx + (by - ey) * dy) / dd, 0.0), 1.0)
-        if math.hypot(ex + t * dx - bx, ey + t * dy - by) > br + 1e-6:
+        _, qx, qy = _segment_closest(bx, by, ex, ey, x, y)
+        if math.hypot(qx - bx, qy - by) > br + 1e-6:
             continue  # not in the shadow
         d = math.hypot(x - px, y - py)
         if d < best:
@@ -110,11 +113,9 @@ def _shadow_candidates(px, py, ex, ey, bx, by, r, clearance, box, obstacles):  #
     All are generated here; the caller keeps the valid ones.
     """
     out = [(px, py)]
-    dist = math.hypot(bx - ex, by - ey)
-    if dist <= r:
+    if math.hypot(bx - ex, by - ey) <= r:
         return out
-    half = math.asin(min(r / dist, 1.0))
-    base = math.atan2(by - ey, bx - ex)
+    base, half, _ = _tangent_rays(ex, ey, bx, by, r)
     xmin, ymin, xmax, ymax = box
     # lines as (origin x, origin y, unit x, unit y): the tangent rays, then the box edges
     lines = [(ex, ey, math.cos(base + s * half), math.sin(base + s * half)) for s in (1, -1)]

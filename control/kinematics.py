@@ -10,13 +10,7 @@ import math
 
 import numpy as np
 
-
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to (-pi, pi]."""
-    a = math.fmod(a + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
+from core.geometry import wrap_angle
 
 
 def body_twist(left: float, right: float, wheel_base: float) -> tuple[float, float]:

@@ -33,6 +33,7 @@ import numpy as np
 
 from control.base import Controller, as_target
 from control.kinematics import DiffDrive, wrap_angle
+from core.geometry import segments_param, tangent_rays
 
 SCALE = 100.0  # px per NLP unit
 SOLVERS = ("fatrop", "ipopt")
@@ -177,7 +178,7 @@ class MPC(Controller):
         seg = np.hypot(*np.diff(path, axis=0).T)
         cum = np.concatenate([[0.0], np.cumsum(seg)])
         a, d = path[:-1], np.diff(path, axis=0)
-        t = np.clip(np.einsum("ij,ij->i", pose[:2] - a, d) / np.maximum(seg**2, 1e-12), 0, 1)
+        t = segments_param(pose[:2], a, path[1:])
         gaps = np.hypot(*(a + t[:, None] * d - pose[:2]).T)
         nearest = int(np.argmin(gaps))
         s0 = cum[nearest] + t[nearest] * seg[nearest]
@@ -200,13 +201,10 @@ class MPC(Controller):
             return goal
         i = int(np.argmin(np.where(blocking, along, np.inf)))
         c, r = obs[i, :2], obs[i, 2] * 1.05
-        to_c = c - p
-        dist = float(np.hypot(*to_c))
+        dist = float(np.hypot(*(c - p)))
         if dist <= r:  # inside the inflated disc already: head straight out of it
             return c + (p - c) / max(dist, 1e-9) * r
-        base = math.atan2(to_c[1], to_c[0])
-        half = math.asin(min(r / dist, 1.0))
-        reach = math.sqrt(max(dist * dist - r * r, 0.0))
+        base, half, reach = tangent_rays(float(p[0]), float(p[1]), float(c[0]), float(c[1]), r)
         options = [
             p + reach * np.array([math.cos(base + s * half), math.sin(base + s * half)])
             for s in (1.0, -1.0)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from control.base import Controller
+from core.geometry import point_segment_distance, segment_closest, wrap_angle
 
 
 class PathFollower:
@@ -43,9 +44,7 @@ class PathFollower:
         """Distance from the robot at ``(px, py)`` to the segment ending at waypoint ``i``
         (plain floats: numpy's per-call cost dominates at this size)."""
         (ax, ay), (bx, by) = self._xy[i - 1], self._xy[i]
-        dx, dy = bx - ax, by - ay
-        t = min(max(((px - ax) * dx + (py - ay) * dy) / max(dx * dx + dy * dy, 1e-12), 0.0), 1.0)
-        return math.hypot(ax + t * dx - px, ay + t * dy - py)
+        return point_segment_distance(px, py, ax, ay, bx, by)
 
     @property
     def waypoint(self) -> np.ndarray:
@@ -63,17 +62,16 @@ class PathFollower:
             self.index += 1  # within reach of the waypoint, or nearer the next segment
         goal = self.path[last]
         near = math.dist((px, py), self._xy[last]) < self.goal_tolerance
-        heading_ok = len(goal) < 3 or abs(math.remainder(goal[2] - theta, 2 * math.pi)) < 0.05
+        heading_ok = len(goal) < 3 or abs(wrap_angle(goal[2] - theta)) < 0.05
         if self.index == last and near and heading_ok:
             self.done = True
             return 0.0, 0.0
         if getattr(self.controller, "accepts_path", False):
             # the rest of the path from the robot's projection onto the current segment:
             # never back to a corner it has already cut
-            a, b = self.path[self.index - 1, :2], self.path[self.index, :2]
-            ab = b - a
-            t = float(np.clip(np.dot(pose[:2] - a, ab) / max(float(ab @ ab), 1e-12), 0, 1))
-            target = np.vstack([a + t * ab, self.path[self.index :, :2]])
+            (ax, ay), (bx, by) = self._xy[self.index - 1], self._xy[self.index]
+            _, qx, qy = segment_closest(px, py, ax, ay, bx, by)
+            target = np.vstack([(qx, qy), self.path[self.index :, :2]])
             if len(target) == 2 and np.allclose(target[0], target[1]):
                 target = target[1:]
         else:

@@ -17,6 +17,8 @@ import math
 import fcl
 import numpy as np
 
+from core.geometry import segment_closest, segments_param
+
 TOL = 1e-7
 BACKENDS = ("fcl", "analytic")
 _HEIGHT = 2.0
@@ -205,9 +207,8 @@ class CollisionChecker:
                 & (p[:, 1] <= ymax + TOL)
             )
         d = b - a
-        dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
         for cx, cy, rad in self._discs:
-            t = np.clip(((cx - a[:, 0]) * d[:, 0] + (cy - a[:, 1]) * d[:, 1]) / dd, 0.0, 1.0)
+            t = segments_param(np.array([cx, cy]), a, b)
             px, py = a[:, 0] + t * d[:, 0] - cx, a[:, 1] + t * d[:, 1] - cy
             free &= px * px + py * py >= (rad - TOL) ** 2
         return free
@@ -226,15 +227,9 @@ def _segment_clear(
     ax: float, ay: float, bx: float, by: float, discs: list[tuple[float, float, float]]
 ) -> bool:
     """Plain-float closed form: the segment's nearest point to each centre is outside."""
-    dx, dy = bx - ax, by - ay
-    dd = dx * dx + dy * dy
     for cx, cy, rad in discs:
-        if dd > 0.0:
-            t = ((cx - ax) * dx + (cy - ay) * dy) / dd
-            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        else:
-            t = 0.0
-        px, py = ax + t * dx - cx, ay + t * dy - cy
+        _, qx, qy = segment_closest(cx, cy, ax, ay, bx, by)
+        px, py = qx - cx, qy - cy
         if px * px + py * py < (rad - TOL) ** 2:
             return False
     return True

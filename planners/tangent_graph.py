@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.geometry import tangent_angles, wrap_angle
 from planners.base import Planner, failed_plan
 from planners.collision import TOL, CollisionChecker
 from planners.problem import Plan, Problem
@@ -87,12 +88,11 @@ def _point_tangents(p: tuple[float, float], discs: np.ndarray) -> list[tuple[int
     """(disc, angle) of the tangent points from point ``p`` to each disc."""
     out = []
     for i, (cx, cy, r) in enumerate(discs):
-        d = math.hypot(p[0] - cx, p[1] - cy)
-        phi = math.atan2(p[1] - cy, p[0] - cx)
-        if d <= r * (1 + 1e-12) + TOL:
-            out.append((i, phi))  # on the boundary: the point is its own tangent point
+        if math.hypot(p[0] - cx, p[1] - cy) <= r * (1 + 1e-12) + TOL:
+            # on the boundary: the point is its own tangent point
+            out.append((i, math.atan2(p[1] - cy, p[0] - cx)))
         else:
-            g = math.acos(r / d)
+            phi, g = tangent_angles(p[0], p[1], cx, cy, r)
             out += [(i, phi + g), (i, phi - g)]
     return out
 
@@ -157,7 +157,7 @@ class TangentGraph(Planner):
         on_disc: list[list[int]] = [[] for _ in discs]
 
         def node(i: int, a: float) -> int:
-            a = math.remainder(a, TWO_PI)
+            a = wrap_angle(a)
             cx, cy, r = discs[i]
             points.append((cx + r * math.cos(a), cy + r * math.sin(a)))
             disc_of.append(i)

@@ -25,11 +25,10 @@ ipopt, quiet.
 
 from __future__ import annotations
 
-import math
-
 import casadi as ca
 import numpy as np
 
+from core.geometry import wrap_angle, wrap_angles
 from planners.base import Planner, failed_plan
 from planners.collision import CollisionChecker
 from planners.problem import Plan, Problem, path_length
@@ -409,7 +408,7 @@ class UnicycleTrajOpt(Planner):
         )
         start = np.array([problem.start[0], problem.start[1], start_heading])
         p = np.concatenate([start / [SCALE, SCALE, 1], goal / [SCALE, SCALE, 1], obs.ravel()])
-        heading[0] = start_heading + math.remainder(heading[0] - start_heading, 2 * math.pi)
+        heading[0] = start_heading + wrap_angle(heading[0] - start_heading)
         states = np.column_stack([route / SCALE, heading])
         duration = first.length / (0.7 * self.max_wheel_speed)
         x0 = np.concatenate([states.ravel(), np.full(2 * n, 0.7), [duration]])
@@ -424,7 +423,7 @@ class UnicycleTrajOpt(Planner):
         ok = bool(solver.stats()["success"])
         sol = np.array(res["x"]).ravel()
         poses = sol[: 3 * (n + 1)].reshape(n + 1, 3) * [SCALE, SCALE, 1]
-        poses[:, 2] = np.arctan2(np.sin(poses[:, 2]), np.cos(poses[:, 2]))
+        poses[:, 2] = wrap_angles(poses[:, 2])
         total = float(sol[-1])
         times = np.linspace(0.0, total, n + 1)
         stats = {

@@ -1,26 +1,117 @@
-"""DESIGN.md's dependency rule: planners, vision and control are leaves."""
+"""The layers, as the README's Architecture section draws them, checked on the import graph.
+
+- ``core`` (geometry, the registry) imports nothing of the project;
+- ``planners``, ``vision`` and ``control`` are leaves: none imports another, or ``arena``;
+- in ``arena``, the game (``arena.game``) knows no agent and no harness; the agents
+  (tactics, recovery, navigation, match, env) know no harness; only the harness itself and
+  the CLI import the harness (``arena.compare``).
+
+And the one home of the shared geometry: angle wrapping is written in ``core.geometry``
+only.
+"""
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("planners", "vision", "control", "arena")
+PACKAGES = ("core", "planners", "vision", "control", "arena")
+AGENTS = {"tactics", "recovery", "navigation", "match", "env"}
 
 
-def imported_packages(package: str) -> set[str]:
-    found = set()
+def modules(package: str) -> dict[str, Path]:
+    out = {}
     for path in (ROOT / package).rglob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Import):
-                found |= {a.name.split(".")[0] for a in node.names}
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                found.add(node.module.split(".")[0])
+        rel = path.relative_to(ROOT).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def imports(path: Path, name: str) -> set[str]:
+    """Absolute names of every module ``path`` imports (relative imports resolved)."""
+    found = set()
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(package[: len(package) - node.level + 1] + ([base] if base else []))
+            found.add(base)
+            found |= {f"{base}.{a.name}" for a in node.names}
     return found
 
 
-@pytest.mark.parametrize("leaf", ["planners", "vision", "control"])
-def test_leaves_import_no_sibling(leaf):
-    forbidden = set(PACKAGES) - {leaf}
-    assert imported_packages(leaf) & forbidden == set()
+def top(name: str) -> str:
+    return name.split(".")[0]
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_packages_import_only_what_the_layers_allow(package):
+    allowed = {
+        "core": set(),
+        "planners": {"core"},
+        "vision": {"core"},
+        "control": {"core"},
+        "arena": {"core", "planners", "vision", "control"},
+    }[package] | {package}
+    for name, path in modules(package).items():
+        ours = {top(m) for m in imports(path, name)} & set(PACKAGES)
+        assert ours <= allowed, f"{name} imports {sorted(ours - allowed)}"
+
+
+def _layer(name: str) -> str:
+    parts = name.split(".")
+    if len(parts) == 1:
+        return "root"
+    if parts[1] in ("game", "compare"):
+        return parts[1]
+    if parts[1] in AGENTS:
+        return "agents"
+    if parts[1] in ("cli", "__main__"):
+        return "cli"
+    raise AssertionError(f"{name}: a module in no layer")
+
+
+# which layers each layer may import (the root package re-exports the game)
+_MAY_IMPORT = {
+    "game": {"game"},
+    "agents": {"game", "agents"},
+    "compare": {"game", "agents", "compare"},
+    "cli": {"root", "game", "agents", "compare", "cli"},
+    "root": {"game"},
+}
+
+
+def test_arena_layers_point_one_way():
+    arena = modules("arena")
+    for name, path in arena.items():
+        layer = _layer(name)
+        for m in imports(path, name):
+            if top(m) != "arena" or m == "arena" or m not in arena:
+                continue
+            assert _layer(m) in _MAY_IMPORT[layer], f"{name} ({layer}) imports {m}"
+
+
+def test_the_layout_test_sees_the_layers():
+    # a guard on the guard: the graph it walks has the edges it is about
+    match = imports(ROOT / "arena" / "match.py", "arena.match")
+    assert "arena.game.world" in match and "arena.navigation" in match
+    runner = imports(ROOT / "arena" / "compare" / "runner.py", "arena.compare.runner")
+    assert "arena.compare.rows" in runner
+
+
+_WRAP = re.compile(r"math\.remainder|np\.remainder|math\.fmod|arctan2\(np\.sin")
+
+
+@pytest.mark.parametrize("package", [p for p in PACKAGES if p != "core"])
+def test_angles_are_wrapped_in_one_place(package):
+    for name, path in modules(package).items():
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            assert not _WRAP.search(line), f"{name}:{n} wraps an angle: use core.geometry"

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from core.geometry import segments_distance, wrap_angles
 from planners import CollisionChecker
 
 
@@ -24,12 +25,9 @@ def min_clearance(path: np.ndarray, obstacles: np.ndarray, robot_radius: float) 
     obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
     if len(path) < 2 or len(obstacles) == 0:
         return math.inf
-    a, d = path[:-1], np.diff(path, axis=0)
-    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-12)
     best = math.inf
     for x, y, r in obstacles:
-        t = np.clip(((x - a[:, 0]) * d[:, 0] + (y - a[:, 1]) * d[:, 1]) / dd, 0, 1)
-        gap = np.hypot(a[:, 0] + t * d[:, 0] - x, a[:, 1] + t * d[:, 1] - y) - r - robot_radius
+        gap = segments_distance(np.array([x, y]), path[:-1], path[1:]) - r - robot_radius
         best = min(best, float(gap.min()))
     return best
 
@@ -42,7 +40,7 @@ def total_turning(path: np.ndarray) -> float:
     if len(d) < 2:
         return 0.0
     heading = np.arctan2(d[:, 1], d[:, 0])
-    return float(np.sum(np.abs(np.remainder(np.diff(heading) + math.pi, 2 * math.pi) - math.pi)))
+    return float(np.sum(np.abs(wrap_angles(np.diff(heading)))))
 
 
 def cuts_obstacle(

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from arena.game.world import World
+from core.geometry import wrap_angle
 from vision.scene import Scene
 
 
@@ -90,7 +91,7 @@ def evaluate(scene: Scene, world: World, team: str = "A") -> PerceptionError:
         if pose is None:
             return math.nan, math.nan
         p = world.pose(truth_team)
-        dth = math.remainder(float(pose[2] - p[2]), 2 * math.pi)
+        dth = wrap_angle(float(pose[2] - p[2]))
         return float(np.hypot(*(pose[:2] - p[:2]))), abs(dth)
 
     other = "B" if team == "A" else "A"

@@ -17,6 +17,8 @@ import math
 import fcl
 import numpy as np
 
+from core.geometry import point_segment_distance, rectangle_corners
+
 _HEIGHT = 1.0
 
 
@@ -98,29 +100,16 @@ class FootprintCollider:
         return _polygon_gap(_corners(pa, *self._dims[ta]), _corners(pb, *self._dims[tb]))
 
 
-def _corners(pose: np.ndarray, length: float, width: float) -> list[tuple[float, float]]:
-    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-    c, s = math.cos(th), math.sin(th)
-    hl, hw = length / 2, width / 2
-    return [
-        (x + c * px - s * py, y + s * px + c * py)
-        for px, py in ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))
-    ]
+def _corners(pose: np.ndarray, length: float, width: float) -> tuple[tuple[float, float], ...]:
+    return rectangle_corners(float(pose[0]), float(pose[1]), float(pose[2]), length / 2, width / 2)
 
 
-def _point_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-    abx, aby = b[0] - a[0], b[1] - a[1]
-    t = ((p[0] - a[0]) * abx + (p[1] - a[1]) * aby) / (abx * abx + aby * aby)
-    t = min(max(t, 0.0), 1.0)
-    return math.hypot(p[0] - a[0] - t * abx, p[1] - a[1] - t * aby)
-
-
-def _polygon_gap(pa: list[tuple[float, float]], pb: list[tuple[float, float]]) -> float:
+def _polygon_gap(pa: tuple, pb: tuple) -> float:
     """Distance between two disjoint convex polygons: the nearest vertex-edge pair."""
     best = math.inf
     for poly, other in ((pa, pb), (pb, pa)):
         edges = list(zip(other, other[1:] + other[:1], strict=True))
         for p in poly:
             for a, b in edges:
-                best = min(best, _point_segment(p, a, b))
+                best = min(best, point_segment_distance(*p, *a, *b))
     return best

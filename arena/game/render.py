@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from arena.game.world import World
+from core.geometry import rectangle_corners
 from vision.palette import Palette
 
 _SHIFT = 4
@@ -161,6 +162,9 @@ def _draw_moving(img: np.ndarray, world: World, palette: Palette) -> list[tuple]
     return boxes
 
 
+_rectangle_corners = njit(cache=True, nogil=True)(rectangle_corners)
+
+
 @njit(cache=True, nogil=True)
 def _robot_geometry(x, y, th, hl, hw, front, rear, r, w, h, margin):  # pragma: no cover
     """A robot's body corners in OpenCV's fixed point (``(4, 2)`` int32, as :func:`_fixed`),
@@ -170,10 +174,7 @@ def _robot_geometry(x, y, th, hl, hw, front, rear, r, w, h, margin):  # pragma: 
     fixed = np.empty((4, 2), np.int32)
     lo_x = lo_y = math.inf
     hi_x = hi_y = -math.inf
-    for k in range(4):
-        u = hl if k == 0 or k == 3 else -hl  # counter-clockwise, as RobotSpec.corners
-        v = hw if k < 2 else -hw
-        px, py = x + u * c - v * s, y + u * s + v * c
+    for k, (px, py) in enumerate(_rectangle_corners(x, y, th, hl, hw, 0.0)):
         fixed[k, 0] = np.int32(np.rint((px - 0.5) * _SCALE))
         fixed[k, 1] = np.int32(np.rint((py - 0.5) * _SCALE))
         lo_x, hi_x, lo_y, hi_y = min(lo_x, px), max(hi_x, px), min(lo_y, py), max(hi_y, py)

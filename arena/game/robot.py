@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.geometry import rectangle_corners
+
 TEAMS = ("A", "B")
 
 # The course's servos: pulse widths 1000..2000 us, neutral 1500.
@@ -66,10 +68,7 @@ class RobotSpec:
     def corners(self, pose: np.ndarray) -> np.ndarray:
         """The footprint's four corners ``(4, 2)`` at ``pose``, counter-clockwise in the image."""
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        c, s = math.cos(th), math.sin(th)
-        hl, hw = self.length / 2, self.width / 2
-        local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
-        return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+        return np.array(rectangle_corners(x, y, th, self.length / 2, self.width / 2))
 
     def marker_points(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres of the front and rear markers at ``pose``."""

@@ -15,6 +15,7 @@ import numpy as np
 from arena.game.footprint import FootprintCollider, footprint_inside
 from arena.game.robot import TEAMS, RobotSpec
 from arena.game.scenario import IMAGE_SIZE, Scenario
+from core.geometry import wrap_angle
 from vision.palette import Palette
 
 COURSE_RADIUS = 35.5
@@ -172,7 +173,7 @@ def _trap(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
             continue
         collider = FootprintCollider(discs, {t: (_SPEC.length, _SPEC.width) for t in TEAMS})
         if collider.robots_distance(starts) > 8.0:
-            a[2] = math.remainder(a[2], 2 * math.pi)
+            a[2] = wrap_angle(a[2])
             return discs, starts
     raise RuntimeError("could not place the trap")
 
@@ -197,7 +198,7 @@ def _corridor(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
         [
             rng.uniform(540, 560),
             cy + rng.uniform(-10, 10),
-            math.remainder(math.pi + rng.uniform(-0.2, 0.2), 2 * math.pi),
+            wrap_angle(math.pi + rng.uniform(-0.2, 0.2)),
         ]
     )
     return discs, {"A": a, "B": b}
