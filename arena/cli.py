@@ -72,7 +72,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         )
         print(
             f"  {plan.planner:22s} {plan.status:11s} {plan.length:9.1f} px  {ratio:14s} "
-            f"{plan.time * 1e3:8.2f} ms  {plan.stats.get('collision_checks', 0):7d} checks"
+            f"{plan.time * 1e3:8.2f} ms  {plan.collision_checks:7d} checks"
             f"  {plan.reason}"
         )
     print(f"wrote {args.out}")

@@ -118,6 +118,25 @@ class MatchSpec:
 
 
 @dataclass
+class MatchCounts:
+    """What happened in a match, counted over both teams: replans, plans that failed,
+    fallbacks to the reachable point nearest the goal, collisions, recoveries from being
+    stuck, and failed MPC solves. ``counts["replans"]`` reads a count by name too."""
+
+    replans: int = 0
+    planner_failures: int = 0
+    fallbacks: int = 0
+    collisions: int = 0
+    recoveries: int = 0
+    mpc_failures: int = 0
+
+    def __getitem__(self, name: str) -> int:
+        if name not in self.__dataclass_fields__:
+            raise KeyError(name)
+        return getattr(self, name)
+
+
+@dataclass
 class MatchResult:
     """How a match went: ``outcome`` (``hit``, ``miss``, ``timeout``, ``out_of_bounds``),
     ``winner`` (``attacker`` or ``hider``), simulated ``time``, every event, both robots'
@@ -133,7 +152,7 @@ class MatchResult:
     trajectories: dict[str, np.ndarray]
     paths: list[tuple[float, str, np.ndarray]]
     timings: dict[str, float]
-    counts: dict[str, int]
+    counts: MatchCounts
     ticks: int
     hide_points: list[tuple[float, np.ndarray]] = field(default_factory=list)
     frames: list[np.ndarray] = field(default_factory=list)
@@ -149,10 +168,10 @@ class MatchResult:
         stages = ", ".join(f"{k} {v:.2f}" for k, v in per_tick.items())
         return (
             f"outcome {self.outcome} (winner: {self.winner}) at {self.time:.2f} s; "
-            f"replans {c['replans']}, planner failures {c['planner_failures']}, "
-            f"fallbacks {c['fallbacks']}, collisions {c['collisions']}, "
-            f"recoveries {c['recoveries']}, "
-            f"mpc failures {c['mpc_failures']}; ms per tick: {stages}"
+            f"replans {c.replans}, planner failures {c.planner_failures}, "
+            f"fallbacks {c.fallbacks}, collisions {c.collisions}, "
+            f"recoveries {c.recoveries}, "
+            f"mpc failures {c.mpc_failures}; ms per tick: {stages}"
         )
 
 
@@ -196,14 +215,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     for side in sides:
         side.image = bounds
     timings = dict.fromkeys(STAGES, 0.0)
-    counts = {
-        "replans": 0,
-        "planner_failures": 0,
-        "fallbacks": 0,
-        "collisions": 0,
-        "recoveries": 0,
-        "mpc_failures": 0,
-    }
+    counts = MatchCounts()
     events: list[Event] = []
     times, traj = [0.0], {"A": [world.pose_tuple("A")], "B": [world.pose_tuple("B")]}
     paths: list[tuple[float, str, np.ndarray]] = []
@@ -257,17 +269,17 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         timings["physics"] += time.perf_counter() - t5
         events += step_events
         if step_events:
-            counts["collisions"] += sum(e.kind == "collision" for e in step_events)
+            counts.collisions += sum(e.kind == "collision" for e in step_events)
         tick += 1
         times.append(world.time)
         for r in ("A", "B"):
             traj[r].append(world.pose_tuple(r))
     solve_times: list[float] = []
     for side in sides:
-        counts["recoveries"] += side.recovery.recoveries
+        counts.recoveries += side.recovery.recoveries
         stats = getattr(side.nav.controller, "stats", None)
         if isinstance(stats, dict) and "solve_times" in stats:  # an optimizing controller
-            counts["mpc_failures"] += stats.get("failures", 0)
+            counts.mpc_failures += stats.get("failures", 0)
             solve_times += stats["solve_times"]
     mpc = {
         "solves": len(solve_times),
@@ -284,19 +296,19 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     if record:
         frames.append(render(world, seed=spec.seed))
     return MatchResult(
-        outcome.kind,
-        winner,
-        outcome.time,
-        events,
-        np.array(times),
-        {r: np.array(v) for r, v in traj.items()},
-        paths,
-        timings,
-        counts,
-        tick,
-        hides,
-        frames,
-        mpc,
+        outcome=outcome.kind,
+        winner=winner,
+        time=outcome.time,
+        events=events,
+        times=np.array(times),
+        trajectories={r: np.array(v) for r, v in traj.items()},
+        paths=paths,
+        timings=timings,
+        counts=counts,
+        ticks=tick,
+        hide_points=hides,
+        frames=frames,
+        mpc=mpc,
     )
 
 

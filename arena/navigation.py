@@ -49,10 +49,9 @@ class Navigator:
         self.forget()
         self.wide_until = now + WIDE_TIME
 
-    def update(
-        self, obs: Observation, decision: Decision, now: float, counts: dict
-    ) -> np.ndarray | None:
-        """Replan if due, counting replans, planner failures and fallbacks in ``counts``;
+    def update(self, obs: Observation, decision: Decision, now: float, counts) -> np.ndarray | None:
+        """Replan if due, counting replans, planner failures and fallbacks in ``counts`` (a
+        :class:`arena.match.MatchCounts`);
         returns the new path's ``(K, 2)`` points when it planned one."""
         if decision.goal is None or obs.own is None:
             self.goal = None
@@ -77,7 +76,7 @@ class Navigator:
             return None
         self.goal, self.planned_at = goal.copy(), now
         self.plan_obstacles = self.same_obstacles = obs.obstacles
-        counts["replans"] += 1
+        counts.replans += 1
         plan = None
         if now < self.wide_until:
             # go round wider (the circumscribed disc) if there is room
@@ -91,14 +90,14 @@ class Navigator:
         if plan is None:
             answer = self._plan_at(obs, goal, self.team.robot_radius, obs.bounds, now)
             if answer is None:  # no room at all for this radius: turn in place
-                counts["planner_failures"] += 1
+                counts.planner_failures += 1
                 self.forget()
                 return None
             plan, problem = answer
             if not plan.solved:
-                counts["planner_failures"] += 1
+                counts.planner_failures += 1
                 plan = fallback_plan(problem)
-                counts["fallbacks"] += 1
+                counts.fallbacks += 1
         if plan is None or not plan.solved:
             self.forget()  # turn in place to aim
             return None

@@ -155,20 +155,19 @@ class ASIA(Planner):
         visited = _Visited(revisit)
         visited.add(current)
         path = [current]
-        stats = {"iterations": 0, "collision_checks": 0, "samples": 0}
+        stats = {"iterations": 0, "samples": 0}
 
         def finish(reason: str | None = None) -> Plan:
             pts = np.array(path)
             stats.update(
-                collision_checks=checker.checks,
                 nodes=len(pts),
                 segments_in_collision=segments_in_collision(
                     problem.obstacles, problem.bounds, problem.robot_radius, pts
                 ),
             )
             if reason is None:
-                return solved_plan(pts, stats)
-            return failed_plan("failed", reason, stats, path=pts)
+                return solved_plan(pts, stats, collision_checks=checker.checks)
+            return failed_plan("failed", reason, stats, path=pts, collision_checks=checker.checks)
 
         for _ in range(self.max_iterations):
             stats["iterations"] += 1

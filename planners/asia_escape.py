@@ -19,8 +19,9 @@ from __future__ import annotations
 import math
 
 from planners.asia import ASIA
+from planners.base import solved_plan
 from planners.collision import CollisionChecker
-from planners.problem import Plan, Problem, path_length
+from planners.problem import Plan, Problem
 from planners.shortcut import greedy_shortcut
 
 
@@ -79,15 +80,5 @@ class ASIAEscape(ASIA):
         if not (plan.solved and self.smooth):
             return plan
         path = greedy_shortcut(plan.path, checker)
-        stats = dict(
-            plan.stats, collision_checks=checker.checks, nodes=len(path), segments_in_collision=0
-        )
-        return Plan(
-            True,
-            path,
-            path_length(path),
-            0.0,
-            plan.status,
-            plan.reason,
-            stats,
-        )
+        stats = dict(plan.stats, nodes=len(path), segments_in_collision=0)
+        return solved_plan(path, stats, plan.status, plan.reason, collision_checks=checker.checks)

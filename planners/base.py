@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from abc import ABC, abstractmethod
 
@@ -40,8 +41,8 @@ class Planner(ABC):
     def plan(self, problem: Problem) -> Plan:
         """Solve ``problem``; never raises for a problem it cannot solve (see ``status``).
 
-        ``time`` is the call's wall clock, less ``stats["overhead_s"]`` where a planner
-        reports process overhead that is not planning (the OMPL adapter's fork).
+        ``time`` is the call's wall clock, less ``overhead_s`` where a planner reports
+        process overhead that is not planning (the OMPL adapter's fork).
         """
         if not isinstance(problem, Problem):
             raise TypeError(
@@ -49,19 +50,8 @@ class Planner(ABC):
             )
         t0 = time.perf_counter()
         plan = self._plan(problem)
-        # wall clock of the call, less any process overhead a planner reports (OMPL's fork)
-        elapsed = max(time.perf_counter() - t0 - plan.stats.get("overhead_s", 0.0), 0.0)
-        return Plan(
-            plan.solved,
-            plan.path,
-            plan.length,
-            elapsed,
-            plan.status,
-            plan.reason,
-            plan.stats,
-            self.name,
-            plan.trajectory,
-        )
+        elapsed = max(time.perf_counter() - t0 - plan.overhead_s, 0.0)
+        return dataclasses.replace(plan, time=elapsed, planner=self.name)
 
     @abstractmethod
     def _plan(self, problem: Problem) -> Plan: ...
@@ -87,15 +77,48 @@ class Planner(ABC):
         return f"{type(self).__name__}({params})"
 
 
-def solved_plan(path: np.ndarray, stats: dict, status: str = "exact", reason: str = "") -> Plan:
-    """A successful :class:`Plan` (time filled in by :meth:`Planner.plan`)."""
+def solved_plan(
+    path: np.ndarray,
+    stats: dict,
+    status: str = "exact",
+    reason: str = "",
+    collision_checks: int = 0,
+    **fields,
+) -> Plan:
+    """A successful :class:`Plan` of ``path`` (time filled in by :meth:`Planner.plan`)."""
     path = np.asarray(path, dtype=float)
-    return Plan(True, path, path_length(path), 0.0, status, reason, stats)
+    return Plan(
+        solved=True,
+        path=path,
+        length=path_length(path),
+        time=0.0,
+        status=status,
+        reason=reason,
+        stats=stats,
+        collision_checks=collision_checks,
+        **fields,
+    )
 
 
 def failed_plan(
-    status: str, reason: str, stats: dict, path: np.ndarray | None = None, dims: int = 2
+    status: str,
+    reason: str,
+    stats: dict,
+    path: np.ndarray | None = None,
+    dims: int = 2,
+    collision_checks: int = 0,
+    **fields,
 ) -> Plan:
     """An unsuccessful :class:`Plan`; ``path`` may hold the partial path for inspection."""
     path = np.zeros((0, dims)) if path is None else np.asarray(path, dtype=float)
-    return Plan(False, path, float("inf"), 0.0, status, reason, stats)
+    return Plan(
+        solved=False,
+        path=path,
+        length=float("inf"),
+        time=0.0,
+        status=status,
+        reason=reason,
+        stats=stats,
+        collision_checks=collision_checks,
+        **fields,
+    )

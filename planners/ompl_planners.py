@@ -14,7 +14,7 @@ Facts from ../shared/FIELD-NOTES.md that shape it:
   seed, plans, and sends the result back: the same seed then gives the same path for runs
   bounded by iterations (``max_checks``), a crash in OMPL cannot take the caller down, and
   the ``time`` reported is the planning inside the child (the rest is in
-  ``stats["overhead_s"]``).
+  ``Plan.overhead_s``).
 - A termination condition written in Python hangs PRM, PRM* and FMT: ``max_checks`` is not
   offered there (FMT is bounded by ``num_samples`` anyway).
 - OMPL does not count calls to a Python motion validator: the adapter counts them.
@@ -139,22 +139,32 @@ class OMPLPlanner(Planner):
         t0 = time.perf_counter()
         result = _in_child(self, problem) if self.isolate else _solve(self, problem)
         stats = result.get("stats", {})
+        counts = {"collision_checks": result.get("collision_checks", 0)}
         if self.isolate and "time_inside" in stats:
             # the fork is an artefact of seeding: Planner.plan leaves it out of ``time``
-            stats["overhead_s"] = max(time.perf_counter() - t0 - stats["time_inside"], 0.0)
+            counts["overhead_s"] = max(time.perf_counter() - t0 - stats["time_inside"], 0.0)
         dims = 2 if self.space == "r2" else 3
         if "error" in result:
-            return failed_plan("failed", result["error"], stats, dims=dims)
+            return failed_plan("failed", result["error"], stats, dims=dims, **counts)
         path = np.asarray(result["path"], dtype=float).reshape(-1, dims)
         status = result["status"]
         if status == "exact" and len(path) < 2:
             status = "failed"
         if status == "exact" and not result["valid"]:
             reason = "OMPL returned a path that fails the exact check"
-            return failed_plan("failed", reason, stats, path=path, dims=dims)
+            return failed_plan("failed", reason, stats, path=path, dims=dims, **counts)
         if status != "exact":
-            return failed_plan(status, result.get("reason", ""), stats, path=path, dims=dims)
-        return Plan(True, path, result["length"], 0.0, status, "", stats)
+            reason = result.get("reason", "")
+            return failed_plan(status, reason, stats, path=path, dims=dims, **counts)
+        return Plan(
+            solved=True,
+            path=path,
+            length=result["length"],
+            time=0.0,
+            status=status,
+            stats=stats,
+            **counts,
+        )
 
 
 def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
@@ -289,8 +299,8 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
             length = path_length(np.array(path_xy))
     data = ob.PlannerData(si)
     p.getPlannerData(data)
+    out["collision_checks"] = counts["states"] + counts["motions"]
     stats = {
-        "collision_checks": counts["states"] + counts["motions"],
         "state_checks": counts["states"],
         "motion_checks": counts["motions"],
         "nodes": int(data.numVertices()),

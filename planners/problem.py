@@ -118,9 +118,11 @@ class Plan:
     ``path`` is ``(K, 2)`` (``(K, 3)`` with heading for SE(2) planners) from start to goal,
     empty when nothing was found; ``length`` its length (``inf`` when unsolved); ``time`` the
     wall-clock seconds of the ``plan`` call; ``status`` one of :data:`STATUSES` with a
-    ``reason``; ``stats`` machine-independent counts (``collision_checks``, ``iterations``,
-    ``nodes``, ...); ``trajectory``, for planners that time the path (``trajopt-unicycle``),
-    ``(K, 4)`` rows of ``x, y, theta, t``.
+    ``reason``; ``collision_checks`` the state and motion checks it made (machine-independent);
+    ``overhead_s`` the seconds of the call that were process overhead, not planning (left out
+    of ``time``); ``stats`` the planner's own extra counts (``iterations``, ``nodes``, ...);
+    ``trajectory``, for planners that time the path (``trajopt-unicycle``), ``(K, 4)`` rows of
+    ``x, y, theta, t``.
     """
 
     solved: bool
@@ -132,6 +134,8 @@ class Plan:
     stats: dict = field(default_factory=dict)
     planner: str = ""
     trajectory: np.ndarray | None = None
+    collision_checks: int = 0
+    overhead_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:

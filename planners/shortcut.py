@@ -8,6 +8,8 @@ and never introduces a colliding segment.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from planners.base import Planner
@@ -89,12 +91,19 @@ class Shortcut(Planner):
             rng = np.random.default_rng([problem.seed, 0x5C])
             path = random_shortcut(path, checker, self.shortcut_iterations, rng)
         stats = dict(plan.stats)
-        stats["collision_checks"] = stats.get("collision_checks", 0) + checker.checks
         stats["nodes_before_shortcut"] = len(plan.path)
         stats["nodes"] = len(path)
         if "segments_in_collision" in stats:
             stats["segments_in_collision"] = segments_in_collision(
                 problem.obstacles, problem.bounds, problem.robot_radius, path
             )
-        length = path_length(path) if plan.solved else float("inf")
-        return Plan(plan.solved, path, length, 0.0, plan.status, plan.reason, stats)
+        return dataclasses.replace(
+            plan,
+            path=path,
+            length=path_length(path) if plan.solved else float("inf"),
+            time=0.0,
+            stats=stats,
+            collision_checks=plan.collision_checks + checker.checks,
+            trajectory=None,  # the shortcut path is not the inner plan's timing
+            overhead_s=0.0,  # the inner plan's time already leaves its overhead out
+        )

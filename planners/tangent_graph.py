@@ -137,8 +137,8 @@ class TangentGraph(Planner):
         stats = {
             "nodes": len(graph.points),
             "edges": sum(len(v) for v in graph.edges.values()) // 2,
-            "collision_checks": checker.checks,
         }
+        checks = checker.checks
         found = _dijkstra(graph, 0, 1)
         if found is None:
             return failed_plan(
@@ -146,11 +146,20 @@ class TangentGraph(Planner):
                 "no path: the goal is not reachable for robot radius "
                 f"{problem.robot_radius:g} (the problem is infeasible)",
                 stats,
+                collision_checks=checks,
             )
         length, steps = found
         path = self._discretize(graph, steps, discs)
         stats["waypoints"] = len(path)
-        return Plan(True, path, length, 0.0, "exact", "", stats)
+        return Plan(
+            solved=True,
+            path=path,
+            length=length,  # the arcs' own length, not the chords'
+            time=0.0,
+            status="exact",
+            stats=stats,
+            collision_checks=checks,
+        )
 
     def _build(self, start, goal, discs: np.ndarray, checker: CollisionChecker) -> _Graph:
         points, disc_of, angle_of = [start, goal], [-1, -1], [0.0, 0.0]

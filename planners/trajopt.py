@@ -25,11 +25,13 @@ ipopt, quiet.
 
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 
 from core.geometry import wrap_angle, wrap_angles
-from planners.base import Planner, failed_plan
+from planners.base import Planner, failed_plan, solved_plan
 from planners.collision import CollisionChecker
 from planners.problem import Plan, Problem, path_length
 
@@ -226,15 +228,15 @@ class TrajOpt(Planner):
                 length = path_length(path)
                 if best is None or length < best[1]:
                     best = (path, length)
-        stats = {
-            "iterations": iterations,
-            "solves": solves,
-            "collision_checks": checker.checks,
-            "nodes": self.waypoints,
-        }
+        stats = {"iterations": iterations, "solves": solves, "nodes": self.waypoints}
         if best is None:
-            return failed_plan("failed", "no restart gave a collision-free path", stats)
-        return Plan(True, best[0], best[1], 0.0, "exact", "", stats)
+            return failed_plan(
+                "failed",
+                "no restart gave a collision-free path",
+                stats,
+                collision_checks=checker.checks,
+            )
+        return solved_plan(best[0], stats, collision_checks=checker.checks)
 
 
 class Refine(Planner):
@@ -274,27 +276,23 @@ class Refine(Planner):
             first.stats, trajopt_iterations=its, inner_length=first.length, inner_time=first.time
         )
         length = path_length(path)
+        kept = None
         if not checker.path_free(path):
-            return Plan(
-                True,
-                first.path,
-                first.length,
-                0.0,
-                first.status,
-                f"trajopt's path failed the exact check: kept {self.inner.name}'s",
-                stats,
-            )
-        if length >= first.length:
-            return Plan(
-                True,
-                first.path,
-                first.length,
-                0.0,
-                first.status,
-                f"trajopt did not shorten {self.inner.name}'s path: kept it",
-                stats,
-            )
-        return Plan(True, path, length, 0.0, first.status, "", stats)
+            kept = f"trajopt's path failed the exact check: kept {self.inner.name}'s"
+        elif length >= first.length:
+            kept = f"trajopt did not shorten {self.inner.name}'s path: kept it"
+        if kept is not None:
+            path, length = first.path, first.length
+        return dataclasses.replace(
+            first,
+            path=path,
+            length=length,
+            time=0.0,
+            reason=kept or "",
+            stats=stats,
+            trajectory=first.trajectory if kept else None,
+            overhead_s=0.0,  # the inner plan's time already leaves its overhead out
+        )
 
 
 class UnicycleTrajOpt(Planner):
@@ -430,27 +428,21 @@ class UnicycleTrajOpt(Planner):
             "iterations": int(solver.stats().get("iter_count", 0)),
             "duration": total,
             "nodes": n + 1,
-            "collision_checks": 0,
         }
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
         if not ok or not checker.path_free(poses):
-            stats["collision_checks"] = checker.checks
             return failed_plan(
                 "failed",
                 "the unicycle optimization did not converge to a collision-free trajectory",
                 stats,
                 dims=3,
+                collision_checks=checker.checks,
             )
-        stats["collision_checks"] = checker.checks
-        return Plan(
-            True,
+        return solved_plan(
             poses,
-            path_length(poses),
-            0.0,
-            "exact",
-            "",
             stats,
+            collision_checks=checker.checks,
             trajectory=np.column_stack([poses, times]),
         )

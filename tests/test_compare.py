@@ -194,7 +194,8 @@ class Hangs(Planner):
 class Straight(Planner):
     def _plan(self, problem):
         path = np.array([problem.start[:2], problem.goal[:2]])
-        return Plan(True, path, float(np.hypot(*(path[1] - path[0]))), 0.0, "exact")
+        length = float(np.hypot(*(path[1] - path[0])))
+        return Plan(solved=True, path=path, length=length, time=0.0, status="exact")
 
 
 @pytest.fixture
@@ -273,7 +274,8 @@ def test_run_imports_register_a_users_planner(tmp_path, monkeypatch):
         "class Line(Planner):\n"
         "    def _plan(self, problem):\n"
         "        path = np.array([problem.start[:2], problem.goal[:2]])\n"
-        "        return Plan(True, path, float(np.hypot(*(path[1] - path[0]))), 0.0, 'exact')\n\n"
+        "        length = float(np.hypot(*(path[1] - path[0])))\n"
+        "        return Plan(solved=True, path=path, length=length, time=0.0, status='exact')\n\n"
         "planners.register('my-line', Line, overwrite=True)\n"
     )
     monkeypatch.syspath_prepend(str(tmp_path))

@@ -52,7 +52,7 @@ def test_whole_matches_with_each_perception_and_controller(perception, controlle
     moved = np.hypot(*(result.trajectories["B"][-1, :2] - result.trajectories["B"][0, :2]))
     assert moved > 1.0 or result.outcome == "hit"
     assert set(result.timings) == {"render", "vision", "tactic", "plan", "control", "physics"}
-    assert result.counts["replans"] >= 1
+    assert result.counts.replans >= 1
     assert "outcome" in result.summary()
 
 
@@ -82,7 +82,7 @@ def test_planner_failures_fall_back_and_are_counted():
         time_limit=4,
     )
     result = play(spec)
-    assert result.counts["planner_failures"] >= 1 and result.counts["fallbacks"] >= 1
+    assert result.counts.planner_failures >= 1 and result.counts.fallbacks >= 1
     moved = np.hypot(*(result.trajectories["A"][-1, :2] - result.trajectories["A"][0, :2]))
     assert moved > 5.0  # it did not stall
 

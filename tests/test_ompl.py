@@ -53,7 +53,7 @@ def test_simplify_never_lengthens_and_stays_free():
 
 def test_in_process_mode_plans_too():
     plan = planners.make("rrtconnect", isolate=False).plan(PROBLEM)
-    assert plan.solved and "overhead_s" not in plan.stats
+    assert plan.solved and plan.overhead_s == 0.0 and plan.collision_checks > 0
 
 
 def test_se2_with_the_rectangle_passes_where_the_disc_cannot():

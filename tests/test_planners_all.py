@@ -88,7 +88,7 @@ def test_r2_planner_paths_are_valid_and_never_beat_the_optimum(name, optimum):
         else:
             assert free.all(), f"{name} cut an obstacle on {family}-{seed}"
             assert plan.length >= best.length - 1e-6
-        assert plan.stats["collision_checks"] > 0
+        assert plan.collision_checks > 0
     assert solved > 0
 
 

@@ -95,7 +95,8 @@ def test_a_users_planner_is_just_another_name():
 
         def _plan(self, problem):
             path = np.array([problem.start[:2], problem.goal[:2]])
-            return Plan(True, path, float(np.hypot(*(path[1] - path[0]))), 0.0, "exact")
+            length = float(np.hypot(*(path[1] - path[0])))
+            return Plan(solved=True, path=path, length=length, time=0.0, status="exact")
 
     planners.register("straight-test", Straight)
     try:

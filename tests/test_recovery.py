@@ -121,10 +121,10 @@ def test_a_match_that_stalls_without_it():
         return play(MatchSpec("course", 1, *teams, time_limit=30.0, seed=1))
 
     stalled, freed = match(0.0), match(1.0)
-    assert stalled.outcome == "timeout" and stalled.counts["recoveries"] == 0
+    assert stalled.outcome == "timeout" and stalled.counts.recoveries == 0
     pinned = stalled.trajectories["A"][-300:]
     assert np.ptp(pinned[:, :2], axis=0).max() < 2.0  # the last 10 s in one place
-    assert freed.counts["recoveries"] >= 1
+    assert freed.counts.recoveries >= 1
     assert freed.outcome == "hit"
 
 

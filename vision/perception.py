@@ -96,19 +96,16 @@ def perceive(
     self_pose, self_why = _pose(objects, "own", marker_offsets)
     enemy_pose, enemy_why = _pose(objects, "enemy", marker_offsets)
     return Scene(
-        team,
-        (w, h),
-        tuple(objects),
-        np.array(obstacles, dtype=float).reshape(-1, 3),
-        self_pose,
-        enemy_pose,
-        self_why,
-        enemy_why,
-        stats={
-            "regions": grid.regions - 1,
-            "general_path": len(general),
-            "gain": tuple(coef.tolist()),
-        },
+        team=team,
+        size=(w, h),
+        objects=tuple(objects),
+        obstacles=np.array(obstacles, dtype=float).reshape(-1, 3),
+        self_pose=self_pose,
+        enemy_pose=enemy_pose,
+        self_reason=self_why,
+        enemy_reason=enemy_why,
+        stats={"regions": grid.regions - 1, "general_path": len(general)},
+        gain=tuple(coef.tolist()),
     )
 
 

@@ -35,6 +35,10 @@ class Scene:
 
     ``self_pose``/``enemy_pose`` are ``np.array([x, y, theta])`` or ``None``, and then
     ``self_reason``/``enemy_reason`` say why. ``obstacles`` is ``(N, 3)``: ``x, y, r``.
+    ``gain`` is the fitted illumination (the per-channel gain field's coefficients that
+    :class:`vision.Tracker` reuses between full looks); ``tracked`` whether the scene came
+    from following the markers rather than a full look; ``stats`` extra counts
+    (``regions``, ``general_path``).
     """
 
     team: str
@@ -46,6 +50,8 @@ class Scene:
     self_reason: str = ""
     enemy_reason: str = ""
     stats: dict = field(default_factory=dict)
+    gain: tuple[float, ...] = ()
+    tracked: bool = False
 
     @cached_property
     def free_mask(self) -> np.ndarray:

@@ -12,6 +12,7 @@ What the fit finds is what the full look would: the same kernel on the same pixe
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -101,7 +102,7 @@ class Tracker:
             o = scene.objects[i]
             self._seeds[j] = (*o.centroid, o.radius, names.index(o.colour))
         self._pairs = _pairs(kinds)
-        self._coef = np.asarray(scene.stats["gain"], dtype=float)
+        self._coef = np.asarray(scene.gain, dtype=float)
 
     def _follow(self, frame: np.ndarray, last: Scene) -> Scene | None:
         """``last`` with its markers fitted again where they were; ``None`` when a full
@@ -143,16 +144,14 @@ class Tracker:
             )
             for side, (f, r) in self._pairs.items()
         }
-        scene = Scene(
-            self.team,
-            last.size,
-            tuple(objects),
-            last.obstacles,
-            poses["own"][0],
-            poses["enemy"][0],
-            poses["own"][1],
-            poses["enemy"][1],
-            stats={**last.stats, "tracked": True},
+        scene = dataclasses.replace(
+            last,
+            objects=tuple(objects),
+            self_pose=poses["own"][0],
+            enemy_pose=poses["enemy"][0],
+            self_reason=poses["own"][1],
+            enemy_reason=poses["enemy"][1],
+            tracked=True,
         )
         if "free_mask" in last.__dict__:  # the obstacles are the same: so is free space
             scene.__dict__["free_mask"] = last.__dict__["free_mask"]

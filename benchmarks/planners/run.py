@@ -89,7 +89,7 @@ def main() -> None:
             for problem, best in zip(problems, optimum, strict=True):
                 plan = planners.make(name).plan(problem)
                 times.append(plan.time)
-                checks.append(plan.stats.get("collision_checks", 0))
+                checks.append(plan.collision_checks)
                 if plan.solved and plan.stats.get("segments_in_collision", 0) == 0:
                     ok += 1
                     if best.solved:
