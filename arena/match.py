@@ -142,7 +142,8 @@ class MatchResult:
     ``winner`` (``attacker`` or ``hider``), simulated ``time``, every event, both robots'
     trajectories (``times`` and ``(T, 3)`` poses), the planned paths over time, wall-clock
     seconds per stage, and counts (replans, planner failures, fallbacks, collisions,
-    recoveries from being stuck, MPC failures)."""
+    recoveries from being stuck, MPC failures), and ``notes``: ``(time, role, note)`` each
+    time a tactic's word on what it is doing (:attr:`Decision.note`) changes."""
 
     outcome: str
     winner: str
@@ -156,6 +157,7 @@ class MatchResult:
     ticks: int
     hide_points: list[tuple[float, np.ndarray]] = field(default_factory=list)
     frames: list[np.ndarray] = field(default_factory=list)
+    notes: list[tuple[float, str, str]] = field(default_factory=list)
     mpc: dict = field(default_factory=lambda: {"solves": 0, "median_ms": None, "p95_ms": None})
 
     @property
@@ -220,6 +222,8 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     times, traj = [0.0], {"A": [world.pose_tuple("A")], "B": [world.pose_tuple("B")]}
     paths: list[tuple[float, str, np.ndarray]] = []
     hides: list[tuple[float, np.ndarray]] = []
+    notes: list[tuple[float, str, str]] = []
+    last_note = {s.role: None for s in sides}
     frames: list[np.ndarray] = []
     tick = 0
     truth_free = None
@@ -251,6 +255,9 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
             decision = side.tactic.decide(obs)
             t3 = time.perf_counter()
             timings["tactic"] += t3 - t2
+            if decision.note != last_note[side.role]:
+                last_note[side.role] = decision.note
+                notes.append((world.time, side.role, decision.note))
             if (
                 side.role == "hider"
                 and decision.goal is not None
@@ -309,6 +316,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         hide_points=hides,
         frames=frames,
         mpc=mpc,
+        notes=notes,
     )
 
 

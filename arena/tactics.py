@@ -38,7 +38,8 @@ class Observation:
 @dataclass(frozen=True)
 class Decision:
     """A tactic's answer: a goal pose ``(x, y, theta)`` (``None``: stay), the laser servo's
-    target angle, whether to fire, and a short word on why (for the record)."""
+    target angle, whether to fire, and a short word on why (kept in
+    :attr:`arena.match.MatchResult.notes` whenever it changes)."""
 
     goal: np.ndarray | None
     laser_angle: float = 0.0

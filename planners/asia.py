@@ -3,9 +3,9 @@
 From the current point, ASIA samples points on an arc of radius ``sampling_distance``
 around the direction to the goal and moves to the first sample that lies in free space,
 then repeats until the goal is closer than the sampling distance. The report's four sub
-functions are here under their names: :func:`sampling_array` (step 1),
-:func:`rotation_array` (step 2, eq. 3.1-3.2), :func:`get_angle_rotation` and
-:func:`path_track` (steps 3-4).
+functions are here under their names, and the planner runs them in the report's order:
+:func:`sampling_array` (step 1), :func:`get_angle_rotation` and :func:`rotation_array`
+(step 2, eq. 3.1-3.2), and :meth:`ASIA.path_track` (steps 3-4).
 
 Faithful means its failure modes are kept, and reported rather than hidden:
 
@@ -55,17 +55,18 @@ def sampling_array(sampling_distance: float, interval: float, total: float) -> n
     return sampling_distance * np.column_stack([np.cos(a), np.sin(a)])
 
 
-def rotation_array(samples: np.ndarray, theta: float, origin: np.ndarray) -> np.ndarray:
-    """Step 2: body frame -> image frame, eq. 3.1 (rotation) and eq. 3.2 (translation)."""
-    c, s = math.cos(theta), math.sin(theta)
-    x = samples[:, 0] * c - samples[:, 1] * s + origin[0]  # TF_X, eq. 3.1-3.2
-    y = samples[:, 0] * s + samples[:, 1] * c + origin[1]  # TF_Y
-    return np.column_stack([x, y])
-
-
-def get_angle_rotation(current: np.ndarray, goal: np.ndarray) -> float:
-    """The body frame's x axis: the direction from the current point to the goal."""
+def get_angle_rotation(current: tuple[float, float], goal: tuple[float, float]) -> float:
+    """Step 2, the body frame: its x axis points from the current point to the goal."""
     return math.atan2(goal[1] - current[1], goal[0] - current[0])
+
+
+def rotation_array(samples, theta: float, origin: tuple[float, float]) -> list[tuple[float, float]]:
+    """Step 2: the samples ``(x', y')`` from the body frame into the image frame, rotated by
+    ``theta`` (eq. 3.1) and moved to ``origin`` (eq. 3.2). Plain floats: a few points a
+    step, where numpy's per-call cost would dominate."""
+    c, s = math.cos(theta), math.sin(theta)
+    x0, y0 = float(origin[0]), float(origin[1])
+    return [(bx * c - by * s + x0, bx * s + by * c + y0) for bx, by in samples]  # eq. 3.1-3.2
 
 
 class ASIA(Planner):
@@ -177,12 +178,10 @@ class ASIA(Planner):
                 if self.check == "point" or checker.segment_free(current, goal):
                     path.append(goal)
                     return finish()
-            theta = math.atan2(goal[1] - current[1], goal[0] - current[0])  # get_angle_rotation
-            c, s = math.cos(theta), math.sin(theta)
+            theta = get_angle_rotation(current, goal)
             chosen = None
-            for bx, by in samples:
+            for p in rotation_array(samples, theta, current):  # step 3: the first free one
                 stats["samples"] += 1
-                p = (bx * c - by * s + current[0], bx * s + by * c + current[1])  # eq. 3.1-3.2
                 if self._accept(checker, current, p, visited):
                     chosen = p
                     break

@@ -33,7 +33,6 @@ TWO_PI = 2 * math.pi
 @dataclass
 class _Graph:
     points: list[tuple[float, float]]  # node positions
-    disc_of: list[int]  # -1 for start / goal
     angle_of: list[float]
     # node -> [(node, length, arc)]; arc is None for a segment, else (disc, signed sweep)
     edges: dict[int, list[tuple[int, float, tuple[int, float] | None]]]
@@ -162,14 +161,13 @@ class TangentGraph(Planner):
         )
 
     def _build(self, start, goal, discs: np.ndarray, checker: CollisionChecker) -> _Graph:
-        points, disc_of, angle_of = [start, goal], [-1, -1], [0.0, 0.0]
+        points, angle_of = [start, goal], [0.0, 0.0]
         on_disc: list[list[int]] = [[] for _ in discs]
 
         def node(i: int, a: float) -> int:
             a = wrap_angle(a)
             cx, cy, r = discs[i]
             points.append((cx + r * math.cos(a), cy + r * math.sin(a)))
-            disc_of.append(i)
             angle_of.append(a)
             on_disc[i].append(len(points) - 1)
             return len(points) - 1
@@ -201,7 +199,7 @@ class TangentGraph(Planner):
                     w = discs[i, 2] * sweep
                     edges[u].append((v, w, (i, sweep)))
                     edges[v].append((u, w, (i, -sweep)))
-        return _Graph(points, disc_of, angle_of, edges)
+        return _Graph(points, angle_of, edges)
 
     def _discretize(
         self, graph: _Graph, steps: list[tuple[int, tuple[int, float] | None]], discs: np.ndarray

@@ -219,16 +219,22 @@ class TrajOpt(Planner):
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
-        best, iterations, solves = None, 0, 0
+        best, iterations, solves, converged = None, 0, 0, 0
         for initial in self.initial_paths(problem):
-            path, _, its = self.optimize(problem, initial)
+            path, ok, its = self.optimize(problem, initial)
             iterations += its
             solves += 1
+            converged += ok
             if checker.path_free(path):
                 length = path_length(path)
                 if best is None or length < best[1]:
                     best = (path, length)
-        stats = {"iterations": iterations, "solves": solves, "nodes": self.waypoints}
+        stats = {
+            "iterations": iterations,
+            "solves": solves,
+            "converged": converged,  # solves ipopt finished, not cut by max_iter
+            "nodes": self.waypoints,
+        }
         if best is None:
             return failed_plan(
                 "failed",
@@ -271,9 +277,13 @@ class Refine(Planner):
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
-        path, _, its = self.opt.optimize(problem, resample(first.path, self.opt.waypoints))
+        path, ok, its = self.opt.optimize(problem, resample(first.path, self.opt.waypoints))
         stats = dict(
-            first.stats, trajopt_iterations=its, inner_length=first.length, inner_time=first.time
+            first.stats,
+            trajopt_iterations=its,
+            trajopt_converged=ok,
+            inner_length=first.length,
+            inner_time=first.time,
         )
         length = path_length(path)
         kept = None

@@ -1,7 +1,10 @@
+import sqlite3
+
 import numpy as np
 import pytest
 
 from arena import Scenario
+from arena.match import STAGES
 
 
 def make_scenario(a=(100.0, 240.0, 0.0), b=(540.0, 240.0, np.pi), obstacles=(), colours=None):
@@ -14,3 +17,67 @@ def make_scenario(a=(100.0, 240.0, 0.0), b=(540.0, 240.0, np.pi), obstacles=(), 
 @pytest.fixture
 def scenario_factory():
     return make_scenario
+
+
+#: a small config of both kinds: 12 planning trials and 1 match
+SMALL_CONFIG = """
+[run]
+trial_timeout = 60.0
+
+[[experiment]]
+name = "plan-small"
+kind = "planning"
+families = ["course", "trap"]
+seeds = 2
+robot_radius = 40.0
+time_limit = 0.2
+planners = ["asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }]
+
+[[experiment]]
+name = "duel"
+kind = "match"
+families = ["course"]
+seeds = [1]
+time_limit = 4.0
+
+[[experiment.attackers]]
+name = "asia"
+planner = "asia"
+perception = "truth"
+
+[[experiment.hiders]]
+name = "idle"
+tactic = "idle"
+perception = "truth"
+"""
+
+
+@pytest.fixture
+def small_config() -> str:
+    return SMALL_CONFIG
+
+
+def _key_rows(db):
+    """Rows without the wall-clock columns, sorted by trial."""
+    con = sqlite3.connect(db)
+    out = {}
+    for table, drop in (
+        ("planning", {"time", "wall", "created", "versions"}),
+        (
+            "match",
+            {"wall", "created", "versions"} | {f"ms_{s}" for s in STAGES},
+        ),
+    ):
+        cur = con.execute(f"SELECT * FROM {table} ORDER BY trial_id")
+        names = [d[0] for d in cur.description]
+        out[table] = [
+            {k: v for k, v in zip(names, r, strict=True) if k not in drop} for r in cur.fetchall()
+        ]
+    con.close()
+    return out
+
+
+@pytest.fixture
+def key_rows():
+    """Compare two results databases on everything but wall-clock columns."""
+    return _key_rows

@@ -9,7 +9,7 @@ import planners
 from arena.compare.problems import planning_problem
 from arena.game.scenarios import generate
 from planners import CollisionChecker, Problem
-from planners.asia import rotation_array, sampling_array
+from planners.asia import get_angle_rotation, rotation_array, sampling_array
 
 EMPTY = np.zeros((0, 3))
 
@@ -26,9 +26,31 @@ def test_sampling_order_is_increasing_angle_from_the_goal():
 
 def test_rotation_array_is_eq_3_1_and_3_2():
     body = np.array([[20.0, 0.0], [0.0, 5.0]])
-    out = rotation_array(body, math.pi / 2, np.array([100.0, 50.0]))
+    out = np.array(rotation_array(body.tolist(), math.pi / 2, (100.0, 50.0)))
     # X = X' cos - Y' sin + X0, Y = X' sin + Y' cos + Y0 with theta = pi/2
     assert out == pytest.approx(np.array([[100.0, 70.0], [95.0, 50.0]]))
+
+
+def test_the_body_frame_points_at_the_goal():
+    assert get_angle_rotation((100.0, 100.0), (100.0, 50.0)) == pytest.approx(-math.pi / 2)
+    assert get_angle_rotation((0.0, 0.0), (-3.0, 0.0)) == pytest.approx(math.pi)
+
+
+def test_asia_steps_are_the_named_steps(monkeypatch):
+    # the planner's walk goes through rotation_array: a rotation that returned the samples
+    # unrotated (all ahead along +x) would lead it the wrong way when the goal is behind
+    import planners.asia as asia
+
+    calls = []
+    real = asia.rotation_array
+
+    def spy(samples, theta, origin):
+        calls.append(theta)
+        return real(samples, theta, origin)
+
+    monkeypatch.setattr(asia, "rotation_array", spy)
+    plan = planners.make("asia").plan(Problem((300, 240), (100, 240), EMPTY))
+    assert plan.solved and calls and all(t == pytest.approx(math.pi) for t in calls)
 
 
 def test_free_space_walk_is_a_straight_line_of_steps():

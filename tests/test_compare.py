@@ -1,5 +1,6 @@
 """The comparison harness: configs, resumable sweeps, failure recording, reports."""
 
+import os
 import signal
 import sqlite3
 import subprocess
@@ -16,37 +17,6 @@ from arena.compare import report, runner
 from arena.compare.rows import MatchRow
 from arena.compare.store import Store
 from planners import Plan, Planner
-
-SMALL = """
-[run]
-trial_timeout = 60.0
-
-[[experiment]]
-name = "plan-small"
-kind = "planning"
-families = ["course", "trap"]
-seeds = 2
-robot_radius = 40.0
-time_limit = 0.2
-planners = ["asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }]
-
-[[experiment]]
-name = "duel"
-kind = "match"
-families = ["course"]
-seeds = [1]
-time_limit = 4.0
-
-[[experiment.attackers]]
-name = "asia"
-planner = "asia"
-perception = "truth"
-
-[[experiment.hiders]]
-name = "idle"
-tactic = "idle"
-perception = "truth"
-"""
 
 
 @pytest.mark.parametrize(
@@ -74,9 +44,9 @@ perception = "truth"
         (("robot_radius = 40.0", "robot_radius = 40.0\ncolour = 1"), r"unknown keys \['colour'\]"),
     ],
 )
-def test_config_errors_name_the_file_and_key(tmp_path, edit, message):
+def test_config_errors_name_the_file_and_key(tmp_path, edit, message, small_config):
     path = tmp_path / "bad.toml"
-    path.write_text(SMALL.replace(*edit))
+    path.write_text(small_config.replace(*edit))
     with pytest.raises(cfg.ConfigError, match=message) as info:
         cfg.load(path)
     assert str(path) in str(info.value)
@@ -89,29 +59,8 @@ def test_default_config_is_valid_and_printable(capsys):
     assert {e.kind for e in config.experiments} == {"planning", "match"}
 
 
-def key_rows(db):
-    """Rows without the wall-clock columns, sorted by trial."""
-    con = sqlite3.connect(db)
-    out = {}
-    for table, drop in (
-        ("planning", {"time", "wall", "created", "versions"}),
-        (
-            "match",
-            {"wall", "created", "versions"}
-            | {f"ms_{s}" for s in ("render", "vision", "tactic", "plan", "control", "physics")},
-        ),
-    ):
-        cur = con.execute(f"SELECT * FROM {table} ORDER BY trial_id")
-        names = [d[0] for d in cur.description]
-        out[table] = [
-            {k: v for k, v in zip(names, r, strict=True) if k not in drop} for r in cur.fetchall()
-        ]
-    con.close()
-    return out
-
-
-def test_same_config_same_rows(tmp_path):
-    config = cfg.parse(SMALL, "small")
+def test_same_config_same_rows(tmp_path, small_config, key_rows):
+    config = cfg.parse(small_config, "small")
     for name in ("a", "b"):
         store = Store(tmp_path / name / "results.sqlite")
         counts = runner.run(config, store, workers=2, quiet=True)
@@ -122,60 +71,57 @@ def test_same_config_same_rows(tmp_path):
     )
 
 
-def test_interrupted_sweep_resumes_to_the_same_rows(tmp_path):
+KILLER = """
+import os
+import signal
+
+import planners
+from planners.asia import ASIA
+
+ARMED = {armed!r}
+
+
+class Killer(ASIA):
+    # the first plan of seed 1 kills the sweep (this trial runs in its forked child), once
+    def _plan(self, problem):
+        if problem.seed == 1 and os.path.exists(ARMED):
+            os.remove(ARMED)
+            os.kill(os.getppid(), signal.SIGKILL)
+        return super()._plan(problem)
+
+
+planners.register("killer", Killer, overwrite=True)
+"""
+
+
+def test_a_killed_sweep_resumes_to_the_same_rows(tmp_path, small_config, key_rows):
+    # SIGKILL at a known trial: the one-worker sweep dies in the first trial of seed 1
+    armed = tmp_path / "armed"
+    (tmp_path / "killer_planners.py").write_text(KILLER.format(armed=str(armed)))
+    text = small_config.replace("[run]", '[run]\nimports = ["killer_planners"]').replace(
+        '"asia", "asia-escape"', '"killer", "asia-escape"'
+    )
     conf = tmp_path / "small.toml"
-    conf.write_text(SMALL)
-    full = tmp_path / "full"
-    assert (
-        main(
-            [
-                "compare",
-                "--config",
-                str(conf),
-                "--out",
-                str(full),
-                "--quiet",
-                "--no-report",
-                "--workers",
-                "1",
-            ]
-        )
-        == 0
-    )
+    conf.write_text(text)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
+    args = ["compare", "--config", str(conf), "--quiet", "--no-report", "--workers", "1"]
+    full = subprocess.run([sys.executable, "-m", "arena", *args, "--out", str(tmp_path / "full")],
+                          env=env, capture_output=True)  # fmt: skip
+    assert full.returncode == 0, full.stderr.decode()[-2000:]
+    armed.write_text("")
     part = tmp_path / "part"
-    cmd = [
-        sys.executable,
-        "-m",
-        "arena",
-        "compare",
-        "--config",
-        str(conf),
-        "--out",
-        str(part),
-        "--quiet",
-        "--no-report",
-        "--workers",
-        "1",
-    ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    killed = subprocess.run([sys.executable, "-m", "arena", *args, "--out", str(part)], env=env,
+                            capture_output=True)  # fmt: skip
+    assert killed.returncode == -signal.SIGKILL and not armed.exists()
     db = part / "results.sqlite"
-    deadline = time.time() + 60
-    while time.time() < deadline:  # kill it once some, not all, trials are stored
-        time.sleep(0.05)
-        try:
-            n = sqlite3.connect(db).execute("SELECT COUNT(*) FROM planning").fetchone()[0]
-        except sqlite3.Error:
-            continue
-        if n >= 3:
-            break
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    stored = sqlite3.connect(db).execute("SELECT COUNT(*) FROM planning").fetchone()[0]
-    assert 3 <= stored < 12
-    assert (
-        main(["compare", "--config", str(conf), "--out", str(part), "--quiet", "--no-report"]) == 0
-    )
-    assert key_rows(db) == key_rows(full / "results.sqlite")
+    seeds = [r[0] for r in sqlite3.connect(db).execute("SELECT seed FROM planning")]
+    # trials run seed-first, experiments by name: seed 0's 6 plans, then seed 1's match
+    assert sorted(seeds) == [0] * 6
+    assert sqlite3.connect(db).execute("SELECT COUNT(*) FROM match").fetchone()[0] == 1
+    resumed = subprocess.run([sys.executable, "-m", "arena", *args, "--out", str(part)],
+                             env=env, capture_output=True, text=True)  # fmt: skip
+    assert resumed.returncode == 0 and "(7 already stored, 6 run, 0 failed)" in resumed.stdout
+    assert key_rows(db) == key_rows(tmp_path / "full" / "results.sqlite")
     ids = [r[0] for r in sqlite3.connect(db).execute("SELECT trial_id FROM planning")]
     assert len(ids) == len(set(ids)) == 12
 
@@ -207,9 +153,9 @@ def user_planners():
         planners.registry.PLANNERS.unregister(name)
 
 
-def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_planners):
+def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_planners, small_config):
     text = (
-        SMALL.replace("trial_timeout = 60.0", "trial_timeout = 8.0")
+        small_config.replace("trial_timeout = 60.0", "trial_timeout = 8.0")
         .replace(
             '"asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }',
             '"test-raises", "test-hangs", "test-straight"',
@@ -238,9 +184,9 @@ def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_plan
     assert "this planner is broken" in md.read_text()
 
 
-def test_the_report_names_every_planner_and_experiment(tmp_path):
+def test_the_report_names_every_planner_and_experiment(tmp_path, small_config):
     conf = tmp_path / "small.toml"
-    conf.write_text(SMALL)
+    conf.write_text(small_config)
     out = tmp_path / "out"
     assert main(["compare", "--config", str(conf), "--out", str(out), "--quiet"]) == 0
     md = (out / "report.md").read_text()
@@ -252,8 +198,8 @@ def test_the_report_names_every_planner_and_experiment(tmp_path):
     assert main(["report", str(out / "results.sqlite")]) == 0
 
 
-def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path):
-    text = SMALL.replace(
+def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path, small_config):
+    text = small_config.replace(
         'planner = "asia"\nperception = "truth"',
         'planner = "asia"\nperception = "truth"\ncontroller = "mpc"',
     )
@@ -266,7 +212,7 @@ def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path):
     assert duel["mpc_solves"] > 0 and duel["mpc_median_ms"] > 0
 
 
-def test_run_imports_register_a_users_planner(tmp_path, monkeypatch):
+def test_run_imports_register_a_users_planner(tmp_path, monkeypatch, small_config):
     (tmp_path / "my_planners.py").write_text(
         "import numpy as np\n"
         "import planners\n"
@@ -279,7 +225,7 @@ def test_run_imports_register_a_users_planner(tmp_path, monkeypatch):
         "planners.register('my-line', Line, overwrite=True)\n"
     )
     monkeypatch.syspath_prepend(str(tmp_path))
-    text = SMALL.replace("[run]", '[run]\nimports = ["my_planners"]').replace(
+    text = small_config.replace("[run]", '[run]\nimports = ["my_planners"]').replace(
         '"asia", "asia-escape"', '"my-line", "asia"'
     )
     config = cfg.parse(text, "mine")

@@ -5,11 +5,10 @@ from distributed import LocalCluster
 from arena.compare import config as cfg
 from arena.compare import runner
 from arena.compare.store import Store
-from tests.test_compare import SMALL, key_rows
 
 
-def test_dask_cluster_rows_equal_a_local_runs(tmp_path):
-    config = cfg.parse(SMALL, "small")
+def test_dask_cluster_rows_equal_a_local_runs(tmp_path, small_config, key_rows):
+    config = cfg.parse(small_config, "small")
     local = Store(tmp_path / "local" / "results.sqlite")
     runner.run(config, local, workers=2, quiet=True)
     local.close()

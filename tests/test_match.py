@@ -22,6 +22,10 @@ def test_attacker_hits_an_idle_opponent_in_the_open():
     result = play(spec)
     assert result.outcome == "hit" and result.winner == "attacker"
     assert sum(e.kind == "miss" for e in result.events) == 0
+    # the attacker's own account: it chased or aimed first, and its last word was to fire
+    attacker = [note for _, role, note in result.notes if role == "attacker"]
+    assert attacker[-1] == "fire" and len(attacker) >= 2
+    assert [note for _, role, note in result.notes if role == "hider"] == ["idle"]
 
 
 def test_matches_are_deterministic():

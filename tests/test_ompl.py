@@ -38,7 +38,10 @@ def test_infeasible_problem_is_not_solved():
 
 def test_rrtstar_converges_towards_the_optimum():
     best = planners.make("tangent").plan(PROBLEM).length
-    plan = planners.make("rrtstar").plan(PROBLEM.replace(time_limit=0.5))
+    # budgeted by collision checks, not seconds: the same answer on any machine
+    plan = planners.make("rrtstar", max_checks=20000).plan(PROBLEM.replace(time_limit=30.0))
+    again = planners.make("rrtstar", max_checks=20000).plan(PROBLEM.replace(time_limit=30.0))
+    assert np.array_equal(plan.path, again.path)
     assert plan.solved and best <= plan.length <= 1.05 * best
     assert plan.stats["iterations"] > 100 and plan.stats["motion_checks"] > 0
 

@@ -7,11 +7,10 @@ from arena.compare import config as cfg
 from arena.compare import runner
 from arena.compare.ompl_export import STATUS_ENUM
 from arena.compare.store import Store
-from tests.test_compare import SMALL
 
 
-def test_export_builds_the_database_planner_arena_reads(tmp_path):
-    config = cfg.parse(SMALL, "small")
+def test_export_builds_the_database_planner_arena_reads(tmp_path, small_config):
+    config = cfg.parse(small_config, "small")
     store = Store(tmp_path / "results.sqlite")
     runner.run(config, store, workers=2, quiet=True)
     rows = store.rows("planning")

@@ -93,11 +93,15 @@ def test_r2_planner_paths_are_valid_and_never_beat_the_optimum(name, optimum):
 
 
 @pytest.mark.parametrize("name", SE2_PLANNERS)
-def test_se2_planner_paths_have_headings_and_are_free(name):
-    for _, _, problem in list(problems())[::3]:
+def test_se2_planner_paths_have_headings_and_are_free(name, optimum):
+    solved = feasible = 0
+    for family, seed, problem in list(problems())[::3]:
         plan = planners.make(name).plan(problem)
+        feasible += optimum[family, seed].solved
         if not plan.solved:
+            assert plan.length == np.inf and plan.reason
             continue
+        solved += 1
         assert plan.path.shape[1] == 3
         assert np.allclose(plan.path[0, :2], problem.start[:2], atol=1e-6)
         assert np.allclose(plan.path[-1, :2], problem.goal[:2], atol=1e-6)
@@ -108,3 +112,5 @@ def test_se2_planner_paths_have_headings_and_are_free(name):
         # consecutive poses are close: the curve is followed, not jumped
         steps = np.hypot(*np.diff(plan.path[:, :2], axis=0).T)
         assert steps.max() < 5.0
+    # a car that turns is no point robot, but it reaches most goals a point robot can
+    assert feasible > 0 and solved >= feasible / 2, (solved, feasible)

@@ -131,20 +131,32 @@ def test_the_attacker_never_fires_through_an_obstacle(ax, ay, ath, bx, by, bth, 
     attack = tactics.make("attack")
     attack.reset(0)
     obs = observation((ax, ay, ath), (bx, by, bth), obstacles)
+    laser = np.array([ax + 31 * math.cos(ath), ay + 31 * math.sin(ath)])
+    target = min(obs.enemy_markers, key=lambda m: math.dist(m, laser))
+    # the ground truth, independently: how far the segment from the laser to the marker
+    # passes from the obstacle's centre, and where the servo must point
+    rel, to = np.array([ox, oy]) - laser, np.array(target) - laser
+    t = min(max(float(rel @ to) / float(to @ to), 0.0), 1.0)
+    gap = math.dist(laser + t * to, (ox, oy)) - 35.5
+    wanted = math.atan2(to[1], to[0]) - ath
+    wanted = math.atan2(math.sin(wanted), math.cos(wanted))
+    fired = False
     for _ in range(60):  # long enough for the servo to settle on its aim
         decision = attack.decide(obs)
         if decision.fire:
-            laser = np.array([ax + 31 * math.cos(ath), ay + 31 * math.sin(ath)])
+            fired = True
             beam = np.array(
                 [math.cos(ath + attack._servo_fired), math.sin(ath + attack._servo_fired)]
             )
-            target = min(obs.enemy_markers, key=lambda m: math.dist(m, laser))
             reach = math.dist(target, laser)
             # the beam's segment up to the target misses the obstacle
-            rel = np.array([ox, oy]) - laser
-            t = min(max(float(rel @ beam), 0.0), reach)
-            assert math.dist(laser + t * beam, (ox, oy)) > 35.5
+            s = min(max(float(rel @ beam), 0.0), reach)
+            assert math.dist(laser + s * beam, (ox, oy)) > 35.5
             break
+    if gap > 10.0 and abs(wanted) < math.pi / 2 - 0.05:
+        assert fired, "a clear line within the servo's reach: the attacker must fire"
+    if gap < 0.0:
+        assert not fired
 
 
 def test_line_free_walks_the_mask():

@@ -16,19 +16,23 @@ OPT = ["trajopt", "rrtconnect+trajopt", "asia+trajopt", "trajopt-unicycle"]
 
 @pytest.mark.parametrize("name", OPT)
 def test_valid_on_every_family(name):
+    solved = feasible = 0
     for family in families():
         for seed in range(2):
             problem = planning_problem(
                 generate(family, seed), robot_radius=30.0, seed=seed, time_limit=0.25
             )
+            feasible += planners.make("tangent").plan(problem).solved
             plan = planners.make(name).plan(problem)
             if not plan.solved:
                 assert plan.length == math.inf and plan.reason
                 continue
+            solved += 1
             checker = CollisionChecker(problem.obstacles, problem.bounds, 30.0, backend="fcl")
             assert checker.path_free(plan.path), f"{name} on {family}-{seed}"
             assert np.allclose(plan.path[0, :2], problem.start[:2])
             assert np.allclose(plan.path[-1, :2], problem.goal[:2], atol=1e-6)
+    assert feasible > 0 and solved >= feasible / 2, (solved, feasible)
 
 
 def test_within_one_percent_of_the_optimum_on_course_maps():
