@@ -22,6 +22,33 @@ from numba import njit
 from vision.grid import nearest, squared_norms
 from vision.linalg import solve3
 
+#: columns of a disc fitted from a seed (:func:`refit_discs`' rows)
+FIT_FIELDS = (
+    "x", "y", "area", "roundness", "hidden", "support", "marker", "cut", "red", "green", "blue",
+)  # fmt: skip
+FIT_X, FIT_Y, FIT_AREA, FIT_ROUND, FIT_HIDDEN, FIT_SUPPORT, FIT_MARKER, FIT_CUT = range(8)
+FIT_RED, FIT_GREEN, FIT_BLUE = 8, 9, 10
+#: columns of :func:`coverage_map`'s ``stats``: the coverage moments, the hidden and support
+#: pixel counts, whether the support touches the window's left, top, right and bottom edges,
+#: and the blob's mean colour
+COVERAGE_FIELDS = (
+    "x", "y", "area", "roundness", "hidden", "support",
+    "left", "top", "right", "bottom", "red", "green", "blue",
+)  # fmt: skip
+COV_X, COV_Y, COV_AREA, COV_ROUND, COV_HIDDEN, COV_SUPPORT = range(6)
+COV_LEFT, COV_RED = 6, 10
+
+#: a whole disc hides at most this share of its support, and is at most this much less round
+#: (second moment over a disc's) than a disc
+WHOLE_HIDDEN, WHOLE_ROUNDNESS = 0.01, 1.03
+
+
+@njit(cache=True, nogil=True)
+def is_whole_disc(cut, hidden, support, roundness):  # pragma: no cover - compiled
+    """Whether a fitted disc is whole: not cut by the image edge, not partly hidden (at most
+    1 % of its support neither its colour nor what lies under it), and round."""
+    return not cut and hidden <= WHOLE_HIDDEN * support and roundness < WHOLE_ROUNDNESS
+
 
 def seeds(mask: np.ndarray, min_radius: float) -> list[tuple[float, float, float]]:
     """Initial circles ``(x, y, r)`` (ROI pixel coordinates) at the distance transform's
@@ -165,10 +192,8 @@ def coverage_map(
     background. Within ``support``, a pixel that is no mix of the colour and what lies
     under it (farther than ``resid_max``) is hidden: not ``valid``, coverage 0.
 
-    Returns ``marker, alpha, valid, stats`` with ``stats`` = ``cx, cy, area, roundness``
-    (the coverage moments; ``x0, y0``: the window's origin in the frame), the hidden and
-    support pixel counts, whether the support touches the window's left, top, right and
-    bottom edges, and the blob's mean colour.
+    Returns ``marker, alpha, valid, stats`` with ``stats`` by :data:`COVERAGE_FIELDS`
+    (``x0, y0``: the window's origin in the frame).
     """
     h, w = cls.shape
     body = ground = 0
@@ -215,19 +240,19 @@ def coverage_map(
             sx += a * px
             sy += a * py
             sxx += a * (px * px + py * py)
-    stats = np.full(13, np.nan)
+    stats = np.full(len(COVERAGE_FIELDS), np.nan)
     if s0 > 0:
         cx, cy = sx / s0, sy / s0
         second = sxx - s0 * (cx * cx + cy * cy)
-        stats[0], stats[1], stats[2] = cx, cy, s0
-        stats[3] = 2 * math.pi * second / (s0 * s0)
+        stats[COV_X], stats[COV_Y], stats[COV_AREA] = cx, cy, s0
+        stats[COV_ROUND] = 2 * math.pi * second / (s0 * s0)
     else:
-        stats[2], stats[3] = 0.0, math.inf
-    stats[4], stats[5] = hidden, count
+        stats[COV_AREA], stats[COV_ROUND] = 0.0, math.inf
+    stats[COV_HIDDEN], stats[COV_SUPPORT] = hidden, count
     for k in range(4):
-        stats[6 + k] = edges[k]
+        stats[COV_LEFT + k] = edges[k]
     n = max(blob_n, 1)
-    stats[10], stats[11], stats[12] = mr / n, mg / n, mb / n
+    stats[COV_RED], stats[COV_RED + 1], stats[COV_RED + 2] = mr / n, mg / n, mb / n
     return marker, alpha, valid, stats
 
 
@@ -272,12 +297,10 @@ def whole_discs(
                 frame, coef, rgb, norm2, c, mean[k, c, 0], mean[k, c, 1],
                 math.sqrt(n * step * step / math.pi), resid_max, ring_body, -1,
             )  # fmt: skip
-            x, y, area, roundness, hidden, support, marker, cut = row[:8]
+            x, y, area = row[FIT_X], row[FIT_Y], row[FIT_AREA]
             r = math.sqrt(max(area, 0.0) / math.pi)
             ok = (
-                cut == 0
-                and hidden <= 0.01 * support
-                and roundness < 1.03
+                is_whole_disc(row[FIT_CUT], row[FIT_HIDDEN], row[FIT_SUPPORT], row[FIT_ROUND])
                 and r >= min_radius
                 and 0.5 * area < n * step * step < 1.6 * area
                 and box[k, c, 0] > x - r - step
@@ -289,7 +312,8 @@ def whole_discs(
                 fallback[k] = True
                 break
             out[m, 0], out[m, 1], out[m, 2], out[m, 3], out[m, 4] = k, c, x, y, r
-            out[m, 5], out[m, 6], out[m, 7], out[m, 8] = marker, row[8], row[9], row[10]
+            out[m, 5], out[m, 6] = row[FIT_MARKER], row[FIT_RED]
+            out[m, 7], out[m, 8] = row[FIT_GREEN], row[FIT_BLUE]
             m += 1
         if fallback[k]:
             m = first
@@ -299,12 +323,12 @@ def whole_discs(
 @njit(cache=True, nogil=True)
 def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, under):  # pragma: no cover
     """Whole discs fitted again from seeds ``(x, y, r, class)`` (rows), as
-    :func:`whole_discs` fits them from the detection grid: one row of ``x, y, area,
-    roundness, hidden, support, marker, cut, mean r, g, b`` each, for the caller to vouch
-    for. ``under``: the class every disc is known to lie on (1: a marker on its robot's
-    body), so that the ring of points that would tell is not looked at; -1: look."""
+    :func:`whole_discs` fits them from the detection grid: one row of :data:`FIT_FIELDS`
+    each, for the caller to vouch for. ``under``: the class every disc is known to lie on
+    (1: a marker on its robot's body), so that the ring of points that would tell is not
+    looked at; -1: look."""
     norm2 = squared_norms(rgb)
-    out = np.empty((len(seeds), 11))
+    out = np.empty((len(seeds), len(FIT_FIELDS)))
     for i in range(len(seeds)):
         x, y, r, c = seeds[i, 0], seeds[i, 1], seeds[i, 2], int(seeds[i, 3])
         out[i] = _whole_disc(frame, coef, rgb, norm2, c, x, y, r, resid_max, ring_body, under)
@@ -366,10 +390,9 @@ def _whole_disc(
     """One disc of class ``c`` seeded at ``(cx, cy, r0)``: what lies under it (a marker sits
     on a robot's grey body, an obstacle on the background: a ring of points just outside
     tells), then the coverage moments, coarse (every other pixel, a wide support) and fine
-    (every pixel within 2.5 px of the rim). Returns ``x, y, area, roundness, hidden,
-    support, marker, cut, mean r, g, b``."""
+    (every pixel within 2.5 px of the rim). Returns a row of :data:`FIT_FIELDS`."""
     h, w = frame.shape[0], frame.shape[1]
-    res = np.full(11, np.nan)
+    res = np.full(len(FIT_FIELDS), np.nan)
     body = ground = 0
     for i in range(_RING_POINTS if under_known < 0 else 0):
         px, py = cx + (r0 + 6.0) * _RING_COS[i], cy + (r0 + 6.0) * _RING_SIN[i]
@@ -433,7 +456,9 @@ def _whole_disc(
         s0, s2, seen, support = s0 * stride, s2 * stride, seen * stride, support * stride
         r0 = math.sqrt(s0 / math.pi)
     core = max(core, 1.0)
-    res[0], res[1], res[2], res[3] = cx, cy, s0, 2.0 * math.pi * s2 / (s0 * s0)
-    res[4], res[5], res[6], res[7] = support - seen, support, marker, cut
-    res[8], res[9], res[10] = mr / core, mg / core, mb / core
+    res[FIT_X], res[FIT_Y], res[FIT_AREA] = cx, cy, s0
+    res[FIT_ROUND] = 2.0 * math.pi * s2 / (s0 * s0)
+    res[FIT_HIDDEN], res[FIT_SUPPORT] = support - seen, support
+    res[FIT_MARKER], res[FIT_CUT] = marker, cut
+    res[FIT_RED], res[FIT_GREEN], res[FIT_BLUE] = mr / core, mg / core, mb / core
     return res

@@ -28,7 +28,15 @@ import cv2
 import numpy as np
 from numba import njit
 
-from vision.discs import coverage_map, fit_edges, seeds, whole_discs
+from vision.discs import (
+    COV_LEFT,
+    COV_RED,
+    coverage_map,
+    fit_edges,
+    is_whole_disc,
+    seeds,
+    whole_discs,
+)
 from vision.grid import Grid, nearest, squared_norms
 from vision.illumination import fit_gain
 from vision.palette import Palette
@@ -295,10 +303,11 @@ def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
     marker, alpha, valid, st = coverage_map(
         even, cls, blob8, support, ring, c, classes.rgb64, _MIX_RESIDUAL, _RING_BODY, x0, y0
     )
-    cx, cy, area, roundness, hidden, count, left, top, right, bottom = st[:10].tolist()
+    cx, cy, area, roundness, hidden, count = st[:COV_LEFT].tolist()
+    left, top, right, bottom = st[COV_LEFT : COV_LEFT + 4].tolist()
     w, h = size
     cut = (x0 == 0 and left) or (y0 == 0 and top) or (x1 == w and right) or (y1 == h and bottom)
-    if not cut and hidden <= 0.01 * count and roundness < 1.03:
+    if is_whole_disc(bool(cut), hidden, count, roundness):
         circles = [(cx, cy, math.sqrt(area / math.pi))]
     else:
         init = seeds(blob, _MIN_RADIUS)
@@ -307,7 +316,7 @@ def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
         ]
         circles = fit_edges(alpha, valid, xs, ys, circles)
     kind = classes.roles.get(c, "obstacle") if marker else "obstacle"
-    mean = tuple(st[10:13].tolist())
+    mean = tuple(st[COV_RED : COV_RED + 3].tolist())
     return [_Disc(x, y, r, kind, classes.names[c], mean) for x, y, r in circles]
 
 

@@ -18,7 +18,21 @@ import math
 import numpy as np
 from numba import njit
 
-from vision.discs import refit_discs
+from vision.discs import (
+    FIT_AREA,
+    FIT_BLUE,
+    FIT_CUT,
+    FIT_GREEN,
+    FIT_HIDDEN,
+    FIT_MARKER,
+    FIT_RED,
+    FIT_ROUND,
+    FIT_SUPPORT,
+    FIT_X,
+    FIT_Y,
+    is_whole_disc,
+    refit_discs,
+)
 from vision.palette import Palette
 from vision.perception import (
     _DEFAULT_PALETTE,
@@ -114,10 +128,11 @@ class Tracker:
             return None
         objects = list(last.objects)
         found = []
-        for i, (x, y, area, *_, red, green, blue) in zip(self._markers, rows.tolist(), strict=True):
-            o = objects[i]
-            r = math.sqrt(area / math.pi)
-            objects[i] = SceneObject(o.label, (x, y), area, r, (red, green, blue), o.colour, o.kind)
+        for i, row in zip(self._markers, rows.tolist(), strict=True):
+            o, area = objects[i], row[FIT_AREA]
+            mean = (row[FIT_RED], row[FIT_GREEN], row[FIT_BLUE])
+            centre, r = (row[FIT_X], row[FIT_Y]), math.sqrt(area / math.pi)
+            objects[i] = SceneObject(o.label, centre, area, r, mean, o.colour, o.kind)
             found.append(objects[i])
         keys = list(self._keys)  # the objects' order, (y, x) rounded as perceive's
         for i, f in zip(self._markers, found, strict=True):
@@ -177,21 +192,19 @@ def _vouch(rows, seeds, reach):  # pragma: no cover - compiled
     not partly hidden, round), of the same size and no farther than ``reach`` px; if so the
     seeds move to where the discs are now."""
     for i in range(len(rows)):
-        x, y, area, roundness, hidden, support, marker, cut = rows[i, :8]
+        x, y, area = rows[i, FIT_X], rows[i, FIT_Y], rows[i, FIT_AREA]
         r = math.sqrt(area / math.pi) if area > 0 else 0.0
+        whole = is_whole_disc(
+            rows[i, FIT_CUT], rows[i, FIT_HIDDEN], rows[i, FIT_SUPPORT], rows[i, FIT_ROUND]
+        )
         if not (
-            marker
-            and not cut
-            and hidden <= 0.01 * support
-            and roundness < 1.03
+            rows[i, FIT_MARKER]
+            and whole
             and abs(r - seeds[i, 2]) < 1.0
             and math.hypot(x - seeds[i, 0], y - seeds[i, 1]) < reach
         ):
             return False
     for i in range(len(rows)):
-        seeds[i, 0], seeds[i, 1], seeds[i, 2] = (
-            rows[i, 0],
-            rows[i, 1],
-            math.sqrt(rows[i, 2] / math.pi),
-        )
+        seeds[i, 0], seeds[i, 1] = rows[i, FIT_X], rows[i, FIT_Y]
+        seeds[i, 2] = math.sqrt(rows[i, FIT_AREA] / math.pi)
     return True
