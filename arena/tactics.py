@@ -370,6 +370,23 @@ def _line_free(free_mask, ax, ay, bx, by, margin):  # pragma: no cover - compile
     return True
 
 
+def line_free_reference(free_mask, ax, ay, bx, by, margin) -> bool:
+    """:func:`_line_free`'s plain twin: the pixels under ``2 * length + 1`` evenly spaced
+    points of the segment (and of its two copies ``margin`` px to either side) all free."""
+    h, w = free_mask.shape
+    length = math.hypot(bx - ax, by - ay)
+    n = max(math.ceil(length * 2), 1)
+    t = np.arange(n + 1) / n
+    nx, ny = -(by - ay) / max(length, 1e-9), (bx - ax) / max(length, 1e-9)
+    for offset in (0.0, margin, -margin) if margin > 0 else (0.0,):
+        x = np.floor(ax + offset * nx + t * (bx - ax)).astype(int)
+        y = np.floor(ay + offset * ny + t * (by - ay)).astype(int)
+        inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        if not inside.all() or not free_mask[y, x].all():
+            return False
+    return True
+
+
 class Idle(Tactic):
     """Stand still, laser idle: the target dummy."""
 

@@ -72,6 +72,39 @@ def _blend_disc(img, cx, cy, r, red, green, blue):  # pragma: no cover - compile
                     img[y, x, k] = np.uint8(p - (p - colour[k]) * a + np.float32(0.5))
 
 
+def blend_disc_reference(img, cx, cy, r, red, green, blue) -> None:
+    """:func:`_blend_disc`'s plain twin: every pixel within ``r + 1/2`` of the centre
+    blended towards the colour by its coverage ``clip(r + 1/2 - d, 0, 1)``, and those
+    wholly inside (every point of the pixel's row segment within ``r - 1/2``) set to it."""
+    h, w = img.shape[:2]
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    d = np.hypot(xs - cx, ys - cy)
+    a = np.clip(r + 0.5 - d, 0.0, 1.0).astype(np.float32)
+    inner = r - 0.5
+    dy2 = (ys - cy) ** 2
+    core = np.where(dy2 < inner * inner, np.sqrt(np.maximum(inner * inner - dy2, 0.0)), -1.0)
+    solid = np.abs(xs - cx) < core - 1e-6
+    colour = np.array([red, green, blue], dtype=np.float32)
+    p = img.astype(np.float32)
+    blended = (p - (p - colour) * a[..., None] + np.float32(0.5)).astype(np.uint8)
+    touched = (a > 0) & ((ys - cy) ** 2 < (r + 0.5) ** 2)
+    img[touched] = blended[touched]
+    img[solid] = np.array([red, green, blue], dtype=np.uint8)
+
+
+def robot_geometry_reference(x, y, th, hl, hw, front, rear, r, w, h, margin):
+    """:func:`_robot_geometry`'s plain twin, from the shared geometry and :func:`_fixed`,
+    :func:`_disc` and :func:`_box`'s rules."""
+    corners = rectangle_corners(x, y, th, hl, hw)
+    fixed = np.array([_fixed(px, py) for px, py in corners], dtype=np.int32)
+    c, s = math.cos(th), math.sin(th)
+    centres = [(x + front * c, y + front * s), (x - rear * c, y - rear * s)]
+    discs = tuple((round(px * _SCALE) / _SCALE, round(py * _SCALE) / _SCALE) for px, py in centres)
+    xs = [px for px, _ in corners] + [px + d for px, _ in centres for d in (-r, r)]
+    ys = [py for _, py in corners] + [py + d for _, py in centres for d in (-r, r)]
+    return fixed, discs, _box(xs, ys, w, h, margin)
+
+
 _static_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
 
 

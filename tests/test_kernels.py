@@ -1,0 +1,293 @@
+"""Every compiled kernel against its plain twin, on random inputs (and on real frames where
+a kernel reads one).
+
+The twins (``vision.reference``, ``arena.game.render.*_reference``,
+``arena.tactics.line_free_reference``) say what each kernel computes in array operations;
+a kernel that drifted from its meaning fails here.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from arena import World, render
+from arena.game import render as render_mod
+from arena.game.scenarios import generate
+from arena.tactics import _line_free, line_free_reference
+from core.geometry import disc_free_mask
+from vision import discs, grid, illumination, linalg, perception, scene, tracker
+from vision import reference as ref
+from vision.palette import Palette
+
+RNG = np.random.default_rng(11)
+PALETTE = Palette()
+CLASSES = perception._classes(PALETTE, "A")
+RGB = CLASSES.rgb64
+
+
+def frames():
+    """Camera frames of every family, plain and with noise and lighting."""
+    out = []
+    for family, seed in (("course", 0), ("cluttered", 1), ("trap", 2), ("corridor", 3)):
+        world = World(generate(family, seed))
+        out.append(render(world, seed=seed))
+        out.append(render(world, noise=6, lighting=0.3, seed=seed))
+    return out
+
+
+FRAMES = frames()
+
+
+def random_frame(h=60, w=80):
+    return RNG.integers(0, 256, (h, w, 3), dtype=np.uint8)
+
+
+def random_coef():
+    return np.array([RNG.uniform(0.8, 1.2), RNG.uniform(-4e-4, 4e-4), RNG.uniform(-4e-4, 4e-4)])
+
+
+def test_linear_algebra():
+    for _ in range(200):
+        m, v = RNG.normal(size=(3, 3)), RNG.normal(size=3)
+        assert linalg.det3(m) == pytest.approx(ref.det3(m), rel=1e-9, abs=1e-12)
+        x, ok = linalg.solve3(m, v)
+        y, ok_ref = ref.solve3(m, v)
+        assert ok == ok_ref and np.allclose(x, y, rtol=1e-7, atol=1e-9)
+    singular = np.array([[1.0, 2, 3], [2, 4, 6], [0, 1, 1]])
+    assert not linalg.solve3(singular, np.ones(3))[1] and not ref.solve3(singular, np.ones(3))[1]
+
+
+def test_nearest_colour_and_norms():
+    norm2 = grid.squared_norms(RGB)
+    assert np.allclose(norm2, ref.squared_norms(RGB))
+    pixels = RNG.uniform(0, 255, (500, 3))
+    got = [grid.nearest(*p, RGB, norm2) for p in pixels]
+    assert got == ref.nearest(pixels, RGB).tolist()
+
+
+def test_detection_samples():
+    for frame in [random_frame(), *FRAMES[:2]]:
+        coef = random_coef()
+        got = grid._sample(frame, 4, coef, CLASSES.chroma_threshold, CLASSES.dark_threshold)
+        want = ref.sample(frame, 4, coef, CLASSES.chroma_threshold, CLASSES.dark_threshold)
+        assert np.array_equal(got, want)
+
+
+def test_labelling_is_opencvs():
+    for density in (0.2, 0.45, 0.6):
+        mask = (RNG.random((40, 57)) < density).astype(np.uint8)
+        count, labels, stats = grid._label(mask)
+        count_cv, labels_cv, stats_cv = ref.label(mask)
+        assert count == count_cv and count > 2
+        # the same partition (OpenCV numbers regions in its own scan order: map ours to its)
+        pairs = set(zip(labels.ravel().tolist(), labels_cv.ravel().tolist(), strict=True))
+        to_cv = dict(pairs)
+        assert len(pairs) == len(to_cv) == len(set(to_cv.values())) == count
+        assert to_cv[0] == 0
+        order = [to_cv[k] for k in range(count)]
+        assert np.array_equal(stats[1:], stats_cv[order][1:])
+        assert stats[0, 4] == stats_cv[0, 4]  # the background's area
+        # ours in raster order of each region's first cell, as the grid's docs say
+        firsts = [int(np.flatnonzero(labels.ravel() == k)[0]) for k in range(1, count)]
+        assert firsts == sorted(firsts)
+
+
+def test_union_find_roots():
+    parent = np.arange(50, dtype=np.int32)
+    for k in range(1, 50):  # a random forest, every node pointing at a smaller one or itself
+        if RNG.random() < 0.7:
+            parent[k] = RNG.integers(0, k)
+    want = [ref.find(parent.copy(), k) for k in range(50)]
+    got = [grid._find(parent, k) for k in range(50)]  # path halving rewrites parent
+    assert got == want
+
+
+def test_tally_per_region_and_class():
+    frame = FRAMES[1]
+    coef = illumination.fit_gain(frame, PALETTE.background)
+    g = grid.Grid(frame, coef, RGB, CLASSES.chroma_threshold, CLASSES.dark_threshold, 4)
+    n, mean, box = grid._tally(frame, coef, RGB, g.labels, g.regions, 4)
+    n_ref, mean_ref, box_ref = ref.tally(frame, coef, RGB, g.labels, g.regions, 4)
+    assert n.sum() > 100 and np.array_equal(n, n_ref)
+    assert np.allclose(mean, mean_ref, equal_nan=True)
+    assert np.array_equal(box, box_ref)
+
+
+def test_illumination_fit():
+    for frame in FRAMES:
+        got = illumination._fit_plane(frame, 8, sum(PALETTE.background) / 3.0, 24.0)
+        want = ref.fit_plane(frame, 8, sum(PALETTE.background) / 3.0, 24.0)
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-12)
+    assert np.array_equal(
+        illumination._fit_plane(np.zeros((40, 40, 3), np.uint8), 4, 200.0, 24.0), [1.0, 0, 0]
+    )
+
+
+def test_free_mask():
+    obstacles = np.column_stack(
+        [RNG.uniform(-20, 660, 6), RNG.uniform(-20, 500, 6), RNG.uniform(0, 60, 6)]
+    )
+    assert np.array_equal(scene.free_mask(640, 480, obstacles), ref.free_mask(640, 480, obstacles))
+    assert np.array_equal(ref.free_mask(640, 480, obstacles), disc_free_mask(640, 480, obstacles))
+
+
+def test_classify_and_owner():
+    frame = FRAMES[3]
+    coef = random_coef()
+    even, cls = perception._classify(frame, 100, 50, 300, 200, coef, RGB)
+    even_ref, cls_ref = ref.classify(frame, 100, 50, 300, 200, coef, RGB)
+    assert np.allclose(even, even_ref) and np.array_equal(cls, cls_ref)
+    comp = RNG.integers(0, 4, (30, 40)).astype(np.int32)
+    labels = RNG.integers(0, 6, (20, 25)).astype(np.int32)
+    for j in (1, 2, 3):
+        args = (comp, j, 3, 2, 30, 25, labels, 16, 12, 4.0)
+        assert perception._owner(*args) == ref.owner(*args)
+
+
+def test_merge_close():
+    for _ in range(100):
+        k = int(RNG.integers(1, 8))
+        circles = np.column_stack(
+            [RNG.uniform(0, 60, k), RNG.uniform(0, 60, k), RNG.uniform(5, 20, k)]
+        )
+        got, want = discs._merge_close(circles), ref.merge_close(circles)
+        assert got.shape == want.shape and np.allclose(got, want)
+
+
+def test_edge_fit_recovers_a_circle():
+    cx, cy, r = 30.3, 27.8, 16.4
+    ys, xs = np.mgrid[0:60, 0:60] + 0.5
+    alpha = np.clip(r + 0.5 - np.hypot(xs - cx, ys - cy), 0, 1)
+    alpha[:, 36:] = 0.0  # a hidden side
+    edge = (alpha > 0.02) & (alpha < 0.98)
+    ex, ey, ea = xs[edge], ys[edge], alpha[edge]
+    seeds = np.array([[cx + 2.5, cy - 2.0, r - 2.0]])
+    bands = np.array([6.0, 4.0, 2.5, 1.5])
+    got = discs._fit_points(ex, ey, ea, seeds, bands)
+    want = ref.fit_points(ex, ey, ea, seeds, bands)
+    assert np.allclose(got, want, atol=1e-6)
+    assert np.allclose(got[0], [cx, cy, r], atol=0.05)  # and it is the circle drawn
+
+
+def test_coverage_map():
+    for _ in range(20):
+        h, w = 24, 30
+        even = RNG.uniform(0, 255, (h, w, 3)).astype(np.float32)
+        cls = RNG.integers(0, len(RGB), (h, w)).astype(np.uint8)
+        blob = (RNG.random((h, w)) < 0.3).astype(np.uint8)
+        support = np.maximum(blob, (RNG.random((h, w)) < 0.3).astype(np.uint8))
+        ring = np.maximum(support, (RNG.random((h, w)) < 0.5).astype(np.uint8))
+        c = int(RNG.integers(2, len(RGB)))
+        args = (even, cls, blob, support, ring, c, RGB, 60.0, 0.5, 7, 11)
+        m, alpha, valid, stats = discs.coverage_map(*args)
+        m_ref, alpha_ref, valid_ref, stats_ref = ref.coverage_map(*args)
+        assert m == m_ref and np.array_equal(valid, valid_ref)
+        assert np.allclose(alpha, alpha_ref, atol=1e-5)
+        assert np.allclose(stats, stats_ref, rtol=1e-6, atol=1e-6, equal_nan=True)
+
+
+def test_one_rows_coverage_sums():
+    for _ in range(50):
+        pixels = RNG.integers(0, 256, (40, 3), dtype=np.uint8)
+        under, colour = RGB[1], RGB[int(RNG.integers(2, len(RGB)))]
+        use = np.array([1.0, 1.0, float(RNG.random() < 0.7)])
+        args = (pixels, 5, 35, 20.3, 1.05, 2e-4, under, colour - under, use, 60.0)
+        got = np.array(discs._row(*args), dtype=float)
+        want = np.array(ref.row(*args), dtype=float)
+        # single precision and a second-order inverse gain in the kernel
+        assert np.allclose(got, want, rtol=1e-3, atol=0.02 * 40)
+
+
+def fitted_seeds(frame):
+    """Perception's markers on ``frame``, as the tracker's seeds ``(x, y, r, class)``."""
+    found = perception.perceive(frame, "A")
+    names = CLASSES.names
+    return np.array(
+        [(*o.centroid, o.radius, names.index(o.colour)) for o in found.objects], dtype=float
+    )
+
+
+@pytest.mark.parametrize("k", range(len(FRAMES)))
+def test_whole_discs_and_refits_on_real_frames(k):
+    frame = FRAMES[k]
+    coef = illumination.fit_gain(frame, PALETTE.background)
+    g = grid.Grid(frame, coef, RGB, CLASSES.chroma_threshold, CLASSES.dark_threshold, 4)
+    args = (frame, coef, RGB, g.count, g.mean, g.box, 4, 10.0, 0.5, 60.0)
+    got, fallback = discs.whole_discs(*args)
+    want, fallback_ref = ref.whole_discs(*args)
+    assert np.array_equal(fallback, fallback_ref)
+    assert got.shape == want.shape and len(got) >= 3
+    assert np.allclose(got, want, atol=0.02)  # px, for positions and radii
+    seeds = fitted_seeds(frame)
+    for under in (-1, 1):
+        rows = discs.refit_discs(frame, coef, RGB, seeds, 60.0, 0.5, under)
+        rows_ref = ref.refit_discs(frame, coef, RGB, seeds, 60.0, 0.5, under)
+        assert rows.shape == (len(seeds), len(discs.FIT_FIELDS))
+        assert np.allclose(rows, rows_ref, rtol=1e-3, atol=0.05, equal_nan=True)
+
+
+def test_vouching_for_refitted_markers():
+    rows = np.zeros((4, len(discs.FIT_FIELDS)))
+    seeds = np.column_stack([RNG.uniform(50, 500, 4), RNG.uniform(50, 400, 4), np.full(4, 16.0)])
+    rows[:, :2] = seeds[:, :2] + 0.5
+    rows[:, discs.FIT_AREA] = math.pi * 16.2**2
+    rows[:, discs.FIT_ROUND], rows[:, discs.FIT_SUPPORT], rows[:, discs.FIT_MARKER] = 1.0, 900, 1
+    for change in (None, "cut", "hidden", "round", "far", "grown", "not a marker"):
+        r = rows.copy()
+        if change == "cut":
+            r[2, discs.FIT_CUT] = 1
+        elif change == "hidden":
+            r[1, discs.FIT_HIDDEN] = 20
+        elif change == "round":
+            r[0, discs.FIT_ROUND] = 1.05
+        elif change == "far":
+            r[3, 0] += 30
+        elif change == "grown":
+            r[3, discs.FIT_AREA] = math.pi * 18.0**2
+        elif change == "not a marker":
+            r[0, discs.FIT_MARKER] = 0
+        s = seeds.copy()
+        want = ref.vouch(r, s, 12.0)
+        assert tracker._vouch(r, s, 12.0) == want == (change is None)
+        assert np.allclose(s[:, :2], r[:, :2]) == want  # vouched: the seeds move
+
+
+def test_whole_disc_predicate():
+    for cut, hidden, support, roundness in RNG.uniform(0, 1, (300, 4)) * [1.5, 20, 1000, 1.1]:
+        cut = cut > 1
+        assert discs.is_whole_disc(cut, hidden, support, roundness) == ref.is_whole_disc(
+            cut, hidden, support, roundness
+        )
+
+
+def test_disc_blending():
+    for _ in range(30):
+        img = random_frame(50, 60)
+        twin = img.copy()
+        cx, cy, r = RNG.uniform(-5, 65), RNG.uniform(-5, 55), RNG.uniform(0.3, 25)
+        colour = tuple(int(v) for v in RNG.integers(0, 256, 3))
+        render_mod._blend_disc(img, cx, cy, r, *colour)
+        render_mod.blend_disc_reference(twin, cx, cy, r, *colour)
+        assert np.abs(img.astype(int) - twin).max() <= 1  # float32 rounding at x.5
+        assert np.mean(img != twin) < 0.002
+
+
+def test_robot_geometry():
+    for _ in range(200):
+        x, y, th = RNG.uniform(-50, 700), RNG.uniform(-50, 530), RNG.uniform(-4, 4)
+        args = (x, y, th, 69.0, 41.0, 0.0, 80.0, 17.0, 640, 480, 3)
+        fixed, centres, box = render_mod._robot_geometry(*args)
+        fixed_ref, centres_ref, box_ref = render_mod.robot_geometry_reference(*args)
+        assert np.array_equal(fixed, fixed_ref)
+        assert np.allclose(np.array(centres), np.array(centres_ref))
+        assert tuple(box) == box_ref
+
+
+def test_line_of_sight_walk():
+    free = disc_free_mask(640, 480, np.array([[320.0, 240.0, 40.0], [150.0, 100.0, 25.0]]))
+    for _ in range(300):
+        ax, ay, bx, by = RNG.uniform(-10, 650, 4) * [1, 0.75, 1, 0.75]
+        margin = float(RNG.choice([0.0, 3.0, 8.0]))
+        got = _line_free(free, ax, ay, bx, by, margin)
+        assert got == line_free_reference(free, ax, ay, bx, by, margin)

@@ -1,0 +1,397 @@
+"""Plain twins of vision's compiled kernels: what each computes, written for reading.
+
+Every numba kernel in ``vision`` does its work in explicit loops, for speed. Each has a twin
+here, in numpy (or OpenCV, where it does the same job), named after it; the test suite
+feeds both the same random inputs and compares them. Read these to see *what* a kernel
+computes; read the kernel to see how it does it fast. The twins are slow: nothing in the
+library calls them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from core.geometry import disc_free_mask
+from vision.discs import (
+    _FINE_MARGIN,
+    _RING_COS,
+    _RING_SIN,
+    _SATURATED,
+    COVERAGE_FIELDS,
+    DISC_FIELDS,
+    FIT_FIELDS,
+    WHOLE_HIDDEN,
+    WHOLE_ROUNDNESS,
+)
+
+# --- vision.linalg -------------------------------------------------------------------------
+
+
+def det3(m: np.ndarray) -> float:
+    """:func:`vision.linalg.det3`."""
+    return float(np.linalg.det(m))
+
+
+def solve3(m: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, bool]:
+    """:func:`vision.linalg.solve3`: ``x`` with ``m x = v``, and whether ``m`` is regular."""
+    if abs(np.linalg.det(m)) < 1e-12:
+        return np.zeros(3), False
+    return np.linalg.solve(m, v), True
+
+
+# --- vision.grid ---------------------------------------------------------------------------
+
+
+def gain(coef: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The illumination gain at pixel centres ``(x + 1/2, y + 1/2)`` (at least 0.05)."""
+    return np.maximum(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
+
+
+def nearest(pixels: np.ndarray, rgb: np.ndarray) -> np.ndarray:
+    """:func:`vision.grid.nearest` for every pixel ``(..., 3)``: the nearest palette row."""
+    d = ((pixels[..., None, :] - rgb) ** 2).sum(axis=-1)
+    return np.argmin(d, axis=-1)
+
+
+def squared_norms(rgb: np.ndarray) -> np.ndarray:
+    """:func:`vision.grid.squared_norms`."""
+    return (np.asarray(rgb, dtype=float) ** 2).sum(axis=1)
+
+
+def sample(frame, step, coef, chroma_min, dark_max) -> np.ndarray:
+    """:func:`vision.grid._sample`: at each cell's centre pixel, strongly coloured or dark
+    for the light there."""
+    h, w = frame.shape[:2]
+    ys = np.arange(h // step) * step + step // 2
+    xs = np.arange(w // step) * step + step // 2
+    px = frame[np.ix_(ys, xs)].astype(np.int32)
+    g = gain(coef, xs[None, :], ys[:, None])
+    hi, lo = px.max(axis=2), px.min(axis=2)
+    return ((hi - lo > chroma_min * g) | (hi < dark_max * g)).astype(np.uint8)
+
+
+def label(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """:func:`vision.grid._label`: OpenCV's 8-connected components and their stats (the
+    kernel's row 0, the background, is the whole grid's box, OpenCV's the zeros' box)."""
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    return count, labels, stats[:, :5]
+
+
+def find(parent: np.ndarray, k: int) -> int:
+    """:func:`vision.grid._find`: the root of ``k`` (without the kernel's path halving)."""
+    while parent[k] != k:
+        k = parent[k]
+    return int(k)
+
+
+def tally(frame, coef, rgb, labels, count, step):
+    """:func:`vision.grid._tally`: per region and class the labelled cells' count, mean
+    centre and box."""
+    classes = len(rgb)
+    ys, xs = np.nonzero(labels)
+    py, px = ys * step + step // 2, xs * step + step // 2
+    g = gain(coef, px, py)[:, None]
+    c = nearest(frame[py, px] / g, rgb)
+    k = labels[ys, xs]
+    n = np.zeros((count, classes), np.int64)
+    np.add.at(n, (k, c), 1)
+    mean = np.full((count, classes, 2), np.nan)
+    box = np.empty((count, classes, 4))
+    box[..., :2], box[..., 2:] = np.inf, -np.inf
+    for kk, cc in set(zip(k.tolist(), c.tolist(), strict=True)):
+        sel = (k == kk) & (c == cc)
+        cx, cy = px[sel] + 0.5, py[sel] + 0.5
+        mean[kk, cc] = cx.mean(), cy.mean()
+        box[kk, cc] = cx.min(), cy.min(), cx.max(), cy.max()
+    return n, mean, box
+
+
+# --- vision.illumination -------------------------------------------------------------------
+
+
+def fit_plane(frame, step, background, chroma_max) -> np.ndarray:
+    """:func:`vision.illumination._fit_plane`: the light ``z ~ a + b x + c y`` by least
+    squares over grey samples, in three passes that drop samples 10 % off the fit."""
+    h, w = frame.shape[:2]
+    ys, xs = np.mgrid[step // 2 : h : step, step // 2 : w : step]
+    px = frame[ys, xs].astype(np.int64)
+    z = px.sum(axis=2) / (3.0 * background)
+    keep = (px.max(axis=2) - px.min(axis=2) < chroma_max) & (z > 0.4)
+    x, y, z = (xs[keep] + 0.5) / 1000.0, (ys[keep] + 0.5) / 1000.0, z[keep]
+    use = np.ones(len(z), dtype=bool)
+    coef = np.array([1.0, 0.0, 0.0])
+    for _ in range(3):
+        if use.sum() < 10:
+            return np.array([1.0, 0.0, 0.0])
+        a = np.column_stack([np.ones(use.sum()), x[use], y[use]])
+        coef, regular = solve3(a.T @ a, a.T @ z[use])
+        if not regular:
+            return np.array([z[use].mean(), 0.0, 0.0])
+        use &= np.abs(z / (coef[0] + coef[1] * x + coef[2] * y) - 1.0) < 0.1
+    return np.array([coef[0], coef[1] / 1000.0, coef[2] / 1000.0])
+
+
+# --- vision.scene --------------------------------------------------------------------------
+
+
+def free_mask(w: int, h: int, obstacles: np.ndarray) -> np.ndarray:
+    """:func:`vision.scene.free_mask`: the shared geometry's mask."""
+    return disc_free_mask(w, h, obstacles)
+
+
+# --- vision.perception ---------------------------------------------------------------------
+
+
+def classify(frame, x0, y0, x1, y1, coef, rgb) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`vision.perception._classify`: the box under even light, and its classes."""
+    ys, xs = np.mgrid[y0:y1, x0:x1]
+    even = frame[y0:y1, x0:x1] / gain(coef, xs, ys)[..., None]
+    return even.astype(np.float32), nearest(even, rgb).astype(np.uint8)
+
+
+def owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) -> int:
+    """:func:`vision.perception._owner`: the grid region most of blob ``j`` falls in."""
+    ys, xs = np.nonzero(comp[by0 : by0 + bh, bx0 : bx0 + bw] == j)
+    gh, gw = labels.shape
+    ly = np.minimum(((ys + by0 + y0) / scale).astype(int), gh - 1)
+    lx = np.minimum(((xs + bx0 + x0) / scale).astype(int), gw - 1)
+    votes = np.bincount(labels[ly, lx], minlength=labels.max() + 1)
+    votes[0] = 0
+    return int(np.argmax(votes)) if votes.max() > 0 else 0
+
+
+# --- vision.discs --------------------------------------------------------------------------
+
+
+def is_whole_disc(cut, hidden, support, roundness) -> bool:
+    """:func:`vision.discs.is_whole_disc`."""
+    return (not cut) and hidden <= WHOLE_HIDDEN * support and roundness < WHOLE_ROUNDNESS
+
+
+def merge_close(circles: np.ndarray) -> np.ndarray:
+    """:func:`vision.discs._merge_close`: largest first, a circle within 0.8 of the larger
+    radius of a kept one merges into it (centres averaged, the larger radius kept)."""
+    kept: list[list[float]] = []
+    for x, y, r in sorted(circles.tolist(), key=lambda c: -c[2]):
+        for k in kept:
+            if math.hypot(x - k[0], y - k[1]) < 0.8 * max(r, k[2]):
+                k[0], k[1], k[2] = (k[0] + x) / 2, (k[1] + y) / 2, max(k[2], r)
+                break
+        else:
+            kept.append([x, y, r])
+    return np.array(kept).reshape(-1, 3)
+
+
+def fit_points(ex, ey, ea, circles, bands) -> np.ndarray:
+    """:func:`vision.discs._fit_points`: in each pass, every edge point goes to the circle
+    whose rim is nearest; each circle with at least 8 points within ``band`` of its rim is
+    refitted to them (moved ``alpha - 1/2`` px out along the radius) by Kasa's least
+    squares ``x^2 + y^2 + D x + E y + F = 0``; then near circles merge."""
+    out = np.array(circles, dtype=float)
+    for band in bands:
+        if len(out) == 0 or len(ex) < 8:
+            break
+        rims = np.abs(np.hypot(ex[:, None] - out[:, 0], ey[:, None] - out[:, 1]) - out[:, 2])
+        owner_, rim = np.argmin(rims, axis=1), rims.min(axis=1)
+        new = out.copy()
+        for k in range(len(out)):
+            sel = (owner_ == k) & (rim < band)
+            if sel.sum() < 8:
+                continue
+            x, y, a = ex[sel], ey[sel], ea[sel]
+            d = np.maximum(np.hypot(x - out[k, 0], y - out[k, 1]), 1e-9)
+            qx = x + (a - 0.5) * (x - out[k, 0]) / d
+            qy = y + (a - 0.5) * (y - out[k, 1]) / d
+            mx, my = qx.mean(), qy.mean()
+            qx, qy = qx - mx, qy - my
+            m = np.column_stack([qx, qy, np.ones_like(qx)])
+            sol, regular = solve3(m.T @ m, m.T @ -(qx * qx + qy * qy))
+            if not regular:
+                continue
+            cx, cy = -sol[0] / 2, -sol[1] / 2
+            rr = cx * cx + cy * cy - sol[2]
+            if rr > 0:
+                new[k] = cx + mx, cy + my, math.sqrt(rr)
+        out = merge_close(new)
+    return out
+
+
+def unmix(even: np.ndarray, under: np.ndarray, colour: np.ndarray):
+    """Linear unmixing: each pixel's coverage ``a`` in [0, 1] along ``colour - under``, and
+    the residual of the mix ``under + a (colour - under)``."""
+    axis = colour - under
+    q = even - under
+    a = np.clip(q @ axis / (axis @ axis), 0.0, 1.0)
+    residual = np.linalg.norm(q - a[..., None] * axis, axis=-1)
+    return a, residual
+
+
+def coverage_map(even, cls, blob, support, ring, c, rgb, resid_max, ring_body, x0, y0):
+    """:func:`vision.discs.coverage_map`, in array operations."""
+    h, w = cls.shape
+    around = ring.astype(bool) & ~support.astype(bool)
+    body, ground = int(np.sum(around & (cls == 1))), int(np.sum(around & (cls == 0)))
+    marker = body > ring_body * max(body + ground, 1)
+    u = 1 if marker else 0
+    a, residual = unmix(even.astype(float), rgb[u], rgb[c])
+    sup = support.astype(bool)
+    valid = sup & (residual < resid_max)
+    alpha = np.where(valid, a, 0.0).astype(np.float32)
+    ys, xs = np.mgrid[0:h, 0:w]
+    px, py = x0 + xs + 0.5, y0 + ys + 0.5
+    wt = np.where(valid, a, 0.0)
+    stats = np.full(len(COVERAGE_FIELDS), np.nan)
+    s0 = wt.sum()
+    if s0 > 0:
+        cx, cy = (wt * px).sum() / s0, (wt * py).sum() / s0
+        second = (wt * (px * px + py * py)).sum() - s0 * (cx * cx + cy * cy)
+        stats[:4] = cx, cy, s0, 2 * math.pi * second / (s0 * s0)
+    else:
+        stats[2:4] = 0.0, math.inf
+    stats[4], stats[5] = int(np.sum(sup & ~valid)), int(sup.sum())
+    stats[6:10] = sup[:, 0].any(), sup[0, :].any(), sup[:, -1].any(), sup[-1, :].any()
+    b = blob.astype(bool)
+    stats[10:13] = even[b].astype(float).sum(axis=0) / max(int(b.sum()), 1)
+    return marker, alpha, valid, stats
+
+
+def row(pixels, x0, x1, cx, gain_, slope, under, axis, use, resid_max):
+    """:func:`vision.discs._row` (in double precision, and with the exact inverse gain the
+    kernel expands to second order): the coverage sums of pixels ``x0..x1`` of one row."""
+    x = np.arange(x0, x1)
+    dx = x + 0.5 - cx
+    even = pixels[x0:x1].astype(float) / (gain_ + slope * dx)[:, None]
+    use = np.asarray(use, dtype=float)
+    ax = np.asarray(axis, dtype=float) * use
+    q = even - under
+    a = q @ ax / (ax @ ax)  # unclipped: noise averages out of the moments
+    b = np.clip(a, 0.0, 1.0)
+    mine = np.linalg.norm((q - b[:, None] * ax) * use, axis=1) < resid_max
+    a = np.where(mine, a, 0.0)
+    core = a > 0.5
+    colour = even[core].sum(axis=0)
+    return (a.sum(), (a * dx).sum(), (a * dx * dx).sum(), mine.sum(), core.sum(), *colour)
+
+
+def whole_disc(frame, coef, rgb, c, cx, cy, r0, resid_max, ring_body, under_known):
+    """:func:`vision.discs._whole_disc`: what lies under the disc, then its coverage
+    moments, coarse then fine; a row of :data:`vision.discs.FIT_FIELDS`."""
+    h, w = frame.shape[:2]
+    res = np.full(len(FIT_FIELDS), np.nan)
+    if under_known < 0:
+        px, py = cx + (r0 + 6.0) * _RING_COS, cy + (r0 + 6.0) * _RING_SIN
+        x, y = np.floor(px).astype(int), np.floor(py).astype(int)
+        inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        x, y = x[inside], y[inside]
+        q = nearest(frame[y, x] / gain(coef, x, y)[:, None], rgb)
+        body, ground = int(np.sum(q == 1)), int(np.sum(q == 0))
+        marker = body > ring_body * max(body + ground, 1)
+    else:
+        marker = under_known == 1
+    u = 1 if marker else 0
+    under, axis = rgb[u], rgb[c] - rgb[u]
+    top = coef[0] + coef[1] * cx + coef[2] * cy + (abs(coef[1]) + abs(coef[2])) * (r0 + 6.0)
+    use = (top * np.maximum(rgb[c], rgb[u]) < _SATURATED).astype(float)
+    if np.sum(use * axis * axis) < 40.0**2:
+        return res
+    for fine in (False, True):
+        stride, rs = (1, r0 + _FINE_MARGIN) if fine else (3, r0 + 6.0)
+        sums = np.zeros(8)
+        s_y = s_y2 = 0.0
+        support = 0
+        y0, y1 = int(math.floor(cy - rs)), int(math.ceil(cy + rs))
+        cut = y0 < 0 or y1 >= h or cx - rs < 0 or cx + rs >= w
+        for y in range(max(y0, 0), min(y1 + 1, h), stride):
+            dy = y + 0.5 - cy
+            if rs * rs - dy * dy <= 0:
+                continue
+            half = math.sqrt(rs * rs - dy * dy)
+            x0 = max(math.ceil(cx - half - 0.5), 0)
+            x1 = min(math.floor(cx + half - 0.5) + 1, w)
+            if x1 <= x0:
+                continue
+            g = max(coef[0] + coef[1] * cx + coef[2] * (y + 0.5), 0.05)
+            r = np.array(row(frame[y], x0, x1, cx, g, coef[1], under, axis, use, resid_max))
+            sums += r
+            s_y += r[0] * dy
+            s_y2 += r[0] * dy * dy
+            support += x1 - x0
+        s0, sx, s2 = sums[0], sums[1], sums[2] + s_y2
+        if s0 <= 0:
+            return res
+        mx, my = sx / s0, s_y / s0
+        s2 -= s0 * (mx * mx + my * my)
+        cx, cy = cx + mx, cy + my
+        s0, s2 = s0 * stride, s2 * stride
+        seen, support = sums[3] * stride, support * stride
+        r0 = math.sqrt(s0 / math.pi)
+    core = max(sums[4], 1.0)
+    res[:] = (
+        cx, cy, s0, 2.0 * math.pi * s2 / (s0 * s0), support - seen, support, marker, cut,
+        *(sums[5:8] / core),
+    )  # fmt: skip
+    return res
+
+
+def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, under) -> np.ndarray:
+    """:func:`vision.discs.refit_discs`: :func:`whole_disc` from each seed."""
+    return np.array(
+        [
+            whole_disc(frame, coef, rgb, int(c), x, y, r, resid_max, ring_body, under)
+            for x, y, r, c in seeds.tolist()
+        ]
+    ).reshape(-1, len(FIT_FIELDS))
+
+
+def whole_discs(frame, coef, rgb, count, mean, box, step, min_radius, ring_body, resid_max):
+    """:func:`vision.discs.whole_discs`: every region's samples of each object colour fitted
+    as a whole disc, or the region sent to the general path."""
+    rows, fallback = [], np.zeros(len(count), dtype=bool)
+    for k in range(1, len(count)):
+        mine = []
+        for c in range(2, count.shape[1]):
+            n = count[k, c] * step * step
+            if n < math.pi * min_radius**2:
+                continue
+            f = whole_disc(
+                frame, coef, rgb, c, *mean[k, c], math.sqrt(n / math.pi), resid_max, ring_body, -1
+            )
+            x, y, area = f[0], f[1], f[2]
+            r = math.sqrt(max(area, 0.0) / math.pi)
+            b = box[k, c]
+            ok = (
+                is_whole_disc(f[7], f[4], f[5], f[3])
+                and r >= min_radius
+                and 0.5 * area < n < 1.6 * area
+                and b[0] > x - r - step
+                and b[1] > y - r - step
+                and b[2] < x + r + step
+                and b[3] < y + r + step
+            )
+            if not ok:
+                fallback[k] = True
+                break
+            mine.append([k, c, x, y, r, f[6], f[8], f[9], f[10]])
+        if not fallback[k]:
+            rows += mine
+    return np.array(rows, dtype=float).reshape(-1, len(DISC_FIELDS)), fallback
+
+
+# --- vision.tracker ------------------------------------------------------------------------
+
+
+def vouch(rows, seeds, reach) -> bool:
+    """:func:`vision.tracker._vouch` (on a copy of ``seeds``: returns the moved seeds too)."""
+    for f, s in zip(rows.tolist(), seeds.tolist(), strict=True):
+        r = math.sqrt(f[2] / math.pi) if f[2] > 0 else 0.0
+        if not (
+            f[6]
+            and is_whole_disc(f[7], f[4], f[5], f[3])
+            and abs(r - s[2]) < 1.0
+            and math.hypot(f[0] - s[0], f[1] - s[1]) < reach
+        ):
+            return False
+    return True
