@@ -1,4 +1,4 @@
-"""Closed-loop matches: DESIGN.md's control tick, played out in simulated time.
+"""Closed-loop matches: the control tick of ``docs/course.md``, played out in simulated time.
 
 Each tick: render the frame; each robot perceives it (through ``vision``, or the ground
 truth for ablation); its tactic decides a goal, a laser angle and whether to fire; its

@@ -5,7 +5,7 @@ wheel speeds within their limits that keep the robot's disc ``robot_radius + mar
 of every obstacle disc and follow a reference: a point (``(x, y)``), or the next part of a
 path (``(K, 2)``), sampled at the speed the robot can drive.
 
-As ../shared/FIELD-NOTES.md measured, what makes it fast and well behaved:
+Measured with ``benchmarks/control/run.py``, what makes it fast and well behaved:
 
 - the NLP is built once, with the state, the reference and the obstacles as parameters
   (``set_obstacles`` changes them without a rebuild; unused obstacle slots sit far away);

@@ -6,7 +6,7 @@ follow with heading), a state validity checker and a motion validator that ask t
 package's :class:`~planners.collision.CollisionChecker` (exact segment checks in R^2), the
 path-length objective, and a termination condition.
 
-Facts from ../shared/FIELD-NOTES.md that shape it:
+Facts about OMPL 2.0.1's Python bindings that shape it:
 
 - OMPL's RNG can be seeded only once per process, and ``solve`` holds the GIL. So by default
   (``isolate=True``) each ``plan`` runs in a fresh child process (:mod:`planners.isolation`:

@@ -1,4 +1,4 @@
-"""Reference colours of everything the camera sees (DESIGN.md's robot table).
+"""Reference colours of everything the camera sees (docs/course.md, "The robot").
 
 The renderer draws with these colours and the perception identifies with them, so a user
 who measures their own camera's colours replaces one object and both sides agree.

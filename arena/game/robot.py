@@ -1,4 +1,4 @@
-"""The robot's figures and the command it takes each tick (DESIGN.md's robot table)."""
+"""The robot's figures and the command it takes each tick (docs/course.md, "The robot")."""
 
 from __future__ import annotations
 
