@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -471,24 +470,10 @@ for _name, _factory in (
     TACTICS.register(_name, _factory)
 
 
-def register(name: str, factory: Callable[..., Tactic], overwrite: bool = False) -> None:
-    """Make ``factory(**params)`` available as ``make(name, **params)``."""
-    TACTICS.register(name, factory, overwrite)
-
-
-def available() -> list[str]:
-    """Registered tactic names."""
-    return TACTICS.available()
-
-
-def parameters(name: str) -> dict[str, object]:
-    """The parameters ``make(name)`` accepts, with their defaults."""
-    return TACTICS.parameters(name)
-
-
-def make(name: str, **params) -> Tactic:
-    """Build the tactic registered as ``name``; unknown names and parameters are errors."""
-    return TACTICS.make(name, params)
+#: the registry's verbs: ``register(name, factory)``, ``available()``, ``parameters(name)``
+#: and ``make(name, **params)``
+register, available = TACTICS.register, TACTICS.available
+parameters, make = TACTICS.parameters, TACTICS.make
 
 
 __all__ = [

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 
 import numpy as np
 
@@ -36,24 +35,10 @@ class Controller(ABC):
 CONTROLLERS: Registry[Controller] = Registry("controller")
 
 
-def register(name: str, factory: Callable[..., Controller], overwrite: bool = False) -> None:
-    """Make ``factory(**params)`` available as ``make(name, **params)``."""
-    CONTROLLERS.register(name, factory, overwrite)
-
-
-def available() -> list[str]:
-    """Registered controller names."""
-    return CONTROLLERS.available()
-
-
-def parameters(name: str) -> dict[str, object]:
-    """The parameters ``make(name)`` accepts, with their defaults."""
-    return CONTROLLERS.parameters(name)
-
-
-def make(name: str, **params) -> Controller:
-    """Build the controller registered as ``name`` with ``params``."""
-    return CONTROLLERS.make(name, params)
+#: the registry's verbs: ``register(name, factory)``, ``available()``, ``parameters(name)``
+#: and ``make(name, **params)``
+register, available = CONTROLLERS.register, CONTROLLERS.available
+parameters, make = CONTROLLERS.parameters, CONTROLLERS.make
 
 
 def as_target(target) -> np.ndarray:

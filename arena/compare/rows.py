@@ -52,6 +52,8 @@ class Row:
     and its bookkeeping."""
 
     kind: ClassVar[str]
+    #: the fields that say which trial a row is of
+    IDENTITY: ClassVar[tuple[str, ...]] = ("trial_id", "experiment", "family", "seed")
     #: the trial's keys a failed row copies (beside the identity)
     from_trial: ClassVar[tuple[str, ...]] = ()
 
@@ -80,7 +82,7 @@ class Row:
     def failed(cls, trial: dict, error: str) -> Row:
         """The row of ``trial`` when it raised, crashed or ran out of time."""
         names = {f.name for f in fields(cls)}
-        known = {k: trial[k] for k in ("trial_id", "experiment", "family", "seed", *cls.from_trial)}
+        known = {k: trial[k] for k in (*cls.IDENTITY, *cls.from_trial)}
         return cls(
             **{k: v for k, v in known.items() if k in names},
             **cls._failed_extras(trial),

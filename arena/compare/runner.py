@@ -113,10 +113,7 @@ def _run_planning(t: dict) -> PlanningRow:
     r, b = problem.robot_radius, problem.bounds
     solved = plan.solved
     return PlanningRow(
-        trial_id=t["trial_id"],
-        experiment=t["experiment"],
-        family=t["family"],
-        seed=t["seed"],
+        **{k: t[k] for k in Row.IDENTITY},
         planner=t["label"],
         planner_name=t["planner"],
         params=t["params"],
@@ -161,11 +158,7 @@ def _run_match(t: dict) -> MatchRow:
     ticks = max(result.ticks, 1)
     c = result.counts
     return MatchRow(
-        trial_id=t["trial_id"],
-        experiment=t["experiment"],
-        family=t["family"],
-        seed=t["seed"],
-        **{k: t[k] for k in MatchRow.from_trial},
+        **{k: t[k] for k in (*Row.IDENTITY, *MatchRow.from_trial)},
         outcome=result.outcome,
         winner=result.winner,
         time=result.time,

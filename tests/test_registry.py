@@ -1,0 +1,96 @@
+"""core.Registry, and a user's own components treated as the built-in ones are."""
+
+import numpy as np
+import pytest
+
+import control
+from arena import Scenario, tactics
+from arena.match import MatchSpec, Team, play
+from core import Registry
+
+
+class Thing:
+    def __init__(self, size: int = 1, colour: str = "red"):
+        self.size, self.colour = size, colour
+
+
+def test_make_checks_names_and_parameters_and_injects_only_what_is_asked_for():
+    reg = Registry("thing", reserved="+")
+    reg.register("box", Thing)
+    assert reg.available() == ["box"] and "box" in reg
+    assert reg.parameters("box") == {"size": 1, "colour": "red"}
+    made = reg.make("box", {"size": 3}, offered={"colour": "blue", "weight": 9})
+    assert (made.size, made.colour, made.name) == (3, "blue", "box")
+    chosen = reg.make("box", {"colour": "green"}, offered={"colour": "blue"})
+    assert chosen.colour == "green"  # what the user set wins over what is offered
+    assert reg.make("box", size=5).size == 5
+    with pytest.raises(ValueError, match=r"unknown thing 'bag'; available: \['box'\]"):
+        reg.make("bag")
+    with pytest.raises(ValueError, match=r"unknown parameters \['weight'\].*valid"):
+        reg.make("box", weight=2)
+    with pytest.raises(ValueError, match="already registered"):
+        reg.register("box", Thing)
+    with pytest.raises(ValueError, match="without '\\+'"):
+        reg.register("a+b", Thing)
+    with pytest.raises(TypeError, match="must be callable"):
+        reg.register("c", 5)
+    reg.unregister("box")
+    assert reg.available() == []
+
+
+class Steady(control.Controller):
+    """A user's controller: drives straight at a fixed speed; asks for the wheel base and
+    the team's robot radius, and wants to be told the obstacles."""
+
+    accepts_obstacles = True
+    seen: list = []
+
+    def __init__(self, wheel_base: float = 0.0, robot_radius: float = 0.0, speed: float = 30.0):
+        self.wheel_base, self.robot_radius, self.speed = wheel_base, robot_radius, speed
+        Steady.seen.append(("built", wheel_base, robot_radius))
+
+    def reset(self) -> None:
+        pass
+
+    def set_obstacles(self, obstacles: np.ndarray) -> None:
+        Steady.seen.append(("obstacles", len(obstacles)))
+
+    def command(self, pose, target, dt):
+        return self.speed, self.speed
+
+
+class Patrol(tactics.Tactic):
+    """A user's tactic: asks for the laser's offset, goes to a fixed point."""
+
+    def __init__(self, laser_offset: float = 0.0):
+        self.laser_offset = laser_offset
+
+    def decide(self, obs):
+        return tactics.Decision(np.array([300.0, 240.0, 0.0]), note=f"laser {self.laser_offset}")
+
+
+@pytest.fixture
+def users_parts():
+    control.register("steady", Steady, overwrite=True)
+    tactics.register("patrol", Patrol, overwrite=True)
+    Steady.seen = []
+    yield
+    control.CONTROLLERS.unregister("steady")
+    tactics.TACTICS.unregister("patrol")
+
+
+def test_a_users_controller_and_tactic_get_what_they_ask_for(users_parts):
+    field = Scenario(
+        np.array([[420.0, 120.0, 30.0]]), ("red",), {"A": [100, 240, 0.0], "B": [540, 400, 0]}
+    )
+    spec = MatchSpec(
+        field,
+        attacker=Team("patrol", "asia", "steady", "truth", robot_radius=42.0),
+        hider=Team("idle", perception="truth"),
+        time_limit=0.5,
+    )
+    result = play(spec)
+    assert ("built", 121.0, 42.0) in Steady.seen  # the robot's wheel base, the team's radius
+    assert ("obstacles", 1) in Steady.seen  # told what the team sees, as the MPC is
+    assert result.notes[0][1:] == ("attacker", "laser 31.0")  # the robot's laser offset
+    assert result.trajectories["A"][-1, 0] > 100.0  # and it drove
