@@ -4,7 +4,7 @@
 none of them imports it.
 """
 
-from arena.game import scenarios
+from arena.game import course_frame, scenarios
 from arena.game.render import Camera, render
 from arena.game.robot import TEAMS, Command, RobotSpec
 from arena.game.scenario import Scenario, ScenarioError
@@ -21,5 +21,6 @@ __all__ = [
     "World",
     "render",
     "Camera",
+    "course_frame",
     "scenarios",
 ]
