@@ -166,7 +166,8 @@ _EDGE_MARGIN = 3.0
 def edge_clearance(spec: RobotSpec, pose, image: tuple[float, float, float, float]) -> float:
     """How far the footprint at ``pose`` lies inside the ``image`` ``(xmin, ymin, xmax,
     ymax)``, px (negative: partly outside)."""
-    x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+    theta = float(pose[2])
+    x, y = spec.footprint_centre(pose)
     ex, ey = rectangle_extents(theta, spec.length / 2, spec.width / 2)
     return min(x - ex - image[0], image[2] - x - ex, y - ey - image[1], image[3] - y - ey)
 
@@ -174,7 +175,8 @@ def edge_clearance(spec: RobotSpec, pose, image: tuple[float, float, float, floa
 def clearance(spec: RobotSpec, pose: np.ndarray, obstacles: np.ndarray) -> float:
     """The footprint's smallest gap at ``pose`` to a disc of ``obstacles`` ``(N, 3)``, px
     (negative: overlapping; ``inf`` with no obstacles)."""
-    x, y, theta = (float(v) for v in pose)
+    theta = float(pose[2])
+    x, y = spec.footprint_centre(pose)
     hl, hw = spec.length / 2, spec.width / 2
     gap = math.inf
     for ox, oy, r in np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist():
@@ -207,6 +209,9 @@ def edge_escape(
         if clearance(spec, end, obstacles) < gap:
             continue
         gained = edge_room(spec, end[0], end[1], image)
+        first = integrate_twist(x, y, theta, v, w, 0.02)
+        if edge_room(spec, first[0], first[1], image) < now:
+            continue  # room grows from the start: no dip between the ticks
         if gained > best_room:
             best, best_room = (left, right), gained
     return best

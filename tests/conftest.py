@@ -7,8 +7,9 @@ from arena import Scenario
 from arena.match import STAGES
 
 
-def make_scenario(a=(100.0, 240.0, 0.0), b=(540.0, 240.0, np.pi), obstacles=(), colours=None):
-    """A hand-built scenario for rule tests."""
+def make_scenario(a=(150.0, 240.0, 0.0), b=(490.0, 240.0, np.pi), obstacles=(), colours=None):
+    """A hand-built scenario for rule tests (the robots face each other, their tails 38 px
+    from the image's side edges)."""
     obstacles = np.array(obstacles, dtype=float).reshape(-1, 3)
     colours = colours or ("black",) * len(obstacles)
     return Scenario(obstacles, colours, {"A": np.array(a), "B": np.array(b)})

@@ -276,7 +276,7 @@ def test_disc_blending():
 def test_robot_geometry():
     for _ in range(200):
         x, y, th = RNG.uniform(-50, 700), RNG.uniform(-50, 530), RNG.uniform(-4, 4)
-        args = (x, y, th, 69.0, 41.0, 0.0, 80.0, 17.0, 640, 480, 3)
+        args = (x, y, th, 70.0, 42.0, RNG.choice([0.0, -42.0]), 0.0, 80.0, 17.0, 640, 480, 3)
         fixed, centres, box = render_mod._robot_geometry(*args)
         fixed_ref, centres_ref, box_ref = render_mod.robot_geometry_reference(*args)
         assert np.array_equal(fixed, fixed_ref)

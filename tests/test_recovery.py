@@ -27,7 +27,7 @@ IMAGE = (0.0, 0.0, 640.0, 480.0)
 def test_clearance_against_sampled_outlines_and_fcl():
     rng = np.random.default_rng(4)
     obstacles = np.array([[320.0, 240.0, 35.5]])
-    fcl = FootprintCollider(obstacles, {"A": (SPEC.length, SPEC.width)})
+    fcl = FootprintCollider(obstacles, {"A": SPEC.footprint_dims})
     checked = 0
     for _ in range(200):
         pose = np.array([*rng.uniform((150, 80), (490, 400)), rng.uniform(-math.pi, math.pi)])
@@ -48,11 +48,14 @@ def test_clearance_against_sampled_outlines_and_fcl():
 
 
 def test_edge_clearance_closed_form():
-    # axis-aligned at (100, 100): corners x 31..169, y 59..141
-    assert edge_clearance(SPEC, np.array([100.0, 100.0, 0.0]), IMAGE) == pytest.approx(31.0)
-    # turned by 90 degrees the long side runs along y: y 31..169, x 59..141
-    assert edge_clearance(SPEC, np.array([100.0, 100.0, math.pi / 2]), IMAGE) == pytest.approx(31.0)
-    assert edge_clearance(SPEC, np.array([20.0, 240.0, 0.0]), IMAGE) == pytest.approx(-49.0)
+    # axis-aligned at (150, 100): the footprint reaches x 38..178, y 58..142
+    assert edge_clearance(SPEC, np.array([150.0, 100.0, 0.0]), IMAGE) == pytest.approx(38.0)
+    # turned by 90 degrees (heading +y) the tail runs up to y 100 - 112: 12 px outside
+    assert edge_clearance(SPEC, np.array([150.0, 100.0, math.pi / 2]), IMAGE) == pytest.approx(
+        -12.0
+    )
+    # facing the left edge, the front (28 px ahead) is what comes nearest it
+    assert edge_clearance(SPEC, np.array([40.0, 240.0, math.pi]), IMAGE) == pytest.approx(12.0)
 
 
 def test_stuck_robot_backs_off_then_plans_afresh():

@@ -81,7 +81,7 @@ def users_parts():
 
 def test_a_users_controller_and_tactic_get_what_they_ask_for(users_parts):
     field = Scenario(
-        np.array([[420.0, 120.0, 30.0]]), ("red",), {"A": [100, 240, 0.0], "B": [540, 400, 0]}
+        np.array([[420.0, 120.0, 30.0]]), ("red",), {"A": [150, 240, 0.0], "B": [540, 400, 0]}
     )
     spec = MatchSpec(
         field,
@@ -93,4 +93,4 @@ def test_a_users_controller_and_tactic_get_what_they_ask_for(users_parts):
     assert ("built", 121.0, 42.0) in Steady.seen  # the robot's wheel base, the team's radius
     assert ("obstacles", 1) in Steady.seen  # told what the team sees, as the MPC is
     assert result.notes[0][1:] == ("attacker", "laser 31.0")  # the robot's laser offset
-    assert result.trajectories["A"][-1, 0] > 100.0  # and it drove
+    assert result.trajectories["A"][-1, 0] > 150.0  # and it drove

@@ -35,8 +35,8 @@ def test_markers_body_obstacle_and_background_colours(scenario_factory):
         front, rear = spec.marker_points(world.pose(team))
         assert px(frame, *front) == PAL.markers[team][0]
         assert px(frame, *rear) == PAL.markers[team][1]
-        # on the body axis between the markers: body grey
-        assert px(frame, *world.pose(team)[:2]) == PAL.body
+        # the footprint's centre, on the body axis behind the front marker: body grey
+        assert px(frame, *spec.footprint_centre(world.pose(team))) == PAL.body
     assert px(frame, 320.0, 240.0) == PAL.obstacles["blue"]
     assert px(frame, 320.0 + 30.0, 240.0) == PAL.obstacles["blue"]
     assert px(frame, 500.0, 400.0) == PAL.obstacles["black"]
@@ -46,7 +46,8 @@ def test_markers_body_obstacle_and_background_colours(scenario_factory):
     for x, y, r in sc.obstacles:
         mask &= np.hypot(xs - x, ys - y) > r + 1.5
     for team in ("A", "B"):
-        mask &= np.hypot(xs - world.pose(team)[0], ys - world.pose(team)[1]) > 82
+        cx, cy = spec.footprint_centre(world.pose(team))
+        mask &= np.hypot(xs - cx, ys - cy) > math.hypot(spec.length, spec.width) / 2 + 1.5
     assert np.all(frame[mask] == PAL.background)
 
 
@@ -60,7 +61,7 @@ def test_subpixel_disc_edge(scenario_factory):
 
 def test_laser_beam_is_drawn_while_shown(scenario_factory):
     world = World(
-        scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi)), spec=RobotSpec(shots=2)
+        scenario_factory(a=(150.0, 400.0, 0.0), b=(490.0, 80.0, math.pi)), spec=RobotSpec(shots=2)
     )
     world.step({"A": Command(fire=True)}, 0.05)
     frame = render(world)

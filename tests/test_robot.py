@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from arena import Command, RobotSpec, World
@@ -44,18 +45,18 @@ def test_bad_command_values_are_rejected():
 
 def test_wheel_speeds_saturate_to_max(scenario_factory):
     world = World(
-        scenario_factory(a=(100.0, 240.0, 0.0), b=(540.0, 80.0, 0.0)),
+        scenario_factory(a=(150.0, 240.0, 0.0), b=(540.0, 80.0, 0.0)),
         spec=RobotSpec(max_wheel_speed=60.0),
     )
     world.step({"A": Command(500.0, 500.0)}, 1.0)
-    assert world.pose("A")[0] == pytest.approx(160.0)
+    assert world.pose("A")[0] == pytest.approx(210.0)
 
 
 def test_per_robot_max_speed(scenario_factory):
     specs = {"A": RobotSpec(max_wheel_speed=30.0), "B": RobotSpec()}
-    world = World(scenario_factory(a=(100.0, 240.0, 0.0), b=(400.0, 80.0, 0.0)), spec=specs)
+    world = World(scenario_factory(a=(150.0, 240.0, 0.0), b=(400.0, 80.0, 0.0)), spec=specs)
     world.step({"A": Command(100, 100), "B": Command(100, 100)}, 1.0)
-    assert world.pose("A")[0] == pytest.approx(130.0)
+    assert world.pose("A")[0] == pytest.approx(180.0)
     assert world.pose("B")[0] == pytest.approx(500.0)
 
 
@@ -77,9 +78,27 @@ def test_spec_validation_names_the_field():
         RobotSpec(shots=-1)
 
 
-def test_spec_geometry():
+def test_spec_geometry_is_the_course_robot():
     spec = RobotSpec()
-    assert spec.circumscribed_radius == pytest.approx(math.hypot(69, 41))
+    # the footprint reaches 28 px ahead of the axle and 112 px behind it, 84 px wide
+    corners = spec.corners((0.0, 0.0, 0.0))
+    assert np.allclose(corners, [[28, 42], [-112, 42], [-112, -42], [28, -42]])
+    assert spec.circumscribed_radius == pytest.approx(math.hypot(112, 42))  # the tail's swing
+    assert spec.footprint_centre((0.0, 0.0, math.pi / 2)) == pytest.approx((0.0, -42.0))
+    # the axle is at the front marker, the rear one 80 px behind it
     front, rear = spec.marker_points((10.0, 20.0, math.pi / 2))
-    assert front == pytest.approx([10.0, 60.0]) and rear == pytest.approx([10.0, -20.0])
+    assert front == pytest.approx([10.0, 20.0]) and rear == pytest.approx([10.0, -60.0])
     assert spec.laser_point((0.0, 0.0, 0.0)) == pytest.approx([31.0, 0.0])
+
+
+def test_a_robot_centred_on_its_axle_stays_available():
+    centred = RobotSpec(axle_offset=0.0)
+    assert np.allclose(
+        centred.corners((0.0, 0.0, 0.0)), [[70, 42], [-70, 42], [-70, -42], [70, -42]]
+    )
+    assert centred.circumscribed_radius == pytest.approx(math.hypot(70, 42))
+    old = RobotSpec.centred()
+    assert (old.length, old.width, old.axle_offset, old.ring_radius) == (138, 82, 0, 0)
+    assert old.marker_points((0.0, 0.0, 0.0))[0] == pytest.approx([40.0, 0.0])
+    with pytest.raises(ValueError, match="ring_radius"):
+        RobotSpec(ring_radius=10.0)

@@ -39,9 +39,14 @@ def test_every_generated_scenario_is_valid(family, seed):
     x, y, r = sc.obstacles.T
     assert np.all(x - r >= 0) and np.all(x + r <= 640) and np.all(y - r >= 0)
     assert np.all(y + r <= 480)
-    collider = FootprintCollider(sc.obstacles, {"A": (138, 82), "B": (138, 82)})
+    collider = FootprintCollider(sc.obstacles, {t: SPEC.footprint_dims for t in ("A", "B")})
     for team in "AB":
-        assert footprint_inside(sc.starts[team], 138, 82, (640, 480))
+        assert footprint_inside(
+            sc.starts[team], *SPEC.footprint_dims[:2], (640, 480), SPEC.axle_offset
+        )
+        assert np.all(
+            (SPEC.corners(sc.starts[team]) >= 0) & (SPEC.corners(sc.starts[team]) <= (640, 480))
+        )
         assert collider.obstacle_distance(team, sc.starts[team])[0] > 0
     assert collider.robots_distance(sc.starts) > 0
     World(sc)  # the world accepts it
@@ -86,9 +91,9 @@ def test_toml_round_trip(tmp_path):
 
 BASE = """
 [robots.A]
-pose = [100.0, 240.0, 0.0]
+pose = [150.0, 240.0, 0.0]
 [robots.B]
-pose = [540.0, 240.0, 3.14]
+pose = [490.0, 240.0, 3.14]
 """
 
 
@@ -99,11 +104,11 @@ pose = [540.0, 240.0, 3.14]
         ("[robots.A]\npose = [1, 2, 3]\n", "starts: missing robot 'B'"),
         (BASE + "[[obstacles]]\nx = 320\ny = 240\n", r"obstacles\[0\] is missing \['r'\]"),
         (BASE + "[[obstacles]]\nx = 630\ny = 240\nr = 30\n", r"obstacles\[0\].*not inside"),
-        (BASE + "[[obstacles]]\nx = 130\ny = 240\nr = 20\n", r"starts.A: footprint overlaps"),
+        (BASE + "[[obstacles]]\nx = 120\ny = 240\nr = 20\n", r"starts.A: footprint overlaps"),
         (BASE + "[[obstacles]]\nx = 320\ny = 240\nr = 20\ncolour = 'pink'\n", "colour: unknown"),
-        (BASE.replace("540.0", "160.0"), "footprints overlap"),
-        (BASE.replace("100.0", "30.0"), "starts.A: footprint leaves"),
-        (BASE.replace("[540.0, 240.0, 3.14]", "[540.0, 240.0]"), "robots.B.pose: expected 3"),
+        (BASE.replace("490.0", "200.0"), "footprints overlap"),
+        (BASE.replace("150.0", "100.0"), "starts.A: footprint leaves"),  # the tail, 112 px
+        (BASE.replace("[490.0, 240.0, 3.14]", "[490.0, 240.0]"), "robots.B.pose: expected 3"),
         ("speed = 3\n" + BASE, "unknown keys"),
         (BASE + "speed = 3\n", "robots.B: unknown keys"),
     ],

@@ -99,10 +99,10 @@ def test_every_palette_colour_as_an_obstacle():
 
 
 def test_robot_partly_out_of_the_frame():
-    # B's front marker is half outside the right edge after driving there
-    sc = Scenario(np.zeros((0, 3)), (), {"A": [150, 240, 0], "B": [560, 240, 0.0]})
+    # B's rear marker is half outside the right edge after backing there
+    sc = Scenario(np.zeros((0, 3)), (), {"A": [150, 240, 0], "B": [520, 240, math.pi]})
     world = World(sc)
-    world.step({"B": Command(100, 100)}, 0.45)  # footprint 14 px past the edge: out
+    world.step({"B": Command(-100, -100)}, 0.36)  # the rear marker's centre at 636: out
     assert world.outcome.kind == "out_of_bounds"
     frame = render(world)
     pose = world.pose("B")

@@ -9,39 +9,46 @@ from arena import Command, RobotSpec, World
 
 SPEC = RobotSpec()
 HALF_L, HALF_W = SPEC.length / 2, SPEC.width / 2
+FRONT = SPEC.axle_offset + HALF_L  # the footprint's front face, ahead of the axle (28 px)
+REAR = HALF_L - SPEC.axle_offset  # its rear face, behind the axle (112 px)
 
 
 def test_long_step_towards_obstacle_is_cut_at_contact(scenario_factory):
     # A drives +x at 100 px/s for 10 s (1000 px) at a disc 200 px ahead: no tunnelling.
     sc = scenario_factory(
-        a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0), obstacles=[(350.0, 240.0, 20.0)]
+        a=(150.0, 240.0, 0.0), b=(560.0, 80.0, 0.0), obstacles=[(400.0, 240.0, 20.0)]
     )
     world = World(sc)
     events = world.step({"A": Command(100.0, 100.0)}, 10.0)
     x = world.pose("A")[0]
-    contact_x = 350.0 - 20.0 - HALF_L  # front face touches the disc
+    contact_x = 400.0 - 20.0 - FRONT  # front face touches the disc
     assert contact_x - 0.1 <= x <= contact_x
     kinds = [e.kind for e in events]
     assert kinds == ["collision"]
     assert events[0].cause == "obstacle" and events[0].obstacle == 0
-    assert events[0].time == pytest.approx((contact_x - 100.0) / 100.0, abs=2e-3)
+    assert events[0].time == pytest.approx((contact_x - 150.0) / 100.0, abs=2e-3)
 
 
 def test_thin_obstacle_is_not_tunnelled_through(scenario_factory):
     # A small disc well inside the path of a 2 s step.
     sc = scenario_factory(
-        a=(100.0, 100.0, 0.0), b=(540.0, 400.0, 0.0), obstacles=[(260.0, 100.0, 3.0)]
+        a=(150.0, 100.0, 0.0), b=(490.0, 400.0, 0.0), obstacles=[(310.0, 100.0, 3.0)]
     )
     world = World(sc)
     world.step({"A": Command(100.0, 100.0)}, 2.0)
-    assert world.pose("A")[0] < 260.0 - 3.0 - HALF_L + 1e-9
+    assert world.pose("A")[0] < 310.0 - 3.0 - FRONT + 1e-9
     assert world.collisions("A") == 1
 
 
 def test_turning_corner_collides(scenario_factory):
-    # Spinning in place sweeps the circumscribed disc: a disc within it stops the turn.
+    # Spinning in place about the axle swings the tail through the circumscribed disc
+    # (119.6 px): a small disc 115 px from the axle, clear of the footprint at the start,
+    # beside the tail, stops the turn
+    phi = math.radians(-150.0)
     sc = scenario_factory(
-        a=(200.0, 240.0, 0.0), b=(540.0, 80.0, 0.0), obstacles=[(246.4, 302.7, 3.0)]
+        a=(200.0, 240.0, 0.0),
+        b=(540.0, 80.0, 0.0),
+        obstacles=[(200.0 + 115 * math.cos(phi), 240.0 + 115 * math.sin(phi), 3.0)],
     )
     world = World(sc)
     world.step({"A": Command(-100.0, 100.0)}, 1.0)
@@ -51,7 +58,7 @@ def test_turning_corner_collides(scenario_factory):
 
 def test_pushing_against_an_obstacle_counts_once_and_can_back_away(scenario_factory):
     sc = scenario_factory(
-        a=(100.0, 240.0, 0.0), b=(560.0, 80.0, 0.0), obstacles=[(300.0, 240.0, 20.0)]
+        a=(150.0, 240.0, 0.0), b=(560.0, 80.0, 0.0), obstacles=[(350.0, 240.0, 20.0)]
     )
     world = World(sc)
     for _ in range(5):
@@ -63,20 +70,20 @@ def test_pushing_against_an_obstacle_counts_once_and_can_back_away(scenario_fact
 
 
 def test_robots_collide_with_each_other(scenario_factory):
-    sc = scenario_factory(a=(150.0, 240.0, 0.0), b=(450.0, 240.0, math.pi))
+    sc = scenario_factory(a=(150.0, 240.0, 0.0), b=(490.0, 240.0, math.pi))
     world = World(sc)
     events = world.step({"A": Command(100.0, 100.0), "B": Command(100.0, 100.0)}, 5.0)
     xa, xb = world.pose("A")[0], world.pose("B")[0]
-    assert xb - xa == pytest.approx(SPEC.length, abs=0.2)  # front faces touching
-    assert xa == pytest.approx(300.0 - HALF_L, abs=0.2)  # they met halfway
+    assert xb - xa == pytest.approx(2 * FRONT, abs=0.2)  # front faces touching
+    assert xa == pytest.approx(320.0 - FRONT, abs=0.2)  # they met halfway
     assert sorted(e.team for e in events if e.kind == "collision") == ["A", "B"]
     assert all(e.cause == "robot" for e in events)
 
 
 def test_out_of_bounds_ends_the_match(scenario_factory):
-    sc = scenario_factory(a=(100.0, 240.0, math.pi), b=(540.0, 240.0, 0.0))
+    sc = scenario_factory(a=(150.0, 240.0, 0.0), b=(490.0, 240.0, math.pi))
     world = World(sc)
-    events = world.step({"A": Command(100.0, 100.0)}, 0.5)  # rear edge at 31 - 50 < 0
+    events = world.step({"A": Command(-100.0, -100.0)}, 0.5)  # the tail: 38 - 50 < 0
     assert [e.kind for e in events] == ["out_of_bounds"]
     assert world.outcome.kind == "out_of_bounds" and world.outcome.team == "A"
     with pytest.raises(RuntimeError, match="ended"):
@@ -97,7 +104,7 @@ def test_laser_hit(scenario_factory):
     events = world.step({"A": Command(fire=True)}, 0.05)
     hit = [e for e in events if e.kind == "hit"]
     assert len(hit) == 1 and hit[0].team == "A"
-    assert hit[0].point == pytest.approx((540.0 - HALF_L, 240.0))  # B's near face
+    assert hit[0].point == pytest.approx((490.0 - FRONT, 240.0))  # B's near face
     assert world.outcome.kind == "hit" and world.outcome.team == "A"
 
 
@@ -112,14 +119,14 @@ def test_laser_blocked_by_obstacle_between(scenario_factory):
 
 def test_laser_missing_past_the_opponent_reaches_the_edge(scenario_factory):
     world = World(scenario_factory())
-    # aim 0.5 rad down: the beam from (131, 240) passes far below B's body
+    # aim 0.5 rad down: the beam from (181, 240) passes far below B's body
     for _ in range(10):
         world.step({"A": Command(laser_angle=0.5)}, 0.05)
     events = world.step({"A": Command(laser_angle=0.5, fire=True)}, 0.05)
     assert [e.kind for e in events] == ["miss"] and events[0].cause == "edge"
     x, y = events[0].point
     assert y == pytest.approx(480.0)
-    assert x == pytest.approx(131.0 + 240.0 / math.tan(0.5))
+    assert x == pytest.approx(181.0 + 240.0 / math.tan(0.5))
 
 
 def test_laser_servo_angle_is_used_and_locked_while_firing(scenario_factory):
@@ -139,7 +146,7 @@ def test_one_shot_only(scenario_factory):
     world = World(scenario_factory(), spec=RobotSpec(shots=1))
     # B fires into the edge behind it... no: B faces A; aim B away so it misses, keep A idle.
     world2 = World(
-        scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi)),
+        scenario_factory(a=(150.0, 400.0, 0.0), b=(490.0, 80.0, math.pi)),
         spec={"A": RobotSpec(shots=1), "B": RobotSpec(shots=1)},
     )
     world2.step({"B": Command(fire=True)}, 0.05)
@@ -150,7 +157,7 @@ def test_one_shot_only(scenario_factory):
 
 
 def test_rising_edge_and_shot_budget(scenario_factory):
-    sc = scenario_factory(a=(100.0, 400.0, 0.0), b=(540.0, 80.0, math.pi))
+    sc = scenario_factory(a=(150.0, 400.0, 0.0), b=(490.0, 80.0, math.pi))
     world = World(sc, spec=RobotSpec(shots=2))
     world.step({"A": Command(fire=True)}, 0.05)
     assert world.shots_left("A") == 1 and world.outcome is None  # a shot left: goes on
@@ -201,7 +208,8 @@ def test_broad_phase_grid_agrees_with_a_full_scan():
         for _ in range(300):
             if world.outcome:
                 break
-            l_a, r_a, l_b, r_b = rng.uniform(-100, 100, 4)
+            # A mostly forward, into its U's closed end; B anywhere
+            l_a, r_a, l_b, r_b = rng.uniform([20, 20, -100, -100], [100, 100, 100, 100])
             world.step({"A": Command(l_a, r_a), "B": Command(l_b, r_b)}, 1 / 30)
             poses.append(np.concatenate([world.pose("A"), world.pose("B")]))
         return np.array(poses), world.collisions("A") + world.collisions("B")

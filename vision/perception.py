@@ -52,7 +52,7 @@ def perceive(
     frame: np.ndarray,
     team: str = "A",
     palette: Palette | None = None,
-    marker_offsets: tuple[float, float] = (40.0, 40.0),
+    marker_offsets: tuple[float, float] = (0.0, 80.0),
 ) -> Scene:
     """Find every object in an RGB ``uint8`` frame ``(H, W, 3)`` and both robots' poses.
 

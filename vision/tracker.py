@@ -62,7 +62,7 @@ class Tracker:
         self,
         team: str = "A",
         palette: Palette | None = None,
-        marker_offsets: tuple[float, float] = (40.0, 40.0),
+        marker_offsets: tuple[float, float] = (0.0, 80.0),
         refresh: int = 30,
     ):
         if not (isinstance(refresh, int) and refresh >= 1):

@@ -17,7 +17,7 @@ import math
 import fcl
 import numpy as np
 
-from core.geometry import point_segment_distance, rectangle_corners
+from core.geometry import point_segment_distance, rectangle_corners, rectangle_extents
 
 _HEIGHT = 1.0
 
@@ -28,21 +28,29 @@ def _transform(x: float, y: float, theta: float) -> fcl.Transform:
 
 
 def footprint_inside(
-    pose: np.ndarray, length: float, width: float, size: tuple[float, float]
+    pose: np.ndarray, length: float, width: float, size: tuple[float, float], ahead: float = 0.0
 ) -> bool:
-    """Whether a ``length`` x ``width`` rectangle at ``pose`` lies inside the image."""
-    c, s = abs(math.cos(pose[2])), abs(math.sin(pose[2]))
-    ex = 0.5 * (length * c + width * s)  # half extents of the rotated rectangle
-    ey = 0.5 * (length * s + width * c)
-    x, y = float(pose[0]), float(pose[1])
+    """Whether a ``length`` x ``width`` rectangle whose centre lies ``ahead`` of ``pose``
+    along its heading lies inside the image."""
+    x, y, th = _centre(pose, ahead)
+    ex, ey = rectangle_extents(th, length / 2, width / 2)
     return ex <= x <= size[0] - ex and ey <= y <= size[1] - ey
+
+
+def _centre(pose, ahead: float) -> tuple[float, float, float]:
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    if ahead:
+        x, y = x + ahead * math.cos(th), y + ahead * math.sin(th)
+    return x, y, th
 
 
 class FootprintCollider:
     """Distances from rectangular footprints to disc obstacles and to another footprint.
 
     ``obstacles`` is an ``(N, 3)`` array of ``x, y, r``; ``dims`` maps a team to its
-    footprint ``(length, width)``. A distance ``<= 0`` means the two overlap.
+    footprint ``(length, width)`` or ``(length, width, ahead)``, ``ahead`` being how far the
+    rectangle's centre lies ahead of the pose point (:attr:`RobotSpec.footprint_dims`). A
+    distance ``<= 0`` means the two overlap.
     """
 
     def __init__(self, obstacles: np.ndarray, dims: dict[str, tuple[float, float]]):
@@ -51,11 +59,14 @@ class FootprintCollider:
             fcl.CollisionObject(fcl.Cylinder(float(r), _HEIGHT), _transform(x, y, 0.0))
             for x, y, r in self.obstacles
         ]
-        self._boxes = {
-            team: fcl.CollisionObject(fcl.Box(float(length), float(width), _HEIGHT))
-            for team, (length, width) in dims.items()
+        self._dims = {
+            team: (float(d[0]), float(d[1]), float(d[2]) if len(d) > 2 else 0.0)
+            for team, d in dims.items()
         }
-        self._dims = {team: (float(length), float(width)) for team, (length, width) in dims.items()}
+        self._boxes = {
+            team: fcl.CollisionObject(fcl.Box(length, width, _HEIGHT))
+            for team, (length, width, _) in self._dims.items()
+        }
         self._request = fcl.DistanceRequest()
         self._collide_request = fcl.CollisionRequest()
         self.queries = 0  # narrow-phase calls, a machine-independent cost count
@@ -64,9 +75,10 @@ class FootprintCollider:
     def _place(self, team: str, pose: np.ndarray) -> fcl.CollisionObject:
         box = self._boxes[team]
         # in place, into arrays kept for it: the pose changes every query
-        half = 0.5 * float(pose[2])
+        x, y, th = _centre(pose, self._dims[team][2])
+        half = 0.5 * th
         self._quat[0], self._quat[3] = math.cos(half), math.sin(half)
-        self._where[0], self._where[1] = float(pose[0]), float(pose[1])
+        self._where[0], self._where[1] = x, y
         box.setTranslation(self._where)
         box.setQuatRotation(self._quat)
         return box
@@ -100,8 +112,11 @@ class FootprintCollider:
         return _polygon_gap(_corners(pa, *self._dims[ta]), _corners(pb, *self._dims[tb]))
 
 
-def _corners(pose: np.ndarray, length: float, width: float) -> tuple[tuple[float, float], ...]:
-    return rectangle_corners(float(pose[0]), float(pose[1]), float(pose[2]), length / 2, width / 2)
+def _corners(
+    pose: np.ndarray, length: float, width: float, ahead: float
+) -> tuple[tuple[float, float], ...]:
+    x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+    return rectangle_corners(x, y, th, length / 2, width / 2, ahead)
 
 
 def _polygon_gap(pa: tuple, pb: tuple) -> float:

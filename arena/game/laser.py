@@ -34,11 +34,17 @@ def ray_disc(origin: np.ndarray, direction: np.ndarray, discs: np.ndarray) -> tu
 
 
 def ray_box(
-    origin: np.ndarray, direction: np.ndarray, pose: np.ndarray, length: float, width: float
+    origin: np.ndarray,
+    direction: np.ndarray,
+    pose: np.ndarray,
+    length: float,
+    width: float,
+    ahead: float = 0.0,
 ) -> float:
-    """Smallest ``t >= 0`` where the ray enters the oriented rectangle at ``pose`` (slabs)."""
+    """Smallest ``t >= 0`` where the ray enters the oriented rectangle (slabs) whose centre
+    lies ``ahead`` of ``pose`` along its heading."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
-    rel = origin - pose[:2]
+    rel = origin - pose[:2] - ahead * np.array([c, s])
     o = (rel[0] * c + rel[1] * s, -rel[0] * s + rel[1] * c)
     d = (direction[0] * c + direction[1] * s, -direction[0] * s + direction[1] * c)
     lo, hi = 0.0, math.inf
@@ -73,10 +79,12 @@ def cast(
     length: float,
     width: float,
     size: tuple[float, float],
+    ahead: float = 0.0,
 ) -> BeamStop:
-    """Trace the beam from ``origin`` at ``angle``; the target is the opponent's footprint."""
+    """Trace the beam from ``origin`` at ``angle``; the target is the opponent's footprint
+    (its centre ``ahead`` of ``target_pose``)."""
     direction = np.array([math.cos(angle), math.sin(angle)])
-    t_robot = ray_box(origin, direction, target_pose, length, width)
+    t_robot = ray_box(origin, direction, target_pose, length, width, ahead)
     t_obstacle, index = ray_disc(origin, direction, obstacles)
     t_edge = ray_edge(origin, direction, size)
     t = min(t_robot, t_obstacle, t_edge)

@@ -92,10 +92,10 @@ def blend_disc_reference(img, cx, cy, r, red, green, blue) -> None:
     img[solid] = np.array([red, green, blue], dtype=np.uint8)
 
 
-def robot_geometry_reference(x, y, th, hl, hw, front, rear, r, w, h, margin):
+def robot_geometry_reference(x, y, th, hl, hw, ahead, front, rear, r, w, h, margin):
     """:func:`_robot_geometry`'s plain twin, from the shared geometry and :func:`_fixed`,
     :func:`_disc` and :func:`_box`'s rules."""
-    corners = rectangle_corners(x, y, th, hl, hw)
+    corners = rectangle_corners(x, y, th, hl, hw, ahead)
     fixed = np.array([_fixed(px, py) for px, py in corners], dtype=np.int32)
     c, s = math.cos(th), math.sin(th)
     centres = [(x + front * c, y + front * s), (x - rear * c, y - rear * s)]
@@ -171,8 +171,8 @@ def _draw_moving(img: np.ndarray, world: World, palette: Palette) -> list[tuple]
         spec = world.specs[team]
         x, y, th = world.pose_tuple(team)
         fixed, discs, box = _robot_geometry(
-            x, y, th, spec.length / 2, spec.width / 2, spec.marker_front, spec.marker_rear,
-            spec.marker_radius, w, h, 3,
+            x, y, th, spec.length / 2, spec.width / 2, spec.axle_offset, spec.marker_front,
+            spec.marker_rear, spec.marker_radius, w, h, 3,
         )  # fmt: skip
         cv2.fillConvexPoly(img, fixed, palette.body, cv2.LINE_AA, _SHIFT)
         for (cx, cy), rgb in zip(discs, palette.markers[team], strict=True):
@@ -199,7 +199,7 @@ _rectangle_corners = njit(cache=True, nogil=True)(rectangle_corners)
 
 
 @njit(cache=True, nogil=True)
-def _robot_geometry(x, y, th, hl, hw, front, rear, r, w, h, margin):  # pragma: no cover
+def _robot_geometry(x, y, th, hl, hw, ahead, front, rear, r, w, h, margin):  # pragma: no cover
     """A robot's body corners in OpenCV's fixed point (``(4, 2)`` int32, as :func:`_fixed`),
     its markers' centres snapped to 1/16 px (as :func:`_disc`), and the pixel box that
     holds them all (as :func:`_box`)."""
@@ -207,7 +207,7 @@ def _robot_geometry(x, y, th, hl, hw, front, rear, r, w, h, margin):  # pragma: 
     fixed = np.empty((4, 2), np.int32)
     lo_x = lo_y = math.inf
     hi_x = hi_y = -math.inf
-    for k, (px, py) in enumerate(_rectangle_corners(x, y, th, hl, hw, 0.0)):
+    for k, (px, py) in enumerate(_rectangle_corners(x, y, th, hl, hw, ahead)):
         fixed[k, 0] = np.int32(np.rint((px - 0.5) * _SCALE))
         fixed[k, 1] = np.int32(np.rint((py - 0.5) * _SCALE))
         lo_x, hi_x, lo_y, hi_y = min(lo_x, px), max(hi_x, px), min(lo_y, py), max(hi_y, py)

@@ -19,17 +19,24 @@ PW_MIN, PW_NEUTRAL, PW_MAX = 1000.0, 1500.0, 2000.0
 class RobotSpec:
     """Geometry and limits of one robot, in px, px/s, rad and rad/s.
 
-    The pose point is the axle centre; the footprint is a ``length`` x ``width`` rectangle
-    centred on it; markers sit ``marker_front`` ahead of and ``marker_rear`` behind the axle.
+    The defaults are the course's robot. The pose point is the axle centre, which the robot
+    turns about; it lies at the front marker. The footprint (for collisions and hits) is a
+    ``length`` x ``width`` rectangle whose centre lies ``axle_offset`` ahead of the axle
+    (negative: behind it; the course's robot reaches from 28 px ahead of its axle to 112 px
+    behind it). Markers of radius ``marker_radius`` sit ``marker_front`` ahead of and
+    ``marker_rear`` behind the axle, each in a dark ring of outer radius ``ring_radius``
+    (0: no ring). :meth:`centred` is a robot centred on its axle, for comparison.
     """
 
     wheel_base: float = 121.0
     max_wheel_speed: float = 100.0
-    marker_front: float = 40.0
-    marker_rear: float = 40.0
-    marker_radius: float = 15.0
-    length: float = 138.0
-    width: float = 82.0
+    marker_front: float = 0.0
+    marker_rear: float = 80.0
+    marker_radius: float = 16.5
+    ring_radius: float = 28.0
+    length: float = 140.0
+    width: float = 84.0
+    axle_offset: float = -42.0
     laser_offset: float = 31.0
     servo_limit: float = math.pi / 2
     servo_slew_rate: float = 3.5
@@ -51,24 +58,59 @@ class RobotSpec:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"RobotSpec.{name} must be a positive number, got {value!r}")
-        for name in ["marker_front", "marker_rear", "laser_offset"]:
+        for name in ["marker_front", "marker_rear", "laser_offset", "axle_offset", "ring_radius"]:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value)):
                 raise ValueError(f"RobotSpec.{name} must be a finite number, got {value!r}")
         if not isinstance(self.shots, int) or self.shots < 0:
             raise ValueError(f"RobotSpec.shots must be an integer >= 0, got {self.shots!r}")
-        if abs(self.laser_offset) > self.length / 2:
-            raise ValueError("RobotSpec.laser_offset must lie on the body (|offset| <= length/2)")
+        if self.ring_radius < 0 or (self.ring_radius and self.ring_radius <= self.marker_radius):
+            raise ValueError(
+                "RobotSpec.ring_radius must be 0 (no ring) or larger than marker_radius, got "
+                f"{self.ring_radius!r}"
+            )
+        if abs(self.laser_offset) > self.circumscribed_radius:
+            raise ValueError(
+                "RobotSpec.laser_offset must lie on the robot (within its circumscribed "
+                f"radius, {self.circumscribed_radius:.1f} px), got {self.laser_offset!r}"
+            )
+
+    @classmethod
+    def centred(cls, **changes) -> RobotSpec:
+        """A robot centred on its axle: a 138 x 82 footprint about it, markers 40 px ahead
+        and behind, no rings (the arena's first drawing of the robot)."""
+        figures = dict(
+            marker_front=40.0,
+            marker_rear=40.0,
+            marker_radius=15.0,
+            ring_radius=0.0,
+            length=138.0,
+            width=82.0,
+            axle_offset=0.0,
+        )
+        return cls(**{**figures, **changes})
 
     @property
     def circumscribed_radius(self) -> float:
-        """Radius of the smallest disc about the axle that holds the footprint (~80.3 px)."""
-        return math.hypot(self.length / 2, self.width / 2)
+        """Radius of the smallest disc about the axle that holds the footprint: what the
+        robot sweeps turning in place (about 119.6 px for the course's robot)."""
+        return math.hypot(abs(self.axle_offset) + self.length / 2, self.width / 2)
+
+    @property
+    def footprint_dims(self) -> tuple[float, float, float]:
+        """``(length, width, axle_offset)``: the footprint, as the collision code takes it."""
+        return self.length, self.width, self.axle_offset
+
+    def footprint_centre(self, pose) -> tuple[float, float]:
+        """Where the footprint's centre is when the axle is at ``pose``."""
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        return x + self.axle_offset * math.cos(th), y + self.axle_offset * math.sin(th)
 
     def corners(self, pose: np.ndarray) -> np.ndarray:
         """The footprint's four corners ``(4, 2)`` at ``pose``, counter-clockwise in the image."""
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        return np.array(rectangle_corners(x, y, th, self.length / 2, self.width / 2))
+        hl, hw = self.length / 2, self.width / 2
+        return np.array(rectangle_corners(x, y, th, hl, hw, self.axle_offset))
 
     def marker_points(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres of the front and rear markers at ``pose``."""

@@ -83,10 +83,12 @@ class Scenario:
                 )
         for team in TEAMS:
             spec = specs[team]
-            if not footprint_inside(self.starts[team], spec.length, spec.width, self.size):
+            if not footprint_inside(
+                self.starts[team], spec.length, spec.width, self.size, spec.axle_offset
+            ):
                 raise ScenarioError(f"starts.{team}: footprint leaves the {w}x{h} image")
         collider = FootprintCollider(
-            self.obstacles, {t: (s.length, s.width) for t, s in specs.items()}
+            self.obstacles, {t: s.footprint_dims for t, s in specs.items()}
         )
         for team in TEAMS:
             d, i = collider.obstacle_distance(team, self.starts[team])

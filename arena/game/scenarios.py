@@ -51,7 +51,7 @@ def generate(family: str, seed: int) -> Scenario:
 
 
 def _footprint_ok(collider: FootprintCollider, team: str, pose: np.ndarray, margin: float) -> bool:
-    if not footprint_inside(pose, _SPEC.length, _SPEC.width, IMAGE_SIZE):
+    if not footprint_inside(pose, _SPEC.length, _SPEC.width, IMAGE_SIZE, _SPEC.axle_offset):
         return False
     return collider.obstacle_distance(team, pose)[0] > margin
 
@@ -65,7 +65,7 @@ def _place_robot(
 ) -> np.ndarray:
     """A uniformly drawn pose whose footprint is inside, clear of obstacles and of ``others``."""
     w, h = IMAGE_SIZE
-    collider = FootprintCollider(obstacles, {t: (_SPEC.length, _SPEC.width) for t in TEAMS})
+    collider = FootprintCollider(obstacles, {t: _SPEC.footprint_dims for t in TEAMS})
     for _ in range(_MAX_TRIES):
         pose = np.array([rng.uniform(0, w), rng.uniform(0, h), rng.uniform(-math.pi, math.pi)])
         if not _footprint_ok(collider, team, pose, margin):
@@ -76,7 +76,7 @@ def _place_robot(
 
 
 def _discs_clear_of(discs: np.ndarray, starts: dict[str, np.ndarray], margin: float) -> bool:
-    collider = FootprintCollider(discs, {t: (_SPEC.length, _SPEC.width) for t in TEAMS})
+    collider = FootprintCollider(discs, {t: _SPEC.footprint_dims for t in TEAMS})
     return all(collider.obstacle_distance(t, p)[0] > margin for t, p in starts.items())
 
 
@@ -169,9 +169,12 @@ def _trap(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
         starts = {"A": a, "B": b}
         if not _discs_clear_of(discs, starts, margin=4.0):
             continue
-        if not footprint_inside(b, _SPEC.length, _SPEC.width, IMAGE_SIZE):
+        if not all(
+            footprint_inside(p, _SPEC.length, _SPEC.width, IMAGE_SIZE, _SPEC.axle_offset)
+            for p in (a, b)
+        ):
             continue
-        collider = FootprintCollider(discs, {t: (_SPEC.length, _SPEC.width) for t in TEAMS})
+        collider = FootprintCollider(discs, {t: _SPEC.footprint_dims for t in TEAMS})
         if collider.robots_distance(starts) > 8.0:
             a[2] = wrap_angle(a[2])
             return discs, starts
@@ -193,10 +196,14 @@ def _corridor(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
             _row(np.array([x0, bottom]), np.array([x1, bottom]), r, 1.5 * r),
         ]
     )
-    a = np.array([rng.uniform(80, 100), cy + rng.uniform(-10, 10), rng.uniform(-0.2, 0.2)])
+    # each robot's tail (the footprint reaches far behind the axle) inside the image
+    tail = _SPEC.length / 2 - _SPEC.axle_offset
+    a = np.array(
+        [rng.uniform(tail + 20, tail + 40), cy + rng.uniform(-10, 10), rng.uniform(-0.2, 0.2)]
+    )
     b = np.array(
         [
-            rng.uniform(540, 560),
+            rng.uniform(w - tail - 40, w - tail - 20),
             cy + rng.uniform(-10, 10),
             wrap_angle(math.pi + rng.uniform(-0.2, 0.2)),
         ]

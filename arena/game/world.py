@@ -109,7 +109,7 @@ class World:
         self.time = 0.0
         self.outcome: Outcome | None = None
         self._collider = FootprintCollider(
-            scenario.obstacles, {t: (s.length, s.width) for t, s in self.specs.items()}
+            scenario.obstacles, {t: s.footprint_dims for t, s in self.specs.items()}
         )
         self._discs = [tuple(map(float, row)) for row in scenario.obstacles]
         self._radius = {t: s.circumscribed_radius for t, s in self.specs.items()}
@@ -211,6 +211,7 @@ class World:
                 self.specs[other].length,
                 self.specs[other].width,
                 self.size,
+                self.specs[other].axle_offset,
             )
             robot.beam = (origin, np.array(stop.point))
             robot.beam_until = self.time + spec.beam_duration
@@ -263,7 +264,9 @@ class World:
             robot.in_contact = cut
         for team in TEAMS:
             spec = self.specs[team]
-            if not footprint_inside(self._robots[team].pose, spec.length, spec.width, self.size):
+            if not footprint_inside(
+                self._robots[team].pose, spec.length, spec.width, self.size, spec.axle_offset
+            ):
                 if self.outcome is None:
                     self.outcome = Outcome("out_of_bounds", team, self.time + dt)
                 events.append(Event("out_of_bounds", team, self.time + dt))
