@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
+from pathlib import Path
 
 import cv2
 import numpy as np
 from numba import njit
 
+from arena.game.course_style import course_sprites
+from arena.game.sprites import Sprites, compose, draw_robots, static_layer
 from arena.game.world import World
 from core.geometry import rectangle_corners
 from vision.palette import Palette
@@ -140,25 +143,52 @@ def _gradient(size: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
     return (g / (abs(math.cos(a)) * 0.5 + abs(math.sin(a)) * 0.5) * 0.5).astype(np.float32)
 
 
+STYLES = ("flat", "course")
+
+
 def render(
     world: World,
     noise: float = 0.0,
     lighting: float = 0.0,
     seed: int | None = None,
     palette: Palette | None = None,
+    style: str = "flat",
+    sprites: str | Path | Sprites | None = None,
+    player: str = "A",
 ) -> np.ndarray:
     """The camera frame of ``world``: ``(H, W, 3)`` ``uint8`` RGB.
 
-    ``noise`` is the standard deviation of Gaussian pixel noise (grey levels); ``lighting``
-    the relative amplitude of a smooth brightness gradient (0.3: +-15% across the image).
-    Both are drawn from ``seed``; ``None`` derives it from the world's time, so successive
-    frames of one match differ but the match stays reproducible.
+    ``style``: ``"course"`` draws the course simulator's look (markers in dark rings on a
+    light plate, wheels, its background; :mod:`arena.game.course_style`), ``"flat"`` flat
+    discs on a grey box. ``sprites``, a folder of the course's own image files (or loaded
+    :class:`~arena.game.sprites.Sprites`), composes the frame from them exactly as the
+    simulator does, ``player``'s robot drawn last. ``noise`` is the standard deviation of
+    Gaussian pixel noise (grey levels); ``lighting`` the relative amplitude of a smooth
+    brightness gradient (0.3: +-15% across the image). Both are drawn from ``seed``;
+    ``None`` derives it from the world's time, so successive frames of one match differ but
+    the match stays reproducible.
     """
     _check_effects(noise, lighting)
     palette = palette or Palette()
-    img = _static_layer(world, palette).copy()
-    _draw_moving(img, world, palette)
+    chosen = _sprites(world, palette, style, sprites)
+    if chosen is not None:
+        img = compose(world, chosen, player)
+    else:
+        img = _static_layer(world, palette).copy()
+        _draw_moving(img, world, palette)
     return _camera_effects(img, world, noise, lighting, seed)
+
+
+def _sprites(world: World, palette: Palette, style: str, sprites) -> Sprites | None:
+    """The images a frame is composed from: the user's course files, the course style's
+    own, or ``None`` for the flat style."""
+    if style not in STYLES:
+        raise ValueError(f"unknown style {style!r}; choose from {STYLES}")
+    if sprites is not None:
+        return sprites if isinstance(sprites, Sprites) else Sprites.load(sprites)
+    if style == "course":
+        return course_sprites(dict(world.specs), palette, size=tuple(world.size))
+    return None
 
 
 def _draw_moving(img: np.ndarray, world: World, palette: Palette) -> list[tuple]:
@@ -272,11 +302,21 @@ class Camera:
     previous frame. Noise and lighting touch every pixel: such frames are drawn whole.
     """
 
-    def __init__(self, world: World, palette: Palette | None = None):
+    def __init__(
+        self,
+        world: World,
+        palette: Palette | None = None,
+        style: str = "flat",
+        sprites: str | Path | Sprites | None = None,
+        player: str = "A",
+    ):
         self.world = world
         self.palette = palette or Palette()
+        self.sprites = _sprites(world, self.palette, style, sprites)
+        self.player = player
         self._buffer: np.ndarray | None = None
         self._static: np.ndarray | None = None
+        self._sim: np.ndarray | None = None  # composed frames: the simulator's row order
         self._drawn: list[tuple] = []
         self.changed: list[tuple] = []
 
@@ -285,6 +325,8 @@ class Camera:
     ) -> np.ndarray:
         """The current frame (see :func:`render` for ``noise``, ``lighting``, ``seed``)."""
         _check_effects(noise, lighting)
+        if self.sprites is not None:
+            return self._composed(noise, lighting, seed)
         if self._static is None:  # a world's obstacles never move: looked up once
             self._static = _static_layer(self.world, self.palette)
         static = self._static
@@ -301,6 +343,31 @@ class Camera:
         if noise > 0 or lighting > 0:
             h, w = static.shape[:2]
             self.changed = [(0, 0, w, h)]
+            return _camera_effects(self._buffer.copy(), self.world, noise, lighting, seed)
+        return self._buffer
+
+    def _composed(self, noise: float, lighting: float, seed: int | None) -> np.ndarray:
+        """A frame composed from sprites: the robots' windows restored from the static
+        layer, the robots drawn again, and only those windows copied into the top-down
+        buffer."""
+        if self._sim is None:
+            self._static = static_layer(self.world, self.sprites)
+            self._sim = self._static.copy()
+            self._buffer = np.ascontiguousarray(np.flipud(self._static))
+            self._drawn = []
+            previous = [(0, 0, self._sim.shape[1], self._sim.shape[0])]
+        else:
+            previous = self._drawn
+            h = self._sim.shape[0]
+            for x0, y0, x1, y1 in previous:
+                self._sim[h - y1 : h - y0, x0:x1] = self._static[h - y1 : h - y0, x0:x1]
+        self._drawn = draw_robots(self._sim, self.world, self.sprites, self.player)
+        self.changed = previous + self._drawn
+        h = self._sim.shape[0]
+        for x0, y0, x1, y1 in self.changed:
+            self._buffer[y0:y1, x0:x1] = self._sim[h - y1 : h - y0, x0:x1][::-1]
+        if noise > 0 or lighting > 0:
+            self.changed = [(0, 0, self._sim.shape[1], h)]
             return _camera_effects(self._buffer.copy(), self.world, noise, lighting, seed)
         return self._buffer
 

@@ -25,11 +25,13 @@ simulator's own, pixel for pixel:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
+from numba import njit
 
 #: the course's sprite centre behind the axle, px, and its turn constant
 SPRITE_BEHIND, HALF_TURN = 37.0, 3.14159 / 2
@@ -40,11 +42,26 @@ _FILES = ("background", "robot_A", "robot_B")
 
 @dataclass(frozen=True)
 class Sprites:
-    """The course's images, RGB ``uint8``, rows as the simulator keeps them (bottom-up)."""
+    """The course's images, RGB ``uint8``, rows as the simulator keeps them (bottom-up).
+
+    ``obstacles`` maps a colour to its image; ``make_obstacle(colour, r)``, when given,
+    paints one for each radius instead (the course style's own images).
+    """
 
     background: np.ndarray
     robots: dict[str, np.ndarray]
     obstacles: dict[str, np.ndarray]
+    make_obstacle: Callable[[str, float], np.ndarray] | None = None
+
+    def obstacle_image(self, colour: str, r: float) -> np.ndarray:
+        """The image an obstacle of ``colour`` and radius ``r`` is drawn from."""
+        if self.make_obstacle is not None:
+            return self.make_obstacle(colour, r)
+        if colour not in self.obstacles:
+            raise ValueError(
+                f"no obstacle_{colour}.bmp among the sprites (have {sorted(self.obstacles)})"
+            )
+        return self.obstacles[colour]
 
     @classmethod
     def load(cls, folder: str | Path) -> Sprites:
@@ -94,15 +111,27 @@ def compose(world, sprites: Sprites, player: str = "A") -> np.ndarray:
         raise ValueError(
             f"the sprites' background is {w}x{h}, the world {world.size[0]}x{world.size[1]}"
         )
+    out = static_layer(world, sprites)
+    draw_robots(out, world, sprites, player)
+    return np.ascontiguousarray(np.flipud(out))
+
+
+def static_layer(world, sprites: Sprites) -> np.ndarray:
+    """The background with the obstacles on it (rows bottom-up): what never moves."""
+    h = sprites.background.shape[0]
     out = sprites.background.copy()
-    for (x, y, _), colour in zip(world.obstacles, world.scenario.colours, strict=True):
-        if colour not in sprites.obstacles:
-            raise ValueError(
-                f"no obstacle_{colour}.bmp among the sprites (have {sorted(sprites.obstacles)})"
-            )
-        img = sprites.obstacles[colour]
+    for (x, y, r), colour in zip(world.obstacles, world.scenario.colours, strict=True):
+        img = sprites.obstacle_image(colour, float(r))
         _draw(img, 0.0, 0.5 * img.shape[1], 0.5 * img.shape[0], sprites.background,
               x - 0.5, h - 0.5 - y, out)  # fmt: skip
+    return out
+
+
+def draw_robots(out: np.ndarray, world, sprites: Sprites, player: str = "A") -> list[tuple]:
+    """Draw both robots and any beam onto ``out`` (rows bottom-up); returns the boxes
+    ``(x0, y0, x1, y1)`` of the *top-down* frame where pixels may have changed."""
+    h = out.shape[0]
+    boxes = []
     other = "B" if player == "A" else "A"
     for team in (other, player):
         xs, ys, ths = _sim_pose(world.pose(team), h)
@@ -116,6 +145,7 @@ def compose(world, sprites: Sprites, player: str = "A") -> np.ndarray:
             xs - SPRITE_BEHIND * math.cos(ths),
             ys - SPRITE_BEHIND * math.sin(ths),
             out,
+            boxes,
         )
     for team in (player, other):
         beam = world.beam(team)
@@ -124,7 +154,8 @@ def compose(world, sprites: Sprites, player: str = "A") -> np.ndarray:
             xs, ys, _ = _sim_pose((*laser, 0.0), h)
             _, _, heading = _sim_pose(world.pose(team), h)
             stamp_laser(out, xs, ys, heading - world.servo_angle(team))
-    return np.ascontiguousarray(np.flipud(out))
+            boxes = [(0, 0, out.shape[1], h)]  # a beam can cross the whole image
+    return boxes
 
 
 def _sim_pose(pose, h: int) -> tuple[float, float, float]:
@@ -145,9 +176,113 @@ def stamp_laser(img: np.ndarray, x0: float, y0: float, theta: float) -> None:
         img[j - 1 : j + 2, i - 1 : i + 2] = LASER_RGB
 
 
-def _draw(a, theta, ia, ja, background, ib, jb, out) -> None:
+def _draw(a, theta, ia, ja, background, ib, jb, out, boxes: list | None = None) -> None:
     """Sprite ``a`` (rows bottom-up), its point ``(ia, ja)`` placed at ``(ib, jb)`` and
-    turned by ``theta``, into ``out``; see the module's description for each step."""
+    turned by ``theta``, into ``out`` (by the compiled :func:`_draw_kernel`). The window
+    it may change is appended to ``boxes`` (top-down frame coordinates)."""
+    h = out.shape[0]
+    window = _draw_kernel(a, math.cos(theta), math.sin(theta), ia, ja, background, ib, jb, out)
+    if boxes is not None and window[0] >= 0:
+        imin, jmin, imax, jmax = window
+        boxes.append((imin, h - 1 - jmax, imax + 1, h - jmin))
+
+
+@njit(cache=True, nogil=True)
+def _draw_kernel(a, c, s, ia, ja, background, ib, jb, out):  # pragma: no cover - compiled
+    """:func:`draw_reference` in loops; returns the window ``(imin, jmin, imax, jmax)``
+    (``imin = -1``: nothing in the image)."""
+    ha, wa = a.shape[0], a.shape[1]
+    h, w = out.shape[0], out.shape[1]
+    gi_min = gj_min = 1.0e7
+    gi_max = gj_max = -1.0e7
+    for li, lj in (
+        (-ia, -ja),
+        (wa - 1.0 - ia, -ja),
+        (-ia, ha - 1.0 - ja),
+        (wa - 1.0 - ia, ha - 1.0 - ja),
+    ):
+        gi, gj = c * li - s * lj + ib, s * li + c * lj + jb
+        gi_min, gi_max = min(gi_min, gi), max(gi_max, gi)
+        gj_min, gj_max = min(gj_min, gj), max(gj_max, gj)
+    imin, jmin = max(int(gi_min), 0), max(int(gj_min), 0)
+    imax, jmax = min(int(gi_max + 1 - 1.0e-10), w - 1), min(int(gj_max + 1 - 1.0e-10), h - 1)
+    if imax < imin or jmax < jmin:
+        return -1, -1, -1, -1
+    nj, ni = jmax - jmin + 1, imax - imin + 1
+    drawn = np.zeros((nj, ni), np.bool_)
+    for j in range(jmin, jmax + 1):
+        for i in range(imin, imax + 1):
+            ic, jc = i - ib, j - jb
+            ip, jp = c * ic + s * jc + ia, -s * ic + c * jc + ja
+            i1, j1 = int(ip), int(jp)  # truncation towards zero, as C's
+            if not (0 <= i1 < wa - 1 and 0 <= j1 < ha - 1):
+                continue
+            s1 = int(a[j1, i1, 0]) + int(a[j1, i1, 1]) + int(a[j1, i1, 2])
+            s2 = int(a[j1, i1 + 1, 0]) + int(a[j1, i1 + 1, 1]) + int(a[j1, i1 + 1, 2])
+            s3 = int(a[j1 + 1, i1, 0]) + int(a[j1 + 1, i1, 1]) + int(a[j1 + 1, i1, 2])
+            s4 = int(a[j1 + 1, i1 + 1, 0]) + int(a[j1 + 1, i1 + 1, 1]) + int(a[j1 + 1, i1 + 1, 2])
+            if s1 + s2 + s3 + s4 == 0:
+                continue
+            fx, fy = ip - i1, jp - j1
+            for k in range(3):
+                # a pure black neighbour is transparent: the background image's pixel there
+                under = float(background[j, i, k])
+                q1 = float(a[j1, i1, k]) if s1 else under
+                q2 = float(a[j1, i1 + 1, k]) if s2 else under
+                q3 = float(a[j1 + 1, i1, k]) if s3 else under
+                q4 = float(a[j1 + 1, i1 + 1, k]) if s4 else under
+                lo = q1 + (q2 - q1) * fx
+                hi = q3 + (q4 - q3) * fx
+                out[j, i, k] = np.uint8(int(lo + (hi - lo) * fy))
+            drawn[j - jmin, i - imin] = True
+    if ni < 3 or nj < 3:
+        return imin, jmin, imax, jmax
+    edge = np.zeros((nj, ni), np.bool_)
+    for y in range(1, nj - 1):
+        for x in range(1, ni - 1):
+            if drawn[y, x]:
+                for dy in range(-1, 2):
+                    for dx in range(-1, 2):
+                        if not drawn[y + dy, x + dx]:
+                            edge[y, x] = True
+    grown = np.zeros((nj, ni), np.bool_)
+    for y in range(1, nj - 1):
+        for x in range(1, ni - 1):
+            grown[y, x] = (
+                edge[y, x] or edge[y, x + 1] or edge[y + 1, x] or edge[y, x - 1] or edge[y - 1, x]
+            )
+    blurred = np.empty((nj, ni, 3), np.int64)
+    for y in range(1, nj - 1):
+        for x in range(1, ni - 1):
+            if grown[y, x]:
+                j, i = y + jmin, x + imin
+                for k in range(3):
+                    total = (
+                        4 * int(out[j, i, k])
+                        + 2
+                        * (
+                            int(out[j - 1, i, k])
+                            + int(out[j + 1, i, k])
+                            + int(out[j, i - 1, k])
+                            + int(out[j, i + 1, k])
+                        )
+                        + int(out[j - 1, i - 1, k])
+                        + int(out[j - 1, i + 1, k])
+                        + int(out[j + 1, i - 1, k])
+                        + int(out[j + 1, i + 1, k])
+                    )
+                    blurred[y, x, k] = total // 16
+    for y in range(1, nj - 1):
+        for x in range(1, ni - 1):
+            if grown[y, x]:
+                for k in range(3):
+                    out[y + jmin, x + imin, k] = np.uint8(blurred[y, x, k])
+    return imin, jmin, imax, jmax
+
+
+def draw_reference(a, theta, ia, ja, background, ib, jb, out) -> None:
+    """:func:`_draw_kernel`'s plain twin, in array operations; see the module's
+    description for each step."""
     ha, wa = a.shape[:2]
     h, w = out.shape[:2]
     c, s = math.cos(theta), math.sin(theta)
@@ -192,8 +327,7 @@ def _draw(a, theta, ia, ja, background, ib, jb, out) -> None:
     src = region.astype(np.int64)
     kernel = ((1, 2, 1), (2, 4, 2), (1, 2, 1))
     blur = sum(
-        kernel[dj + 1][di + 1]
-        * src[1 + dj : src.shape[0] - 1 + dj, 1 + di : src.shape[1] - 1 + di]
+        kernel[dj + 1][di + 1] * src[1 + dj : src.shape[0] - 1 + dj, 1 + di : src.shape[1] - 1 + di]
         for dj in (-1, 0, 1)
         for di in (-1, 0, 1)
     )
