@@ -34,7 +34,14 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from arena.game.world import World
 
     world = World(load_scenario(args.scenario, args.seed))
-    frame = render(world, noise=args.noise, lighting=args.lighting, seed=args.seed)
+    frame = render(
+        world,
+        noise=args.noise,
+        lighting=args.lighting,
+        seed=args.seed,
+        style=args.style,
+        sprites=args.sprites,
+    )
     save_png(frame, args.out)
     print(
         f"wrote {args.out} ({frame.shape[1]}x{frame.shape[0]}, scenario "
@@ -87,6 +94,17 @@ def _cmd_see(args: argparse.Namespace) -> int:
     frame = load_png(args.frame)
     scene = vision.perceive(frame, team=args.team)
     print(scene.report([tuple(q) for q in args.free or []]))
+    if args.course_frame:
+        from arena.game.course_frame import to_course
+
+        h = frame.shape[0]
+        print("in the course simulator's frame (y up, pixel centres at whole numbers):")
+        for name, pose in (("self", scene.self_pose), ("enemy", scene.enemy_pose)):
+            if pose is None:
+                print(f"{name}_position: not seen")
+            else:
+                x, y, theta = to_course(pose, h)
+                print(f"{name}_position: {x:.3f}, {y:.3f}, {theta:.6f},")
     if args.overlay:
         save_png(draw_scene(frame, scene), args.overlay)
         print(f"wrote {args.overlay}")
@@ -245,6 +263,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--lighting", type=float, default=0.0, help="brightness gradient amplitude (0.3: +-15%%)"
     )
+    p.add_argument(
+        "--style",
+        default="course",
+        choices=["course", "flat"],
+        help="the course simulator's look (default) or flat discs",
+    )
+    p.add_argument(
+        "--sprites",
+        metavar="DIR",
+        help="compose from the course's own files in DIR (background.bmp, robot_A.bmp, "
+        "robot_B.bmp, obstacle_<colour>.bmp), as its simulator does",
+    )
     p.set_defaults(func=_cmd_render)
 
     p = sub.add_parser(
@@ -287,6 +317,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="ask whether pixel (X, Y) is free (repeatable)",
     )
     p.add_argument("--overlay", help="write the frame with what was found drawn over it")
+    p.add_argument(
+        "--course-frame",
+        action="store_true",
+        help="also print the poses in the course simulator's frame (y up)",
+    )
     p.set_defaults(func=_cmd_see)
 
     p = sub.add_parser(
