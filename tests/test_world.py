@@ -224,3 +224,16 @@ def test_broad_phase_grid_agrees_with_a_full_scan():
         collided = collided or with_grid[1] > 0
     assert collided  # the drives did touch obstacles: the grid's answers were tested
     assert world_mod._GRID_STEP > 100 / 30  # a full-speed tick is answered by the grid
+
+
+@pytest.mark.parametrize(("behind", "hit"), [(REAR - 1.0, True), (REAR + 1.0, False)])
+def test_the_laser_hits_the_footprint_where_the_course_draws_it(scenario_factory, behind, hit):
+    # B faces up the image (theta = -pi/2): its tail reaches 112 px below its axle, where
+    # the course draws the rear marker's ring. A, below and to the left, fires along y.
+    b = (400.0, 150.0, -math.pi / 2)
+    a = (150.0, 150.0 + behind, 0.0)  # A's laser (31 px ahead of its axle) on that line
+    world = World(scenario_factory(a=a, b=b))
+    events = world.step({"A": Command(fire=True)}, 0.05)
+    assert (events[0].kind == "hit") == hit
+    if hit:  # B's left face, 42 px left of its axle
+        assert events[0].point == pytest.approx((400.0 - HALF_W, 150.0 + behind))
