@@ -31,8 +31,9 @@ def frames():
     out = []
     for family, seed in (("course", 0), ("cluttered", 1), ("trap", 2), ("corridor", 3)):
         world = World(generate(family, seed))
-        out.append(render(world, seed=seed))
-        out.append(render(world, noise=6, lighting=0.3, seed=seed))
+        out.append(render(world, seed=seed, style="flat"))
+        out.append(render(world, noise=6, lighting=0.3, seed=seed, style="flat"))
+        out.append(render(world, style="course", seed=seed))
     return out
 
 
@@ -107,8 +108,9 @@ def test_tally_per_region_and_class():
     frame = FRAMES[1]
     coef = illumination.fit_gain(frame, PALETTE.background)
     g = grid.Grid(frame, coef, RGB, CLASSES.chroma_threshold, CLASSES.dark_threshold, 4)
-    n, mean, box = grid._tally(frame, coef, RGB, g.labels, g.regions, 4)
-    n_ref, mean_ref, box_ref = ref.tally(frame, coef, RGB, g.labels, g.regions, 4)
+    n, mean, box, cells = grid._tally(frame, coef, RGB, g.labels, g.regions, 4)
+    n_ref, mean_ref, box_ref, cells_ref = ref.tally(frame, coef, RGB, g.labels, g.regions, 4)
+    assert np.array_equal(cells, cells_ref) and (cells >= 0).sum() == n.sum()
     assert n.sum() > 100 and np.array_equal(n, n_ref)
     assert np.allclose(mean, mean_ref, equal_nan=True)
     assert np.array_equal(box, box_ref)
@@ -178,8 +180,8 @@ def test_coverage_map():
         blob = (RNG.random((h, w)) < 0.3).astype(np.uint8)
         support = np.maximum(blob, (RNG.random((h, w)) < 0.3).astype(np.uint8))
         ring = np.maximum(support, (RNG.random((h, w)) < 0.5).astype(np.uint8))
-        c = int(RNG.integers(2, len(RGB)))
-        args = (even, cls, blob, support, ring, c, RGB, 60.0, 0.5, 7, 11)
+        c = int(RNG.integers(2, CLASSES.plate_class))  # an object colour
+        args = (even, cls, blob, support, ring, c, RGB, 60.0, 0.5, CLASSES.surfaces, 7, 11)
         m, alpha, valid, stats = discs.coverage_map(*args)
         m_ref, alpha_ref, valid_ref, stats_ref = ref.coverage_map(*args)
         assert m == m_ref and np.array_equal(valid, valid_ref)
@@ -213,16 +215,17 @@ def test_whole_discs_and_refits_on_real_frames(k):
     frame = FRAMES[k]
     coef = illumination.fit_gain(frame, PALETTE.background)
     g = grid.Grid(frame, coef, RGB, CLASSES.chroma_threshold, CLASSES.dark_threshold, 4)
-    args = (frame, coef, RGB, g.count, g.mean, g.box, 4, 10.0, 0.5, 60.0)
+    args = (frame, coef, RGB, g.count, g.mean, g.box, 4, 10.0, 0.5, CLASSES.surfaces, 60.0)
     got, fallback = discs.whole_discs(*args)
     want, fallback_ref = ref.whole_discs(*args)
     assert np.array_equal(fallback, fallback_ref)
-    assert got.shape == want.shape and len(got) >= 3
+    # (on the course's look a robot's region goes to the general path: its rings)
+    assert got.shape == want.shape and len(got) >= (0 if k % 3 == 2 else 3)
     assert np.allclose(got, want, atol=0.02)  # px, for positions and radii
     seeds = fitted_seeds(frame)
     for under in (-1, 1):
-        rows = discs.refit_discs(frame, coef, RGB, seeds, 60.0, 0.5, under)
-        rows_ref = ref.refit_discs(frame, coef, RGB, seeds, 60.0, 0.5, under)
+        rows = discs.refit_discs(frame, coef, RGB, seeds, 60.0, 0.5, CLASSES.surfaces, under)
+        rows_ref = ref.refit_discs(frame, coef, RGB, seeds, 60.0, 0.5, CLASSES.surfaces, under)
         assert rows.shape == (len(seeds), len(discs.FIT_FIELDS))
         assert np.allclose(rows, rows_ref, rtol=1e-3, atol=0.05, equal_nan=True)
 
@@ -251,6 +254,15 @@ def test_vouching_for_refitted_markers():
         want = ref.vouch(r, s, 12.0)
         assert tracker._vouch(r, s, 12.0) == want == (change is None)
         assert np.allclose(s[:, :2], r[:, :2]) == want  # vouched: the seeds move
+
+
+def test_what_lies_under_a_disc():
+    for body, plate, ground, dark in RNG.integers(0, 40, (300, 4)):
+        for surfaces in (CLASSES.surfaces, np.array([9, -1])):
+            for c in (2, CLASSES.ring_class):
+                got = discs.what_is_under(body, plate, ground, dark, 0.6, surfaces, c)
+                counts = {"body": body, "plate": plate, "ground": ground, "dark": dark}
+                assert tuple(got) == ref.what_is_under(counts, 0.6, surfaces, c)
 
 
 def test_whole_disc_predicate():

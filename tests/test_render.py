@@ -8,6 +8,9 @@ import pytest
 from arena import Camera, Command, RobotSpec, World, render
 from vision import Palette
 
+#: these tests check the flat drawing pixel by pixel (the course look: test_sprites.py)
+STYLE = "flat"
+
 PAL = Palette()
 
 
@@ -17,7 +20,7 @@ def px(frame, x, y):
 
 
 def test_frame_shape_and_dtype(scenario_factory):
-    frame = render(World(scenario_factory()))
+    frame = render(World(scenario_factory()), style=STYLE)
     assert frame.shape == (480, 640, 3) and frame.dtype == np.uint8
 
 
@@ -29,7 +32,7 @@ def test_markers_body_obstacle_and_background_colours(scenario_factory):
         colours=("blue", "black"),
     )
     world = World(sc)
-    frame = render(world)
+    frame = render(world, style=STYLE)
     spec = RobotSpec()
     for team in ("A", "B"):
         front, rear = spec.marker_points(world.pose(team))
@@ -54,7 +57,7 @@ def test_markers_body_obstacle_and_background_colours(scenario_factory):
 def test_subpixel_disc_edge(scenario_factory):
     # a disc edge at x = 340.5 exactly: the pixel left of it is inside, right of it outside
     sc = scenario_factory(obstacles=[(300.0, 240.0, 40.5)], colours=("black",))
-    frame = render(World(sc))
+    frame = render(World(sc), style=STYLE)
     assert px(frame, 339.2, 240.0) == PAL.obstacles["black"]
     assert px(frame, 341.8, 240.0) == PAL.background
 
@@ -64,27 +67,27 @@ def test_laser_beam_is_drawn_while_shown(scenario_factory):
         scenario_factory(a=(150.0, 400.0, 0.0), b=(490.0, 80.0, math.pi)), spec=RobotSpec(shots=2)
     )
     world.step({"A": Command(fire=True)}, 0.05)
-    frame = render(world)
+    frame = render(world, style=STYLE)
     assert px(frame, 300.0, 400.0) == PAL.laser  # the beam runs along y = 400
     for _ in range(25):
         world.step({}, 0.05)
-    assert px(render(world), 300.0, 400.0) == PAL.background  # gone after 1 s
+    assert px(render(world, style=STYLE), 300.0, 400.0) == PAL.background  # gone after 1 s
 
 
 def test_noise_and_lighting_are_seeded(scenario_factory):
     world = World(scenario_factory())
-    a = render(world, noise=8.0, lighting=0.3, seed=1)
-    b = render(world, noise=8.0, lighting=0.3, seed=1)
-    c = render(world, noise=8.0, lighting=0.3, seed=2)
+    a = render(world, noise=8.0, lighting=0.3, seed=1, style=STYLE)
+    b = render(world, noise=8.0, lighting=0.3, seed=1, style=STYLE)
+    c = render(world, noise=8.0, lighting=0.3, seed=2, style=STYLE)
     assert np.array_equal(a, b) and not np.array_equal(a, c)
-    clean = render(world).astype(float)
-    noisy = render(world, noise=8.0, seed=3).astype(float)
+    clean = render(world, style=STYLE).astype(float)
+    noisy = render(world, noise=8.0, seed=3, style=STYLE).astype(float)
     assert np.std(noisy - clean) == pytest.approx(8.0, rel=0.1)
-    lit = render(world, lighting=0.3, seed=3).astype(float)
+    lit = render(world, lighting=0.3, seed=3, style=STYLE).astype(float)
     ratio = lit[..., 1] / clean[..., 1]
     assert 0.8 < ratio.min() < 0.9 and 1.1 < ratio.max() < 1.2  # +-15 %, smooth
     with pytest.raises(ValueError, match="noise"):
-        render(world, noise=-1)
+        render(world, noise=-1, style=STYLE)
 
 
 @pytest.mark.parametrize("r", [15.0, 20.3, 35.5])
@@ -92,7 +95,7 @@ def test_disc_area_and_centroid_are_exact(scenario_factory, r):
     # the coverage (how far each pixel moved from background to the obstacle colour) sums
     # to pi r^2 and is centred on the disc's centre
     x, y = 320.37, 236.81
-    frame = render(World(scenario_factory(obstacles=[(x, y, r)], colours=("black",))))
+    frame = render(World(scenario_factory(obstacles=[(x, y, r)], colours=("black",))), style=STYLE)
     bg, ob = np.array(PAL.background, float), np.array(PAL.obstacles["black"], float)
     patch = frame[150:330, 230:410].astype(float)
     cover = ((bg - patch) / (bg - ob)).mean(axis=2)
@@ -116,11 +119,11 @@ def test_camera_frames_equal_render_and_changes_stay_in_their_boxes(scenario_fac
         ),
         spec=RobotSpec(shots=3),
     )
-    camera = Camera(world)
+    camera = Camera(world, style=STYLE)
     previous = None
     for tick in range(60):
         frame = camera.frame()
-        assert np.array_equal(frame, render(world)), tick
+        assert np.array_equal(frame, render(world, style=STYLE)), tick
         if previous is not None:
             differs = np.zeros(frame.shape[:2], bool)
             differs |= (frame != previous).any(axis=2)
@@ -139,10 +142,10 @@ def test_camera_frames_equal_render_and_changes_stay_in_their_boxes(scenario_fac
 
 def test_camera_with_noise_matches_render(scenario_factory):
     world = World(scenario_factory())
-    camera = Camera(world)
+    camera = Camera(world, style=STYLE)
     a = camera.frame(noise=8.0, lighting=0.3, seed=4)
-    assert np.array_equal(a, render(world, noise=8.0, lighting=0.3, seed=4))
+    assert np.array_equal(a, render(world, noise=8.0, lighting=0.3, seed=4, style=STYLE))
     assert camera.changed == [(0, 0, 640, 480)]
-    assert np.array_equal(camera.frame(), render(world))  # the clean buffer survives
+    assert np.array_equal(camera.frame(), render(world, style=STYLE))  # the clean buffer survives
     with pytest.raises(ValueError, match="noise"):
         camera.frame(noise=-1)

@@ -44,6 +44,22 @@ WHOLE_HIDDEN, WHOLE_ROUNDNESS = 0.01, 1.03
 
 
 @njit(cache=True, nogil=True)
+def what_is_under(body, plate, ground, dark, ring_body, surfaces, c):  # pragma: no cover
+    """From the classes just outside a disc (counts of the flat body grey, the course's
+    light plate, the background and the dark ring colour): whether it is a marker (mostly
+    on a robot, or in a dark ring), and the class whose colour lies under it (the ring's,
+    the plate's, the body's or the background's). ``surfaces``: the plate's and the ring's
+    classes (-1: none); ``c``: the disc's own class (a ring-coloured disc in a ring is no
+    marker: the ring's own pieces)."""
+    marker = body + plate + dark > ring_body * max(body + plate + ground + dark, 1)
+    if not marker:
+        return False, 0
+    if dark > body + plate and surfaces[1] >= 0:
+        return (True, surfaces[1]) if c != surfaces[1] else (False, 0)
+    return True, (surfaces[0] if plate > body and surfaces[0] >= 0 else 1)
+
+
+@njit(cache=True, nogil=True)
 def is_whole_disc(cut, hidden, support, roundness):  # pragma: no cover - compiled
     """Whether a fitted disc is whole: not cut by the image edge, not partly hidden (at most
     1 % of its support neither its colour nor what lies under it), and round."""
@@ -184,26 +200,28 @@ def _merge_close(circles):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def coverage_map(
-    even, cls, blob, support, ring, c, rgb, resid_max, ring_body, x0, y0
+    even, cls, blob, support, ring, c, rgb, resid_max, ring_body, surfaces, x0, y0
 ):  # pragma: no cover - compiled
     """The coverage of class ``c`` over a window (``even``: the pixels under even light,
-    ``cls``: their nearest classes), for the general path. What lies under the disc is the
-    robot body if most of the ``ring`` around it is body grey (a marker), else the
-    background. Within ``support``, a pixel that is no mix of the colour and what lies
-    under it (farther than ``resid_max``) is hidden: not ``valid``, coverage 0.
+    ``cls``: their nearest classes), for the general path. What lies under the disc
+    (:func:`what_is_under`) is told by the ``ring`` around it: a robot's body or plate or
+    a dark ring for a marker, else the background. Within
+    ``support``, a pixel that is no mix of the colour and what lies under it (farther than
+    ``resid_max``) is hidden: not ``valid``, coverage 0.
 
     Returns ``marker, alpha, valid, stats`` with ``stats`` by :data:`COVERAGE_FIELDS`
     (``x0, y0``: the window's origin in the frame).
     """
     h, w = cls.shape
-    body = ground = 0
+    body = plate = ground = dark = 0
     for y in range(h):
         for x in range(w):
             if ring[y, x] and not support[y, x]:
                 body += cls[y, x] == 1
+                plate += cls[y, x] == surfaces[0]
                 ground += cls[y, x] == 0
-    marker = body > ring_body * max(body + ground, 1)
-    u = 1 if marker else 0
+                dark += cls[y, x] == surfaces[1]
+    marker, u = what_is_under(body, plate, ground, dark, ring_body, surfaces, c)
     ar, ag, ab = rgb[c, 0] - rgb[u, 0], rgb[c, 1] - rgb[u, 1], rgb[c, 2] - rgb[u, 2]
     aa = ar * ar + ag * ag + ab * ab
     alpha = np.zeros((h, w), np.float32)
@@ -271,7 +289,7 @@ _FINE_MARGIN = (
 
 @njit(cache=True, nogil=True)
 def whole_discs(
-    frame, coef, rgb, count, mean, box, step, min_radius, ring_body, resid_max
+    frame, coef, rgb, count, mean, box, step, min_radius, ring_body, surfaces, resid_max
 ):  # pragma: no cover - compiled
     """Fit a whole disc to every region's samples of each object colour (classes >= 2).
 
@@ -290,12 +308,14 @@ def whole_discs(
     for k in range(1, regions):
         first = m
         for c in range(2, classes):
+            if c >= surfaces[0]:
+                continue  # the plate (and a ring of no obstacle's colour): surfaces
             n = count[k, c]
             if n * step * step < math.pi * min_radius**2:
                 continue  # too few samples for a disc of the smallest size
             row = _whole_disc(
                 frame, coef, rgb, norm2, c, mean[k, c, 0], mean[k, c, 1],
-                math.sqrt(n * step * step / math.pi), resid_max, ring_body, -1,
+                math.sqrt(n * step * step / math.pi), resid_max, ring_body, surfaces, -1,
             )  # fmt: skip
             x, y, area = row[FIT_X], row[FIT_Y], row[FIT_AREA]
             r = math.sqrt(max(area, 0.0) / math.pi)
@@ -321,7 +341,7 @@ def whole_discs(
 
 
 @njit(cache=True, nogil=True)
-def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, under):  # pragma: no cover
+def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, surfaces, under):  # pragma: no cover
     """Whole discs fitted again from seeds ``(x, y, r, class)`` (rows), as
     :func:`whole_discs` fits them from the detection grid: one row of :data:`FIT_FIELDS`
     each, for the caller to vouch for. ``under``: the class every disc is known to lie on
@@ -331,7 +351,9 @@ def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, under):  # pragma
     out = np.empty((len(seeds), len(FIT_FIELDS)))
     for i in range(len(seeds)):
         x, y, r, c = seeds[i, 0], seeds[i, 1], seeds[i, 2], int(seeds[i, 3])
-        out[i] = _whole_disc(frame, coef, rgb, norm2, c, x, y, r, resid_max, ring_body, under)
+        out[i] = _whole_disc(
+            frame, coef, rgb, norm2, c, x, y, r, resid_max, ring_body, surfaces, under
+        )
     return out
 
 
@@ -385,7 +407,7 @@ def _row(row, x0, x1, cx, gain, slope, under, axis, use, resid_max):  # pragma: 
 
 @njit(cache=True, nogil=True, fastmath=True)
 def _whole_disc(
-    frame, coef, rgb, norm2, c, cx, cy, r0, resid_max, ring_body, under_known
+    frame, coef, rgb, norm2, c, cx, cy, r0, resid_max, ring_body, surfaces, under_known
 ):  # pragma: no cover - compiled
     """One disc of class ``c`` seeded at ``(cx, cy, r0)``: what lies under it (a marker sits
     on a robot's grey body, an obstacle on the background: a ring of points just outside
@@ -393,7 +415,7 @@ def _whole_disc(
     (every pixel within 2.5 px of the rim). Returns a row of :data:`FIT_FIELDS`."""
     h, w = frame.shape[0], frame.shape[1]
     res = np.full(len(FIT_FIELDS), np.nan)
-    body = ground = 0
+    body = plate = ground = dark = 0
     for i in range(_RING_POINTS if under_known < 0 else 0):
         px, py = cx + (r0 + 6.0) * _RING_COS[i], cy + (r0 + 6.0) * _RING_SIN[i]
         x, y = int(math.floor(px)), int(math.floor(py))
@@ -401,9 +423,13 @@ def _whole_disc(
             g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
             q = nearest(frame[y, x, 0] / g, frame[y, x, 1] / g, frame[y, x, 2] / g, rgb, norm2)
             body += q == 1
+            plate += q == surfaces[0]
             ground += q == 0
-    marker = body > ring_body * max(body + ground, 1) if under_known < 0 else under_known == 1
-    u = 1 if marker else 0
+            dark += q == surfaces[1]
+    if under_known < 0:
+        marker, u = what_is_under(body, plate, ground, dark, ring_body, surfaces, c)
+    else:
+        marker, u = under_known != 0, under_known
     cut = False
     s0 = s2 = seen = core = mr = mg = mb = 0.0
     support = 0

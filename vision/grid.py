@@ -123,8 +123,8 @@ def _find(parent, k):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def _tally(frame, coef, rgb, labels, count, step):  # pragma: no cover - compiled
-    """Each labelled cell's palette class; per region and class the samples' count, mean
-    position and box (x min, y min, x max, y max)."""
+    """Each labelled cell's palette class (-1: unlabelled); per region and class the
+    samples' count, mean position and box (x min, y min, x max, y max)."""
     norm2 = squared_norms(rgb)
     classes = rgb.shape[0]
     half = step // 2
@@ -136,6 +136,7 @@ def _tally(frame, coef, rgb, labels, count, step):  # pragma: no cover - compile
     box[:, :, 1] = np.inf
     box[:, :, 2] = -np.inf
     box[:, :, 3] = -np.inf
+    cell_class = np.full(labels.shape, -1, np.int64)
     for i in range(labels.shape[0]):
         y = i * step + half
         for j in range(labels.shape[1]):
@@ -145,6 +146,7 @@ def _tally(frame, coef, rgb, labels, count, step):  # pragma: no cover - compile
             x = j * step + half
             g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
             c = nearest(frame[y, x, 0] / g, frame[y, x, 1] / g, frame[y, x, 2] / g, rgb, norm2)
+            cell_class[i, j] = c
             px, py = x + 0.5, y + 0.5
             n[k, c] += 1
             sx[k, c] += px
@@ -158,7 +160,7 @@ def _tally(frame, coef, rgb, labels, count, step):  # pragma: no cover - compile
         for c in range(classes):
             if n[k, c]:
                 mean[k, c, 0], mean[k, c, 1] = sx[k, c] / n[k, c], sy[k, c] / n[k, c]
-    return n, mean, box
+    return n, mean, box, cell_class
 
 
 _KERNEL = np.ones((3, 3), np.uint8)
@@ -166,8 +168,9 @@ _KERNEL = np.ones((3, 3), np.uint8)
 
 class Grid:
     """The detection grid of one frame: ``labels`` ``(H // step, W // step)`` (0: nothing),
-    ``stats`` (OpenCV's x, y, w, h, area per region, in cells), and per region and palette
-    class the sample ``count``, sample centre ``mean`` (full-resolution px) and ``box``."""
+    ``stats`` (OpenCV's x, y, w, h, area per region, in cells), each labelled cell's palette
+    class ``cell_class`` (-1 elsewhere), and per region and palette class the sample
+    ``count``, sample centre ``mean`` (full-resolution px) and ``box``."""
 
     def __init__(
         self,
@@ -182,4 +185,6 @@ class Grid:
         mask = _sample(frame, step, coef, chroma_min, dark_max)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _KERNEL)
         self.regions, self.labels, self.stats = _label(mask)
-        self.count, self.mean, self.box = _tally(frame, coef, rgb, self.labels, self.regions, step)
+        self.count, self.mean, self.box, self.cell_class = _tally(
+            frame, coef, rgb, self.labels, self.regions, step
+        )

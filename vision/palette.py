@@ -28,13 +28,17 @@ def _default_markers() -> dict[str, tuple[RGB, RGB]]:
 
 @dataclass(frozen=True)
 class Palette:
-    """Colours of the background, robot bodies, markers and obstacles (RGB, 0-255).
+    """Colours of the background, the robot bodies (``body`` in the flat drawing,
+    ``plate`` in the course's), the dark rings round the course's markers, the markers and
+    the obstacles (RGB, 0-255).
 
     ``markers[team]`` is ``(front, rear)``; ``obstacles`` maps a colour name to its RGB.
     """
 
     background: RGB = (201, 213, 211)
     body: RGB = (150, 150, 150)
+    plate: RGB = (186, 196, 197)
+    ring: RGB = (46, 46, 48)
     laser: RGB = GREEN
     markers: dict[str, tuple[RGB, RGB]] = field(default_factory=_default_markers)
     obstacles: dict[str, RGB] = field(default_factory=_default_obstacles)
@@ -43,6 +47,8 @@ class Palette:
         for name, rgb in [
             ("background", self.background),
             ("body", self.body),
+            ("plate", self.plate),
+            ("ring", self.ring),
             ("laser", self.laser),
         ]:
             _check_rgb(name, rgb)

@@ -66,10 +66,17 @@ def perceive(
     classes = _classes(palette, team)
     coef = fit_gain(frame, palette.background)
     grid = Grid(frame, coef, classes.rgb64, classes.chroma_threshold, classes.dark_threshold, SCALE)
+    ring = classes.ring_class
+    count = grid.count
+    if ring >= 0 and count[:, ring].any():
+        count = count.copy()
+        count[:, ring] = 0  # dark samples: the rings' and wheels' first (below)
     discs, fallback = whole_discs(
-        frame, coef, classes.rgb64, grid.count, grid.mean, grid.box, SCALE,
-        _MIN_RADIUS, _RING_BODY, _MIX_RESIDUAL,
+        frame, coef, classes.rgb64, count, grid.mean, grid.box, SCALE,
+        _MIN_RADIUS, _RING_BODY, classes.surfaces, _MIX_RESIDUAL,
     )  # fmt: skip
+    if count is not grid.count:
+        discs, fallback = _dark_cells_explained(grid, discs, fallback, ring)
     found = [
         _Disc(
             x,
@@ -95,6 +102,7 @@ def perceive(
         found += _analyse(frame, roi, coef, classes, grid.labels, k, (SCALE, SCALE))
     if general:
         found = _dedupe(found)
+    found = _without_robot_parts(found, classes.ring_class, classes.names, (w, h))
     found.sort(key=lambda d: (round(d.y, 3), round(d.x, 3)))
     objects = [
         SceneObject(i, (d.x, d.y), math.pi * d.r**2, d.r, d.mean, d.colour, d.kind)
@@ -177,10 +185,26 @@ class _Classes:
         self.rgb64 = self.rgb.astype(np.float64)
         self.names = names
         self.roles = roles
+        # the class of the dark rings round the course's markers: the object colour nearest
+        # the palette's ring colour (the black obstacles', in the course), if near enough
+        gap = np.linalg.norm(self.rgb64[2:] - np.asarray(palette.ring, float), axis=1)
+        self.ring_class = int(np.argmin(gap)) + 2 if len(gap) and gap.min() < 25 else -1
+        # the course's light plate (and the ring, if no obstacle has its colour): surfaces,
+        # after the objects, so that the object classes stay 2..
+        self.plate_class = len(self.rgb)
+        extra = [palette.plate]
+        self.names.append("plate")
+        if self.ring_class < 0:
+            self.ring_class = self.plate_class + 1
+            extra.append(palette.ring)
+            self.names.append("ring")
+        self.rgb = np.vstack([self.rgb, np.array(extra, np.float32)])
+        self.rgb64 = self.rgb.astype(np.float64)
+        self.surfaces = np.array([self.plate_class, self.ring_class], np.int64)
         chroma = self.rgb.max(axis=1) - self.rgb.min(axis=1)
         achromatic = max(chroma[0], chroma[1])
-        objects = self.rgb[2:]
-        ochroma = chroma[2:]
+        objects = self.rgb[2 : self.plate_class]
+        ochroma = chroma[2 : self.plate_class]
         coloured = ochroma > achromatic + 40
         self.chroma_threshold = (
             float((achromatic + ochroma[coloured].min()) / 2) if coloured.any() else math.inf
@@ -237,7 +261,7 @@ def _analyse(
     out = []
     counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()
     for c, count in enumerate(counts):
-        if c < 2 or count < math.pi * _MIN_RADIUS**2:
+        if c < 2 or c >= classes.plate_class or count < math.pi * _MIN_RADIUS**2:
             continue
         core = cv2.morphologyEx((cls == c).view(np.uint8), cv2.MORPH_OPEN, _ELLIPSE5)
         n, comp, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
@@ -301,8 +325,9 @@ def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
     ring = cv2.dilate(support, _SQUARE9)
     x0, y0, x1, y1 = roi
     marker, alpha, valid, st = coverage_map(
-        even, cls, blob8, support, ring, c, classes.rgb64, _MIX_RESIDUAL, _RING_BODY, x0, y0
-    )
+        even, cls, blob8, support, ring, c, classes.rgb64, _MIX_RESIDUAL, _RING_BODY,
+        classes.surfaces, x0, y0,
+    )  # fmt: skip
     cx, cy, area, roundness, hidden, count = st[:COV_LEFT].tolist()
     left, top, right, bottom = st[COV_LEFT : COV_LEFT + 4].tolist()
     w, h = size
@@ -322,6 +347,65 @@ def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
 
 _SQUARE5 = np.ones((5, 5), np.uint8)
 _SQUARE9 = np.ones((9, 9), np.uint8)
+
+
+def _dark_cells_explained(grid: Grid, discs: np.ndarray, fallback: np.ndarray, ring: int):
+    """The grid pass's discs and fallbacks once the dark samples are accounted for: a
+    region's dark cells all within reach of its markers are their rings and wheels (a
+    course robot); any other dark cell may be an obstacle, and sends its region to the
+    general path."""
+    fallback = fallback.copy()
+    half = SCALE // 2
+    markers: dict[int, list[tuple[float, float]]] = {}
+    for k, _, x, y, _, marker, *_ in discs.tolist():
+        if marker:
+            markers.setdefault(int(k), []).append((x, y))
+    for k in np.flatnonzero(grid.count[:, ring]).tolist():
+        if fallback[k]:
+            continue
+        cells = np.argwhere((grid.labels == k) & (grid.cell_class == ring))
+        xs, ys = cells[:, 1] * SCALE + half + 0.5, cells[:, 0] * SCALE + half + 0.5
+        near = np.full(len(cells), np.inf)
+        for mx, my in markers.get(k, ()):
+            near = np.minimum(near, np.hypot(xs - mx, ys - my))
+        if not np.all(near < _WHEEL_REACH):
+            fallback[k] = True
+    keep = ~fallback[discs[:, 0].astype(int)] if len(discs) else np.zeros(0, bool)
+    return discs[keep], fallback
+
+
+#: a dark disc centred this near a marker is its ring, px; a small one (radius under
+#: _WHEEL_RADIUS) this near, a wheel beside it
+_RING_REACH, _WHEEL_REACH, _WHEEL_RADIUS = 34.0, 56.0, 9.0
+
+
+def _without_robot_parts(
+    found: list[_Disc], ring_class: int, names: list[str], size: tuple[int, int]
+) -> list[_Disc]:
+    """Drop the dark circles that are parts of a course robot, not obstacles: the rings
+    round its markers (centred on a marker), its wheels (small, beside a marker), and the
+    pieces of a ring or wheel cut by the image's edge (a circle fitted to them is centred
+    outside the image)."""
+    if ring_class < 0:
+        return found
+    w, h = size
+    dark = names[ring_class]
+    markers = [d for d in found if d.kind != "obstacle"]
+    if not markers:
+        return found
+
+    def part(d: _Disc) -> bool:
+        if d.kind != "obstacle" or d.colour != dark:
+            return False
+        near = min(math.hypot(d.x - m.x, d.y - m.y) for m in markers)
+        outside = not (0 <= d.x <= w and 0 <= d.y <= h)
+        return (
+            near < _RING_REACH
+            or (near < _WHEEL_REACH and d.r < _WHEEL_RADIUS)
+            or (outside and near < d.r + _WHEEL_REACH)
+        )
+
+    return [d for d in found if not part(d)]
 
 
 def _dedupe(found: list[_Disc]) -> list[_Disc]:

@@ -88,8 +88,8 @@ def find(parent: np.ndarray, k: int) -> int:
 
 
 def tally(frame, coef, rgb, labels, count, step):
-    """:func:`vision.grid._tally`: per region and class the labelled cells' count, mean
-    centre and box."""
+    """:func:`vision.grid._tally`: each labelled cell's class; per region and class the
+    labelled cells' count, mean centre and box."""
     classes = len(rgb)
     ys, xs = np.nonzero(labels)
     py, px = ys * step + step // 2, xs * step + step // 2
@@ -106,7 +106,9 @@ def tally(frame, coef, rgb, labels, count, step):
         cx, cy = px[sel] + 0.5, py[sel] + 0.5
         mean[kk, cc] = cx.mean(), cy.mean()
         box[kk, cc] = cx.min(), cy.min(), cx.max(), cy.max()
-    return n, mean, box
+    cell_class = np.full(labels.shape, -1, np.int64)
+    cell_class[ys, xs] = c
+    return n, mean, box, cell_class
 
 
 # --- vision.illumination -------------------------------------------------------------------
@@ -164,6 +166,28 @@ def owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) -> int:
 
 
 # --- vision.discs --------------------------------------------------------------------------
+
+
+def what_is_under(counts: dict[str, int], ring_body: float, surfaces, c: int) -> tuple[bool, int]:
+    """:func:`vision.discs.what_is_under`, from a dict of the surround's class counts
+    (``body``, ``plate``, ``ground``, ``dark``): a marker if robot or ring make up more
+    than ``ring_body`` of it; under it the ring, else the plate or the body."""
+    robot = counts["body"] + counts["plate"] + counts["dark"]
+    if robot <= ring_body * max(robot + counts["ground"], 1):
+        return False, 0
+    plate_class, ring_class = int(surfaces[0]), int(surfaces[1])
+    if counts["dark"] > counts["body"] + counts["plate"] and ring_class >= 0:
+        return (True, ring_class) if c != ring_class else (False, 0)
+    return True, plate_class if counts["plate"] > counts["body"] and plate_class >= 0 else 1
+
+
+def _counts(q: np.ndarray, surfaces) -> dict[str, int]:
+    return {
+        "body": int(np.sum(q == 1)),
+        "plate": int(np.sum(q == surfaces[0])),
+        "ground": int(np.sum(q == 0)),
+        "dark": int(np.sum(q == surfaces[1])),
+    }
 
 
 def is_whole_disc(cut, hidden, support, roundness) -> bool:
@@ -229,13 +253,11 @@ def unmix(even: np.ndarray, under: np.ndarray, colour: np.ndarray):
     return a, residual
 
 
-def coverage_map(even, cls, blob, support, ring, c, rgb, resid_max, ring_body, x0, y0):
+def coverage_map(even, cls, blob, support, ring, c, rgb, resid_max, ring_body, surfaces, x0, y0):
     """:func:`vision.discs.coverage_map`, in array operations."""
     h, w = cls.shape
     around = ring.astype(bool) & ~support.astype(bool)
-    body, ground = int(np.sum(around & (cls == 1))), int(np.sum(around & (cls == 0)))
-    marker = body > ring_body * max(body + ground, 1)
-    u = 1 if marker else 0
+    marker, u = what_is_under(_counts(cls[around], surfaces), ring_body, surfaces, c)
     a, residual = unmix(even.astype(float), rgb[u], rgb[c])
     sup = support.astype(bool)
     valid = sup & (residual < resid_max)
@@ -276,7 +298,7 @@ def row(pixels, x0, x1, cx, gain_, slope, under, axis, use, resid_max):
     return (a.sum(), (a * dx).sum(), (a * dx * dx).sum(), mine.sum(), core.sum(), *colour)
 
 
-def whole_disc(frame, coef, rgb, c, cx, cy, r0, resid_max, ring_body, under_known):
+def whole_disc(frame, coef, rgb, c, cx, cy, r0, resid_max, ring_body, surfaces, under_known):
     """:func:`vision.discs._whole_disc`: what lies under the disc, then its coverage
     moments, coarse then fine; a row of :data:`vision.discs.FIT_FIELDS`."""
     h, w = frame.shape[:2]
@@ -287,11 +309,9 @@ def whole_disc(frame, coef, rgb, c, cx, cy, r0, resid_max, ring_body, under_know
         inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
         x, y = x[inside], y[inside]
         q = nearest(frame[y, x] / gain(coef, x, y)[:, None], rgb)
-        body, ground = int(np.sum(q == 1)), int(np.sum(q == 0))
-        marker = body > ring_body * max(body + ground, 1)
+        marker, u = what_is_under(_counts(q, surfaces), ring_body, surfaces, c)
     else:
-        marker = under_known == 1
-    u = 1 if marker else 0
+        marker, u = under_known != 0, under_known
     under, axis = rgb[u], rgb[c] - rgb[u]
     top = coef[0] + coef[1] * cx + coef[2] * cy + (abs(coef[1]) + abs(coef[2])) * (r0 + 6.0)
     use = (top * np.maximum(rgb[c], rgb[u]) < _SATURATED).astype(float)
@@ -336,28 +356,41 @@ def whole_disc(frame, coef, rgb, c, cx, cy, r0, resid_max, ring_body, under_know
     return res
 
 
-def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, under) -> np.ndarray:
+def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, surfaces, under) -> np.ndarray:
     """:func:`vision.discs.refit_discs`: :func:`whole_disc` from each seed."""
     return np.array(
         [
-            whole_disc(frame, coef, rgb, int(c), x, y, r, resid_max, ring_body, under)
+            whole_disc(frame, coef, rgb, int(c), x, y, r, resid_max, ring_body, surfaces, under)
             for x, y, r, c in seeds.tolist()
         ]
     ).reshape(-1, len(FIT_FIELDS))
 
 
-def whole_discs(frame, coef, rgb, count, mean, box, step, min_radius, ring_body, resid_max):
+def whole_discs(
+    frame, coef, rgb, count, mean, box, step, min_radius, ring_body, surfaces, resid_max
+):
     """:func:`vision.discs.whole_discs`: every region's samples of each object colour fitted
     as a whole disc, or the region sent to the general path."""
     rows, fallback = [], np.zeros(len(count), dtype=bool)
     for k in range(1, len(count)):
         mine = []
         for c in range(2, count.shape[1]):
+            if c >= surfaces[0]:
+                continue
             n = count[k, c] * step * step
             if n < math.pi * min_radius**2:
                 continue
             f = whole_disc(
-                frame, coef, rgb, c, *mean[k, c], math.sqrt(n / math.pi), resid_max, ring_body, -1
+                frame,
+                coef,
+                rgb,
+                c,
+                *mean[k, c],
+                math.sqrt(n / math.pi),
+                resid_max,
+                ring_body,
+                surfaces,
+                -1,
             )
             x, y, area = f[0], f[1], f[2]
             r = math.sqrt(max(area, 0.0) / math.pi)

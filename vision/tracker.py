@@ -123,7 +123,11 @@ class Tracker:
         look is needed."""
         rgb = self._classes.rgb64
         # markers: on their robot's body (class 1), as the full look found them
-        rows = refit_discs(frame, self._coef, rgb, self._seeds, _MIX_RESIDUAL, _RING_BODY, 1)
+        # markers: on their robot's body or in their dark rings: the ring of points tells
+        rows = refit_discs(
+            frame, self._coef, rgb, self._seeds, _MIX_RESIDUAL, _RING_BODY,
+            self._classes.surfaces, -1,
+        )  # fmt: skip
         if not _vouch(rows, self._seeds, _REACH):
             return None
         objects = list(last.objects)

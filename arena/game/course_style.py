@@ -9,8 +9,8 @@ composes them exactly as the simulator does; ``render(world)`` draws this style 
 - a robot: a light plate (RGB about 186, 196, 197) from 26.5 px ahead of the axle to 100.5 px
   behind it and 66 px wide, lightly shaded; each marker a disc of its colour inside a dark
   ring (RGB about 46, 46, 48) on the plate; black wheels (8 x 22 px) either side of the axle;
-- obstacles: discs of the palette's colours, black ones of radius 39.6, the others about 35.5
-  (the scenario's radius is what is drawn).
+- obstacles: discs of the palette's colours, of the scenario's radii (the course's own: black
+  39.6, the others about 35.5).
 
 Pixel ``k`` of a sprite is sampled at its index ``k``: a shape centred ``(l, f)`` from the
 sprite's centre (``l`` to the robot's right, ``f`` forward) is painted at index
@@ -57,7 +57,10 @@ def course_sprites(
         tuple(size),
     )
     if key not in _CACHE:
-        robots = {t: robot_sprite(specs[t], palette.markers[t]) for t in ("A", "B")}
+        robots = {
+            t: robot_sprite(specs[t], palette.markers[t], palette.plate, palette.ring)
+            for t in ("A", "B")
+        }
         obstacles = {
             c: _obstacle(palette.obstacle(c), r, palette.background) for c, r in radii.items()
         }
@@ -97,7 +100,12 @@ def _coverage(d: np.ndarray, r: float) -> np.ndarray:
     return np.clip(r + 0.5 - d, 0.0, 1.0)[..., None]
 
 
-def robot_sprite(spec: RobotSpec, markers: tuple[tuple[int, ...], tuple[int, ...]]) -> np.ndarray:
+def robot_sprite(
+    spec: RobotSpec,
+    markers: tuple[tuple[int, ...], tuple[int, ...]],
+    plate_rgb: tuple[int, int, int] = PLATE_RGB,
+    ring_rgb: tuple[int, int, int] = RING_RGB,
+) -> np.ndarray:
     """One robot's sprite (rows bottom-up, pure black where transparent): its plate, its
     markers in their rings, its wheels, placed for a sprite centre ``SPRITE_BEHIND`` px
     behind the axle."""
@@ -107,7 +115,7 @@ def robot_sprite(spec: RobotSpec, markers: tuple[tuple[int, ...], tuple[int, ...
     img = np.zeros((h, w, 3))
     plate = (np.abs(lat) <= PLATE_WIDTH / 2) & (fwd <= PLATE_AHEAD) & (fwd >= -PLATE_BEHIND)
     shade = 1.0 + 0.04 * (lat / PLATE_WIDTH) - 0.03 * (fwd / (PLATE_AHEAD + PLATE_BEHIND))
-    img[plate] = (np.asarray(PLATE_RGB, float) * shade[..., None])[plate]
+    img[plate] = (np.asarray(plate_rgb, float) * shade[..., None])[plate]
     inside = plate.copy()
     wl, wf = WHEEL_SIZE[0] / 2, WHEEL_SIZE[1] / 2
     for side in (-1, 1):
@@ -118,7 +126,7 @@ def robot_sprite(spec: RobotSpec, markers: tuple[tuple[int, ...], tuple[int, ...
         d = np.hypot(lat, fwd - f_off)
         if spec.ring_radius > 0:
             ring = _coverage(d, spec.ring_radius)
-            img = img * (1 - ring) + np.asarray(RING_RGB, float) * ring
+            img = img * (1 - ring) + np.asarray(ring_rgb, float) * ring
             inside |= d <= spec.ring_radius + 0.5
         disc = _coverage(d, spec.marker_radius)
         img = img * (1 - disc) + np.asarray(colour, float) * disc
@@ -128,14 +136,14 @@ def robot_sprite(spec: RobotSpec, markers: tuple[tuple[int, ...], tuple[int, ...
     return out
 
 
-def obstacle_sprite(rgb, r: float, background) -> np.ndarray:
-    """An obstacle's sprite: a disc of ``rgb`` and radius ``r``, its rim blended towards
-    the background, pure black (transparent) beyond."""
+def obstacle_sprite(rgb, r: float, background=None) -> np.ndarray:
+    """An obstacle's sprite: a disc of ``rgb`` and radius ``r`` (pixels more than half
+    covered), pure black (transparent) beyond. Its edge is left hard: the compositing's
+    outline smoothing blends it with whatever lies under it, so that discs drawn over one
+    another meet without a halo."""
     n = int(math.ceil(2 * r)) + 4
     jj, ii = np.mgrid[0:n, 0:n].astype(float)
     d = np.hypot(ii - n / 2, jj - n / 2)
-    a = _coverage(d, r)
-    img = np.asarray(background, float) * (1 - a) + np.asarray(rgb, float) * a
-    out = np.clip(np.rint(img), 1, 255).astype(np.uint8)
-    out[d > r + 0.5] = 0
+    out = np.zeros((n, n, 3), np.uint8)
+    out[d <= r] = np.clip(np.asarray(rgb), 1, 255)
     return out

@@ -152,7 +152,7 @@ def render(
     lighting: float = 0.0,
     seed: int | None = None,
     palette: Palette | None = None,
-    style: str = "flat",
+    style: str = "course",
     sprites: str | Path | Sprites | None = None,
     player: str = "A",
 ) -> np.ndarray:
@@ -306,7 +306,7 @@ class Camera:
         self,
         world: World,
         palette: Palette | None = None,
-        style: str = "flat",
+        style: str = "course",
         sprites: str | Path | Sprites | None = None,
         player: str = "A",
     ):

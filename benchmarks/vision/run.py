@@ -27,17 +27,18 @@ from vision.grid import Grid
 from vision.illumination import fit_gain
 
 
-def accuracy(family: str, frames: int, noise: float, lighting: float) -> dict:
-    ident = total = spurious = 0
+def accuracy(family: str, frames: int, noise: float, lighting: float, style: str) -> dict:
+    ident = total = spurious = clean = 0
     pos, head, centre, radius, times = [], [], [], [], []
     for seed in range(frames):
         world = World(generate(family, seed))
-        frame = render(world, noise=noise, lighting=lighting, seed=seed)
+        frame = render(world, noise=noise, lighting=lighting, seed=seed, style=style)
         t = time.perf_counter()
         scene = vision.perceive(frame, "A")
         times.append(time.perf_counter() - t)
         e = evaluate(scene, world, "A")
         ident, total, spurious = ident + e.identified, total + e.objects, spurious + e.spurious
+        clean += e.spurious == 0
         pos += [e.self_position, e.enemy_position]
         head += [e.self_heading, e.enemy_heading]
         centre += e.centre_errors
@@ -47,6 +48,7 @@ def accuracy(family: str, frames: int, noise: float, lighting: float) -> dict:
         "ident": ident / total,
         "objects": total,
         "spurious": spurious / frames,
+        "clean": clean / frames,
         "unseen": int(np.isnan(pos).sum()),
         "pos": np.nanmedian(pos),
         "pos95": np.nanpercentile(pos, 95),
@@ -58,7 +60,7 @@ def accuracy(family: str, frames: int, noise: float, lighting: float) -> dict:
     }
 
 
-def stages(family: str, n: int = 200) -> dict:
+def stages(family: str, style: str, n: int = 200) -> dict:
     """Median microseconds of each stage of ``perceive`` on one frame of ``family``, and the
     share of regions that took the general path (over ``n`` seeds)."""
     palette = vision.Palette()
@@ -66,13 +68,15 @@ def stages(family: str, n: int = 200) -> dict:
     times: dict[str, list[float]] = {"gain": [], "grid": [], "discs": [], "total": []}
     general = regions = 0
     for seed in range(n):
-        frame = render(World(generate(family, seed)))
+        frame = render(World(generate(family, seed)), style=style)
         t0 = time.perf_counter()
         coef = fit_gain(frame, palette.background)
         t1 = time.perf_counter()
         g = Grid(frame, coef, classes.rgb64, classes.chroma_threshold, classes.dark_threshold)
         t2 = time.perf_counter()
-        whole_discs(frame, coef, classes.rgb64, g.count, g.mean, g.box, 4, 4.0, 0.6, 30.0)
+        whole_discs(
+            frame, coef, classes.rgb64, g.count, g.mean, g.box, 4, 4.0, 0.6, classes.surfaces, 30.0
+        )
         t3 = time.perf_counter()
         scene = vision.perceive(frame, "A")
         t4 = time.perf_counter()
@@ -88,20 +92,24 @@ def stages(family: str, n: int = 200) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=500)
+    parser.add_argument("--style", default="course", choices=["course", "flat"])
     args = parser.parse_args()
     cv2.setNumThreads(1)
     print(
-        "| family | frames | noise, lighting | identified | spurious/frame | pose unseen "
+        f"style {args.style}\n\n"
+        "| family | frames | noise, lighting | identified | spurious/frame | frames with none "
+        "| pose unseen "
         "| pose error median (px) | p95 | heading median (rad) | obstacle centre median "
         "(px) | radius median (px) | radius p95 | perceive median (ms) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for family in families():
         for noise, lighting in ((0.0, 0.0), (8.0, 0.3)):
-            a = accuracy(family, args.frames, noise, lighting)
+            a = accuracy(family, args.frames, noise, lighting, args.style)
             print(
                 f"| {family} | {args.frames} | {noise:g}, {lighting:g} | "
                 f"{100 * a['ident']:.2f}% of {a['objects']} | {a['spurious']:.3f} | "
+                f"{100 * a['clean']:.1f}% | "
                 f"{a['unseen']} | {a['pos']:.3f} | {a['pos95']:.3f} | {a['head']:.4f} | "
                 f"{a['centre']:.3f} | {a['radius']:.3f} | {a['radius95']:.3f} | "
                 f"{a['time'] * 1e3:.2f} |",
@@ -113,7 +121,7 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|")
     for family in families():
-        s = stages(family)
+        s = stages(family, args.style)
         rest = s["total"] - s["gain"] - s["grid"] - s["discs"]
         print(
             f"| {family} | {s['total']:.0f} | {s['gain']:.0f} | {s['grid']:.0f} | "
