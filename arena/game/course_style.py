@@ -33,7 +33,6 @@ PLATE_RGB, RING_RGB, WHEEL_RGB = (186, 196, 197), (46, 46, 48), (24, 22, 21)
 PLATE_AHEAD, PLATE_BEHIND, PLATE_WIDTH = 26.5, 100.5, 66.0
 WHEEL_SIZE, WHEEL_SIDE = (8.0, 22.0), 37.0
 BACKGROUND_NOISE = 2.8
-_SPRITE_SIZE = (168, 186)  # width, height
 
 
 def course_sprites(
@@ -109,7 +108,14 @@ def robot_sprite(
     """One robot's sprite (rows bottom-up, pure black where transparent): its plate, its
     markers in their rings, its wheels, placed for a sprite centre ``SPRITE_BEHIND`` px
     behind the axle."""
-    w, h = _SPRITE_SIZE
+    # as small as holds the robot (the compositing's cost grows with the sprite's size),
+    # its centre at (w / 2, h / 2) as the simulator places it
+    ring = max(spec.ring_radius, spec.marker_radius)
+    lateral = max(PLATE_WIDTH / 2, WHEEL_SIDE + WHEEL_SIZE[0] / 2, ring)
+    ahead = max(PLATE_AHEAD, spec.marker_front + ring, WHEEL_SIZE[1] / 2) + SPRITE_BEHIND
+    behind = max(PLATE_BEHIND, spec.marker_rear + ring) - SPRITE_BEHIND
+    w = 2 * int(math.ceil(lateral + 3))
+    h = 2 * int(math.ceil(max(ahead, behind) + 3))
     jj, ii = np.mgrid[0:h, 0:w].astype(float)
     lat, fwd = ii - w / 2, jj - h / 2 - SPRITE_BEHIND  # from the axle
     img = np.zeros((h, w, 3))
