@@ -14,27 +14,30 @@ from planners import CollisionChecker
 pytestmark = pytest.mark.slow
 
 
+@pytest.mark.parametrize("style", ["course", "flat"])
 @pytest.mark.parametrize("family", families())
 @pytest.mark.parametrize(("noise", "lighting"), [(0.0, 0.0), (8.0, 0.3)])
-def test_vision_goals_over_100_frames(family, noise, lighting):
+def test_vision_goals_over_100_frames(family, noise, lighting, style):
     ident = total = 0
     pos, radius = [], []
     for seed in range(100, 200):
         world = World(generate(family, seed))
-        e = evaluate(
-            vision.perceive(render(world, noise=noise, lighting=lighting, seed=seed)), world
-        )
+        frame = render(world, noise=noise, lighting=lighting, seed=seed, style=style)
+        e = evaluate(vision.perceive(frame), world)
         ident, total = ident + e.identified, total + e.objects
         pos += [e.self_position, e.enemy_position]
         radius += e.radius_errors
-    if noise == 0:
+    if noise == 0 and style == "flat":
         # one known miss in these 2176 corridor objects: corridor-161's black disc that
         # another black disc overlaps and an orange one hides past its centre (the general
         # path finds no seed for it)
         assert ident >= total - (family == "corridor")
+    else:  # the goal: 99.5 %
+        assert ident >= 0.995 * total
+    if noise == 0:
         assert np.median(pos) <= 0.3 and np.median(radius) <= 0.5
     else:
-        assert ident >= 0.995 * total and np.nanmedian(pos) <= 1.0
+        assert np.nanmedian(pos) <= 1.0
 
 
 @pytest.mark.parametrize("family", families())
