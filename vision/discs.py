@@ -176,10 +176,15 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
     return out
 
 
+#: circles closer than this share of the larger radius are one disc
+_MERGE = 0.8
+
+
 @njit(cache=True, nogil=True)
 def _merge_close(circles):  # pragma: no cover - compiled
     """Two seeds on one partly hidden disc fit two circles near its centre: merge circles
-    closer than ~their radius (neighbours in a chain sit ~1.5 radii apart)."""
+    closer than ``_MERGE`` of the larger radius (neighbours in a chain sit ~1.5 radii
+    apart)."""
     order = np.argsort(-circles[:, 2], kind="mergesort")
     out = np.empty_like(circles)
     m = 0
@@ -187,7 +192,7 @@ def _merge_close(circles):  # pragma: no cover - compiled
         x, y, r = circles[i, 0], circles[i, 1], circles[i, 2]
         merged = False
         for k in range(m):
-            if math.hypot(x - out[k, 0], y - out[k, 1]) < 0.8 * max(r, out[k, 2]):
+            if math.hypot(x - out[k, 0], y - out[k, 1]) < _MERGE * max(r, out[k, 2]):
                 out[k, 0], out[k, 1] = (out[k, 0] + x) / 2, (out[k, 1] + y) / 2
                 out[k, 2] = max(out[k, 2], r)
                 merged = True

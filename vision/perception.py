@@ -409,18 +409,36 @@ def _without_robot_parts(
 
 
 def _dedupe(found: list[_Disc]) -> list[_Disc]:
-    """Drop a circle nearly concentric with a larger one of the same kind and colour: the
-    same disc seen twice (split by the beam or an occluder, or by two overlapping boxes)."""
+    """Drop a circle nearly concentric with a larger one of the same kind and colour (the
+    same disc seen twice: split by the beam or an occluder, or by two overlapping boxes),
+    and one that larger ones of its kind and colour cover almost wholly (a chain of
+    overlapping discs fitted with one circle too many, where two of them meet)."""
     kept: list[_Disc] = []
     for d in sorted(found, key=lambda d: -d.r):
-        if not any(
-            k.kind == d.kind
-            and k.colour == d.colour
-            and math.hypot(d.x - k.x, d.y - k.y) < 0.6 * k.r
-            for k in kept
-        ):
-            kept.append(d)
+        same = [k for k in kept if k.kind == d.kind and k.colour == d.colour]
+        if any(math.hypot(d.x - k.x, d.y - k.y) < 0.6 * k.r for k in same):
+            continue
+        if same and _covered(d, same) > _COVERED:
+            continue
+        kept.append(d)
     return kept
+
+
+_COVERED = 0.9  # the share of a circle that others covering it make it a duplicate
+_PROBE = [
+    (f * math.cos(2 * math.pi * i / 16), f * math.sin(2 * math.pi * i / 16))
+    for f in (0.3, 0.6, 0.9)
+    for i in range(16)
+] + [(0.0, 0.0)]
+
+
+def _covered(d: _Disc, others: list[_Disc]) -> float:
+    """The share of ``d``'s disc (sampled at 49 points) inside any of ``others``."""
+    inside = 0
+    for u, v in _PROBE:
+        x, y = d.x + u * d.r, d.y + v * d.r
+        inside += any(math.hypot(x - k.x, y - k.y) < k.r for k in others)
+    return inside / len(_PROBE)
 
 
 # --- stage 4: poses -----------------------------------------------------------------------

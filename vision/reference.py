@@ -17,6 +17,7 @@ import numpy as np
 from core.geometry import disc_free_mask
 from vision.discs import (
     _FINE_MARGIN,
+    _MERGE,
     _RING_COS,
     _RING_SIN,
     _SATURATED,
@@ -196,12 +197,13 @@ def is_whole_disc(cut, hidden, support, roundness) -> bool:
 
 
 def merge_close(circles: np.ndarray) -> np.ndarray:
-    """:func:`vision.discs._merge_close`: largest first, a circle within 0.8 of the larger
-    radius of a kept one merges into it (centres averaged, the larger radius kept)."""
+    """:func:`vision.discs._merge_close`: largest first, a circle within ``_MERGE`` (0.8)
+    of the larger radius of a kept one merges into it (centres averaged, the larger radius
+    kept)."""
     kept: list[list[float]] = []
     for x, y, r in sorted(circles.tolist(), key=lambda c: -c[2]):
         for k in kept:
-            if math.hypot(x - k[0], y - k[1]) < 0.8 * max(r, k[2]):
+            if math.hypot(x - k[0], y - k[1]) < _MERGE * max(r, k[2]):
                 k[0], k[1], k[2] = (k[0] + x) / 2, (k[1] + y) / 2, max(k[2], r)
                 break
         else:
