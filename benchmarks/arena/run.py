@@ -37,10 +37,15 @@ def _steps(family: str, n: int, seed: int = 0) -> tuple[np.ndarray, int, int]:
 
 
 def _frames(family: str, n: int, noise: float, lighting: float) -> np.ndarray:
-    world = World(generate(family, 0))
+    world, k = World(generate(family, 0)), 0
     times = []
     for i in range(n):
+        if world.outcome is not None:  # a tail swung out of the image: the next scene
+            k += 1
+            world = World(generate(family, k))
         world.step({"A": Command(-20, 20), "B": Command(15, -15)}, 1 / 30)
+        if world.outcome is not None:
+            continue
         t = time.perf_counter()
         render(world, noise=noise, lighting=lighting, seed=i)
         times.append(time.perf_counter() - t)
