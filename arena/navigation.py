@@ -22,6 +22,7 @@ from arena.tactics import Decision, Observation
 from core.geometry import wrap_angle
 
 WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
+RETRY_PERIOD = 0.25  # s between attempts while the last plan found no path
 
 
 class Navigator:
@@ -72,7 +73,9 @@ class Navigator:
             # the tracker hands the same array on until its next full look: compare it once
             self.same_obstacles = None if changed else obs.obstacles
         blocked = changed and not self._path_clear(obs)
-        if not (moved or due or blocked or self.path is None):
+        # no path (the last plan found none): try again, but not every tick
+        retry = self.path is None and now - self.planned_at >= RETRY_PERIOD
+        if not (moved or due or blocked or retry):
             return None
         self.goal, self.planned_at = goal.copy(), now
         self.plan_obstacles = self.same_obstacles = obs.obstacles
