@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from arena import RobotSpec, Scenario, ScenarioError, World
 from arena.game.footprint import FootprintCollider, footprint_inside
-from arena.game.scenarios import COURSE_RADIUS, families, generate
+from arena.game.scenarios import COURSE_BLACK_RADIUS, COURSE_RADIUS, families, generate
 
 SPEC = RobotSpec()
 
@@ -57,7 +57,9 @@ def test_every_generated_scenario_is_valid(family, seed):
 def test_course_family_matches_the_course(seed):
     sc = generate("course", seed)
     assert 1 <= len(sc.obstacles) <= 3
-    assert np.all(sc.obstacles[:, 2] == COURSE_RADIUS)
+    black = np.array([c == "black" for c in sc.colours])
+    assert np.all(sc.obstacles[~black, 2] == COURSE_RADIUS)
+    assert np.all(sc.obstacles[black, 2] == COURSE_BLACK_RADIUS)
     assert np.all((sc.obstacles[:, 0] >= 160) & (sc.obstacles[:, 0] <= 480))
     assert np.all((sc.obstacles[:, 1] >= 120) & (sc.obstacles[:, 1] <= 360))
 

@@ -19,6 +19,7 @@ from core.geometry import wrap_angle
 from vision.palette import Palette
 
 COURSE_RADIUS = 35.5
+COURSE_BLACK_RADIUS = 39.6  # placed 10 px apart at 35.5, still clear of each other and the robots
 _SPEC = RobotSpec()
 _MAX_TRIES = 10_000
 
@@ -38,6 +39,9 @@ def generate(family: str, seed: int) -> Scenario:
     obstacles, starts = _FAMILIES[family](rng)
     names = list(Palette().obstacles)
     colours = tuple(names[i] for i in rng.integers(0, len(names), len(obstacles)))
+    if family == "course":  # the course's black obstacle is the larger one
+        obstacles = obstacles.copy()
+        obstacles[[c == "black" for c in colours], 2] = COURSE_BLACK_RADIUS
     return Scenario(
         obstacles,
         colours,
@@ -102,7 +106,8 @@ Starts = dict[str, np.ndarray]
 
 
 def _course(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
-    """1-3 discs of radius 35.5 in the central part, apart from each other; robots anywhere."""
+    """1-3 discs of radius 35.5 (black ones: 39.6) in the central part, apart from each
+    other; robots anywhere."""
     w, h = IMAGE_SIZE
     n = int(rng.integers(1, 4))
     discs: list[list[float]] = []
