@@ -66,6 +66,10 @@ def is_whole_disc(cut, hidden, support, roundness):  # pragma: no cover - compil
     return not cut and hidden <= WHOLE_HIDDEN * support and roundness < WHOLE_ROUNDNESS
 
 
+#: seeds nearer each other than this share of the larger one's depth are one disc's
+_SEED_APART = 0.7
+
+
 def seeds(mask: np.ndarray, min_radius: float) -> list[tuple[float, float, float]]:
     """Initial circles ``(x, y, r)`` (ROI pixel coordinates) at the distance transform's
     peaks: one per disc of a merged chain, greedily, strongest first."""
@@ -76,7 +80,7 @@ def seeds(mask: np.ndarray, min_radius: float) -> list[tuple[float, float, float
     chosen: list[tuple[float, float, float]] = []
     for i in order:
         x, y, r = float(xs[i]) + 0.5, float(ys[i]) + 0.5, float(dist[ys[i], xs[i]])
-        if all(math.hypot(x - cx, y - cy) > 0.7 * max(r, cr) for cx, cy, cr in chosen):
+        if all(math.hypot(x - cx, y - cy) > _SEED_APART * max(r, cr) for cx, cy, cr in chosen):
             chosen.append((x, y, r))
     return chosen
 
