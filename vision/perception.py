@@ -77,6 +77,9 @@ def perceive(
     )  # fmt: skip
     if count is not grid.count:
         discs, fallback = _dark_cells_explained(grid, discs, fallback, ring)
+        discs, fallback = _lone_dark_discs(
+            frame, coef, classes, grid, discs, fallback, ring
+        )  # fmt: skip
     found = [
         _Disc(
             x,
@@ -372,6 +375,30 @@ def _dark_cells_explained(grid: Grid, discs: np.ndarray, fallback: np.ndarray, r
             fallback[k] = True
     keep = ~fallback[discs[:, 0].astype(int)] if len(discs) else np.zeros(0, bool)
     return discs[keep], fallback
+
+
+def _lone_dark_discs(frame, coef, classes, grid: Grid, discs, fallback, ring: int):
+    """Regions with dark cells and no marker (a black obstacle on its own) fitted whole
+    after all, dark samples included, instead of on the general path."""
+    with_markers = {int(k) for k, *_, marker, _r, _g, _b in discs.tolist() if marker}
+    lone = [
+        k
+        for k in np.flatnonzero(grid.count[:, ring] > 0).tolist()
+        if fallback[k] and k not in with_markers
+    ]
+    if not lone:
+        return discs, fallback
+    count = np.zeros_like(grid.count)
+    count[lone] = grid.count[lone]
+    more, again = whole_discs(
+        frame, coef, classes.rgb64, count, grid.mean, grid.box, SCALE,
+        _MIN_RADIUS, _RING_BODY, classes.surfaces, _MIX_RESIDUAL,
+    )  # fmt: skip
+    fallback = fallback.copy()
+    fallback[lone] = again[lone]
+    keep = [k for k in lone if not again[k]]
+    rows = more[np.isin(more[:, 0].astype(int), keep)] if len(more) else more
+    return np.vstack([discs, rows]) if len(rows) else discs, fallback
 
 
 #: a dark disc centred this near a marker is its ring, px; a small one (radius under
