@@ -33,10 +33,10 @@ def summary(family, seeds, noise=0.0, lighting=0.0, style="course"):
     return ident / total, spurious, np.array(pos), np.array(head), centre, radius
 
 
-#: spurious objects in 12 noise-free frames of the course look: the goal (none) holds on the
-#: course's own family; the chains of overlapping same-colour discs of the others are still
-#: fitted with an extra circle now and then (benchmarks/vision/run.py measures the rate)
-COURSE_SPURIOUS = {"course": 0, "cluttered": 1, "trap": 4, "corridor": 1}
+#: spurious objects in 12 noise-free frames of the course look: the goal (none) holds but on
+#: the trap's U, where the simulator's compositing leaves light seams between overlapping
+#: discs and a disc's fit is split now and then (benchmarks/vision/run.py measures the rate)
+COURSE_SPURIOUS = {"course": 0, "cluttered": 0, "trap": 2, "corridor": 0}
 
 
 @pytest.mark.parametrize("style", STYLES)

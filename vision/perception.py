@@ -266,7 +266,8 @@ def _analyse(
     for c, count in enumerate(counts):
         if c < 2 or c >= classes.plate_class or count < math.pi * _MIN_RADIUS**2:
             continue
-        core = cv2.morphologyEx((cls == c).view(np.uint8), cv2.MORPH_OPEN, _ELLIPSE5)
+        mask = cv2.morphologyEx((cls == c).view(np.uint8), cv2.MORPH_CLOSE, _SQUARE3)
+        core = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _ELLIPSE5)
         n, comp, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
         for j in range(1, n):
             bx0, by0, bw, bh, area = stats[j].tolist()
@@ -289,6 +290,7 @@ def _analyse(
 
 
 _ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+_SQUARE3 = np.ones((3, 3), np.uint8)  # closes the 1-2 px seams where discs overlap
 
 
 @njit(cache=True, nogil=True)
@@ -411,8 +413,8 @@ def _without_robot_parts(
 ) -> list[_Disc]:
     """Drop the dark circles that are parts of a course robot, not obstacles: the rings
     round its markers (centred on a marker), its wheels (small, beside a marker), and the
-    pieces of a ring or wheel cut by the image's edge (a circle fitted to them is centred
-    outside the image)."""
+    pieces of a ring or wheel cut by the image's edge (a circle fitted to them reaches past
+    the edge, or is centred outside the image)."""
     if ring_class < 0:
         return found
     w, h = size
@@ -426,9 +428,10 @@ def _without_robot_parts(
             return False
         near = min(math.hypot(d.x - m.x, d.y - m.y) for m in markers)
         outside = not (0 <= d.x <= w and 0 <= d.y <= h)
+        at_edge = min(d.x - d.r, d.y - d.r, w - d.x - d.r, h - d.y - d.r) < 1.0
         return (
             near < _RING_REACH
-            or (near < _WHEEL_REACH and d.r < _WHEEL_RADIUS)
+            or (near < _WHEEL_REACH and (d.r < _WHEEL_RADIUS or at_edge))
             or (outside and near < d.r + _WHEEL_REACH)
         )
 
