@@ -365,12 +365,15 @@ def _dark_cells_explained(grid: Grid, discs: np.ndarray, fallback: np.ndarray, r
     for k, _, x, y, _, marker, *_ in discs.tolist():
         if marker:
             markers.setdefault(int(k), []).append((x, y))
+    # every dark cell once (not one pass over the grid per region): its region and centre
+    rows, cols = np.nonzero(grid.cell_class == ring)
+    region = grid.labels[rows, cols]
     for k in np.flatnonzero(grid.count[:, ring]).tolist():
         if fallback[k]:
             continue
-        cells = np.argwhere((grid.labels == k) & (grid.cell_class == ring))
-        xs, ys = cells[:, 1] * SCALE + half + 0.5, cells[:, 0] * SCALE + half + 0.5
-        near = np.full(len(cells), np.inf)
+        mine = region == k
+        xs, ys = cols[mine] * SCALE + half + 0.5, rows[mine] * SCALE + half + 0.5
+        near = np.full(len(xs), np.inf)
         for mx, my in markers.get(k, ()):
             near = np.minimum(near, np.hypot(xs - mx, ys - my))
         if not np.all(near < _WHEEL_REACH):

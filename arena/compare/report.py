@@ -141,11 +141,7 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
                 if log:
                     ax.set_xscale("log")
                 ax.grid(alpha=0.3)
-            fig.tight_layout()
-            path = folder / f"{exp}-{metric}.png"
-            fig.savefig(path, dpi=90)
-            plt.close(fig)
-            figs[f"{exp}-{metric}"] = path
+            figs[f"{exp}-{metric}"] = _save(fig, folder / f"{exp}-{metric}.png")
         fig, ax = plt.subplots(figsize=(8, 0.35 * len(planners) + 1.5))
         width = 0.8 / max(len(fams), 1)
         for i, fam in enumerate(sorted(fams)):
@@ -155,13 +151,19 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
         ax.set_xlabel("success rate (valid exact paths / feasible problems)")
         ax.set_xlim(0, 1.05)
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = folder / f"{exp}-success.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        figs[f"{exp}-success"] = path
+        figs[f"{exp}-success"] = _save(fig, folder / f"{exp}-success.png")
         figs[f"{exp}-map"] = _map(rows, exp, folder)
     return figs
+
+
+def _save(fig, path: Path) -> Path:
+    """Write a figure as PNG and free it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 def _map(rows: list[dict], exp: str, folder: Path) -> Path:
