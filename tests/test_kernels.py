@@ -172,6 +172,60 @@ def test_edge_fit_recovers_a_circle():
     assert np.allclose(got[0], [cx, cy, r], atol=0.05)  # and it is the circle drawn
 
 
+def _edge_points(discs_drawn, hidden=None, size=80):
+    """The partial-coverage pixels of the union of ``discs_drawn`` (anti-aliased), less the
+    pixels ``hidden`` says are covered by something else."""
+    ys, xs = np.mgrid[0:size, 0:size] + 0.5
+    alpha = np.zeros((size, size))
+    for cx, cy, r in discs_drawn:
+        alpha = np.maximum(alpha, np.clip(r + 0.5 - np.hypot(xs - cx, ys - cy), 0, 1))
+    edge = (alpha > 0.02) & (alpha < 0.98)
+    if hidden is not None:
+        edge &= ~hidden(xs, ys)
+    return xs[edge], ys[edge], alpha[edge]
+
+
+BANDS = np.array([6.0, 4.0, 2.5, 1.5, 1.5, 1.5])
+
+
+def test_a_disc_seen_in_two_lobes_is_one_circle():
+    # a disc whose middle two other-coloured neighbours cover (the corner of a trap wall):
+    # the distance transform seeds a small circle in each lobe, and the edge fit may settle
+    # there; one circle explains more of the edge
+    cx, cy, r = 40.2, 39.7, 18.0
+
+    def hidden(xs, ys):
+        return (np.hypot(xs - 40, ys - 12) < 16) | (np.hypot(xs - 40, ys - 68) < 16)
+
+    ex, ey, ea = _edge_points([(cx, cy, r)], hidden)
+    lobes = np.array([[33.0, 40.0, 12.0], [47.0, 40.0, 12.0]])
+    got = discs._join_split(ex, ey, ea, lobes, BANDS)
+    assert got.shape == (1, 3) and np.allclose(got[0], [cx, cy, r], atol=0.1)
+    want = ref.join_split(ex, ey, ea, lobes, BANDS)
+    assert np.allclose(got, want, atol=1e-6)
+
+
+def test_two_overlapping_discs_stay_two():
+    truth = np.array([[26.0, 40.0, 18.0], [52.0, 41.0, 18.0]])  # a chain, 26 px apart
+    ex, ey, ea = _edge_points(truth)
+    got = discs._join_split(ex, ey, ea, discs._fit_points(ex, ey, ea, truth + 1.5, BANDS), BANDS)
+    assert got.shape == (2, 3)
+    assert np.allclose(got[np.argsort(got[:, 0])], truth, atol=0.1)
+
+
+def test_join_split_matches_its_twin():
+    for _ in range(30):
+        k = int(RNG.integers(2, 5))
+        truth = np.column_stack(
+            [RNG.uniform(20, 60, k), RNG.uniform(20, 60, k), RNG.uniform(8, 18, k)]
+        )
+        ex, ey, ea = _edge_points(truth)
+        start = truth + RNG.normal(0, 2, truth.shape)
+        got = discs._join_split(ex, ey, ea, start, BANDS)
+        want = ref.join_split(ex, ey, ea, start, BANDS)
+        assert got.shape == want.shape and np.allclose(got, want, atol=1e-6)
+
+
 def test_coverage_map():
     for _ in range(20):
         h, w = 24, 30

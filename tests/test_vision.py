@@ -33,18 +33,12 @@ def summary(family, seeds, noise=0.0, lighting=0.0, style="course"):
     return ident / total, spurious, np.array(pos), np.array(head), centre, radius
 
 
-#: spurious objects in 12 noise-free frames of the course look: the goal (none) holds but on
-#: the trap's U, where the simulator's compositing leaves light seams between overlapping
-#: discs and a disc's fit is split now and then (benchmarks/vision/run.py measures the rate)
-COURSE_SPURIOUS = {"course": 0, "cluttered": 0, "trap": 2, "corridor": 0}
-
-
 @pytest.mark.parametrize("style", STYLES)
 @pytest.mark.parametrize("family", families())
 def test_noise_free_frames_meet_the_goals(family, style):
     ident, spurious, pos, head, centre, radius = summary(family, range(12), style=style)
     assert ident == 1.0
-    assert spurious <= (COURSE_SPURIOUS[family] if style == "course" else 0)
+    assert spurious == 0  # trap seed 3 (course look): a wall corner seen in two lobes
     assert not np.isnan(pos).any()
     assert np.median(pos) <= 0.3 and np.median(head) <= 0.005
     assert np.median(radius) <= 0.5 and np.median(centre) <= 0.3

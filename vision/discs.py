@@ -113,9 +113,8 @@ def fit_edges(
     if not circles:
         return []
     seeds_ = np.array(circles, dtype=float).reshape(-1, 3)
-    fitted = _fit_points(
-        ex.astype(float), ey.astype(float), ea.astype(float), seeds_, np.array(bands, float)
-    )
+    ex, ey, ea, bands_ = ex.astype(float), ey.astype(float), ea.astype(float), np.array(bands)
+    fitted = _join_split(ex, ey, ea, _fit_points(ex, ey, ea, seeds_, bands_), bands_)
     return [tuple(c) for c in fitted.tolist()]
 
 
@@ -177,6 +176,59 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
             if rr > 0:
                 new[k, 0], new[k, 1], new[k, 2] = ncx + mx, ncy + my, math.sqrt(rr)
         out = _merge_close(new)
+    return out
+
+
+#: two circles whose centres are nearer than this share of their radii's sum may be one disc
+#: seen in two pieces (neighbours in a chain sit at about 0.8)
+_JOIN_NEAR = 0.65
+
+
+@njit(cache=True, nogil=True)
+def _explained(ex, ey, ea, circles):  # pragma: no cover - compiled
+    """How many edge points lie within 1 px of some circle's rim (the edge point sits
+    ``alpha - 1/2`` px beyond its pixel centre, radially)."""
+    n = 0
+    for i in range(len(ex)):
+        for k in range(len(circles)):
+            d = math.hypot(ex[i] - circles[k, 0], ey[i] - circles[k, 1]) + ea[i] - 0.5
+            if abs(d - circles[k, 2]) < 1.0:
+                n += 1
+                break
+    return n
+
+
+@njit(cache=True, nogil=True)
+def _join_split(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
+    """One disc whose middle its neighbours cover shows two lobes, and the distance
+    transform seeds one small circle in each. Try each near pair as one circle (seeded on
+    the circle round both, refitted with the others): a circle fewer that explains at least
+    as many edge points is the better model, and is kept."""
+    out = circles
+    joined = True
+    while joined and len(out) >= 2:
+        joined = False
+        base = _explained(ex, ey, ea, out)
+        for i in range(len(out)):
+            for j in range(i + 1, len(out)):
+                d = math.hypot(out[i, 0] - out[j, 0], out[i, 1] - out[j, 1])
+                if d >= _JOIN_NEAR * (out[i, 2] + out[j, 2]):
+                    continue
+                trial = np.empty((len(out) - 1, 3))
+                m = 0
+                for k in range(len(out)):
+                    if k != i and k != j:
+                        trial[m] = out[k]
+                        m += 1
+                trial[m, 0] = (out[i, 0] + out[j, 0]) / 2
+                trial[m, 1] = (out[i, 1] + out[j, 1]) / 2
+                trial[m, 2] = d / 2 + max(out[i, 2], out[j, 2])
+                trial = _fit_points(ex, ey, ea, trial, bands)
+                if _explained(ex, ey, ea, trial) >= base:
+                    out, joined = trial, True
+                    break
+            if joined:
+                break
     return out
 
 

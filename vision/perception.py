@@ -261,9 +261,13 @@ def _analyse(
     even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64)
     xs = np.broadcast_to(np.arange(x0, x1, dtype=np.float32)[None, :] + 0.5, cls.shape)
     ys = np.broadcast_to(np.arange(y0, y1, dtype=np.float32)[:, None] + 0.5, cls.shape)
-    out = []
+    out: list[_Disc] = []
     counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()
-    for c, count in enumerate(counts):
+    ring = classes.ring_class
+    # the ring's colour last: a dark blob wholly round a marker found here is its ring
+    order = sorted(range(len(counts)), key=lambda c: c == ring)
+    for c in order:
+        count = counts[c]
         if c < 2 or c >= classes.plate_class or count < math.pi * _MIN_RADIUS**2:
             continue
         mask = cv2.morphologyEx((cls == c).view(np.uint8), cv2.MORPH_CLOSE, _SQUARE3)
@@ -282,11 +286,27 @@ def _analyse(
             wx0, wx1 = max(bx0 - 8, 0), min(bx0 + bw + 8, cls.shape[1])
             win = np.s_[wy0:wy1, wx0:wx1]
             blob = comp[win] == j
+            if c == ring and _is_ring(blob, x0 + wx0, y0 + wy0, out):
+                continue
             sub_roi = (x0 + wx0, y0 + wy0, x0 + wx1, y0 + wy1)
             out += _circles(
                 even[win], cls[win], c, blob, xs[win], ys[win], classes, sub_roi, (w, h)
             )
     return out
+
+
+def _is_ring(blob: np.ndarray, x0: int, y0: int, found: list[_Disc]) -> bool:
+    """Whether every pixel of ``blob`` (origin ``x0, y0``) lies within ``_RING_REACH`` of
+    one marker among ``found``: the dark ring round a course marker, whole or in pieces,
+    not an obstacle (nothing else fits there beside a robot's marker)."""
+    markers = [(d.x, d.y) for d in found if d.kind != "obstacle"]
+    if not markers:
+        return False
+    ys, xs = np.nonzero(blob)
+    xs, ys = xs + (x0 + 0.5), ys + (y0 + 0.5)
+    return any(
+        float(np.max((xs - mx) ** 2 + (ys - my) ** 2)) < _RING_REACH**2 for mx, my in markers
+    )
 
 
 _ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))

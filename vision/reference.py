@@ -9,6 +9,7 @@ library calls them.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import cv2
@@ -17,6 +18,7 @@ import numpy as np
 from core.geometry import disc_free_mask
 from vision.discs import (
     _FINE_MARGIN,
+    _JOIN_NEAR,
     _MERGE,
     _RING_COS,
     _RING_SIN,
@@ -242,6 +244,37 @@ def fit_points(ex, ey, ea, circles, bands) -> np.ndarray:
             if rr > 0:
                 new[k] = cx + mx, cy + my, math.sqrt(rr)
         out = merge_close(new)
+    return out
+
+
+def explained(ex, ey, ea, circles) -> int:
+    """:func:`vision.discs._explained`: edge points (moved ``alpha - 1/2`` px out) within
+    1 px of some rim."""
+    if len(circles) == 0:
+        return 0
+    d = np.hypot(ex[:, None] - circles[:, 0], ey[:, None] - circles[:, 1]) + ea[:, None] - 0.5
+    return int((np.abs(d - circles[:, 2]) < 1.0).any(axis=1).sum())
+
+
+def join_split(ex, ey, ea, circles, bands) -> np.ndarray:
+    """:func:`vision.discs._join_split`: the first pair (in order) nearer than
+    ``_JOIN_NEAR`` of their radii's sum whose joint circle, seeded round both and refitted
+    with the rest, explains at least as many edge points replaces them; again until none
+    does."""
+    out = np.array(circles, dtype=float).reshape(-1, 3)
+    while len(out) >= 2:
+        base = explained(ex, ey, ea, out)
+        for i, j in itertools.combinations(range(len(out)), 2):
+            d = math.dist(out[i, :2], out[j, :2])
+            if d >= _JOIN_NEAR * (out[i, 2] + out[j, 2]):
+                continue
+            seed = [*(out[i, :2] + out[j, :2]) / 2, d / 2 + max(out[i, 2], out[j, 2])]
+            trial = fit_points(ex, ey, ea, np.vstack([np.delete(out, [i, j], 0), seed]), bands)
+            if explained(ex, ey, ea, trial) >= base:
+                out = trial
+                break
+        else:
+            return out
     return out
 
 
