@@ -8,6 +8,7 @@ a kernel that drifted from its meaning fails here.
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 
@@ -137,9 +138,12 @@ def test_free_mask():
 def test_classify_and_owner():
     frame = FRAMES[3]
     coef = random_coef()
-    even, cls = perception._classify(frame, 100, 50, 300, 200, coef, RGB)
-    even_ref, cls_ref = ref.classify(frame, 100, 50, 300, 200, coef, RGB)
+    cells = (RNG.random((frame.shape[0] // 4, frame.shape[1] // 4)) < 0.5).astype(np.uint8)
+    even, cls = perception._classify(frame, 100, 50, 300, 200, coef, RGB, cells, 4)
+    even_ref, cls_ref = ref.classify(frame, 100, 50, 300, 200, coef, RGB, cells, 4)
     assert np.allclose(even, even_ref) and np.array_equal(cls, cls_ref)
+    ys, xs = np.mgrid[50:200, 100:300]
+    assert (cls[cells[ys // 4, xs // 4] == 0] == 0).all()  # outside the cells: background
     comp = RNG.integers(0, 4, (30, 40)).astype(np.int32)
     labels = RNG.integers(0, 6, (20, 25)).astype(np.int32)
     for j in (1, 2, 3):
@@ -357,3 +361,21 @@ def test_line_of_sight_walk():
         margin = float(RNG.choice([0.0, 3.0, 8.0]))
         got = _line_free(free, ax, ay, bx, by, margin)
         assert got == line_free_reference(free, ax, ay, bx, by, margin)
+
+
+def test_blobs_worked_on_their_box_equal_the_whole_mask():
+    # perception._blobs crops a colour's mask to the box it fills: the same closing,
+    # opening and labels (in the same order) as on the whole mask
+    for _ in range(200):
+        h, w = RNG.integers(20, 160, 2)
+        yy, xx = np.mgrid[0:h, 0:w]
+        mask = np.zeros((h, w), np.uint8)
+        for _ in range(int(RNG.integers(0, 5))):
+            cx, cy, r = RNG.uniform(0, w), RNG.uniform(0, h), RNG.uniform(2, 30)
+            mask |= ((xx - cx) ** 2 + (yy - cy) ** 2 < r * r).astype(np.uint8)
+        mask &= (RNG.random((h, w)) > 0.02).astype(np.uint8)  # seams and holes
+        whole = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+        whole = cv2.morphologyEx(whole, cv2.MORPH_OPEN, perception._ELLIPSE5)
+        n, comp, stats, _ = cv2.connectedComponentsWithStats(whole, connectivity=8)
+        n2, comp2, stats2 = perception._blobs(mask)
+        assert n2 == n and np.array_equal(comp2, comp) and np.array_equal(stats2[1:], stats[1:])

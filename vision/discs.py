@@ -43,15 +43,22 @@ COV_LEFT, COV_RED = 6, 10
 WHOLE_HIDDEN, WHOLE_ROUNDNESS = 0.01, 1.03
 
 
+#: a marker's surround is robot (body, plate, ring) all round: this much background
+#: around a disc makes it an obstacle (one between black obstacles in a chain, one of a
+#: marker's colour touching a robot)
+_GROUND_MAX = 0.1
+
+
 @njit(cache=True, nogil=True)
 def what_is_under(body, plate, ground, dark, ring_body, surfaces, c):  # pragma: no cover
     """From the classes just outside a disc (counts of the flat body grey, the course's
     light plate, the background and the dark ring colour): whether it is a marker (mostly
-    on a robot, or in a dark ring), and the class whose colour lies under it (the ring's,
-    the plate's, the body's or the background's). ``surfaces``: the plate's and the ring's
-    classes (-1: none); ``c``: the disc's own class (a ring-coloured disc in a ring is no
-    marker: the ring's own pieces)."""
-    marker = body + plate + dark > ring_body * max(body + plate + ground + dark, 1)
+    on a robot, or in a dark ring, and next to no background), and the class whose colour
+    lies under it (the ring's, the plate's, the body's or the background's). ``surfaces``:
+    the plate's and the ring's classes (-1: none); ``c``: the disc's own class (a
+    ring-coloured disc in a ring is no marker: the ring's own pieces)."""
+    total = max(body + plate + ground + dark, 1)
+    marker = body + plate + dark > ring_body * total and ground <= _GROUND_MAX * total
     if not marker:
         return False, 0
     if dark > body + plate and surfaces[1] >= 0:
@@ -181,7 +188,7 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
 
 #: two circles whose centres are nearer than this share of their radii's sum may be one disc
 #: seen in two pieces (neighbours in a chain sit at about 0.8)
-_JOIN_NEAR = 0.65
+_JOIN_NEAR = 0.75
 
 
 @njit(cache=True, nogil=True)

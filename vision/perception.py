@@ -258,7 +258,10 @@ def _analyse(
 ) -> list:
     x0, y0, x1, y1 = roi
     h, w = frame.shape[:2]
-    even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64)
+    # only pixels of the region's cells and their neighbours (a chain's box is mostly the
+    # background inside the chain's bend, and other regions' objects)
+    near = cv2.dilate((labels == region).view(np.uint8), _SQUARE5)
+    even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64, near, int(scale[0]))
     xs = np.broadcast_to(np.arange(x0, x1, dtype=np.float32)[None, :] + 0.5, cls.shape)
     ys = np.broadcast_to(np.arange(y0, y1, dtype=np.float32)[:, None] + 0.5, cls.shape)
     out: list[_Disc] = []
@@ -270,9 +273,7 @@ def _analyse(
         count = counts[c]
         if c < 2 or c >= classes.plate_class or count < math.pi * _MIN_RADIUS**2:
             continue
-        mask = cv2.morphologyEx((cls == c).view(np.uint8), cv2.MORPH_CLOSE, _SQUARE3)
-        core = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _ELLIPSE5)
-        n, comp, stats, _ = cv2.connectedComponentsWithStats(core, connectivity=8)
+        n, comp, stats = _blobs((cls == c).view(np.uint8))
         for j in range(1, n):
             bx0, by0, bw, bh, area = stats[j].tolist()
             if area < math.pi * _MIN_RADIUS**2:
@@ -295,6 +296,26 @@ def _analyse(
     return out
 
 
+def _blobs(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """The blobs of one colour's ``mask``: closed over the 1-2 px seams where discs overlap,
+    opened to drop thin pieces (anti-aliased rims of other colours, the laser), labelled
+    (``cv2.connectedComponentsWithStats``' count, labels and stats). Worked on the box the
+    mask fills, with a margin that keeps every operation exact."""
+    bx, by, bw, bh = cv2.boundingRect(mask)
+    h, w = mask.shape
+    # even origins: OpenCV labels 2x2 blocks, so the labels' order follows the grid's parity
+    ox0, oy0 = max(bx - 10, 0) & ~1, max(by - 10, 0) & ~1
+    ox1, oy1 = min(bx + bw + 10, w), min(by + bh + 10, h)
+    sub = cv2.morphologyEx(mask[oy0:oy1, ox0:ox1], cv2.MORPH_CLOSE, _SQUARE3)
+    sub = cv2.morphologyEx(sub, cv2.MORPH_OPEN, _ELLIPSE5)
+    n, part, stats, _ = cv2.connectedComponentsWithStats(sub, connectivity=8)
+    comp = np.zeros(mask.shape, np.int32)
+    comp[oy0:oy1, ox0:ox1] = part
+    stats[:, 0] += ox0
+    stats[:, 1] += oy0
+    return n, comp, stats
+
+
 def _is_ring(blob: np.ndarray, x0: int, y0: int, found: list[_Disc]) -> bool:
     """Whether every pixel of ``blob`` (origin ``x0, y0``) lies within ``_RING_REACH`` of
     one marker among ``found``: the dark ring round a course marker, whole or in pieces,
@@ -314,14 +335,20 @@ _SQUARE3 = np.ones((3, 3), np.uint8)  # closes the 1-2 px seams where discs over
 
 
 @njit(cache=True, nogil=True)
-def _classify(frame, x0, y0, x1, y1, coef, rgb):  # pragma: no cover - compiled
+def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cover - compiled
     """The box ``x0..x1, y0..y1`` as under even light (float32 RGB) and each pixel's
-    nearest palette class."""
+    nearest palette class, for the pixels whose detection-grid cell (``step`` px) is set in
+    ``cells``; the others are taken as background (class 0, its colour)."""
     norm2 = squared_norms(rgb)
     even = np.empty((y1 - y0, x1 - x0, 3), np.float32)
-    cls = np.empty((y1 - y0, x1 - x0), np.uint8)
+    cls = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    gh, gw = cells.shape
     for y in range(y0, y1):
         for x in range(x0, x1):
+            if not cells[min(y // step, gh - 1), min(x // step, gw - 1)]:
+                even[y - y0, x - x0, 0], even[y - y0, x - x0, 1] = rgb[0, 0], rgb[0, 1]
+                even[y - y0, x - x0, 2] = rgb[0, 2]
+                continue
             g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
             r, gr, b = frame[y, x, 0] / g, frame[y, x, 1] / g, frame[y, x, 2] / g
             even[y - y0, x - x0, 0], even[y - y0, x - x0, 1] = r, gr
@@ -468,7 +495,13 @@ def _dedupe(found: list[_Disc]) -> list[_Disc]:
     overlapping discs fitted with one circle too many, where two of them meet)."""
     kept: list[_Disc] = []
     for d in sorted(found, key=lambda d: -d.r):
-        same = [k for k in kept if k.kind == d.kind and k.colour == d.colour]
+        same = [
+            k
+            for k in kept
+            if k.kind == d.kind
+            and k.colour == d.colour
+            and math.hypot(d.x - k.x, d.y - k.y) < d.r + k.r  # only overlapping ones count
+        ]
         if any(math.hypot(d.x - k.x, d.y - k.y) < 0.6 * k.r for k in same):
             continue
         if same and _covered(d, same) > _COVERED:

@@ -18,6 +18,7 @@ import numpy as np
 from core.geometry import disc_free_mask
 from vision.discs import (
     _FINE_MARGIN,
+    _GROUND_MAX,
     _JOIN_NEAR,
     _MERGE,
     _RING_COS,
@@ -150,11 +151,16 @@ def free_mask(w: int, h: int, obstacles: np.ndarray) -> np.ndarray:
 # --- vision.perception ---------------------------------------------------------------------
 
 
-def classify(frame, x0, y0, x1, y1, coef, rgb) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`vision.perception._classify`: the box under even light, and its classes."""
+def classify(frame, x0, y0, x1, y1, coef, rgb, cells, step) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`vision.perception._classify`: the box under even light, and its classes; a
+    pixel whose grid cell is not in ``cells`` is the background."""
     ys, xs = np.mgrid[y0:y1, x0:x1]
     even = frame[y0:y1, x0:x1] / gain(coef, xs, ys)[..., None]
-    return even.astype(np.float32), nearest(even, rgb).astype(np.uint8)
+    cls = nearest(even, rgb).astype(np.uint8)
+    gh, gw = cells.shape
+    out = ~cells[np.minimum(ys // step, gh - 1), np.minimum(xs // step, gw - 1)].astype(bool)
+    even[out], cls[out] = rgb[0], 0
+    return even.astype(np.float32), cls
 
 
 def owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) -> int:
@@ -174,9 +180,11 @@ def owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) -> int:
 def what_is_under(counts: dict[str, int], ring_body: float, surfaces, c: int) -> tuple[bool, int]:
     """:func:`vision.discs.what_is_under`, from a dict of the surround's class counts
     (``body``, ``plate``, ``ground``, ``dark``): a marker if robot or ring make up more
-    than ``ring_body`` of it; under it the ring, else the plate or the body."""
+    than ``ring_body`` of it and background at most ``_GROUND_MAX``; under it the ring,
+    else the plate or the body."""
     robot = counts["body"] + counts["plate"] + counts["dark"]
-    if robot <= ring_body * max(robot + counts["ground"], 1):
+    total = max(robot + counts["ground"], 1)
+    if robot <= ring_body * total or counts["ground"] > _GROUND_MAX * total:
         return False, 0
     plate_class, ring_class = int(surfaces[0]), int(surfaces[1])
     if counts["dark"] > counts["body"] + counts["plate"] and ring_class >= 0:
