@@ -299,9 +299,9 @@ def test_vouching_for_refitted_markers():
         if change == "cut":
             r[2, discs.FIT_CUT] = 1
         elif change == "hidden":
-            r[1, discs.FIT_HIDDEN] = 20
+            r[1, discs.FIT_HIDDEN] = 900 * discs.WHOLE_HIDDEN + 1  # just over the share
         elif change == "round":
-            r[0, discs.FIT_ROUND] = 1.05
+            r[0, discs.FIT_ROUND] = discs.WHOLE_ROUNDNESS + 0.01
         elif change == "far":
             r[3, 0] += 30
         elif change == "grown":

@@ -39,8 +39,10 @@ COV_X, COV_Y, COV_AREA, COV_ROUND, COV_HIDDEN, COV_SUPPORT = range(6)
 COV_LEFT, COV_RED = 6, 10
 
 #: a whole disc hides at most this share of its support, and is at most this much less round
-#: (second moment over a disc's) than a disc
-WHOLE_HIDDEN, WHOLE_ROUNDNESS = 0.01, 1.03
+#: (second moment over a disc's) than a disc. The course's discs are hard-edged and then
+#: smoothed: whole ones measure 1.01-1.04 (1.00 drawn anti-aliased), up to 1.05 under noise;
+#: two same-coloured discs merged, 0.8 radii apart, measure 1.06
+WHOLE_HIDDEN, WHOLE_ROUNDNESS = 0.02, 1.06
 
 
 #: a marker's surround is robot (body, plate, ring) all round: this much background
@@ -69,7 +71,7 @@ def what_is_under(body, plate, ground, dark, ring_body, surfaces, c):  # pragma:
 @njit(cache=True, nogil=True)
 def is_whole_disc(cut, hidden, support, roundness):  # pragma: no cover - compiled
     """Whether a fitted disc is whole: not cut by the image edge, not partly hidden (at most
-    1 % of its support neither its colour nor what lies under it), and round."""
+    2 % of its support neither its colour nor what lies under it), and round."""
     return not cut and hidden <= WHOLE_HIDDEN * support and roundness < WHOLE_ROUNDNESS
 
 
@@ -364,8 +366,8 @@ def whole_discs(
     ``count``, ``mean``, ``box`` are the detection grid's per-region, per-class tallies.
     Returns ``(discs, fallback)``: one row per disc (:data:`DISC_FIELDS`) of the regions
     that passed, and per region whether it needs the general path: a disc there is cut
-    by the image edge, partly hidden (more than 1 % of its support is neither its colour
-    nor what lies under it), not round (second moment 3 % over a disc's), or inconsistent
+    by the image edge, partly hidden (more than 2 % of its support is neither its colour
+    nor what lies under it), not round (second moment 6 % over a disc's), or inconsistent
     with its samples.
     """
     norm2 = squared_norms(rgb)
