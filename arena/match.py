@@ -192,6 +192,7 @@ class _Side:
             "slew_rate": spec.servo_slew_rate,
             "control_period": period,
             "robot_radius": team.robot_radius,
+            "robot_spec": spec,
             "max_wheel_speed": spec.max_wheel_speed,
             "wheel_base": spec.wheel_base,
         }

@@ -14,6 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from arena import hiding
+from arena.game.robot import RobotSpec
+from arena.game.shadow import viewpoints
+from arena.hiding import perpendicular_foot, report_hide_point
 from control import aim_laser
 from core.geometry import point_segment_distance, segment_closest, tangent_rays
 from core.registry import Registry
@@ -46,16 +50,7 @@ class Decision:
     note: str = ""
 
 
-# --- the hiding geometry (section 5.3) -------------------------------------------------
-
-
-def perpendicular_foot(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float]:
-    """Foot ``O`` of the perpendicular from ``c`` onto the line ``a b``, and its parameter
-    ``k`` (``O = a + k (b - a)``), eq. 5.1-5.3 with eq. 5.3's denominator corrected to
-    ``(x_b - x_a)^2 + (y_b - y_a)^2``."""
-    ab = b - a
-    k = -((a[0] - c[0]) * ab[0] + (a[1] - c[1]) * ab[1]) / (ab[0] ** 2 + ab[1] ** 2)  # eq. 5.3
-    return a + k * ab, float(k)  # eq. 5.2
+# --- the hiding point of a disc robot (section 5.3) ------------------------------------
 
 
 def in_shadow(p: np.ndarray, enemy: np.ndarray, disc: np.ndarray, tol: float = 0.0) -> bool:
@@ -222,20 +217,38 @@ class Tactic(ABC):
 
 
 class Hide(Tactic):
-    """Go to the nearest hidden point (:func:`hide_point`), re-evaluated as the enemy moves.
+    """Hide the whole robot: go to the nearest pose whose footprint lies in an obstacle's
+    laser shadow as the enemy's laser sees it (:func:`arena.hiding.hide_pose`: from its
+    laser point now, or from anywhere within ``reach`` px of it), ``margin`` px inside the
+    shadow and ``clearance`` px clear of the obstacles; and again as the enemy moves round
+    (it is a pursuit round an obstacle, and the hider has the inside line).
 
-    ``hysteresis``: another obstacle's point must be this much nearer (fraction of the
-    current one's distance) before the robot switches to it, so that it does not dither
-    between two obstacles. ``recompute``: px the enemy or the robot must move before the
-    geometry is recomputed.
+    Where no pose hides all of the robot (an obstacle narrower than the robot, seen from
+    afar), the pose that leaves the least of it out: the shadow is widened by each of
+    ``exposures`` px in turn (a sliver thinner than the attacker's firing corridor cannot
+    be shot at). ``hysteresis``: another obstacle's pose must cost this much less (share
+    of the current one's) before the robot switches to it; ``recompute``: px the enemy or
+    the robot must move before the geometry is recomputed.
     """
 
     name = "hide"
 
     def __init__(
-        self, robot_radius: float = 45.0, hysteresis: float = 0.25, recompute: float = 3.0
+        self,
+        robot_spec: RobotSpec | None = None,
+        margin: float = 4.0,
+        clearance: float = 6.0,
+        reach: float = 0.0,
+        exposures: tuple[float, ...] = (0.0, 3.0, 6.0, 10.0, 15.0, 25.0, 40.0),
+        headings: int = 32,
+        turn_weight: float = 30.0,
+        hysteresis: float = 0.25,
+        recompute: float = 3.0,
     ):
-        self.robot_radius, self.hysteresis, self.recompute = robot_radius, hysteresis, recompute
+        self.spec = robot_spec or RobotSpec()
+        self.margin, self.clearance, self.reach = margin, clearance, reach
+        self.exposures, self.headings, self.turn_weight = tuple(exposures), headings, turn_weight
+        self.hysteresis, self.recompute = hysteresis, recompute
         self.reset()
 
     def reset(self, seed: int = 0) -> None:
@@ -243,32 +256,64 @@ class Hide(Tactic):
         self._goal: np.ndarray | None = None
         self._obstacle: int | None = None
         self._seen: tuple[list[float], list[float]] | None = None
+        self._note = ""
 
     def decide(self, obs: Observation) -> Decision:
         if obs.own is None:
             return Decision(None, note="own robot not seen")
         if obs.enemy is None:
-            return Decision(self._goal, note="enemy not seen: keep the last hiding point")
+            return Decision(self._goal, note="enemy not seen: keep the last hiding pose")
         if (
             self._seen is not None
             and self._goal is not None
             and math.dist(obs.enemy[:2].tolist(), self._seen[1]) < self.recompute
             and math.dist(obs.own[:2].tolist(), self._seen[0]) < self.recompute
         ):
-            return Decision(self._goal, note="hiding")
+            return Decision(self._goal, note=self._note)
         self._seen = (obs.own[:2].tolist(), obs.enemy[:2].tolist())
-        points = hide_points(obs.own, obs.enemy, obs.obstacles, self.robot_radius, obs.bounds)
-        options = [(math.dist(p[:2], obs.own[:2]), i, p) for i, p in points.items()]
+        views = viewpoints(self.spec.laser_point(obs.enemy), self.reach)
+        h, w = obs.free_mask.shape
+        options, exposure = {}, 0.0
+        for exposure in (-self.margin, *self.exposures):
+            options = hiding.hide_poses(
+                obs.own, views, obs.obstacles, self.spec.footprint_dims, (0.0, 0.0, w, h),
+                self.clearance, -exposure, self.headings, self.turn_weight,
+            )  # fmt: skip
+            if options:
+                break
         if not options:
             self._goal, self._obstacle = None, None
             return Decision(None, note="no obstacle can hide the robot")
-        options.sort(key=lambda o: o[0])
-        dist, i, p = options[0]
-        current = next((o for o in options if o[1] == self._obstacle), None)
-        if current is not None and current[0] <= dist * (1 + self.hysteresis) + 5.0:
-            dist, i, p = current  # keep hiding behind the same obstacle
-        self._goal, self._obstacle = p, i
-        return Decision(p, note=f"hiding behind obstacle {i}")
+        i = min(options, key=lambda k: options[k][1])
+        if self._obstacle in options:
+            if options[self._obstacle][1] <= options[i][1] * (1 + self.hysteresis) + 5.0:
+                i = self._obstacle  # keep hiding behind the same obstacle
+        self._goal, self._obstacle = options[i][0], i
+        out = f", {max(exposure, 0.0):g} px out" if exposure > 0 else ""
+        self._note = f"hiding behind obstacle {i}{out}"
+        return Decision(self._goal, note=self._note)
+
+
+class HideReport(Tactic):
+    """The course report's hiding rule as printed (section 5.2-5.3): the nearest of the feet
+    of the perpendiculars from the robot onto the lines from the enemy through each
+    obstacle, behind the obstacle, facing away from the enemy
+    (:func:`arena.hiding.report_hide_point`), followed as the enemy moves. It hides the
+    robot's centre, not its body: the report's own measure of what hiding is worth."""
+
+    name = "hide-report"
+
+    def __init__(self, robot_radius: float = 45.0):
+        self.robot_radius = robot_radius
+        self.reset()
+
+    def decide(self, obs: Observation) -> Decision:
+        if obs.own is None or obs.enemy is None:
+            return Decision(None, note="robot or enemy not seen")
+        point, i = report_hide_point(obs.own, obs.enemy, obs.obstacles, self.robot_radius)
+        if point is None:
+            return Decision(None, note="no obstacle")
+        return Decision(point, note=f"behind obstacle {i} (the report's rule)")
 
 
 def _clear(p: np.ndarray, obstacles: np.ndarray, radius: float) -> bool:
@@ -462,6 +507,7 @@ def _random_free(rng: np.random.Generator, obs: Observation, radius: float) -> n
 TACTICS: Registry[Tactic] = Registry("tactic")
 for _name, _factory in (
     ("hide", Hide),
+    ("hide-report", HideReport),
     ("attack", Attack),
     ("idle", Idle),
     ("wander", Wander),
@@ -481,6 +527,7 @@ __all__ = [
     "Decision",
     "Flee",
     "Hide",
+    "HideReport",
     "Idle",
     "Observation",
     "Tactic",

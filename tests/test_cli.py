@@ -33,7 +33,13 @@ def test_render_from_toml(tmp_path):
 def test_scenarios_lists_families(capsys):
     assert main(["scenarios"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [ln.split()[0] for ln in lines] == ["course", "cluttered", "trap", "corridor"]
+    assert [ln.split()[0] for ln in lines] == [
+        "course",
+        "cluttered",
+        "trap",
+        "corridor",
+        "contested",
+    ]
 
 
 def test_bad_scenario_is_a_clear_error(capsys):

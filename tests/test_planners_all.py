@@ -82,7 +82,9 @@ def test_r2_planner_paths_are_valid_and_never_beat_the_optimum(name, optimum):
             problem.obstacles, problem.bounds, problem.robot_radius, backend="fcl"
         )
         free = checker.segments_free(path[:-1], path[1:])
-        if name == "asia":  # point-checked: every point free, the cuts counted exactly
+        if "segments_in_collision" in plan.stats:
+            # point-checked (asia, and a shortcut that cannot mend the cut it was given):
+            # every point free, the cuts counted exactly
             assert checker.states_free(path).all()
             assert plan.stats["segments_in_collision"] == int(np.sum(~free))
         else:

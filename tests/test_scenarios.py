@@ -15,7 +15,7 @@ SPEC = RobotSpec()
 
 
 def test_families_listed():
-    assert families() == ["course", "cluttered", "trap", "corridor"]
+    assert families() == ["course", "cluttered", "trap", "corridor", "contested"]
     with pytest.raises(ValueError, match="known: .*course"):
         generate("maze", 0)
     with pytest.raises(ValueError, match="seed"):

@@ -169,7 +169,7 @@ def test_line_free_walks_the_mask():
 
 
 def test_tactic_registry():
-    assert tactics.available() == ["attack", "flee", "hide", "idle", "wander"]
+    assert tactics.available() == ["attack", "flee", "hide", "hide-report", "idle", "wander"]
     with pytest.raises(ValueError, match="unknown tactic 'dance'; available"):
         tactics.make("dance")
     with pytest.raises(ValueError, match=r"unknown parameters \['speed'\]"):

@@ -15,6 +15,7 @@ import numpy as np
 from arena.game.footprint import FootprintCollider, footprint_inside
 from arena.game.robot import TEAMS, RobotSpec
 from arena.game.scenario import IMAGE_SIZE, Scenario
+from arena.game.shadow import footprint_hidden
 from core.geometry import wrap_angle
 from vision.palette import Palette
 
@@ -39,7 +40,7 @@ def generate(family: str, seed: int) -> Scenario:
     obstacles, starts = _FAMILIES[family](rng)
     names = list(Palette().obstacles)
     colours = tuple(names[i] for i in rng.integers(0, len(names), len(obstacles)))
-    if family == "course":  # the course's black obstacle is the larger one
+    if family in ("course", "contested"):  # the course's black obstacle is the larger one
         obstacles = obstacles.copy()
         obstacles[[c == "black" for c in colours], 2] = COURSE_BLACK_RADIUS
     return Scenario(
@@ -216,9 +217,38 @@ def _corridor(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
     return discs, {"A": a, "B": b}
 
 
+def _contested(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
+    """The course's obstacles, the robots placed apart (axles at least 250 px apart) with no
+    line of fire at the start: the hider's whole footprint in an obstacle's shadow as the
+    attacker's laser sees it (4 px inside), within 60 px of that obstacle (near cover)."""
+    for attempt in range(_MAX_TRIES):
+        if attempt % 200 == 0:  # some maps leave no room: draw the obstacles again
+            obstacles, _ = _course(rng)
+            collider = FootprintCollider(obstacles, {t: _SPEC.footprint_dims for t in TEAMS})
+        a = _place_robot(rng, obstacles, "A", {})
+        disc = obstacles[rng.integers(len(obstacles))]
+        laser = _SPEC.laser_point(a)
+        u = (disc[:2] - laser) / np.linalg.norm(disc[:2] - laser)
+        # the hider's axle somewhere behind the disc, turned any way
+        spot = disc[:2] + u * (disc[2] + rng.uniform(30.0, 160.0))
+        spot += np.array([-u[1], u[0]]) * rng.uniform(-25.0, 25.0)
+        b = np.array([spot[0], spot[1], rng.uniform(-math.pi, math.pi)])
+        if math.dist(a[:2], b[:2]) < 250.0 or not _footprint_ok(collider, "B", b, 8.0):
+            continue
+        if collider.robots_distance({"A": a, "B": b}) <= 8.0:
+            continue
+        near = FootprintCollider(disc[None, :], {"B": _SPEC.footprint_dims})
+        if near.obstacle_distance("B", b)[0] < 60.0 and footprint_hidden(
+            _SPEC.corners(b), laser[None, :], disc, 4.0
+        ):
+            return obstacles, {"A": a, "B": b}
+    raise RuntimeError("could not place the robots apart with the hider under cover")
+
+
 _FAMILIES: dict[str, Callable[[np.random.Generator], tuple[np.ndarray, Starts]]] = {
     "course": _course,
     "cluttered": _cluttered,
     "trap": _trap,
     "corridor": _corridor,
+    "contested": _contested,
 }

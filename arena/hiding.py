@@ -1,0 +1,322 @@
+"""Hiding the whole robot: the nearest pose whose footprint lies in an obstacle's shadow.
+
+The shadow seen from one point is three half-planes (:mod:`arena.game.shadow`); seen from
+the enemy's laser now and from anywhere it can get to within a short horizon (a disc about
+it, held in a polygon), it is the half-planes of the polygon's vertices. For one heading,
+the axle positions whose footprint is hidden and inside the image are then a convex
+polygon, and those clear of the obstacles are that polygon less a rounded rectangle round
+each obstacle. Its nearest point to the robot is the robot's own position, a projection
+onto one piece of that boundary (a line or an arc), or where two pieces meet: all are
+generated and the nearest valid one kept, for each of a set of headings.
+
+The course report's own rule (section 5.3: the foot of the perpendicular on the line from
+the enemy through an obstacle) is :func:`report_hide_point`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from arena.game.shadow import halfplanes
+from core.geometry import rectangle_corners, rectangle_point_distance
+
+_corners = njit(cache=True, nogil=True)(rectangle_corners)
+_rect_distance = njit(cache=True, nogil=True)(rectangle_point_distance)
+_EPS = 1e-6  # px of slack for points that lie on a boundary by construction
+
+
+def perpendicular_foot(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float]:
+    """Foot ``O`` of the perpendicular from ``c`` onto the line ``a b``, and its parameter
+    ``k`` (``O = a + k (b - a)``), eq. 5.1-5.3 with eq. 5.3's denominator corrected to
+    ``(x_b - x_a)^2 + (y_b - y_a)^2``."""
+    a, b, c = (np.asarray(v, float)[:2] for v in (a, b, c))
+    ab = b - a
+    k = -((a[0] - c[0]) * ab[0] + (a[1] - c[1]) * ab[1]) / (ab[0] ** 2 + ab[1] ** 2)  # eq. 5.3
+    return a + k * ab, float(k)  # eq. 5.2
+
+
+def report_hide_point(own, enemy, obstacles, robot_radius: float) -> tuple[np.ndarray, int]:
+    """The course report's hiding point (section 5.2-5.3, figure 5.2): for each obstacle,
+    the foot of the perpendicular from the robot onto the line from the enemy through the
+    obstacle's centre (:func:`perpendicular_foot`), moved along the line to behind the
+    obstacle when it falls short (to its radius plus ``robot_radius`` beyond the centre);
+    the nearest of them, as ``[x, y, theta]`` facing away from the enemy (figure 5.5 b),
+    and its obstacle's index. ``(None, -1)`` with no obstacles."""
+    own, enemy = np.asarray(own, float)[:2], np.asarray(enemy, float)[:2]
+    best, index = None, -1
+    for i, (x, y, r) in enumerate(np.asarray(obstacles, float).reshape(-1, 3)):
+        centre = np.array([x, y])
+        span = float(np.hypot(*(centre - enemy)))
+        if span <= 1e-9:
+            continue
+        _, k = perpendicular_foot(enemy, centre, own)
+        k = max(k, 1.0 + (r + robot_radius) / span)  # behind the obstacle, not short of it
+        point = enemy + k * (centre - enemy)
+        if best is None or math.dist(point, own) < math.dist(best[:2], own):
+            away = math.atan2(point[1] - enemy[1], point[0] - enemy[0])
+            best, index = np.array([point[0], point[1], away]), i
+    return best, index
+
+
+def hide_pose(
+    own,
+    views,
+    obstacles,
+    footprint: tuple[float, float, float],
+    image: tuple[float, float, float, float],
+    clearance: float = 6.0,
+    margin: float = 4.0,
+    headings: int = 32,
+    turn_weight: float = 30.0,
+) -> tuple[np.ndarray, int] | tuple[None, int]:
+    """The nearest pose ``(x, y, theta)`` of the robot (its axle, as ``own``) whose whole
+    footprint is hidden from every one of ``views`` behind one obstacle, with ``margin`` px
+    to spare, at least ``clearance`` px clear of every obstacle and inside ``image``; and
+    the index of the obstacle that hides it. ``(None, -1)`` when no pose is hidden.
+
+    ``footprint`` is ``(length, width, axle_offset)`` (:attr:`RobotSpec.footprint_dims`).
+    Nearest: least ``|position change| + turn_weight * |heading change|`` (px, px/rad), over
+    ``headings`` headings evenly spaced from the robot's own.
+    """
+    options = hide_poses(
+        own, views, obstacles, footprint, image, clearance, margin, headings, turn_weight
+    )
+    if not options:
+        return None, -1
+    i = min(options, key=lambda k: options[k][1])
+    return options[i][0], i
+
+
+def hide_poses(
+    own,
+    views,
+    obstacles,
+    footprint: tuple[float, float, float],
+    image: tuple[float, float, float, float],
+    clearance: float = 6.0,
+    margin: float = 4.0,
+    headings: int = 32,
+    turn_weight: float = 30.0,
+) -> dict[int, tuple[np.ndarray, float]]:
+    """For each obstacle that can hide the robot, its nearest hidden pose (as
+    :func:`hide_pose` finds it) and that pose's cost, keyed by the obstacle's index."""
+    own = np.asarray(own, float)
+    views = np.asarray(views, float).reshape(-1, 2)
+    obstacles = np.asarray(obstacles, float).reshape(-1, 3)
+    length, width, ahead = (float(v) for v in footprint)
+    out = {}
+    for i in range(len(obstacles)):
+        cost, x, y, th = _nearest_pose(
+            float(own[0]), float(own[1]), float(own[2]), views, obstacles, i,
+            length / 2, width / 2, ahead, np.asarray(image, float), float(clearance),
+            float(margin), int(headings), float(turn_weight),
+        )  # fmt: skip
+        if math.isfinite(cost):
+            out[i] = (np.array([x, y, th]), float(cost))
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _clip(poly, n, a, b, c):  # pragma: no cover - compiled
+    """Sutherland-Hodgman: the first ``n`` vertices of the convex polygon ``poly`` cut to
+    ``a x + b y >= c``; returns the new vertices and their count."""
+    out = np.empty((n + 1 if n > 0 else 1, 2))
+    m = 0
+    for k in range(n):
+        px, py = poly[k, 0], poly[k, 1]
+        qx, qy = poly[(k + 1) % n, 0], poly[(k + 1) % n, 1]
+        fp, fq = a * px + b * py - c, a * qx + b * qy - c
+        if fp >= 0:
+            out[m, 0], out[m, 1] = px, py
+            m += 1
+        if (fp >= 0) != (fq >= 0):
+            t = fp / (fp - fq)
+            out[m, 0], out[m, 1] = px + t * (qx - px), py + t * (qy - py)
+            m += 1
+    return out, m
+
+
+@njit(cache=True, nogil=True)
+def _nearest_pose(
+    qx,
+    qy,
+    qth,
+    views,
+    obstacles,
+    caster,
+    hl,
+    hw,
+    ahead,
+    image,
+    clearance,
+    margin,
+    headings,
+    turn_weight,
+):  # pragma: no cover - compiled
+    """:func:`hide_pose` for one caster: ``(cost, x, y, theta)``, cost ``inf`` for none."""
+    best, bx, by, bth = math.inf, 0.0, 0.0, 0.0
+    nv = len(views)
+    planes = np.zeros((3 * nv, 3))
+    for v in range(nv):
+        h = halfplanes(views[v, 0], views[v, 1], obstacles[caster, 0], obstacles[caster, 1],
+                        obstacles[caster, 2])  # fmt: skip
+        if len(h) == 0:
+            return best, bx, by, bth
+        planes[3 * v : 3 * v + 3] = h
+    offs = np.zeros((4, 2))
+    for j in range(headings):
+        turn = 2.0 * math.pi * j / headings
+        turn = turn if turn <= math.pi else turn - 2.0 * math.pi
+        th = qth + turn
+        if turn_weight * abs(turn) >= best:
+            continue
+        cs = _corners(0.0, 0.0, th, hl, hw, ahead)
+        for k in range(4):
+            offs[k, 0], offs[k, 1] = cs[k][0], cs[k][1]
+        cx, cy = ahead * math.cos(th), ahead * math.sin(th)  # the footprint's centre
+        # axle positions keeping the corners in the image, then in every shadow
+        poly = np.empty((4, 2))
+        x0, x1 = image[0] - offs[:, 0].min(), image[2] - offs[:, 0].max()
+        y0, y1 = image[1] - offs[:, 1].min(), image[3] - offs[:, 1].max()
+        if x0 > x1 or y0 > y1:
+            continue
+        poly[0, 0], poly[0, 1], poly[1, 0], poly[1, 1] = x0, y0, x1, y0
+        poly[2, 0], poly[2, 1], poly[3, 0], poly[3, 1] = x1, y1, x0, y1
+        n = 4
+        for p in range(len(planes)):
+            a, b = planes[p, 0], planes[p, 1]
+            worst = min(a * offs[0, 0] + b * offs[0, 1], a * offs[1, 0] + b * offs[1, 1])
+            worst = min(
+                worst, min(a * offs[2, 0] + b * offs[2, 1], a * offs[3, 0] + b * offs[3, 1])
+            )
+            poly, n = _clip(poly, n, a, b, planes[p, 2] + margin - worst)
+            if n == 0:
+                break
+        if n < 3:
+            continue
+        # the boundary pieces: the polygon's edges (lines through its vertices), and the
+        # rounded rectangle round each obstacle near it (offset sides, corner arcs)
+        lo_x, hi_x = poly[:n, 0].min(), poly[:n, 0].max()
+        lo_y, hi_y = poly[:n, 1].min(), poly[:n, 1].max()
+        lines = np.empty((n + 4 * len(obstacles), 4))  # point x, y, unit direction x, y
+        circles = np.empty((4 * len(obstacles), 3))
+        nl, nc = 0, 0
+        for k in range(n):
+            px, py = poly[k, 0], poly[k, 1]
+            dx, dy = poly[(k + 1) % n, 0] - px, poly[(k + 1) % n, 1] - py
+            d = math.hypot(dx, dy)
+            if d > 1e-9:
+                lines[nl, 0], lines[nl, 1], lines[nl, 2], lines[nl, 3] = px, py, dx / d, dy / d
+                nl += 1
+        for o in range(len(obstacles)):
+            ox, oy, rad = obstacles[o, 0], obstacles[o, 1], obstacles[o, 2] + clearance
+            # the axle positions whose footprint comes within rad of the centre: the
+            # footprint reflected through the centre, grown by rad
+            far_x = ox - offs[:, 0].max() - rad > hi_x or ox - offs[:, 0].min() + rad < lo_x
+            far_y = oy - offs[:, 1].max() - rad > hi_y or oy - offs[:, 1].min() + rad < lo_y
+            if far_x or far_y:
+                continue
+            mx, my = ox - cx, oy - cy  # the reflected rectangle's centre
+            for k in range(4):
+                ux, uy = ox - offs[k, 0], oy - offs[k, 1]
+                wx, wy = ox - offs[(k + 1) % 4, 0], oy - offs[(k + 1) % 4, 1]
+                circles[nc, 0], circles[nc, 1], circles[nc, 2] = ux, uy, rad
+                nc += 1
+                dx, dy = wx - ux, wy - uy
+                d = math.hypot(dx, dy)
+                nx, ny = -dy / d, dx / d
+                if nx * ((ux + wx) / 2 - mx) + ny * ((uy + wy) / 2 - my) < 0:
+                    nx, ny = -nx, -ny  # outwards
+                lines[nl, 0], lines[nl, 1] = ux + rad * nx, uy + rad * ny
+                lines[nl, 2], lines[nl, 3] = dx / d, dy / d
+                nl += 1
+        # candidates: the robot's position, the polygon's vertices, projections onto every
+        # piece, and every two pieces' crossings
+        cand = np.empty((1 + n + nl + nc + 2 * (nl + nc) * (nl + nc), 2))
+        m = 0
+        cand[m, 0], cand[m, 1] = qx, qy
+        m += 1
+        for k in range(n):
+            cand[m, 0], cand[m, 1] = poly[k, 0], poly[k, 1]
+            m += 1
+        for k in range(nl):
+            t = (qx - lines[k, 0]) * lines[k, 2] + (qy - lines[k, 1]) * lines[k, 3]
+            cand[m, 0], cand[m, 1] = lines[k, 0] + t * lines[k, 2], lines[k, 1] + t * lines[k, 3]
+            m += 1
+        for k in range(nc):
+            d = math.hypot(qx - circles[k, 0], qy - circles[k, 1])
+            ux, uy = (
+                ((qx - circles[k, 0]) / d, (qy - circles[k, 1]) / d) if d > 1e-12 else (1.0, 0.0)
+            )
+            cand[m, 0] = circles[k, 0] + circles[k, 2] * ux
+            cand[m, 1] = circles[k, 1] + circles[k, 2] * uy
+            m += 1
+        for k in range(nl):
+            ax, ay, aux, auy = lines[k, 0], lines[k, 1], lines[k, 2], lines[k, 3]
+            for k2 in range(k + 1, nl):
+                den = aux * lines[k2, 3] - auy * lines[k2, 2]
+                if abs(den) > 1e-12:
+                    t = (
+                        (lines[k2, 0] - ax) * lines[k2, 3] - (lines[k2, 1] - ay) * lines[k2, 2]
+                    ) / den
+                    cand[m, 0], cand[m, 1] = ax + t * aux, ay + t * auy
+                    m += 1
+            for c in range(nc):
+                fx, fy = ax - circles[c, 0], ay - circles[c, 1]
+                bq = fx * aux + fy * auy
+                disc = bq * bq - (fx * fx + fy * fy - circles[c, 2] ** 2)
+                if disc >= 0:
+                    root = math.sqrt(disc)
+                    for t in (-bq - root, -bq + root):
+                        cand[m, 0], cand[m, 1] = ax + t * aux, ay + t * auy
+                        m += 1
+        for c in range(nc):
+            for c2 in range(c + 1, nc):
+                x1_, y1_, r1 = circles[c, 0], circles[c, 1], circles[c, 2]
+                x2_, y2_, r2 = circles[c2, 0], circles[c2, 1], circles[c2, 2]
+                d = math.hypot(x2_ - x1_, y2_ - y1_)
+                if abs(r1 - r2) < d < r1 + r2:
+                    a_ = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
+                    h_ = math.sqrt(max(r1 * r1 - a_ * a_, 0.0))
+                    px, py = x1_ + a_ * (x2_ - x1_) / d, y1_ + a_ * (y2_ - y1_) / d
+                    cand[m, 0], cand[m, 1] = px - h_ * (y2_ - y1_) / d, py + h_ * (x2_ - x1_) / d
+                    cand[m + 1, 0] = px + h_ * (y2_ - y1_) / d
+                    cand[m + 1, 1] = py - h_ * (x2_ - x1_) / d
+                    m += 2
+        tcost = turn_weight * abs(turn)
+        sign = _orientation(poly, n)
+        for k in range(m):
+            x, y = cand[k, 0], cand[k, 1]
+            cost = math.hypot(x - qx, y - qy) + tcost
+            if cost >= best:
+                continue
+            inside = True
+            for e in range(n):  # in the (convex, counter-clockwise or not) polygon
+                ex, ey = poly[e, 0], poly[e, 1]
+                fx, fy = poly[(e + 1) % n, 0], poly[(e + 1) % n, 1]
+                cross = (fx - ex) * (y - ey) - (fy - ey) * (x - ex)
+                if cross * sign < -_EPS * math.hypot(fx - ex, fy - ey):
+                    inside = False
+                    break
+            if not inside:
+                continue
+            for o in range(len(obstacles)):
+                gap = _rect_distance(x + cx, y + cy, th, hl, hw, obstacles[o, 0], obstacles[o, 1])
+                if gap < obstacles[o, 2] + clearance - _EPS:
+                    inside = False
+                    break
+            if inside:
+                best, bx, by, bth = cost, x, y, th
+    return best, bx, by, bth
+
+
+@njit(cache=True, nogil=True)
+def _orientation(poly, n):  # pragma: no cover - compiled
+    """+1 for a counter-clockwise polygon (in x right, y up terms), -1 for clockwise."""
+    s = 0.0
+    for k in range(n):
+        s += poly[k, 0] * poly[(k + 1) % n, 1] - poly[(k + 1) % n, 0] * poly[k, 1]
+    return 1.0 if s >= 0 else -1.0
