@@ -45,7 +45,13 @@ class Team:
     this far from the image edge (default: the circumscribed radius, so that no heading
     takes the footprint out of the image, which loses the match). A robot that drives for
     ``stuck_time`` s without getting anywhere (its footprint against an obstacle) backs off
-    and plans afresh (:mod:`arena.recovery`; 0: never)."""
+    and plans afresh (:mod:`arena.recovery`; 0: never).
+
+    Plans are budgeted by collision checks, ``planning_checks`` (given to every planner
+    that takes ``max_checks``: OMPL's), so that a match never depends on the wall clock or
+    on how busy the machine is; ``planning_time`` s is only a safety net. ``None`` lets
+    OMPL's planners run on ``planning_time`` alone, as PRM, PRM* and FMT must (their budget
+    cannot be counted): such a match is not reproducible."""
 
     tactic: str = "attack"
     planner: str = "rrtconnect"
@@ -58,6 +64,7 @@ class Team:
     planner_params: dict = field(default_factory=dict)
     controller_params: dict = field(default_factory=dict)
     planning_time: float = 0.1
+    planning_checks: int | None = 20_000
     edge_margin: float = RobotSpec().circumscribed_radius
     stuck_time: float = 1.0
 
@@ -84,6 +91,29 @@ class Team:
             )
         planners.parameters(self.planner)  # unknown names fail here, with the list
         control.parameters(self.controller)
+        if self.planning_checks is not None and not (
+            isinstance(self.planning_checks, int) and self.planning_checks > 0
+        ):
+            raise ValueError(
+                f"planning_checks must be a positive integer or None, got {self.planning_checks!r}"
+            )
+        try:
+            planners.make(self.planner, **self.planner_kwargs())
+        except ValueError as e:
+            if "max_checks" in str(e):
+                raise ValueError(
+                    f"planner {self.planner!r} cannot plan on a collision-check budget inside "
+                    "matches; give the team planning_checks=None to run it on planning_time "
+                    f"(seconds: the match is then not reproducible). {e}"
+                ) from None
+            raise
+
+    def planner_kwargs(self) -> dict:
+        """The planner's parameters: the team's, with the check budget where it applies."""
+        kwargs = dict(self.planner_params)
+        if self.planning_checks is not None and "max_checks" in planners.parameters(self.planner):
+            kwargs.setdefault("max_checks", self.planning_checks)
+        return kwargs
 
 
 @dataclass(frozen=True)

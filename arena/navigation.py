@@ -30,7 +30,7 @@ class Navigator:
 
     def __init__(self, team, spec: RobotSpec, controller: control.Controller):
         self.team, self.spec = team, spec
-        self.planner = planners.make(team.planner, **team.planner_params)
+        self.planner = planners.make(team.planner, **team.planner_kwargs())
         self.controller = controller
         self.follower: control.PathFollower | None = None
         self.path: np.ndarray | None = None

@@ -102,6 +102,18 @@ def test_team_validation():
         Team(controller="lqr")
 
 
+def test_plans_in_matches_run_on_a_check_budget():
+    assert Team(planner="rrtconnect").planner_kwargs() == {"max_checks": 20_000}
+    assert Team(planner="rrtconnect", planning_checks=500).planner_kwargs()["max_checks"] == 500
+    assert Team(planner="asia").planner_kwargs() == {}  # no clock in it: nothing to budget
+    assert Team(planner="rrtconnect", planning_checks=None).planner_kwargs() == {}
+    with pytest.raises(ValueError, match="planning_checks=None"):
+        Team(planner="prm")  # its budget cannot be counted
+    assert Team(planner="prm", planning_checks=None).planner_kwargs() == {}
+    with pytest.raises(ValueError, match="planning_checks must be"):
+        Team(planning_checks=-3)
+
+
 def test_cli_play_writes_an_animation(tmp_path, capsys):
     gif = tmp_path / "match.gif"
     code = main(

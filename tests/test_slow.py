@@ -62,3 +62,42 @@ def test_planners_valid_and_never_shorter_than_tangent_over_20_seeds(family):
             if plan.solved:
                 assert best.solved and checker.path_free(plan.path), (name, family, seed)
                 assert plan.length >= best.length - 1e-6
+
+
+_MATCH = """
+import json
+from arena.match import MatchSpec, Team, play
+spec = MatchSpec(
+    "contested", 0, Team("attack", "rrtconnect", perception="vision"),
+    Team("hide", "asia", perception="vision"), time_limit=6.0, seed=0,
+)
+r = play(spec)
+print(json.dumps({
+    "outcome": r.outcome, "time": r.time, "ticks": r.ticks,
+    "events": [repr(e) for e in r.events], "notes": r.notes,
+    "A": r.trajectories["A"].tolist(), "B": r.trajectories["B"].tolist(),
+    "paths": [(t, role, p.tolist()) for t, role, p in r.paths],
+}))
+"""
+
+
+@pytest.mark.slow
+def test_a_match_is_the_same_cold_and_warm(tmp_path):
+    # one spec in two fresh processes: one compiling every kernel into an empty cache (the
+    # first use after an install), one with the kernels cached; every event the same
+    import json
+    import os
+    import subprocess
+    import sys
+
+    def run(cache: str) -> dict:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run(
+            [sys.executable, "-c", _MATCH], env=env, capture_output=True, text=True, check=True
+        )
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    cold = run(str(tmp_path / "empty-cache"))
+    warm = run(str(tmp_path / "empty-cache"))  # the cache the cold run filled
+    assert cold == warm
+    assert cold["events"] or cold["outcome"] == "timeout"

@@ -427,15 +427,17 @@ def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, surfaces, under):
     return out
 
 
-@njit(cache=True, nogil=True, fastmath=True)
+@njit(cache=True, nogil=True)
 def _row(row, x0, x1, cx, gain, slope, under, axis, use, resid_max):  # pragma: no cover
     """Coverage sums over pixels ``x0..x1`` of one row: ``sum a, sum a dx, sum a dx^2``,
     the pixels that are a mix of this colour and ``under``, the core pixels (``a > 1/2``)
     and their colour sums (under even light). Only the channels ``use`` (1 or 0) count: a
     channel the camera saturates is not linear in the coverage. The gain is ``gain + slope
     (x + 1/2 - cx)`` and its inverse its second-order expansion about ``cx`` (the gain
-    varies by a few percent across a disc). Single precision and branch-free, so that it
-    vectorizes."""
+    varies by a few percent across a disc). Single precision and branch-free. Not
+    ``fastmath``: with it the sums' order is LLVM's, and a kernel compiled afresh and one
+    loaded from numba's cache gave sums apart in the 8th digit, enough to change a match
+    (``tests/test_slow.py`` plays one cold and warm)."""
     one, zero, half = np.float32(1.0), np.float32(0.0), np.float32(0.5)
     inv0, e, c = np.float32(1.0 / gain), np.float32(slope / gain), np.float32(cx)
     ur, ug, ub = np.float32(under[0]), np.float32(under[1]), np.float32(under[2])
@@ -475,7 +477,7 @@ def _row(row, x0, x1, cx, gain, slope, under, axis, use, resid_max):  # pragma: 
     return s0, sx, s2, seen, core, mr, mg, mb
 
 
-@njit(cache=True, nogil=True, fastmath=True)
+@njit(cache=True, nogil=True)
 def _whole_disc(
     frame, coef, rgb, norm2, c, cx, cy, r0, resid_max, ring_body, surfaces, under_known
 ):  # pragma: no cover - compiled

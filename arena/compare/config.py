@@ -47,6 +47,7 @@ _TEAM_KEYS = {
     "replan_period",
     "replan_shift",
     "planning_time",
+    "planning_checks",
     "tactic_params",
     "planner_params",
     "controller_params",
@@ -244,9 +245,11 @@ def _teams(entries, where: str, default_tactic: str) -> tuple[tuple[str, Team], 
             )
         fields = {k: v for k, v in e.items() if k != "name"}
         fields.setdefault("tactic", tactic)
+        if fields.get("planning_checks") in (0, False):  # TOML has no None: 0 is off
+            fields["planning_checks"] = None
         try:
             team = Team(**fields)
-            planners.make(team.planner, **team.planner_params)
+            planners.make(team.planner, **team.planner_kwargs())
             control.make(team.controller, **team.controller_params)
             tactics.make(team.tactic, **team.tactic_params)
         except (ValueError, TypeError) as err:
