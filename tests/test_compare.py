@@ -195,7 +195,28 @@ def test_the_report_names_every_planner_and_experiment(tmp_path, small_config):
         assert name in md and name in page
     assert "data:image/png;base64," in page and (out / "figures").is_dir()
     assert "Wilson" in md and "| rank | planner |" in md
+    assert "## Matches: the hider's side" in md and (out / "figures" / "matches.png").is_file()
     assert main(["report", str(out / "results.sqlite")]) == 0
+
+
+def test_the_hiders_scores():
+    from arena.compare import metrics
+    from arena.compare.report import match_summary
+    from arena.match import STAGES
+
+    def row(winner, time, hit, ok=True):
+        r = dict(experiment="m", attacker="a", hider="h", ok=ok, winner=winner, time=time)
+        r.update(hit=hit, time_to_hit=time if hit else None, collisions=1, out_of_bounds=0)
+        r.update(recoveries=2, mpc_median_ms=None, **{f"ms_{s}": 0.1 for s in STAGES})
+        return r
+
+    rows = [row("attacker", 3.0, 1), row("hider", 30.0, 0), row("hider", 30.0, 0)]
+    rows += [row("attacker", 12.0, 0), row(None, None, None, ok=False)]  # out of bounds; failed
+    (m,) = match_summary(rows)
+    assert (m["survived"], m["matches"], m["failed_trials"]) == (2, 5, 1)
+    assert m["survival"] == 0.5 and (m["survival_lo"], m["survival_hi"]) == metrics.wilson(2, 4)
+    assert m["time_survived"] == 21.0  # the median of 3, 30, 30, 12
+    assert m["recoveries"] == 8 and m["hits"] == 1
 
 
 def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path, small_config):

@@ -87,6 +87,8 @@ def match_summary(rows: list[dict]) -> list[dict]:
         ok = [r for r in rs if r["ok"]]
         k = sum(r["hit"] for r in ok)
         lo, hi = metrics.wilson(k, len(ok))
+        alive = sum(r["winner"] == "hider" for r in ok)
+        alive_lo, alive_hi = metrics.wilson(alive, len(ok))
         out.append(
             {
                 "experiment": exp,
@@ -99,6 +101,15 @@ def match_summary(rows: list[dict]) -> list[dict]:
                 "lo": lo,
                 "hi": hi,
                 "time_to_hit": _median([r["time_to_hit"] for r in ok if r["hit"]]),
+                # the hider's scores: the matches it won (no hit by the time limit, or the
+                # attacker out of the image first) and how long each lasted
+                "survived": alive,
+                "survival": alive / len(ok) if ok else math.nan,
+                "survival_lo": alive_lo,
+                "survival_hi": alive_hi,
+                "time_survived": _median([r["time"] for r in ok if r["time"] is not None]),
+                "recoveries": sum(r["recoveries"] or 0 for r in ok),
+                "mpc_median_ms": _median([r["mpc_median_ms"] for r in ok if r["mpc_median_ms"]]),
                 "collisions": sum(r["collisions"] or 0 for r in ok),
                 "out_of_bounds": sum(r["out_of_bounds"] or 0 for r in ok),
                 "ms_per_tick": _median([sum(r[f"ms_{s}"] or 0 for s in STAGES) for r in ok]),
@@ -154,6 +165,45 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
         figs[f"{exp}-success"] = _save(fig, folder / f"{exp}-success.png")
         figs[f"{exp}-map"] = _map(rows, exp, folder)
     return figs
+
+
+def _match_figure(rows: list[dict], folder: Path) -> Path:
+    """Per pairing: the hit rate with its 95 % Wilson interval, the times to hit, and the
+    collisions per match."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    ms = match_summary(rows)
+    labels = [f"{m['attacker']} v {m['hider']}" for m in ms]
+    y = np.arange(len(ms))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 0.4 * len(ms) + 1.8), sharey=True)
+    rate = np.array([m["rate"] for m in ms], float)
+    lo = np.clip(rate - np.array([m["lo"] for m in ms], float), 0, None)  # never below 0
+    hi = np.clip(np.array([m["hi"] for m in ms], float) - rate, 0, None)
+    axes[0].errorbar(np.nan_to_num(rate), y, xerr=np.nan_to_num([lo, hi]), fmt="o", capsize=3)
+    axes[0].set_xlim(-0.02, 1.02)
+    axes[0].set_xlabel("hit rate (95 % Wilson interval)")
+    times = []
+    for m in ms:
+        t = [
+            r["time_to_hit"]
+            for r in rows
+            if r["ok"] and r["hit"] and (r["experiment"], r["attacker"], r["hider"])
+            == (m["experiment"], m["attacker"], m["hider"])
+        ]
+        times.append(t or [math.nan])
+    axes[1].boxplot(times, orientation="horizontal", positions=y)
+    axes[1].set_xlabel("time to hit (s)")
+    per_match = [m["collisions"] / max(m["matches"] - m["failed_trials"], 1) for m in ms]
+    axes[2].barh(y, per_match)
+    axes[2].set_xlabel("collisions per match")
+    axes[0].set_yticks(y, labels)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return _save(fig, folder / "matches.png")
 
 
 def _save(fig, path: Path) -> Path:
@@ -217,6 +267,8 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
     matches = store.rows("match")
     summary = planning_summary(planning)
     figs = _figures(planning, summary, out / "figures") if planning else {}
+    if matches:
+        figs["matches"] = _match_figure(matches, out / "figures")
     md = ["# Planner and controller comparison", ""]
     experiments = sorted({r["experiment"] for r in planning} | {r["experiment"] for r in matches})
     md.append(
@@ -283,7 +335,27 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
                 f"| {m['out_of_bounds']} | {_fmt(m['ms_per_tick'], 2)} | "
                 f"{m['failed_trials']} |"
             )
+        md += [
+            "",
+            "## Matches: the hider's side",
+            "",
+            "| experiment | attacker | hider | survived | survival rate "
+            "| 95% Wilson interval | median time survived (s) | collisions per match "
+            "| recoveries | MPC median solve (ms) |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for m in ms:
+            n = max(m["matches"] - m["failed_trials"], 1)
+            md.append(
+                f"| {m['experiment']} | {m['attacker']} | {m['hider']} | {m['survived']} "
+                f"| {_fmt(m['survival'], 2)} | [{_fmt(m['survival_lo'], 2)}, "
+                f"{_fmt(m['survival_hi'], 2)}] | {_fmt(m['time_survived'], 2)} "
+                f"| {_fmt(m['collisions'] / n, 2)} | {m['recoveries']} "
+                f"| {_fmt(m['mpc_median_ms'], 2)} |"
+            )
         md.append("")
+        if "matches" in figs:
+            md += [f"![Matches](figures/{figs['matches'].name})", ""]
     failures = [r for r in planning + matches if not r["ok"]]
     if failures:
         md += [
