@@ -71,6 +71,7 @@ def hide_pose(
     margin: float = 4.0,
     headings: int = 32,
     turn_weight: float = 30.0,
+    axis_only: bool = False,
 ) -> tuple[np.ndarray, int] | tuple[None, int]:
     """The nearest pose ``(x, y, theta)`` of the robot (its axle, as ``own``) whose whole
     footprint is hidden from every one of ``views`` behind one obstacle, with ``margin`` px
@@ -79,11 +80,14 @@ def hide_pose(
 
     ``footprint`` is ``(length, width, axle_offset)`` (:attr:`RobotSpec.footprint_dims`).
     Nearest: least ``|position change| + turn_weight * |heading change|`` (px, px/rad), over
-    ``headings`` headings evenly spaced from the robot's own.
+    ``headings`` headings evenly spaced from the robot's own. ``axis_only``: only the poses
+    the robot reaches driving straight on or backing up, its heading kept (no turn, which
+    would swing its tail out of the shadow).
     """
     options = hide_poses(
-        own, views, obstacles, footprint, image, clearance, margin, headings, turn_weight
-    )
+        own, views, obstacles, footprint, image, clearance, margin, headings, turn_weight,
+        axis_only,
+    )  # fmt: skip
     if not options:
         return None, -1
     i = min(options, key=lambda k: options[k][1])
@@ -100,6 +104,7 @@ def hide_poses(
     margin: float = 4.0,
     headings: int = 32,
     turn_weight: float = 30.0,
+    axis_only: bool = False,
 ) -> dict[int, tuple[np.ndarray, float]]:
     """For each obstacle that can hide the robot, its nearest hidden pose (as
     :func:`hide_pose` finds it) and that pose's cost, keyed by the obstacle's index."""
@@ -112,7 +117,7 @@ def hide_poses(
         cost, x, y, th = _nearest_pose(
             float(own[0]), float(own[1]), float(own[2]), views, obstacles, i,
             length / 2, width / 2, ahead, np.asarray(image, float), float(clearance),
-            float(margin), int(headings), float(turn_weight),
+            float(margin), int(headings), float(turn_weight), bool(axis_only),
         )  # fmt: skip
         if math.isfinite(cost):
             out[i] = (np.array([x, y, th]), float(cost))
@@ -155,8 +160,10 @@ def _nearest_pose(
     margin,
     headings,
     turn_weight,
+    axis_only,
 ):  # pragma: no cover - compiled
-    """:func:`hide_pose` for one caster: ``(cost, x, y, theta)``, cost ``inf`` for none."""
+    """:func:`hide_pose` for one caster: ``(cost, x, y, theta)``, cost ``inf`` for none.
+    ``axis_only``: only poses straight ahead of or behind the robot, its heading kept."""
     best, bx, by, bth = math.inf, 0.0, 0.0, 0.0
     nv = len(views)
     planes = np.zeros((3 * nv, 3))
@@ -167,7 +174,7 @@ def _nearest_pose(
             return best, bx, by, bth
         planes[3 * v : 3 * v + 3] = h
     offs = np.zeros((4, 2))
-    for j in range(headings):
+    for j in range(1 if axis_only else headings):
         turn = 2.0 * math.pi * j / headings
         turn = turn if turn <= math.pi else turn - 2.0 * math.pi
         th = qth + turn
@@ -234,58 +241,84 @@ def _nearest_pose(
                 lines[nl, 2], lines[nl, 3] = dx / d, dy / d
                 nl += 1
         # candidates: the robot's position, the polygon's vertices, projections onto every
-        # piece, and every two pieces' crossings
+        # piece, and every two pieces' crossings (along the axis: where it crosses a piece)
         cand = np.empty((1 + n + nl + nc + 2 * (nl + nc) * (nl + nc), 2))
         m = 0
         cand[m, 0], cand[m, 1] = qx, qy
         m += 1
-        for k in range(n):
-            cand[m, 0], cand[m, 1] = poly[k, 0], poly[k, 1]
-            m += 1
-        for k in range(nl):
-            t = (qx - lines[k, 0]) * lines[k, 2] + (qy - lines[k, 1]) * lines[k, 3]
-            cand[m, 0], cand[m, 1] = lines[k, 0] + t * lines[k, 2], lines[k, 1] + t * lines[k, 3]
-            m += 1
-        for k in range(nc):
-            d = math.hypot(qx - circles[k, 0], qy - circles[k, 1])
-            ux, uy = (
-                ((qx - circles[k, 0]) / d, (qy - circles[k, 1]) / d) if d > 1e-12 else (1.0, 0.0)
-            )
-            cand[m, 0] = circles[k, 0] + circles[k, 2] * ux
-            cand[m, 1] = circles[k, 1] + circles[k, 2] * uy
-            m += 1
-        for k in range(nl):
-            ax, ay, aux, auy = lines[k, 0], lines[k, 1], lines[k, 2], lines[k, 3]
-            for k2 in range(k + 1, nl):
-                den = aux * lines[k2, 3] - auy * lines[k2, 2]
+        if axis_only:
+            ux, uy = math.cos(qth), math.sin(qth)
+            for k in range(nl):
+                den = ux * lines[k, 3] - uy * lines[k, 2]
                 if abs(den) > 1e-12:
-                    t = (
-                        (lines[k2, 0] - ax) * lines[k2, 3] - (lines[k2, 1] - ay) * lines[k2, 2]
-                    ) / den
-                    cand[m, 0], cand[m, 1] = ax + t * aux, ay + t * auy
+                    t = ((lines[k, 0] - qx) * lines[k, 3] - (lines[k, 1] - qy) * lines[k, 2]) / den
+                    cand[m, 0], cand[m, 1] = qx + t * ux, qy + t * uy
                     m += 1
             for c in range(nc):
-                fx, fy = ax - circles[c, 0], ay - circles[c, 1]
-                bq = fx * aux + fy * auy
+                fx, fy = qx - circles[c, 0], qy - circles[c, 1]
+                bq = fx * ux + fy * uy
                 disc = bq * bq - (fx * fx + fy * fy - circles[c, 2] ** 2)
                 if disc >= 0:
                     root = math.sqrt(disc)
                     for t in (-bq - root, -bq + root):
+                        cand[m, 0], cand[m, 1] = qx + t * ux, qy + t * uy
+                        m += 1
+        if not axis_only:
+            for k in range(n):
+                cand[m, 0], cand[m, 1] = poly[k, 0], poly[k, 1]
+                m += 1
+            for k in range(nl):
+                t = (qx - lines[k, 0]) * lines[k, 2] + (qy - lines[k, 1]) * lines[k, 3]
+                cand[m, 0], cand[m, 1] = (
+                    lines[k, 0] + t * lines[k, 2],
+                    lines[k, 1] + t * lines[k, 3],
+                )
+                m += 1
+            for k in range(nc):
+                d = math.hypot(qx - circles[k, 0], qy - circles[k, 1])
+                ux, uy = (
+                    ((qx - circles[k, 0]) / d, (qy - circles[k, 1]) / d)
+                    if d > 1e-12
+                    else (1.0, 0.0)
+                )
+                cand[m, 0] = circles[k, 0] + circles[k, 2] * ux
+                cand[m, 1] = circles[k, 1] + circles[k, 2] * uy
+                m += 1
+            for k in range(nl):
+                ax, ay, aux, auy = lines[k, 0], lines[k, 1], lines[k, 2], lines[k, 3]
+                for k2 in range(k + 1, nl):
+                    den = aux * lines[k2, 3] - auy * lines[k2, 2]
+                    if abs(den) > 1e-12:
+                        t = (
+                            (lines[k2, 0] - ax) * lines[k2, 3] - (lines[k2, 1] - ay) * lines[k2, 2]
+                        ) / den
                         cand[m, 0], cand[m, 1] = ax + t * aux, ay + t * auy
                         m += 1
-        for c in range(nc):
-            for c2 in range(c + 1, nc):
-                x1_, y1_, r1 = circles[c, 0], circles[c, 1], circles[c, 2]
-                x2_, y2_, r2 = circles[c2, 0], circles[c2, 1], circles[c2, 2]
-                d = math.hypot(x2_ - x1_, y2_ - y1_)
-                if abs(r1 - r2) < d < r1 + r2:
-                    a_ = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
-                    h_ = math.sqrt(max(r1 * r1 - a_ * a_, 0.0))
-                    px, py = x1_ + a_ * (x2_ - x1_) / d, y1_ + a_ * (y2_ - y1_) / d
-                    cand[m, 0], cand[m, 1] = px - h_ * (y2_ - y1_) / d, py + h_ * (x2_ - x1_) / d
-                    cand[m + 1, 0] = px + h_ * (y2_ - y1_) / d
-                    cand[m + 1, 1] = py - h_ * (x2_ - x1_) / d
-                    m += 2
+                for c in range(nc):
+                    fx, fy = ax - circles[c, 0], ay - circles[c, 1]
+                    bq = fx * aux + fy * auy
+                    disc = bq * bq - (fx * fx + fy * fy - circles[c, 2] ** 2)
+                    if disc >= 0:
+                        root = math.sqrt(disc)
+                        for t in (-bq - root, -bq + root):
+                            cand[m, 0], cand[m, 1] = ax + t * aux, ay + t * auy
+                            m += 1
+            for c in range(nc):
+                for c2 in range(c + 1, nc):
+                    x1_, y1_, r1 = circles[c, 0], circles[c, 1], circles[c, 2]
+                    x2_, y2_, r2 = circles[c2, 0], circles[c2, 1], circles[c2, 2]
+                    d = math.hypot(x2_ - x1_, y2_ - y1_)
+                    if abs(r1 - r2) < d < r1 + r2:
+                        a_ = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
+                        h_ = math.sqrt(max(r1 * r1 - a_ * a_, 0.0))
+                        px, py = x1_ + a_ * (x2_ - x1_) / d, y1_ + a_ * (y2_ - y1_) / d
+                        cand[m, 0], cand[m, 1] = (
+                            px - h_ * (y2_ - y1_) / d,
+                            py + h_ * (x2_ - x1_) / d,
+                        )
+                        cand[m + 1, 0] = px + h_ * (y2_ - y1_) / d
+                        cand[m + 1, 1] = py - h_ * (x2_ - x1_) / d
+                        m += 2
         tcost = turn_weight * abs(turn)
         sign = _orientation(poly, n)
         for k in range(m):

@@ -49,8 +49,9 @@ class Team:
 
     Plans are budgeted by collision checks, ``planning_checks`` (given to every planner
     that takes ``max_checks``: OMPL's), so that a match never depends on the wall clock or
-    on how busy the machine is; ``planning_time`` s is only a safety net. ``None`` lets
-    OMPL's planners run on ``planning_time`` alone, as PRM, PRM* and FMT must (their budget
+    on how busy the machine is; ``planning_time`` s is a safety net that the check budget
+    should meet first (RRT* spends 5,000 checks in about 80 ms here). ``None`` lets OMPL's
+    planners run on ``planning_time`` alone, as PRM, PRM* and FMT must (their budget
     cannot be counted): such a match is not reproducible."""
 
     tactic: str = "attack"
@@ -63,8 +64,8 @@ class Team:
     tactic_params: dict = field(default_factory=dict)
     planner_params: dict = field(default_factory=dict)
     controller_params: dict = field(default_factory=dict)
-    planning_time: float = 0.1
-    planning_checks: int | None = 20_000
+    planning_time: float = 0.5
+    planning_checks: int | None = 5_000
     edge_margin: float = RobotSpec().circumscribed_radius
     stuck_time: float = 1.0
 
@@ -388,10 +389,13 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
     left = right = 0.0
     nav = side.nav
     if obs.own is not None:
-        escape = None
-        if decision.goal is not None or nav.path is not None:
+        left, right = nav.steer(obs, decision, dt)
+        # a turn by the edge would swing a corner out: first move to where there is room
+        # (driving straight on or back needs none; keep_inside below sees to that)
+        turning = abs(right - left) > 0.1 * max(abs(left), abs(right), 1.0)
+        if turning and (decision.goal is not None or nav.path is not None):
             escape = edge_escape(side.spec, obs.own, side.image, obs.obstacles)
-        left, right = escape if escape is not None else nav.steer(obs, decision, dt)
+            left, right = escape if escape is not None else (left, right)
         left, right, fresh = side.recovery.step(
             obs.time, obs.own, obs.obstacles, side.image, left, right
         )

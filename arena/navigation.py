@@ -23,6 +23,7 @@ from core.geometry import wrap_angle
 
 WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
 RETRY_PERIOD = 0.25  # s between attempts while the last plan found no path
+DIRECT_HOP = 100.0  # px: a goal this near, in plain view, is driven to straight
 
 
 class Navigator:
@@ -80,6 +81,10 @@ class Navigator:
         self.goal, self.planned_at = goal.copy(), now
         self.plan_obstacles = self.same_obstacles = obs.obstacles
         counts.replans += 1
+        if self._direct(obs, goal):
+            # near and in plain view: straight there, even where the planning bounds (kept
+            # for turning anywhere) would not reach (a hiding pose by the image's edge)
+            return self._take(obs, np.array([goal[:2]]), goal)
         plan = None
         if now < self.wide_until:
             # go round wider (the circumscribed disc) if there is room
@@ -104,12 +109,28 @@ class Navigator:
         if plan is None or not plan.solved:
             self.forget()  # turn in place to aim
             return None
-        path = np.vstack([obs.own[None, :2], plan.path[1:, :2]])
+        return self._take(obs, plan.path[1:, :2], goal)
+
+    def _take(self, obs: Observation, ahead: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Follow the path from the robot through the points ``ahead`` (to the goal's
+        heading, if it has one); returns its ``(K, 2)`` points."""
+        path = np.vstack([obs.own[None, :2], ahead])
         if len(goal) == 3:
             path = np.column_stack([path, np.full(len(path), goal[2])])
         self.path = path
         self.follower = control.PathFollower(self.controller, path)
         return path[:, :2].copy()
+
+    def _direct(self, obs: Observation, goal: np.ndarray) -> bool:
+        """Whether ``goal`` is within :data:`DIRECT_HOP` and the straight way there is clear
+        of the obstacles for the team's disc."""
+        if math.hypot(goal[0] - obs.own[0], goal[1] - obs.own[1]) > DIRECT_HOP:
+            return False
+        far = (-1e6, -1e6, 1e6, 1e6)  # the image's edge is recovery's to keep
+        checker = planners.CollisionChecker(
+            obs.obstacles, far, self.team.robot_radius, backend="analytic"
+        )
+        return bool(checker.segment_free(obs.own[:2], np.asarray(goal[:2], float)))
 
     def steer(self, obs: Observation, decision: Decision, dt: float) -> tuple[float, float]:
         """Wheel speeds that follow the path; with no path, a turn in place towards the

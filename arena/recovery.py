@@ -98,11 +98,13 @@ def best_move(
     radius either way, or turning in place) that keep the footprint ``_EDGE_MARGIN`` px
     inside the image all along (leaving it loses the match), the wheel speeds that do not
     push the footprint into an obstacle (sampled from a sixteenth of ``duration`` on),
-    preferring those that leave more room to turn in place at the end (the way on may
-    start with a turn, and turning beside an obstacle is what pinned it), then the
+    preferring, when touching an obstacle, those that open the gap at once (the world
+    stops any other), then those that leave more room to turn in place at the end (the way
+    on may start with a turn, and turning beside an obstacle is what pinned it), then the
     clearest; ``None`` when none keeps inside the image."""
     moves = short_moves(spec, (math.inf, 300.0, -300.0), in_place=True)
     room = min(turning_room(spec, pose, obstacles, image), 0.0)
+    now = clearance(spec, pose, obstacles)
     best, best_key = None, None
     for left, right in moves:
         poses = [
@@ -112,8 +114,11 @@ def best_move(
         if min(edge_clearance(spec, p, image) for p in poses) < _EDGE_MARGIN:
             continue
         gap = min(clearance(spec, p, obstacles) for p in poses)
+        # in contact, the world lets a robot move only where the gap opens at once
+        first = integrate(pose, left, right, spec.wheel_base, _FIRST_INSTANT)
+        opens = now > _TOUCHING or clearance(spec, first, obstacles) > now
         roomier = min(turning_room(spec, poses[-1], obstacles, image), 0.0) > room + 1.0
-        key = (gap >= -0.5, roomier, gap)
+        key = (opens, gap >= -0.5, roomier, gap)
         if best_key is None or key > best_key:
             best, best_key = (left, right), key
     return best
@@ -161,6 +166,9 @@ def turning_room(
 
 #: px the footprint's corners keep from the image edge while backing off
 _EDGE_MARGIN = 3.0
+#: a footprint this near an obstacle is touching it (px), and how soon a move must open
+#: the gap to be allowed then (s): the world's contact rule
+_TOUCHING, _FIRST_INSTANT = 0.5, 0.005
 
 
 def edge_clearance(spec: RobotSpec, pose, image: tuple[float, float, float, float]) -> float:

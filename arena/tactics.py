@@ -15,8 +15,9 @@ import numpy as np
 from numba import njit
 
 from arena import hiding
+from arena.game.laser import cast
 from arena.game.robot import RobotSpec
-from arena.game.shadow import viewpoints
+from arena.game.shadow import segment_blocked, viewpoints
 from arena.hiding import perpendicular_foot, report_hide_point
 from control import aim_laser
 from core.geometry import point_segment_distance, segment_closest, tangent_rays
@@ -218,10 +219,12 @@ class Tactic(ABC):
 
 class Hide(Tactic):
     """Hide the whole robot: go to the nearest pose whose footprint lies in an obstacle's
-    laser shadow as the enemy's laser sees it (:func:`arena.hiding.hide_pose`: from its
-    laser point now, or from anywhere within ``reach`` px of it), ``margin`` px inside the
-    shadow and ``clearance`` px clear of the obstacles; and again as the enemy moves round
-    (it is a pursuit round an obstacle, and the hider has the inside line).
+    laser shadow as the enemy's laser sees it (:func:`arena.hiding.hide_pose`: from
+    anywhere within ``reach`` px of its laser point where there is such a pose, else from
+    the laser point now), ``margin`` px inside the shadow and ``clearance`` px clear of the
+    obstacles, reached straight on or backing up where it can be (a turn swings the tail
+    out); and again as the enemy moves round (it is a pursuit round an obstacle, and the
+    hider has the inside line).
 
     Where no pose hides all of the robot (an obstacle narrower than the robot, seen from
     afar), the pose that leaves the least of it out: the shadow is widened by each of
@@ -238,7 +241,7 @@ class Hide(Tactic):
         robot_spec: RobotSpec | None = None,
         margin: float = 4.0,
         clearance: float = 6.0,
-        reach: float = 0.0,
+        reach: float = 30.0,
         exposures: tuple[float, ...] = (0.0, 3.0, 6.0, 10.0, 15.0, 25.0, 40.0),
         headings: int = 32,
         turn_weight: float = 30.0,
@@ -271,13 +274,14 @@ class Hide(Tactic):
         ):
             return Decision(self._goal, note=self._note)
         self._seen = (obs.own[:2].tolist(), obs.enemy[:2].tolist())
-        views = viewpoints(self.spec.laser_point(obs.enemy), self.reach)
+        laser = self.spec.laser_point(obs.enemy)
         h, w = obs.free_mask.shape
         options, exposure = {}, 0.0
-        for exposure in (-self.margin, *self.exposures):
+        for exposure, axis_only, reach in self._levels():
             options = hiding.hide_poses(
-                obs.own, views, obs.obstacles, self.spec.footprint_dims, (0.0, 0.0, w, h),
-                self.clearance, -exposure, self.headings, self.turn_weight,
+                obs.own, viewpoints(laser, reach), obs.obstacles, self.spec.footprint_dims,
+                (0.0, 0.0, w, h), self.clearance, -exposure, self.headings, self.turn_weight,
+                axis_only,
             )  # fmt: skip
             if options:
                 break
@@ -292,6 +296,20 @@ class Hide(Tactic):
         out = f", {max(exposure, 0.0):g} px out" if exposure > 0 else ""
         self._note = f"hiding behind obstacle {i}{out}"
         return Decision(self._goal, note=self._note)
+
+    def _levels(self):
+        """What the search settles for, best first: hidden from wherever the enemy's laser
+        can be within ``reach`` px, then from where it is, each straight on or backing up
+        before turning (a turn swings the tail); then ever more of the robot out of the
+        shadow."""
+        if self.reach > 0:
+            yield (-self.margin, True, self.reach)
+            yield (-self.margin, False, self.reach)
+        yield (-self.margin, True, 0.0)
+        yield (-self.margin, False, 0.0)
+        for e in self.exposures:
+            yield (e, True, 0.0)
+            yield (e, False, 0.0)
 
 
 class HideReport(Tactic):
@@ -321,15 +339,23 @@ def _clear(p: np.ndarray, obstacles: np.ndarray, radius: float) -> bool:
 
 
 class Attack(Tactic):
-    """Chase the enemy's nearest marker, aim the laser at it, fire when it is safe.
+    """Chase the enemy, aim the laser at whatever part of it is exposed, fire when it is safe.
 
-    Fire only when (1) the servo points at the marker within ``aim_tolerance`` (the servo's
+    Targets: the enemy's markers (``aim_at="markers"``, the course report's rule, section
+    5.4) or, by default, any point of its footprint ``inset`` px inside the edge (the laser
+    hits the footprint; ``robot_spec`` gives its shape about the enemy's pose). Of the
+    targets with a clear line, the one the servo reaches soonest, kept while it stays
+    clear. Fire only when (1) the servo points at it within ``aim_tolerance`` (the servo's
     angle is tracked from the commands sent, at the servo's slew rate) and (2) the line from
-    the laser to the marker is free of obstacles in this robot's own perception: the walk
-    over the free-space mask of the report's ``freepath()``/``checkspace()``, widened to
-    a corridor ``margin`` px each side plus what the aim tolerance can stray over the
-    distance (a beam grazing an obstacle's edge is a wasted shot). One shot: never waste
-    it. ``standoff``: the chase stops this far from the enemy, px.
+    the laser to it is free of obstacles in this robot's own perception: the walk over the
+    free-space mask of the report's ``freepath()``/``checkspace()``, widened to a corridor
+    ``margin`` px each side plus what the aim tolerance can stray over the distance (a beam
+    grazing an obstacle's edge is a wasted shot). One shot: never waste it.
+
+    With no clear line it drives to the nearest vantage point: of points round the enemy
+    (``standoff`` px away and nearer and farther), clear of the obstacles by
+    ``robot_radius``, the nearest from which a line to its footprint is open (where a line
+    of fire opens soonest); ``standoff``: in range with a clear line it stands and aims.
     """
 
     name = "attack"
@@ -343,10 +369,18 @@ class Attack(Tactic):
         margin: float = 4.0,
         standoff: float = 150.0,
         control_period: float = 1 / 30,
+        robot_spec: RobotSpec | None = None,
+        aim_at: str = "footprint",
+        inset: float = 6.0,
+        robot_radius: float = 45.0,
     ):
+        if aim_at not in ("footprint", "markers"):
+            raise ValueError(f"aim_at must be 'footprint' or 'markers', got {aim_at!r}")
         self.laser_offset, self.servo_limit, self.margin = laser_offset, servo_limit, margin
         self.slew_rate, self.aim_tolerance = slew_rate, aim_tolerance
         self.standoff, self.control_period = standoff, control_period
+        self.spec, self.aim_at, self.inset = robot_spec or RobotSpec(), aim_at, inset
+        self.robot_radius = robot_radius
         self.reset()
 
     def reset(self, seed: int = 0) -> None:
@@ -354,6 +388,23 @@ class Attack(Tactic):
         self._servo = 0.0
         self._servo_fired = math.nan
         self.fired = False
+        self._target: int | None = None
+        self._vantage: tuple[tuple[float, float], np.ndarray | None] | None = None
+
+    def targets(self, obs: Observation) -> list[tuple[float, float]]:
+        """The points this attacker may aim at: the enemy's markers, and with
+        ``aim_at="footprint"`` points of its footprint ``inset`` px inside the edge."""
+        out = [tuple(map(float, m)) for m in obs.enemy_markers]
+        if self.aim_at == "footprint" and obs.enemy is not None:
+            ex, ey, th = obs.enemy.tolist()
+            c, s_ = math.cos(th), math.sin(th)
+            hl = self.spec.length / 2 - self.inset
+            hw = self.spec.width / 2 - self.inset
+            for a in np.linspace(-hl, hl, 7):
+                for b in (-hw, 0.0, hw):
+                    u = self.spec.axle_offset + a
+                    out.append((ex + c * u - s_ * b, ey + s_ * u + c * b))
+        return out
 
     def decide(self, obs: Observation) -> Decision:
         if obs.own is None or obs.enemy is None or not obs.enemy_markers:
@@ -362,13 +413,40 @@ class Attack(Tactic):
         x, y, theta = obs.own.tolist()
         ex, ey = obs.enemy[:2].tolist()
         lx, ly = x + self.laser_offset * math.cos(theta), y + self.laser_offset * math.sin(theta)
-        target = min(obs.enemy_markers, key=lambda m: math.dist(m, (lx, ly)))
-        angle, error = aim_laser(obs.own, self.laser_offset, target, self.servo_limit)
-        aimed = abs(error) < 1e-9 and abs(self._servo - angle) < self.aim_tolerance
-        span = math.dist(target, (lx, ly))
-        corridor = self.margin + self.aim_tolerance * span
-        clear = _line_free(obs.free_mask, lx, ly, float(target[0]), float(target[1]), corridor)
-        fire = aimed and clear and not self.fired
+        points = self.targets(obs)
+
+        def line(k: int) -> tuple[bool, float, float]:
+            tx, ty = points[k]
+            if math.hypot(tx - lx, ty - ly) < _NEAREST_AIM:
+                return False, 0.0, math.inf  # too near to aim at
+            angle, error = aim_laser(obs.own, self.laser_offset, (tx, ty), self.servo_limit)
+            corridor = self.margin + self.aim_tolerance * math.dist((tx, ty), (lx, ly))
+            return _line_free(obs.free_mask, lx, ly, tx, ty, corridor), angle, error
+
+        choice = None
+        if self._target is not None and self._target < len(points):
+            clear, angle, error = line(self._target)
+            if clear:
+                choice = (self._target, angle, error)
+        if choice is None:
+            best = math.inf
+            for k in range(len(points)):
+                clear, angle, error = line(k)
+                # the servo's travel, and the body's turn beyond its reach (slower)
+                cost = abs(angle - self._servo) + 3.0 * abs(error) if clear else math.inf
+                if cost < best:
+                    best, choice = cost, (k, angle, error)
+        clear = choice is not None
+        if clear:
+            self._target, angle, error = choice
+        else:
+            self._target = None
+            near = min(obs.enemy_markers, key=lambda m: math.dist(m, (lx, ly)))
+            angle, error = aim_laser(obs.own, self.laser_offset, near, self.servo_limit)
+        aimed = clear and abs(error) < 1e-9 and abs(self._servo - angle) < self.aim_tolerance
+        # and the beam as the servo points it, traced through what this robot sees, stops
+        # on the enemy's footprint (not on an obstacle, nor past a target too near to aim)
+        fire = aimed and not self.fired and self._lands(obs, (lx, ly), theta + self._servo)
         self.fired |= fire
         if fire:
             self._servo_fired = self._servo  # the angle the beam leaves at
@@ -378,14 +456,51 @@ class Attack(Tactic):
         dx, dy = ex - x, ey - y
         d = math.hypot(dx, dy)
         if clear and d <= self.standoff + 10:
-            # in range with a clear line: stand and aim; turn the body towards the marker
+            # in range with a clear line: stand and aim; turn the body towards the target
             # when it lies beyond the servo's reach
             goal = None if abs(error) < 1e-9 else np.array([x, y, math.atan2(dy, dx)])
+        elif clear:
+            back = self.standoff / max(d, 1e-9)
+            goal = np.array([ex - dx * back, ey - dy * back, math.atan2(dy, dx)])
         else:
-            back = min(self.standoff, d) / max(d, 1e-9)
-            gx, gy = (ex - dx * back, ey - dy * back) if clear else (ex, ey)  # else close in
-            goal = np.array([gx, gy, math.atan2(dy, dx)])
+            goal = self._vantage_point(obs, points)
         return Decision(goal, angle, fire, "fire" if fire else ("aiming" if clear else "chase"))
+
+    def _lands(self, obs: Observation, laser: tuple[float, float], angle: float) -> bool:
+        h, w = obs.free_mask.shape
+        stop = cast(
+            np.array(laser), angle, obs.obstacles, obs.enemy, self.spec.length,
+            self.spec.width, (float(w), float(h)), self.spec.axle_offset,
+        )  # fmt: skip
+        return stop.cause == "robot"
+
+    def _vantage_point(self, obs: Observation, points) -> np.ndarray:
+        """The nearest point round the enemy with an open line to its footprint (recomputed
+        when the enemy has moved 5 px); the enemy's own position when there is none."""
+        ex, ey = obs.enemy[:2].tolist()
+        if self._vantage is not None and math.dist(self._vantage[0], (ex, ey)) < 5.0:
+            if self._vantage[1] is not None:
+                return self._vantage[1]
+        x, y = obs.own[:2].tolist()
+        x0, y0, x1, y1 = obs.bounds
+        r = self.robot_radius
+        best, goal = math.inf, None
+        for radius in (self.standoff, 0.7 * self.standoff, 1.5 * self.standoff):
+            for k in range(24):
+                a = 2 * math.pi * k / 24
+                px, py = ex + radius * math.cos(a), ey + radius * math.sin(a)
+                cost = math.hypot(px - x, py - y)
+                if cost >= best or not (x0 + r <= px <= x1 - r and y0 + r <= py <= y1 - r):
+                    continue
+                if not _clear(np.array([px, py]), obs.obstacles, r):
+                    continue
+                if any(not segment_blocked((px, py), t, obs.obstacles) for t in points):
+                    best, goal = cost, np.array([px, py, math.atan2(ey - py, ex - px)])
+        self._vantage = ((ex, ey), goal)
+        return goal if goal is not None else np.array([ex, ey, math.atan2(ey - y, ex - x)])
+
+
+_NEAREST_AIM = 10.0  # px: a target nearer the laser than this gives no direction to aim
 
 
 def line_free(free_mask: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> bool:

@@ -14,7 +14,10 @@ wide into obstacles:
   whatever the heading; ``heading_gate=False`` restores it);
 - anti-windup: the integral grows only while the wheels are not saturated, is clamped to
   ``integral_limit``, and is reset whenever the target changes;
-- an optional final heading: a target ``(x, y, theta)`` is reached, then turned to.
+- an optional final heading: a target ``(x, y, theta)`` is reached, then turned to;
+- ``reverse_within``: a target this near and behind the robot is reached backwards (the
+  errors measured from the robot's rear, ``v`` negated): a small step back costs no turn
+  (the course's robot turns about its front axle, so a turn swings its tail 120 px wide).
 
 The report writes the same ``k_p`` in eq. 4.6 and 4.7; here they are two gains, since one is
 in 1/s (px/s per px) and the other in 1/s (rad/s per rad) only by accident of units.
@@ -45,6 +48,8 @@ class PIController(Controller):
     heading_gate: slow down while not facing the target (see the module docstring).
     gate_angle: heading error beyond which the robot turns in place, rad.
     integral_limit: clamp of the integral of ``e_p``, px s.
+    reverse_within: a target behind the robot and nearer than this is driven to backwards,
+        px (0: never).
     wheel_base, max_wheel_speed: the drive's geometry and limit (px, px/s).
     """
 
@@ -60,6 +65,7 @@ class PIController(Controller):
         heading_gate: bool = True,
         gate_angle: float = math.pi / 6,
         integral_limit: float = 50.0,
+        reverse_within: float = 0.0,
         wheel_base: float = 121.0,
         max_wheel_speed: float = 100.0,
     ):
@@ -79,6 +85,9 @@ class PIController(Controller):
             raise ValueError(f"pi: gate_angle must be in (0, pi/2], got {gate_angle!r}")
         self.heading_gate, self.gate_angle = heading_gate, float(gate_angle)
         self.integral_limit = float(integral_limit)
+        if not reverse_within >= 0:
+            raise ValueError(f"pi: reverse_within must be >= 0 px, got {reverse_within!r}")
+        self.reverse_within = float(reverse_within)
         self.drive = DiffDrive(wheel_base, max_wheel_speed)
         self.wheel_base, self.max_wheel_speed = wheel_base, max_wheel_speed
         self.reset()
@@ -107,12 +116,15 @@ class PIController(Controller):
             self.reached = e_p < 3 * self.tolerance  # hold unless pushed away
             return 0.0, 0.0
         e_theta = wrap_angle(math.atan2(dy, dx) - theta)  # eq. 4.4, 4.5
+        backwards = e_p < self.reverse_within and abs(e_theta) > math.pi / 2
+        if backwards:  # the same law, seen from the robot's rear
+            e_theta = wrap_angle(e_theta + math.pi)
         v = self.kp * e_p + self.ki * self._integral  # eq. 4.6
         w = self.k_theta * e_theta  # eq. 4.7
         if self.heading_gate:
             c = math.cos(self.gate_angle)
             v *= max((math.cos(e_theta) - c) / (1.0 - c), 0.0)
-        left, right = self.drive.inverse(v, w)
+        left, right = self.drive.inverse(-v if backwards else v, w)
         saturated = max(abs(left), abs(right)) >= self.drive.max_wheel_speed * (1 - 1e-9)
         if not saturated:  # anti-windup: integrate only while the wheels have headroom
             self._integral = min(self._integral + e_p * dt, self.integral_limit)

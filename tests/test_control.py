@@ -112,6 +112,26 @@ def test_pi_turns_to_a_final_heading_and_resets_on_new_targets():
     assert pi._integral == pytest.approx(12.0 * 0.1)
 
 
+def test_pi_backs_up_to_a_near_target_behind_it():
+    # 40 px straight behind: reached backwards, the heading kept (no turn to swing the tail)
+    pi = control.make("pi", reverse_within=60.0)
+    poses = simulate(lambda p, dt: pi.command(p, (260.0, 240.0), dt), (300.0, 240.0, 0.0), 4)
+    assert np.hypot(*(poses[-1, :2] - [260.0, 240.0])) < 3.0
+    assert np.abs(poses[:, 2]).max() < 0.05
+    # beyond reverse_within, or with it off (the default, as the report drives), the robot
+    # turns round first
+    for target, pi in (
+        ((100.0, 240.0), control.make("pi", reverse_within=60.0)),
+        ((260.0, 240.0), control.make("pi")),
+    ):
+        poses = simulate(
+            lambda p, dt, pi=pi, t=target: pi.command(p, t, dt), (300.0, 240.0, 0.0), 8
+        )
+        assert np.abs(poses[:, 2]).max() > 2.5
+    with pytest.raises(ValueError, match="reverse_within"):
+        control.make("pi", reverse_within=-1)
+
+
 def test_pi_anti_windup_when_saturated():
     pi = control.make("pi", ki=1.0)
     for _ in range(100):

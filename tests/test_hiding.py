@@ -221,3 +221,31 @@ def test_the_contested_family_starts_with_no_line_of_fire():
             rectangle_point_distance(cx, cy, b[2], 70, 42, x, y) - r for x, y, r in sc.obstacles
         ]
         assert min(gaps) < 60.0
+
+
+def test_straight_on_or_backing_up_keeps_the_heading():
+    rng = np.random.default_rng(4)
+    found = 0
+    for _ in range(30):
+        own, laser, obstacles = near_cover_case(rng)
+        views = viewpoints(laser, 0.0)
+        pose, _ = hide_pose(own, views, obstacles, SPEC.footprint_dims, IMAGE, axis_only=True)
+        u = np.array([math.cos(own[2]), math.sin(own[2])])
+        # the nearest hidden, clear pose on the robot's axis, sampled every 0.25 px
+        ts = np.arange(-640, 640, 0.25)
+        ok = [
+            t
+            for t in ts
+            if inside(p := np.array([*(own[:2] + t * u), own[2]]))
+            and clear(p, obstacles, 6.0)
+            and any(footprint_hidden(SPEC.corners(p), views, o, 4.0) for o in obstacles)
+        ]
+        if pose is None:
+            assert not ok
+            continue
+        found += 1
+        t = float(np.dot(pose[:2] - own[:2], u))
+        assert np.allclose(pose[:2], own[:2] + t * u) and pose[2] == own[2]
+        assert fully_hidden(pose, views, obstacles)
+        assert abs(t) <= min(abs(np.array(ok))) + 1e-6
+    assert found >= 5

@@ -103,7 +103,7 @@ def test_team_validation():
 
 
 def test_plans_in_matches_run_on_a_check_budget():
-    assert Team(planner="rrtconnect").planner_kwargs() == {"max_checks": 20_000}
+    assert Team(planner="rrtconnect").planner_kwargs() == {"max_checks": 5_000}
     assert Team(planner="rrtconnect", planning_checks=500).planner_kwargs()["max_checks"] == 500
     assert Team(planner="asia").planner_kwargs() == {}  # no clock in it: nothing to budget
     assert Team(planner="rrtconnect", planning_checks=None).planner_kwargs() == {}
@@ -178,3 +178,31 @@ def test_nearest_free_point_leaves_overlapping_discs():
     q = nearest_free(np.array([330.0, 240.0]), discs, 45.0, (0, 0, 640, 480))
     assert np.all(np.hypot(*(q - discs[:, :2]).T) >= discs[:, 2] + 45.0 - 1e-9)
     assert nearest_free(np.array([10.0, 10.0]), discs, 300.0, (0, 0, 640, 480)) is None
+
+
+def test_a_near_goal_in_plain_view_is_driven_to_straight():
+    # by the image's edge, outside the bounds the planners keep for turning anywhere
+    import control
+    from arena.game.robot import RobotSpec
+    from arena.match import MatchCounts
+    from arena.navigation import Navigator
+    from arena.tactics import Decision, Observation
+
+    team = Team("hide", "asia", perception="truth")
+    nav = Navigator(team, RobotSpec(), control.make("pi"))
+    obstacles = np.array([[300.0, 240.0, 35.5]])
+    obs = Observation(
+        np.array([150.0, 420.0, 0.0]), None, (), obstacles, np.ones((480, 640), bool),
+        (75.0, 75.0, 565.0, 405.0), 0.0,
+    )  # fmt: skip
+    calls = []
+    plan = nav.planner.plan
+    nav.planner.plan = lambda problem: calls.append(problem) or plan(problem)
+    counts = MatchCounts()
+    path = nav.update(obs, Decision(np.array([210.0, 430.0, 0.0])), 0.0, counts)
+    assert np.allclose(path, [[150.0, 420.0], [210.0, 430.0]]) and counts.replans == 1
+    assert not calls  # no planner asked
+    # far away (or with an obstacle in the way) it plans
+    nav.forget()
+    path = nav.update(obs, Decision(np.array([450.0, 240.0, 0.0])), 1.0, counts)
+    assert len(calls) == 1 and counts.replans == 2 and len(path) >= 2

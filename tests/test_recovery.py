@@ -117,13 +117,11 @@ def test_recovery_validation():
 
 
 def test_a_match_that_stalls_without_it():
-    # course seed 1: the attacker's corner catches an obstacle on its way round; pinned
+    # contested seed 4: the attacker's corner catches an obstacle on its way round; pinned
     # there it would push until the time limit
     def match(stuck_time):
-        teams = [
-            Team(t, "asia", "pi", "truth", stuck_time=stuck_time) for t in ("attack", "hide-report")
-        ]
-        return play(MatchSpec("course", 1, *teams, time_limit=30.0, seed=1))
+        teams = [Team(t, "asia", "pi", "truth", stuck_time=stuck_time) for t in ("attack", "idle")]
+        return play(MatchSpec("contested", 4, *teams, time_limit=30.0, seed=4))
 
     stalled, freed = match(0.0), match(1.0)
     assert stalled.outcome == "timeout" and stalled.counts.recoveries == 0

@@ -4,13 +4,17 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from arena import tactics
+from arena.game.laser import cast
+from arena.game.robot import RobotSpec
 from arena.tactics import Observation, hide_point, in_shadow, line_free, perpendicular_foot
+from core.geometry import rectangle_point_distance
 
 BOUNDS = (0.0, 0.0, 640.0, 480.0)
+SPEC = RobotSpec()
 
 
 def test_foot_of_the_perpendicular_eq_5_1_to_5_3():
@@ -108,8 +112,7 @@ def observation(own, enemy, obstacles):
     free = np.ones((480, 640), bool)
     for x, y, r in obstacles:
         free &= (xs - x) ** 2 + (ys - y) ** 2 >= r * r
-    c, s = math.cos(enemy[2]), math.sin(enemy[2])
-    markers = ((enemy[0] + 40 * c, enemy[1] + 40 * s), (enemy[0] - 40 * c, enemy[1] - 40 * s))
+    markers = tuple(tuple(m) for m in SPEC.marker_points(np.array(enemy, float)))
     return Observation(
         np.array(own), np.array(enemy), markers, np.array(obstacles), free, BOUNDS, 0.0
     )
@@ -127,6 +130,12 @@ def observation(own, enemy, obstacles):
     st.floats(100, 380),
 )
 def test_the_attacker_never_fires_through_an_obstacle(ax, ay, ath, bx, by, bth, ox, oy):
+    # a world that can be: the robots apart (no turn brings them together) and the
+    # obstacle clear of both footprints
+    assume(math.dist((ax, ay), (bx, by)) > 2 * SPEC.circumscribed_radius)
+    for x, y, th in ((ax, ay, ath), (bx, by, bth)):
+        cx, cy = SPEC.footprint_centre((x, y, th))
+        assume(rectangle_point_distance(cx, cy, th, 70.0, 42.0, ox, oy) > 35.5)
     obstacles = [(ox, oy, 35.5)]
     attack = tactics.make("attack")
     attack.reset(0)
@@ -145,18 +154,17 @@ def test_the_attacker_never_fires_through_an_obstacle(ax, ay, ath, bx, by, bth, 
         decision = attack.decide(obs)
         if decision.fire:
             fired = True
-            beam = np.array(
-                [math.cos(ath + attack._servo_fired), math.sin(ath + attack._servo_fired)]
-            )
-            reach = math.dist(target, laser)
-            # the beam's segment up to the target misses the obstacle
-            s = min(max(float(rel @ beam), 0.0), reach)
-            assert math.dist(laser + s * beam, (ox, oy)) > 35.5
+            # at whatever part it aimed: the beam, traced exactly, stops on the enemy's
+            # footprint, not on the obstacle or the image's edge
+            stop = cast(
+                laser, ath + attack._servo_fired, np.array(obstacles), np.array([bx, by, bth]),
+                SPEC.length, SPEC.width, (640.0, 480.0), SPEC.axle_offset,
+            )  # fmt: skip
+            assert stop.cause == "robot"
             break
-    if gap > 10.0 and abs(wanted) < math.pi / 2 - 0.05:
+    apart = math.dist(laser, target) > 20.0
+    if gap > 10.0 and abs(wanted) < math.pi / 2 - 0.05 and apart:
         assert fired, "a clear line within the servo's reach: the attacker must fire"
-    if gap < 0.0:
-        assert not fired
 
 
 def test_line_free_walks_the_mask():
@@ -186,5 +194,28 @@ def test_the_attacker_turns_its_body_to_a_target_beyond_the_servo():
     assert abs(math.remainder(decision.goal[2] - math.pi, 2 * math.pi)) < 1e-9
     # within the servo's reach: stand and aim with the servo alone
     attack.reset(0)
-    decision = attack.decide(observation((300.0, 240.0, 0.0), (300.0, 120.0, 0.0), []))
+    decision = attack.decide(observation((300.0, 240.0, 0.0), (380.0, 120.0, 0.0), []))
     assert decision.goal is None
+
+
+def test_the_attacker_aims_at_an_exposed_part_of_the_footprint():
+    # both markers behind the obstacle, the tail's far side in view: the footprint attacker
+    # fires there (and its beam lands on the robot); the report's marker rule does not
+    obstacles = [(300.0, 240.0, 35.5)]
+    own, enemy = (100.0, 240.0, 0.0), (420.0, 262.0, 0.0)
+    laser = np.array([131.0, 240.0])
+    obs = observation(own, enemy, obstacles)
+    for m in obs.enemy_markers:
+        assert not line_free(obs.free_mask, laser, np.array(m), 4.0)
+    for aim_at, should_fire in (("footprint", True), ("markers", False)):
+        attack = tactics.make("attack", aim_at=aim_at)
+        fired = any(attack.decide(obs).fire for _ in range(60))
+        assert fired == should_fire
+        if fired:
+            stop = cast(
+                laser, attack._servo_fired, np.array(obstacles), np.array(enemy),
+                SPEC.length, SPEC.width, (640.0, 480.0), SPEC.axle_offset,
+            )  # fmt: skip
+            assert stop.cause == "robot"
+    with pytest.raises(ValueError, match="aim_at"):
+        tactics.make("attack", aim_at="wheels")

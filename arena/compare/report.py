@@ -191,7 +191,9 @@ def _match_figure(rows: list[dict], folder: Path) -> Path:
         t = [
             r["time_to_hit"]
             for r in rows
-            if r["ok"] and r["hit"] and (r["experiment"], r["attacker"], r["hider"])
+            if r["ok"]
+            and r["hit"]
+            and (r["experiment"], r["attacker"], r["hider"])
             == (m["experiment"], m["attacker"], m["hider"])
         ]
         times.append(t or [math.nan])

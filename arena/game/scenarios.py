@@ -15,7 +15,7 @@ import numpy as np
 from arena.game.footprint import FootprintCollider, footprint_inside
 from arena.game.robot import TEAMS, RobotSpec
 from arena.game.scenario import IMAGE_SIZE, Scenario
-from arena.game.shadow import footprint_hidden
+from arena.game.shadow import footprint_hidden, viewpoints
 from core.geometry import wrap_angle
 from vision.palette import Palette
 
@@ -217,10 +217,16 @@ def _corridor(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
     return discs, {"A": a, "B": b}
 
 
+#: px: the contested start hides the hider from anywhere within this of the attacker's laser
+_START_COVER = 10.0
+
+
 def _contested(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
     """The course's obstacles, the robots placed apart (axles at least 250 px apart) with no
-    line of fire at the start: the hider's whole footprint in an obstacle's shadow as the
-    attacker's laser sees it (4 px inside), within 60 px of that obstacle (near cover)."""
+    line of fire at the start: the hider's whole footprint in an obstacle's shadow (4 px
+    inside) as the attacker's laser sees it from anywhere within 10 px of where it is (so
+    that the first step does not decide the match), within 60 px of that obstacle (near
+    cover)."""
     for attempt in range(_MAX_TRIES):
         if attempt % 200 == 0:  # some maps leave no room: draw the obstacles again
             obstacles, _ = _course(rng)
@@ -239,7 +245,7 @@ def _contested(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
             continue
         near = FootprintCollider(disc[None, :], {"B": _SPEC.footprint_dims})
         if near.obstacle_distance("B", b)[0] < 60.0 and footprint_hidden(
-            _SPEC.corners(b), laser[None, :], disc, 4.0
+            _SPEC.corners(b), viewpoints(laser, _START_COVER), disc, 4.0
         ):
             return obstacles, {"A": a, "B": b}
     raise RuntimeError("could not place the robots apart with the hider under cover")

@@ -1,7 +1,7 @@
 """Match speed and a first hit-rate table.
 
-Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--seeds 50]
-[--workers 2]``.
+Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--seeds 100]
+[--family contested] [--workers 2]``.
 
 - ``--speed``: simulated seconds per wall second, for planners ``asia`` and ``rrtconnect``
   (attack against hide, both teams alike) x perception (vision through the tracker, a full
@@ -10,8 +10,10 @@ Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--s
   and ticks are printed), with each stage's share of the wall time ("rest": the match loop
   itself). One core.
 - ``--hits``: attacker planners ``asia``, ``asia-segment``, ``rrtstar``, ``rrtconnect``
-  against an ``idle`` and a ``hide`` opponent, ``course`` seeds 0..N-1, 60 s matches,
-  ground-truth perception, PI control; hit rate with a 95 % Wilson interval.
+  against an ``idle``, a ``hide-report`` and a ``hide`` opponent, seeds 0..N-1 of the
+  ``contested`` family (no line of fire at the start), 30 s matches, ground-truth
+  perception, PI control: hit rate and the hider's survival rate with 95 % Wilson
+  intervals, collisions per match.
 """
 
 from __future__ import annotations
@@ -75,45 +77,52 @@ def speed(seeds: int = 20) -> None:
                 )
 
 
-def _one(args: tuple[str, str, int]) -> tuple[str, str, int, str, float]:
-    planner, opponent, seed = args
+def _one(args: tuple[str, str, str, int]) -> tuple[str, str, int, object]:
+    family, planner, opponent, seed = args
     spec = MatchSpec(
-        "course",
+        family,
         seed,
-        Team("attack", planner, "pi", "truth", planning_time=0.05),
-        Team(opponent, "rrtconnect", "pi", "truth", planning_time=0.05),
-        time_limit=60.0,
+        Team("attack", planner, "pi", "truth"),
+        Team(opponent, "rrtconnect", "pi", "truth"),
+        time_limit=30.0,
         seed=seed,
     )
     result = play(spec)
-    return planner, opponent, seed, result.outcome, result.time
+    return planner, opponent, seed, (result.outcome, result.winner, result.time, result.counts)
 
 
-def hits(seeds: int, workers: int) -> None:
-    jobs = [
-        (p, o, s)
-        for o in ("idle", "hide")
-        for p in ("asia", "asia-segment", "rrtstar", "rrtconnect")
-        for s in range(seeds)
-    ]
+ATTACKERS = ("asia", "asia-segment", "rrtstar", "rrtconnect")
+OPPONENTS = ("idle", "hide-report", "hide")
+
+
+def hits(seeds: int, workers: int, family: str) -> None:
+    jobs = [(family, p, o, s) for o in OPPONENTS for p in ATTACKERS for s in range(seeds)]
     with get_context("fork").Pool(workers) as pool:
         rows = pool.map(_one, jobs, chunksize=4)
+    print(f"{family} seeds 0-{seeds - 1}, 30 s matches, ground truth, PI")
+    print()
     print(
         "| attacker planner | opponent | matches | hits | hit rate | 95% Wilson interval "
-        "| median time to hit (s) | misses | out of bounds | timeouts |"
+        "| median time to hit (s) | survival rate | 95% Wilson interval | collisions per match "
+        "| misses | out of bounds | timeouts |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for opponent in ("idle", "hide"):
-        for planner in ("asia", "asia-segment", "rrtstar", "rrtconnect"):
-            mine = [r for r in rows if r[0] == planner and r[1] == opponent]
-            k = sum(r[3] == "hit" for r in mine)
-            lo, hi = wilson(k, len(mine))
-            t_hit = [r[4] for r in mine if r[3] == "hit"]
-            count = {o: sum(r[3] == o for r in mine) for o in ("miss", "out_of_bounds", "timeout")}
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for opponent in OPPONENTS:
+        for planner in ATTACKERS:
+            mine = [r[3] for r in rows if r[0] == planner and r[1] == opponent]
+            n = len(mine)
+            k = sum(o == "hit" for o, *_ in mine)
+            alive = sum(w == "hider" for _, w, *_ in mine)
+            lo, hi = wilson(k, n)
+            slo, shi = wilson(alive, n)
+            t_hit = [t for o, _, t, _ in mine if o == "hit"]
+            collisions = sum(c.collisions for *_, c in mine) / n
+            count = {o: sum(r[0] == o for r in mine) for o in ("miss", "out_of_bounds", "timeout")}
             print(
-                f"| {planner} | {opponent} | {len(mine)} | {k} | {k / len(mine):.2f} | "
-                f"[{lo:.2f}, {hi:.2f}] | {np.median(t_hit) if t_hit else math.nan:.2f} | "
-                f"{count['miss']} | {count['out_of_bounds']} | {count['timeout']} |"
+                f"| {planner} | {opponent} | {n} | {k} | {k / n:.2f} | [{lo:.2f}, {hi:.2f}] | "
+                f"{np.median(t_hit) if t_hit else math.nan:.2f} | {alive / n:.2f} | "
+                f"[{slo:.2f}, {shi:.2f}] | {collisions:.2f} | {count['miss']} | "
+                f"{count['out_of_bounds']} | {count['timeout']} |"
             )
 
 
@@ -122,7 +131,8 @@ def main() -> None:
     parser.add_argument("--speed", action="store_true")
     parser.add_argument("--hits", action="store_true")
     parser.add_argument("--speed-seeds", type=int, default=20, help="course seeds, --speed")
-    parser.add_argument("--seeds", type=int, default=50, help="course seeds, --hits")
+    parser.add_argument("--seeds", type=int, default=100, help="seeds of the family, --hits")
+    parser.add_argument("--family", default="contested", help="scenario family, --hits")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     if not (args.speed or args.hits):
@@ -130,7 +140,7 @@ def main() -> None:
     if args.speed:
         speed(args.speed_seeds)
     if args.hits:
-        hits(args.seeds, args.workers)
+        hits(args.seeds, args.workers, args.family)
 
 
 if __name__ == "__main__":
