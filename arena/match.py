@@ -25,7 +25,7 @@ from arena.game.scenario import Scenario
 from arena.game.scenarios import generate
 from arena.game.world import Event, World
 from arena.navigation import Navigator
-from arena.recovery import Recovery, edge_escape, keep_inside
+from arena.recovery import Clearance, Recovery, edge_escape, keep_inside
 from arena.tactics import Decision, Observation
 from core.geometry import disc_free_mask
 
@@ -152,13 +152,16 @@ class MatchSpec:
 class MatchCounts:
     """What happened in a match, counted over both teams: replans, plans that failed,
     fallbacks to the reachable point nearest the goal, collisions, recoveries from being
-    stuck, and failed MPC solves. ``counts["replans"]`` reads a count by name too."""
+    stuck, manoeuvres round an obstacle a command was about to hit
+    (:class:`arena.recovery.Clearance`), and failed MPC solves. ``counts["replans"]`` reads
+    a count by name too."""
 
     replans: int = 0
     planner_failures: int = 0
     fallbacks: int = 0
     collisions: int = 0
     recoveries: int = 0
+    manoeuvres: int = 0
     mpc_failures: int = 0
 
     def __getitem__(self, name: str) -> int:
@@ -203,7 +206,7 @@ class MatchResult:
             f"outcome {self.outcome} (winner: {self.winner}) at {self.time:.2f} s; "
             f"replans {c.replans}, planner failures {c.planner_failures}, "
             f"fallbacks {c.fallbacks}, collisions {c.collisions}, "
-            f"recoveries {c.recoveries}, "
+            f"recoveries {c.recoveries}, manoeuvres round obstacles {c.manoeuvres}, "
             f"mpc failures {c.mpc_failures}; ms per tick: {stages}"
         )
 
@@ -233,6 +236,7 @@ class _Side:
         self.nav = Navigator(team, spec, controller)
         self.fire_held = False
         self.recovery = Recovery(spec, team.stuck_time)
+        self.clearance = Clearance(spec)
         self.image = (0.0, 0.0, 640.0, 480.0)
 
 
@@ -316,6 +320,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     solve_times: list[float] = []
     for side in sides:
         counts.recoveries += side.recovery.recoveries
+        counts.manoeuvres += side.clearance.manoeuvres
         stats = getattr(side.nav.controller, "stats", None)
         if isinstance(stats, dict) and "solve_times" in stats:  # an optimizing controller
             counts.mpc_failures += stats.get("failures", 0)
@@ -401,5 +406,6 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
         )
         if fresh:  # backed off: plan afresh from here, wider for a while
             nav.backed_off(obs.time)
+        left, right = side.clearance.step(obs.time, obs.own, left, right, obs.obstacles, side.image)
         left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
     return Command(left, right, decision.laser_angle, fire)

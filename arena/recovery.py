@@ -254,3 +254,72 @@ def keep_inside(
             if gain > room:
                 best, room = (le, ri), gain
     return best
+
+
+#: s ahead that :class:`Clearance` looks, px of gap it keeps to the obstacles, and s a
+#: robot holds the way round it picks (so that it does not dither between two)
+CLEAR_HORIZON, CLEAR_GAP, CLEAR_HOLD = 0.2, 1.0, 0.3
+
+
+class Clearance:
+    """Keeps one robot's commands off the obstacles, a little ahead of time: a path
+    planned for a disc smaller than the footprint, or a turn in place, can swing a corner
+    or the tail into an obstacle. A command that would bring the footprint nearer than
+    :data:`CLEAR_GAP` px to one within :data:`CLEAR_HORIZON` s (nearer than it is, if it
+    is nearer already) is replaced, for :data:`CLEAR_HOLD` s, by the safe one of turning
+    the other way and short straight and curving moves that leaves the most room to turn in
+    place (so that the turn goes on from there: a many-point turn); else by standing still.
+    ``manoeuvres`` counts the replacements."""
+
+    def __init__(self, spec: RobotSpec):
+        self.spec = spec
+        self.manoeuvres = 0
+        self._move: tuple[float, float] | None = None
+        self._until = -math.inf
+
+    def step(self, now, pose, left, right, obstacles, image) -> tuple[float, float]:
+        if now < self._until and self._move is not None:
+            move = self._move
+            if _safe(self.spec, pose, *move, *_near(self.spec, pose, obstacles)):
+                return move
+        self._move = None
+        if abs(left) + abs(right) < 1e-9 or len(obstacles) == 0:
+            return left, right
+        near, floor = _near(self.spec, pose, obstacles)
+        if len(near) == 0 or _safe(self.spec, pose, left, right, near, floor):
+            return left, right
+        best, room = (0.0, 0.0), -math.inf
+        moves = short_moves(self.spec, (math.inf, 300.0, -300.0, 150.0, -150.0), in_place=True)
+        for le, ri in moves:
+            if _safe(self.spec, pose, le, ri, near, floor):
+                end = integrate(pose, le, ri, self.spec.wheel_base, CLEAR_HORIZON)
+                gain = turning_room(self.spec, end, near, image)
+                if gain > room:
+                    best, room = (le, ri), gain
+        self._move, self._until = best, now + CLEAR_HOLD
+        self.manoeuvres += 1
+        return best
+
+
+def _near(spec: RobotSpec, pose, obstacles: np.ndarray) -> tuple[np.ndarray, float]:
+    """The obstacles the footprint can reach within :data:`CLEAR_HORIZON` s, and the gap a
+    move must keep to them (:data:`CLEAR_GAP`, or the present one if smaller)."""
+    x, y = float(pose[0]), float(pose[1])
+    reach = spec.circumscribed_radius + spec.max_wheel_speed * CLEAR_HORIZON + CLEAR_GAP
+    obstacles = np.asarray(obstacles, float).reshape(-1, 3)
+    d = np.hypot(obstacles[:, 0] - x, obstacles[:, 1] - y)
+    near = obstacles[d < obstacles[:, 2] + reach]
+    floor = min(clearance(spec, pose, near), CLEAR_GAP) - 1e-9 if len(near) else 0.0
+    return near, floor
+
+
+def _safe(spec: RobotSpec, pose, left: float, right: float, near, floor: float) -> bool:
+    """Whether the footprint keeps ``floor`` px from ``near`` over the next
+    :data:`CLEAR_HORIZON` s of ``left, right``."""
+    if len(near) == 0:
+        return True
+    return all(
+        clearance(spec, integrate(pose, left, right, spec.wheel_base, CLEAR_HORIZON * k), near)
+        >= floor
+        for k in (0.25, 0.5, 1.0)
+    )

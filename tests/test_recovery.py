@@ -116,19 +116,39 @@ def test_recovery_validation():
         Team(stuck_time=-1.0)
 
 
-def test_a_match_that_stalls_without_it():
-    # contested seed 4: the attacker's corner catches an obstacle on its way round; pinned
-    # there it would push until the time limit
-    def match(stuck_time):
-        teams = [Team(t, "asia", "pi", "truth", stuck_time=stuck_time) for t in ("attack", "idle")]
-        return play(MatchSpec("contested", 4, *teams, time_limit=30.0, seed=4))
+def test_a_robot_that_would_be_pinned_turns_round_clear_of_the_obstacles():
+    # contested seed 4: the attacker's turn in place swings its tail into an obstacle; it
+    # used to be pinned there until the time limit. Its commands now stay clear of the
+    # obstacle (a many-point turn) and it gets its shot, touching nothing, even with the
+    # recovery from being stuck off
+    teams = [Team(t, "asia", "pi", "truth", stuck_time=0.0) for t in ("attack", "idle")]
+    result = play(MatchSpec("contested", 4, *teams, time_limit=30.0, seed=4))
+    assert result.outcome == "hit" and result.counts.collisions == 0
+    assert result.counts.manoeuvres >= 1 and result.counts.recoveries == 0
 
-    stalled, freed = match(0.0), match(1.0)
-    assert stalled.outcome == "timeout" and stalled.counts.recoveries == 0
-    pinned = stalled.trajectories["A"][-300:]
-    assert np.ptp(pinned[:, :2], axis=0).max() < 2.0  # the last 10 s in one place
-    assert freed.counts.recoveries >= 1
-    assert freed.outcome == "hit"
+
+def test_clearance_keeps_a_turn_off_an_obstacle():
+    from arena.recovery import Clearance, clearance
+
+    # an obstacle below the tail: turning in place (the tail swinging down) would hit it
+    pose = np.array([300.0, 240.0, 0.0])
+    obstacles = np.array([[230.0, 320.0, 35.5]])
+    turn = (60.0, -60.0)
+    hit = min(
+        clearance(SPEC, integrate(pose, *turn, SPEC.wheel_base, t), obstacles)
+        for t in np.linspace(0, 1.0, 50)
+    )
+    assert hit < 0  # left alone it would touch
+    guard = Clearance(SPEC)
+    pose_now, t = pose.copy(), 0.0
+    for _ in range(30):
+        left, right = guard.step(t, pose_now, *turn, obstacles, IMAGE)
+        pose_now = integrate(pose_now, left, right, SPEC.wheel_base, 1 / 30)
+        t += 1 / 30
+        assert clearance(SPEC, pose_now, obstacles) > 0
+    assert guard.manoeuvres >= 1
+    # far from everything a command passes unchanged
+    assert Clearance(SPEC).step(0.0, pose, *turn, np.zeros((0, 3)), IMAGE) == turn
 
 
 def test_turning_room_closed_form():

@@ -164,6 +164,7 @@ class MatchRow(Row):
     planner_failures: int | None = None
     fallbacks: int | None = None
     recoveries: int | None = None
+    manoeuvres: int | None = None
     mpc_failures: int | None = None
     ticks: int | None = None
     ms_render: float | None = None  # the ms_<stage> fields: one per STAGES entry

@@ -170,6 +170,7 @@ def _run_match(t: dict) -> MatchRow:
         planner_failures=c.planner_failures,
         fallbacks=c.fallbacks,
         recoveries=c.recoveries,
+        manoeuvres=c.manoeuvres,
         mpc_failures=c.mpc_failures,
         ticks=result.ticks,
         **{f"ms_{k}": 1e3 * result.timings[k] / ticks for k in STAGES},
