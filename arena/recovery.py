@@ -269,6 +269,8 @@ class Clearance:
     is nearer already) is replaced, for :data:`CLEAR_HOLD` s, by the safe one of turning
     the other way and short straight and curving moves that leaves the most room to turn in
     place (so that the turn goes on from there: a many-point turn); else by standing still.
+    Turning the other way goes on for half a turn (as long as it stays safe): the way round
+    that is clear.
     ``manoeuvres`` counts the replacements."""
 
     def __init__(self, spec: RobotSpec):
@@ -296,7 +298,12 @@ class Clearance:
                 gain = turning_room(self.spec, end, near, image)
                 if gain > room:
                     best, room = (le, ri), gain
-        self._move, self._until = best, now + CLEAR_HOLD
+        hold = CLEAR_HOLD
+        if best[0] == -best[1] and best[0] != 0.0:
+            # turning the other way: go on for half a turn, past which the way the robot
+            # wanted to turn is the long way round, and it goes on by itself
+            hold = math.pi * self.spec.wheel_base / abs(best[1] - best[0])
+        self._move, self._until = best, now + hold
         self.manoeuvres += 1
         return best
 
