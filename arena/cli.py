@@ -244,11 +244,34 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    """An argparse type: an integer of at least 1, or a message saying so."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("arena-planners")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="arena",
         description="Compare path planners and controllers on a two-robot "
         "laser-tag game seen by an overhead camera.",
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"%(prog)s (arena-planners) {_version()}"
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -357,7 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--config", help="a comparison config (TOML); default: the embedded one")
     p.add_argument("--out", help="output folder (default: ./arena-results)")
-    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    p.add_argument(
+        "--workers", type=_positive_int, help="worker processes, >= 1 (default: all cores)"
+    )
     p.add_argument(
         "--print-default-config",
         action="store_true",
@@ -379,7 +404,9 @@ def build_parser() -> argparse.ArgumentParser:
         "cluster, run `dask scheduler` on one host and `dask worker tcp://HOST:8786` on "
         "each of the others, each with arena-planners installed).",
     )
-    p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument(
+        "--workers", type=_positive_int, default=2, help="worker processes, >= 1 (default 2)"
+    )
     p.add_argument("--threads", type=int, default=1, help="threads per worker (default 1)")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on")
     p.add_argument("--port", type=int, default=8786, help="scheduler port (default 8786)")

@@ -116,3 +116,17 @@ def test_see_prints_the_course_printout_and_draws_an_overlay(tmp_path, capsys):
     )
     assert "is 5, 5 free? 1" in out and "is 700, 5 free? 0" in out
     assert load_png(overlay).shape == (480, 640, 3)
+
+
+def test_version_and_bad_command_line_values(capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and "arena-planners" in capsys.readouterr().out
+    for argv in (["compare", "--workers", "0"], ["cluster", "--workers", "-2"]):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2 and "must be an integer >= 1" in capsys.readouterr().err
+    out = tmp_path / "x.jpgx"
+    assert main(["render", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown extension '.jpgx'" in err and ".png" in err and not out.exists()

@@ -372,8 +372,18 @@ class Camera:
         return self._buffer
 
 
+#: the image files :func:`save_png` writes, by extension
+IMAGE_SUFFIXES = (".png", ".bmp", ".jpg", ".jpeg", ".tif", ".tiff")
+
+
 def save_png(frame: np.ndarray, path: str) -> None:
-    """Write an RGB frame as PNG."""
+    """Write an RGB frame as an image file (PNG, or another format its extension names)."""
+    suffix = Path(str(path)).suffix.lower()
+    if suffix not in IMAGE_SUFFIXES:
+        raise ValueError(
+            f"cannot write an image to {path}: unknown extension {suffix or '(none)'!r}; "
+            f"allowed: {', '.join(IMAGE_SUFFIXES)}"
+        )
     if not cv2.imwrite(str(path), cv2.cvtColor(frame, cv2.COLOR_RGB2BGR)):
         raise OSError(f"could not write {path}")
 
