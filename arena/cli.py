@@ -196,7 +196,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if not db.is_file():
         raise ValueError(f"{db}: no results database")
     store = Store(db)
-    md, page = report.build(store, Path(args.out) if args.out else db.parent)
+    out = Path(args.out) if args.out else db.parent
+    out.mkdir(parents=True, exist_ok=True)
+    md, page = report.build(store, out)
     print(f"report: {page} and {md}")
     return 0
 

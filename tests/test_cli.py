@@ -130,3 +130,9 @@ def test_version_and_bad_command_line_values(capsys, tmp_path):
     assert main(["render", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "unknown extension '.jpgx'" in err and ".png" in err and not out.exists()
+
+
+def test_a_missing_frame_is_one_clear_line(capfd, tmp_path):
+    assert main(["see", str(tmp_path / "missing.png")]) == 2
+    err = capfd.readouterr().err  # the file descriptor: OpenCV writes its warnings there
+    assert err.startswith("arena see: error:") and "no such file" in err and "WARN" not in err

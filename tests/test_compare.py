@@ -197,6 +197,9 @@ def test_the_report_names_every_planner_and_experiment(tmp_path, small_config):
     assert "Wilson" in md and "| rank | planner |" in md
     assert "## Matches: the hider's side" in md and (out / "figures" / "matches.png").is_file()
     assert main(["report", str(out / "results.sqlite")]) == 0
+    fresh = tmp_path / "new" / "folder"  # a report into a folder that does not exist yet
+    assert main(["report", str(out / "results.sqlite"), "--out", str(fresh)]) == 0
+    assert (fresh / "report.md").is_file()
 
 
 def test_the_hiders_scores():

@@ -390,6 +390,8 @@ def save_png(frame: np.ndarray, path: str) -> None:
 
 def load_png(path: str) -> np.ndarray:
     """Read an image file as an RGB ``uint8`` frame."""
+    if not Path(str(path)).is_file():  # (OpenCV would print a warning of its own first)
+        raise ValueError(f"could not read an image from {path}: no such file")
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise ValueError(f"could not read an image from {path}")
