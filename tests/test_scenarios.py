@@ -113,6 +113,10 @@ pose = [490.0, 240.0, 3.14]
         (BASE.replace("[490.0, 240.0, 3.14]", "[490.0, 240.0]"), "robots.B.pose: expected 3"),
         ("speed = 3\n" + BASE, "unknown keys"),
         (BASE + "speed = 3\n", "robots.B: unknown keys"),
+        ("size = [100000, 100000]\n" + BASE, r"size must be .* from 1 to 4096"),
+        ("size = [0, 0]\n" + BASE, r"size must be .* got \[0.0, 0.0\]"),
+        ("size = [640.5, 480]\n" + BASE, "size must be two whole numbers"),
+        ("meta = 5\n" + BASE, "meta must be a table"),
     ],
 )
 def test_malformed_files_name_the_problem(tmp_path, text, message):
@@ -121,6 +125,13 @@ def test_malformed_files_name_the_problem(tmp_path, text, message):
     with pytest.raises(ScenarioError, match=message) as info:
         Scenario.load(path)
     assert "bad.toml" in str(info.value)
+
+
+def test_a_file_that_is_not_utf8_is_named(tmp_path):
+    path = tmp_path / "latin.toml"
+    path.write_bytes(b"name = '\xe9t\xe9'\n")
+    with pytest.raises(ScenarioError, match="latin.toml: not a UTF-8 text file"):
+        Scenario.load(path)
 
 
 def test_validate_with_another_spec():

@@ -15,6 +15,8 @@ from arena.game.robot import TEAMS, RobotSpec
 from vision.palette import Palette
 
 IMAGE_SIZE = (640, 480)
+#: px: the largest image side a scenario may ask for (a frame is drawn at that size)
+MAX_SIZE = 4096
 
 
 class ScenarioError(ValueError):
@@ -151,6 +153,17 @@ class Scenario:
             rows.append(_numbers([ob["x"], ob["y"], ob["r"]], 3, where))
             colours.append(str(ob.get("colour", "black")))
         size = _numbers(data.get("size", list(IMAGE_SIZE)), 2, f"{source}: size")
+        w, h = size
+        if not (w == int(w) and h == int(h) and 1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+            raise ScenarioError(
+                f"{source}: size must be two whole numbers of pixels from 1 to {MAX_SIZE} "
+                f"(the course's camera: {list(IMAGE_SIZE)}), got {[w, h]}"
+            )
+        meta = data.get("meta", {})
+        if not isinstance(meta, dict):
+            raise ScenarioError(
+                f"{source}: meta must be a table of notes ([meta]), got {type(meta).__name__}"
+            )
         try:
             return cls(
                 np.array(rows, dtype=float).reshape(-1, 3),
@@ -158,7 +171,7 @@ class Scenario:
                 starts,
                 size=(int(size[0]), int(size[1])),
                 name=str(data.get("name", source)),
-                meta=dict(data.get("meta", {})),
+                meta=dict(meta),
             )
         except ScenarioError as e:
             raise ScenarioError(f"{source}: {e}") from None
@@ -168,9 +181,11 @@ class Scenario:
         """Read a scenario from a TOML file."""
         path = Path(path)
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as e:
             raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+        except UnicodeDecodeError as e:
+            raise ScenarioError(f"{path}: not a UTF-8 text file (TOML is UTF-8): {e}") from None
         return cls.from_dict(data, source=str(path))
 
 
