@@ -185,6 +185,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         md, page = report.build(store, out, config.text)
         print(f"report: {page} and {md}")
     store.close()
+    if counts["failed"] and not counts["ok"]:
+        print(
+            f"every trial run failed ({counts['failed']}): their errors are in the results "
+            "and the report's failed trials",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

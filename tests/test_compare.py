@@ -36,8 +36,14 @@ from planners import Plan, Planner
         ),
         (
             ("time_limit = 0.2", 'time_limit = "fast"'),
-            r"experiment\[0\]\.time_limit must be a number",
+            r"experiment\[0\]\.time_limit must be a finite number",
         ),
+        (("time_limit = 0.2", "time_limit = inf"), r"time_limit must be a finite number > 0"),
+        (("robot_radius = 40.0", "robot_radius = 1000.0"), r"robot_radius .* <= 200"),
+        (("seeds = 2", "seeds = 1000000000"), r"seeds: at most 100000 seeds"),
+        (('name = "plan-small"', 'name = "../../elsewhere/x"'), r"experiment\[0\]\.name must be"),
+        (('name = "plan-small"', 'name = "a/b"'), r"no path separators"),
+        (('name = "duel"', 'name = "duel"\nnoise = inf'), r"noise must be a finite number"),
         (("seeds = 2", "seeds = -2"), r"experiment\[0\]\.seeds must be"),
         (('kind = "planning"', 'kind = "race"'), r"kind must be one of \['planning', 'match'\]"),
         (('tactic = "idle"', 'tactic = "dance"'), r"hiders\[0\]\.tactic: unknown 'dance'"),
@@ -151,6 +157,23 @@ def user_planners():
     yield
     for name in ("test-raises", "test-hangs", "test-straight"):
         planners.registry.PLANNERS.unregister(name)
+
+
+def test_a_sweep_whose_every_trial_failed_exits_non_zero(
+    tmp_path, user_planners, small_config, capsys
+):
+    text = small_config.replace(
+        '"asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }',
+        '"test-raises"',
+    ).replace("seeds = 2", "seeds = 1")
+    text = text[: text.index('[[experiment]]\nname = "duel"')]
+    conf = tmp_path / "broken.toml"
+    conf.write_text(text)
+    code = main(["compare", "--config", str(conf), "--out", str(tmp_path / "o"), "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == 1, err
+    assert "0 run, 2 failed" in out and "every trial run failed (2)" in err
+    assert (tmp_path / "o" / "report.md").is_file()  # the report still says what failed
 
 
 def test_raising_and_hanging_planners_are_recorded_as_failed(tmp_path, user_planners, small_config):

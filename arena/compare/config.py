@@ -11,6 +11,8 @@ from __future__ import annotations
 import hashlib
 import importlib
 import json
+import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -162,9 +164,7 @@ def _experiment(t: dict, where: str) -> Experiment:
     if kind not in KINDS:
         raise ConfigError(f"{where}.kind must be one of {list(KINDS)}, got {kind!r}")
     _keys(t, _PLANNING_KEYS if kind == "planning" else _MATCH_KEYS, where)
-    name = t.get("name")
-    if not isinstance(name, str) or not name:
-        raise ConfigError(f"{where}.name must be a non-empty string")
+    name = _name(t.get("name"), f"{where}.name")
     families = t.get("families", ["course"])
     if not isinstance(families, list) or not families:
         raise ConfigError(f"{where}.families must be a list of family names")
@@ -174,6 +174,10 @@ def _experiment(t: dict, where: str) -> Experiment:
                 f"{where}.families: unknown family {f!r}; allowed: {scenarios.families()}"
             )
     seeds = t.get("seeds", 5)
+    if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > MAX_SEEDS:
+        raise ConfigError(f"{where}.seeds: at most {MAX_SEEDS} seeds, got {seeds}")
+    if isinstance(seeds, list) and len(seeds) > MAX_SEEDS:
+        raise ConfigError(f"{where}.seeds: at most {MAX_SEEDS} seeds, got {len(seeds)}")
     if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds >= 1:
         seeds = list(range(seeds))
     if not (
@@ -184,7 +188,10 @@ def _experiment(t: dict, where: str) -> Experiment:
         )
     if kind == "planning":
         time_limit = _number(t.get("time_limit", 0.5), f"{where}.time_limit", lo=0.0)
-        radius = _number(t.get("robot_radius", 45.0), f"{where}.robot_radius", lo=0.0, strict=False)
+        radius = _number(
+            t.get("robot_radius", 45.0), f"{where}.robot_radius", lo=0.0, strict=False,
+            hi=MAX_ROBOT_RADIUS,
+        )  # fmt: skip
         entries = t.get("planners")
         if not isinstance(entries, list) or not entries:
             raise ConfigError(f"{where}.planners must be a non-empty list of planner names")
@@ -204,7 +211,7 @@ def _experiment(t: dict, where: str) -> Experiment:
         attackers=attackers,
         hiders=hiders,
         control_period=_number(t.get("control_period", 1 / 30), f"{where}.control_period", lo=0.0),
-        noise=_number(t.get("noise", 0.0), f"{where}.noise", lo=0.0, strict=False),
+        noise=_number(t.get("noise", 0.0), f"{where}.noise", lo=0.0, strict=False, hi=MAX_NOISE),
         lighting=_number(t.get("lighting", 0.0), f"{where}.lighting", lo=0.0, strict=False),
     )
 
@@ -254,7 +261,7 @@ def _teams(entries, where: str, default_tactic: str) -> tuple[tuple[str, Team], 
             tactics.make(team.tactic, **team.tactic_params)
         except (ValueError, TypeError) as err:
             raise ConfigError(f"{w}: {err}") from None
-        name = e.get("name") or f"{team.tactic}:{team.planner}"
+        name = _name(e.get("name") or f"{team.tactic}:{team.planner}", f"{w}.name")
         if name in names:
             raise ConfigError(f"{w}.name {name!r} is used twice")
         names.add(name)
@@ -270,11 +277,38 @@ def _keys(t: dict, allowed: set[str], where: str) -> None:
         raise ConfigError(f"{where}: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
 
 
-def _number(v, where: str, lo: float, strict: bool = True) -> float:
-    ok = isinstance(v, int | float) and not isinstance(v, bool) and (v > lo if strict else v >= lo)
+def _number(v, where: str, lo: float, strict: bool = True, hi: float = math.inf) -> float:
+    ok = (
+        isinstance(v, int | float)
+        and not isinstance(v, bool)
+        and math.isfinite(v)
+        and (v > lo if strict else v >= lo)
+        and v <= hi
+    )
     if not ok:
-        raise ConfigError(f"{where} must be a number {'>' if strict else '>='} {lo:g}, got {v!r}")
+        bound = f"{'>' if strict else '>='} {lo:g}" + (f" and <= {hi:g}" if hi < math.inf else "")
+        raise ConfigError(f"{where} must be a finite number {bound}, got {v!r}")
     return float(v)
+
+
+#: the most seeds one experiment may ask for (a count is expanded into its list)
+MAX_SEEDS = 100_000
+#: px: a planner's disc wider than this leaves no room in the course's 640 x 480 image
+MAX_ROBOT_RADIUS = 200.0
+#: grey levels: camera noise beyond this is not a camera (a pixel's whole range is 255)
+MAX_NOISE = 64.0
+#: what an experiment's or a team's name may hold: it names files and report sections
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _.+=(),:-]*$")
+
+
+def _name(name, where: str) -> str:
+    if not isinstance(name, str) or not _NAME.match(name) or ".." in name or len(name) > 100:
+        raise ConfigError(
+            f"{where} must be a name of letters, digits, spaces and _ . + = ( ) , : - "
+            f"(starting with a letter or digit, no '..', no path separators; it names "
+            f"files), got {name!r}"
+        )
+    return name
 
 
 def canonical(obj) -> str:

@@ -163,7 +163,9 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
         ax.set_xlim(0, 1.05)
         ax.legend(fontsize=8)
         figs[f"{exp}-success"] = _save(fig, folder / f"{exp}-success.png")
-        figs[f"{exp}-map"] = _map(rows, exp, folder)
+        drawn = _map(rows, exp, folder)
+        if drawn is not None:
+            figs[f"{exp}-map"] = drawn
     return figs
 
 
@@ -218,7 +220,7 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _map(rows: list[dict], exp: str, folder: Path) -> Path:
+def _map(rows: list[dict], exp: str, folder: Path) -> Path | None:
     """One problem with every planner's path overlaid: the one whose shortest path bends
     most round the obstacles (optimum over the straight line), where planners differ."""
     from arena.compare.figures import PATH_COLOURS
@@ -240,6 +242,8 @@ def _map(rows: list[dict], exp: str, folder: Path) -> Path:
         straight = math.dist(*sg)
         return (solved >= 0.75 * len(rs), r0["optimum"] / max(straight, 1e-9))
 
+    if not groups:  # every trial of the experiment failed: nothing to draw
+        return None
     (family, seed), rs = max(groups.items(), key=lambda kv: spread(kv[1]))
     import cv2
 
