@@ -62,36 +62,17 @@ def report_hide_point(own, enemy, obstacles, robot_radius: float) -> tuple[np.nd
 
 
 def hide_pose(
-    own,
-    views,
-    obstacles,
-    footprint: tuple[float, float, float],
-    image: tuple[float, float, float, float],
-    clearance: float = 6.0,
-    margin: float = 4.0,
-    headings: int = 32,
-    turn_weight: float = 30.0,
-    axis_only: bool = False,
+    own, views, obstacles, footprint, image, **options
 ) -> tuple[np.ndarray, int] | tuple[None, int]:
     """The nearest pose ``(x, y, theta)`` of the robot (its axle, as ``own``) whose whole
-    footprint is hidden from every one of ``views`` behind one obstacle, with ``margin`` px
-    to spare, at least ``clearance`` px clear of every obstacle and inside ``image``; and
-    the index of the obstacle that hides it. ``(None, -1)`` when no pose is hidden.
-
-    ``footprint`` is ``(length, width, axle_offset)`` (:attr:`RobotSpec.footprint_dims`).
-    Nearest: least ``|position change| + turn_weight * |heading change|`` (px, px/rad), over
-    ``headings`` headings evenly spaced from the robot's own. ``axis_only``: only the poses
-    the robot reaches driving straight on or backing up, its heading kept (no turn, which
-    would swing its tail out of the shadow).
-    """
-    options = hide_poses(
-        own, views, obstacles, footprint, image, clearance, margin, headings, turn_weight,
-        axis_only,
-    )  # fmt: skip
-    if not options:
+    footprint is hidden from every one of ``views`` behind one obstacle, and the index of
+    the obstacle that hides it; ``(None, -1)`` when no pose is hidden. The arguments and
+    ``options`` are :func:`hide_poses`'."""
+    found = hide_poses(own, views, obstacles, footprint, image, **options)
+    if not found:
         return None, -1
-    i = min(options, key=lambda k: options[k][1])
-    return options[i][0], i
+    i = min(found, key=lambda k: found[k][1])
+    return found[i][0], i
 
 
 def hide_poses(
@@ -106,8 +87,17 @@ def hide_poses(
     turn_weight: float = 30.0,
     axis_only: bool = False,
 ) -> dict[int, tuple[np.ndarray, float]]:
-    """For each obstacle that can hide the robot, its nearest hidden pose (as
-    :func:`hide_pose` finds it) and that pose's cost, keyed by the obstacle's index."""
+    """For each obstacle that can hide the robot (its axle at ``own``), its nearest pose
+    whose whole footprint is hidden from every one of ``views``, with ``margin`` px to
+    spare, at least ``clearance`` px clear of every obstacle and inside ``image``; and that
+    pose's cost, keyed by the obstacle's index.
+
+    ``footprint`` is ``(length, width, axle_offset)`` (:attr:`RobotSpec.footprint_dims`).
+    Nearest: least ``|position change| + turn_weight * |heading change|`` (px, px/rad), over
+    ``headings`` headings evenly spaced from the robot's own. ``axis_only``: only the poses
+    the robot reaches driving straight on or backing up, its heading kept (no turn, which
+    would swing its tail out of the shadow).
+    """
     own = np.asarray(own, float)
     views = np.asarray(views, float).reshape(-1, 2)
     obstacles = np.asarray(obstacles, float).reshape(-1, 3)
@@ -186,8 +176,10 @@ def _nearest_pose(
         cx, cy = ahead * math.cos(th), ahead * math.sin(th)  # the footprint's centre
         # axle positions keeping the corners in the image, then in every shadow
         poly = np.empty((4, 2))
-        x0, x1 = image[0] - offs[:, 0].min(), image[2] - offs[:, 0].max()
-        y0, y1 = image[1] - offs[:, 1].min(), image[3] - offs[:, 1].max()
+        ox_lo, ox_hi = offs[:, 0].min(), offs[:, 0].max()  # the footprint's extents
+        oy_lo, oy_hi = offs[:, 1].min(), offs[:, 1].max()
+        x0, x1 = image[0] - ox_lo, image[2] - ox_hi
+        y0, y1 = image[1] - oy_lo, image[3] - oy_hi
         if x0 > x1 or y0 > y1:
             continue
         poly[0, 0], poly[0, 1], poly[1, 0], poly[1, 1] = x0, y0, x1, y0
@@ -222,8 +214,8 @@ def _nearest_pose(
             ox, oy, rad = obstacles[o, 0], obstacles[o, 1], obstacles[o, 2] + clearance
             # the axle positions whose footprint comes within rad of the centre: the
             # footprint reflected through the centre, grown by rad
-            far_x = ox - offs[:, 0].max() - rad > hi_x or ox - offs[:, 0].min() + rad < lo_x
-            far_y = oy - offs[:, 1].max() - rad > hi_y or oy - offs[:, 1].min() + rad < lo_y
+            far_x = ox - ox_hi - rad > hi_x or ox - ox_lo + rad < lo_x
+            far_y = oy - oy_hi - rad > hi_y or oy - oy_lo + rad < lo_y
             if far_x or far_y:
                 continue
             mx, my = ox - cx, oy - cy  # the reflected rectangle's centre

@@ -280,14 +280,14 @@ class Clearance:
         self._until = -math.inf
 
     def step(self, now, pose, left, right, obstacles, image) -> tuple[float, float]:
-        if now < self._until and self._move is not None:
-            move = self._move
-            if _safe(self.spec, pose, *move, *_near(self.spec, pose, obstacles)):
-                return move
-        self._move = None
-        if abs(left) + abs(right) < 1e-9 or len(obstacles) == 0:
+        holding = now < self._until and self._move is not None
+        if not holding and (abs(left) + abs(right) < 1e-9 or len(obstacles) == 0):
+            self._move = None
             return left, right
         near, floor = _near(self.spec, pose, obstacles)
+        if holding and _safe(self.spec, pose, *self._move, near, floor):
+            return self._move
+        self._move = None
         if len(near) == 0 or _safe(self.spec, pose, left, right, near, floor):
             return left, right
         best, room = (0.0, 0.0), -math.inf

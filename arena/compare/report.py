@@ -169,16 +169,15 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
     return figs
 
 
-def _match_figure(rows: list[dict], folder: Path) -> Path:
-    """Per pairing: the hit rate with its 95 % Wilson interval, the times to hit, and the
-    collisions per match."""
+def _match_figure(rows: list[dict], ms: list[dict], folder: Path) -> Path:
+    """Per pairing (``ms``: :func:`match_summary` of ``rows``): the hit rate with its 95 %
+    Wilson interval, the times to hit, and the collisions per match."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     folder.mkdir(parents=True, exist_ok=True)
-    ms = match_summary(rows)
     labels = [f"{m['attacker']} v {m['hider']}" for m in ms]
     y = np.arange(len(ms))
     fig, axes = plt.subplots(1, 3, figsize=(13, 0.4 * len(ms) + 1.8), sharey=True)
@@ -273,8 +272,9 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
     matches = store.rows("match")
     summary = planning_summary(planning)
     figs = _figures(planning, summary, out / "figures") if planning else {}
+    ms = match_summary(matches)
     if matches:
-        figs["matches"] = _match_figure(matches, out / "figures")
+        figs["matches"] = _match_figure(matches, ms, out / "figures")
     md = ["# Planner and controller comparison", ""]
     experiments = sorted({r["experiment"] for r in planning} | {r["experiment"] for r in matches})
     md.append(
@@ -323,7 +323,6 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
         ):
             if f"{exp}-{key}" in figs:
                 md += [f"![{title}](figures/{figs[f'{exp}-{key}'].name})", ""]
-    ms = match_summary(matches)
     if ms:
         md += [
             "## Matches: hit rates",

@@ -16,7 +16,7 @@ from arena.game.footprint import FootprintCollider, footprint_inside
 from arena.game.robot import TEAMS, RobotSpec
 from arena.game.scenario import IMAGE_SIZE, Scenario
 from arena.game.shadow import footprint_hidden, viewpoints
-from core.geometry import wrap_angle
+from core.geometry import rectangle_point_distance, wrap_angle
 from vision.palette import Palette
 
 COURSE_RADIUS = 35.5
@@ -243,8 +243,10 @@ def _contested(rng: np.random.Generator) -> tuple[np.ndarray, Starts]:
             continue
         if collider.robots_distance({"A": a, "B": b}) <= 8.0:
             continue
-        near = FootprintCollider(disc[None, :], {"B": _SPEC.footprint_dims})
-        if near.obstacle_distance("B", b)[0] < 60.0 and footprint_hidden(
+        cx, cy = _SPEC.footprint_centre(b)
+        hl, hw = _SPEC.length / 2, _SPEC.width / 2
+        gap = rectangle_point_distance(cx, cy, b[2], hl, hw, disc[0], disc[1]) - disc[2]
+        if gap < 60.0 and footprint_hidden(
             _SPEC.corners(b), viewpoints(laser, _START_COVER), disc, 4.0
         ):
             return obstacles, {"A": a, "B": b}
