@@ -1,5 +1,5 @@
-"""The ``arena`` command line: ``compare``, ``report``, ``render``, ``see``, ``plan``, ``play``,
-``scenarios``."""
+"""The ``arena`` command line: ``compare``, ``report``, ``recover``, ``render``, ``see``,
+``plan``, ``play``, ``cluster``, ``export-ompl``, ``scenarios``."""
 
 from __future__ import annotations
 
@@ -159,7 +159,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(config_mod.default_text(), end="")
         return 0
     config = config_mod.load(args.config)
-    out = Path(args.out or config.out or "arena-results")
+    out = Path(args.out or config.out_folder or "arena-results")
     store = Store(out / "results.sqlite")
     print(
         f"config {config.source} ({config.hash}): "
@@ -169,7 +169,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     )
     try:
         counts = runner.run(
-            config, store, workers=args.workers, quiet=args.quiet, scheduler=args.scheduler
+            config,
+            store,
+            workers=args.workers,
+            quiet=args.quiet,
+            scheduler=args.scheduler,
+            retry_failed=not args.keep_failed,
         )
     except KeyboardInterrupt:
         print(
@@ -177,9 +182,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    retried = f"; {counts['retried']} of those run had failed before" if counts["retried"] else ""
     print(
         f"trials: {counts['trials']} ({counts['skipped']} already stored, {counts['ok']} "
-        f"run, {counts['failed']} failed)"
+        f"run, {counts['failed']} failed{retried})"
     )
     if not args.no_report:
         md, page = report.build(store, out, config.text)
@@ -207,6 +213,20 @@ def _cmd_report(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     md, page = report.build(store, out)
     print(f"report: {page} and {md}")
+    return 0
+
+
+def _cmd_recover(args: argparse.Namespace) -> int:
+    from arena.compare.store import recover
+
+    src = Path(args.results)
+    dst = Path(args.out) if args.out else src.with_name(f"{src.stem}.recovered{src.suffix}")
+    kept = recover(src, dst)
+    rows = ", ".join(f"{n} {kind}" for kind, n in kept.items())
+    print(f"{dst}: {rows} rows read from {src} (which is left as it is)")
+    if not any(kept.values()):
+        print(f"nothing in {src} could be read", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -399,6 +419,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-report", action="store_true", help="run the trials only")
     p.add_argument(
+        "--keep-failed",
+        action="store_true",
+        help="count stored failed trials as done (by default a re-run retries them)",
+    )
+    p.add_argument(
         "--scheduler",
         help="run the trials on a Dask cluster (tcp://HOST:8786); "
         "results still stream into the one local results.sqlite",
@@ -444,6 +469,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("results", help="a results.sqlite written by arena compare")
     p.add_argument("--out", help="output folder (default: the database's folder)")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser(
+        "recover",
+        help="copy every readable row of a damaged results database into a new one",
+        description="Read a results database row by row, keeping every row that can "
+        "still be read, into a new database (the damaged file is not changed); then "
+        "`arena compare --out` that folder resumes from it, rerunning what was lost.",
+    )
+    p.add_argument("results", help="the damaged results.sqlite")
+    p.add_argument(
+        "--out", help="the new database (default: RESULTS with .recovered before its suffix)"
+    )
+    p.set_defaults(func=_cmd_recover)
 
     p = sub.add_parser(
         "scenarios",

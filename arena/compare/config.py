@@ -13,6 +13,7 @@ import importlib
 import json
 import math
 import re
+import sys
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -97,6 +98,15 @@ class Config:
     source: str = "<default>"
     text: str = ""
     imports: tuple[str, ...] = ()
+    #: the config file's folder: ``[run] out`` is relative to it, and its modules import
+    folder: str | None = None
+
+    @property
+    def out_folder(self) -> Path | None:
+        """Where ``[run] out`` puts the results (``None`` when the config has no ``out``)."""
+        if self.out is None:
+            return None
+        return Path(self.folder or ".") / self.out
 
     @property
     def hash(self) -> str:
@@ -116,11 +126,16 @@ def load(path: str | Path | None = None) -> Config:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: no such config file")
-    return parse(path.read_text(), str(path))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    return parse(text, str(path), folder=path.parent)
 
 
-def parse(text: str, source: str = "<config>") -> Config:
-    """Validate a config's TOML text."""
+def parse(text: str, source: str = "<config>", folder: str | Path | None = None) -> Config:
+    """Validate a config's TOML text. ``folder`` (the config file's, when it is one) is
+    where ``[run] out`` is relative to and where ``[run] imports`` are found first."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -136,6 +151,9 @@ def parse(text: str, source: str = "<config>") -> Config:
     imports = run.get("imports", [])
     if not (isinstance(imports, list) and all(isinstance(m, str) for m in imports)):
         raise ConfigError(f"{source}: run.imports must be a list of module names")
+    folder = None if folder is None else str(Path(folder).resolve())
+    if imports and folder is not None:
+        add_import_path(folder)
     for module in imports:  # modules that register the user's own planners, tactics...
         try:
             importlib.import_module(module)
@@ -154,7 +172,27 @@ def parse(text: str, source: str = "<config>") -> Config:
             raise ConfigError(f"{source}: experiment[{i}].name {exp.name!r} is used twice")
         names.add(exp.name)
         out.append(exp)
-    return Config(tuple(out), timeout, workers, run.get("out"), source, text, tuple(imports))
+    out_dir = _out(run.get("out"), f"{source}: run.out")
+    return Config(tuple(out), timeout, workers, out_dir, source, text, tuple(imports), folder)
+
+
+def add_import_path(folder: str) -> None:
+    """Put ``folder`` first on ``sys.path`` (once), so a config's modules beside it import."""
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+
+
+def _out(out, where: str) -> str | None:
+    """``[run] out``: a folder inside the config's own folder (``--out`` goes anywhere)."""
+    if out is None:
+        return None
+    path = Path(out) if isinstance(out, str) else None
+    if path is None or not out.strip() or path.is_absolute() or ".." in path.parts:
+        raise ConfigError(
+            f"{where} must be a relative folder inside the config's folder (no '..'; "
+            f"use --out to write elsewhere), got {out!r}"
+        )
+    return out
 
 
 def _experiment(t: dict, where: str) -> Experiment:

@@ -7,6 +7,7 @@ import base64
 import html
 import json
 import math
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -152,7 +153,7 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
                 if log:
                     ax.set_xscale("log")
                 ax.grid(alpha=0.3)
-            figs[f"{exp}-{metric}"] = _save(fig, folder / f"{exp}-{metric}.png")
+            figs[f"{exp}-{metric}"] = _save(fig, _figure_path(folder, f"{exp}-{metric}"))
         fig, ax = plt.subplots(figsize=(8, 0.35 * len(planners) + 1.5))
         width = 0.8 / max(len(fams), 1)
         for i, fam in enumerate(sorted(fams)):
@@ -162,7 +163,7 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
         ax.set_xlabel("success rate (valid exact paths / feasible problems)")
         ax.set_xlim(0, 1.05)
         ax.legend(fontsize=8)
-        figs[f"{exp}-success"] = _save(fig, folder / f"{exp}-success.png")
+        figs[f"{exp}-success"] = _save(fig, _figure_path(folder, f"{exp}-success"))
         drawn = _map(rows, exp, folder)
         if drawn is not None:
             figs[f"{exp}-map"] = drawn
@@ -206,7 +207,17 @@ def _match_figure(rows: list[dict], ms: list[dict], folder: Path) -> Path:
     axes[0].set_yticks(y, labels)
     for ax in axes:
         ax.grid(alpha=0.3)
-    return _save(fig, folder / "matches.png")
+    return _save(fig, _figure_path(folder, "matches"))
+
+
+def _figure_path(folder: Path, name: str) -> Path:
+    """``folder/name.png``, with ``name`` (an experiment's, from a database that may be old
+    or foreign) reduced to safe characters, and checked to stay inside ``folder``."""
+    safe = re.sub(r"[^A-Za-z0-9 _.+=(),:-]", "_", name).replace("..", "_").lstrip(". ") or "_"
+    path = folder / f"{safe}.png"
+    if not path.resolve().is_relative_to(folder.resolve()):  # cannot happen: a last guard
+        raise ValueError(f"figure {name!r} would be written outside {folder}")
+    return path
 
 
 def _save(fig, path: Path) -> Path:
@@ -260,7 +271,7 @@ def _map(rows: list[dict], exp: str, folder: Path) -> Path | None:
         cv2.putText(
             img, text, (8, 16 + 15 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv2.LINE_AA
         )
-    path = folder / f"{exp}-map.png"
+    path = _figure_path(folder, f"{exp}-map")
     save_png(img, str(path))
     return path
 

@@ -4,8 +4,8 @@
 (:mod:`arena.compare.rows`) in a forked child: the same function runs on local worker
 threads or on a Dask cluster's workers, through a ``concurrent.futures`` executor either
 way. A trial that raises, crashes or outlives its time budget is recorded as failed with
-the reason, and the sweep goes on. Trials already in the results database are skipped, so
-an interrupted sweep resumes.
+the reason, and the sweep goes on. Trials already finished in the results database are
+skipped, so an interrupted sweep resumes; failed ones run again.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 import numpy as np
 
 from arena.compare import metrics
-from arena.compare.config import Config
+from arena.compare.config import Config, add_import_path
 from arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRow, Row, versions
 from arena.compare.store import Store
 from arena.compare.trials import label, trials
@@ -217,8 +217,13 @@ def run(
     quiet: bool = False,
     only: Iterable[dict] | None = None,
     scheduler: str | None = None,
+    retry_failed: bool = True,
 ) -> dict:
     """Run the trials of ``config`` not yet in ``store``; returns counts of what was done.
+
+    A trial stored as failed (it raised, crashed, overran ``trial_timeout`` or lost its
+    worker) is run again and its row replaced, unless ``retry_failed`` is false; the counts
+    say how many of the trials run were such retries (``retried``).
 
     Locally (``scheduler=None``) ``workers`` threads each run one trial at a time in a
     forked child; with ``scheduler`` (``tcp://host:8786``) a Dask cluster's workers do, via
@@ -226,9 +231,17 @@ def run(
     :func:`run_isolated`, and its row is stored here, in this process, as it arrives.
     """
     todo_all = list(only) if only is not None else trials(config)
-    done = store.done()
+    done, failed = store.done(), store.failed()
+    if not retry_failed:
+        done |= failed
     todo = [t for t in todo_all if t["trial_id"] not in done]
-    counts = {"trials": len(todo_all), "skipped": len(todo_all) - len(todo), "ok": 0, "failed": 0}
+    counts = {
+        "trials": len(todo_all),
+        "skipped": len(todo_all) - len(todo),
+        "retried": sum(t["trial_id"] in failed for t in todo),
+        "ok": 0,
+        "failed": 0,
+    }
     if not todo:
         return counts
     progress = _Progress(len(todo), quiet)
@@ -274,6 +287,9 @@ def run_isolated(trial: dict, timeout: float) -> Row:
     # one thread at a time imports, compiles and forks: a child forked while another
     # thread holds the import lock or numba's compiler lock would wait for it for ever
     with _FORK_LOCK:
+        folder = trial.get("import_path")
+        if trial.get("imports") and folder and os.path.isdir(folder):
+            add_import_path(folder)
         for module in trial.get("imports", ()):  # the user's own planners, on any worker
             importlib.import_module(module)
         try:

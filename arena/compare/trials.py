@@ -53,13 +53,19 @@ def trials(config: Config) -> list[dict]:
                     ]
     for t in out:
         t["imports"] = list(config.imports)  # a cluster worker imports them too
+        t["import_path"] = config.folder  # ... from beside the config, where it exists
         t["trial_id"] = trial_id(t)
     return sorted(out, key=lambda t: (t["seed"], t["experiment"]))
 
 
+#: a trial's keys that do not change its result: its id and label, and where the config
+#: sat (the same config run from another folder finds its stored trials)
+_NOT_IDENTITY = ("trial_id", "label", "import_path")
+
+
 def trial_id(trial: dict) -> str:
     """A trial's identity: the hash of everything that decides its result."""
-    spec = {k: v for k, v in trial.items() if k not in ("trial_id", "label")}
+    spec = {k: v for k, v in trial.items() if k not in _NOT_IDENTITY}
     return hashlib.sha1(canonical(spec).encode()).hexdigest()[:16]
 
 
