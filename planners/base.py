@@ -8,6 +8,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from core.geometry import wrap_angle
 from planners.collision import BACKENDS, CollisionChecker
 from planners.problem import Plan, Problem, path_length
 
@@ -49,9 +50,17 @@ class Planner(ABC):
                 f"{self.name}.plan expects a planners.Problem, got {type(problem).__name__}"
             )
         t0 = time.perf_counter()
-        plan = self._plan(problem)
+        if _same_state(problem.start, problem.goal):  # already there: nothing to plan
+            dims = min(len(problem.start), len(problem.goal))
+            path = np.vstack([problem.start[:dims], problem.goal[:dims]])
+            plan = solved_plan(path, {}, reason="the start is the goal")
+        else:
+            plan = self._plan(problem)
         elapsed = max(time.perf_counter() - t0 - plan.overhead_s, 0.0)
-        return dataclasses.replace(plan, time=elapsed, planner=self.name)
+        reason = plan.reason
+        if not plan.solved and not reason:  # a failure always says why
+            reason = f"{self.name}: {plan.status} (the planner gave no reason)"
+        return dataclasses.replace(plan, time=elapsed, planner=self.name, reason=reason)
 
     @abstractmethod
     def _plan(self, problem: Problem) -> Plan: ...
@@ -75,6 +84,15 @@ class Planner(ABC):
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
         return f"{type(self).__name__}({params})"
+
+
+def _same_state(a: np.ndarray, b: np.ndarray) -> bool:
+    """The same position, and the same heading where both give one."""
+    if a[0] != b[0] or a[1] != b[1]:
+        return False
+    if len(a) == 3 and len(b) == 3:
+        return wrap_angle(float(a[2] - b[2])) == 0.0
+    return True  # a goal without a heading is reached at any heading
 
 
 def solved_plan(

@@ -137,7 +137,7 @@ class OMPLPlanner(Planner):
 
     def _plan(self, problem: Problem) -> Plan:
         t0 = time.perf_counter()
-        result = _in_child(self, problem) if self.isolate else _solve(self, problem)
+        result = _in_child(self, problem) if self.isolate else _solve_safely(self, problem)
         stats = result.get("stats", {})
         counts = {"collision_checks": result.get("collision_checks", 0)}
         if self.isolate and "time_inside" in stats:
@@ -149,12 +149,13 @@ class OMPLPlanner(Planner):
         path = np.asarray(result["path"], dtype=float).reshape(-1, dims)
         status = result["status"]
         if status == "exact" and len(path) < 2:
-            status = "failed"
+            reason = f"OMPL reported an exact solution of {len(path)} states"
+            return failed_plan("failed", reason, stats, path=path, dims=dims, **counts)
         if status == "exact" and not result["valid"]:
             reason = "OMPL returned a path that fails the exact check"
             return failed_plan("failed", reason, stats, path=path, dims=dims, **counts)
         if status != "exact":
-            reason = result.get("reason", "")
+            reason = result.get("reason") or f"OMPL: {status}"
             return failed_plan(status, reason, stats, path=path, dims=dims, **counts)
         return Plan(
             solved=True,
@@ -171,13 +172,23 @@ def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
     """Run :func:`_solve` in a fresh child process; a crash or hang becomes a failed
     result."""
     try:
-        return isolation.call(_solve, (planner, problem), 2 * problem.time_limit + 10.0, _PRELOAD)
+        return isolation.call(
+            _solve_safely, (planner, problem), 2 * problem.time_limit + 10.0, _PRELOAD
+        )
     except isolation.IsolationError as e:
         status = "timeout" if str(e).startswith("timeout") else "failed"
         return {"error": f"OMPL {e}", "stats": {}, "status": status}
 
 
 _PRELOAD = ("planners.ompl_planners",)
+
+
+def _solve_safely(planner: OMPLPlanner, problem: Problem) -> dict:
+    """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result."""
+    try:
+        return _solve(planner, problem)
+    except Exception as e:  # noqa: BLE001 - a planner answers with a Plan, never raises
+        return {"error": f"OMPL raised {type(e).__name__}: {e}", "stats": {}, "status": "failed"}
 
 
 def _solve(planner: OMPLPlanner, problem: Problem) -> dict:

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 STATUSES = ("exact", "approximate", "failed", "timeout")
+#: the largest seed: OMPL's generator is seeded with ``seed + 1`` as a 32-bit integer
+MAX_SEED = 2**32 - 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,7 +34,7 @@ class Problem:
     footprint: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        obstacles = np.asarray(self.obstacles, dtype=float)
+        obstacles = _floats("obstacles", self.obstacles, "an (N, 3) array of x, y, r")
         if obstacles.size == 0:
             obstacles = obstacles.reshape(0, 3)
         if obstacles.ndim != 2 or obstacles.shape[1] != 3 or not np.all(np.isfinite(obstacles)):
@@ -42,47 +44,56 @@ class Problem:
         if np.any(obstacles[:, 2] < 0):
             raise ValueError(f"obstacles: radii must be >= 0, got {obstacles[:, 2].tolist()}")
         object.__setattr__(self, "obstacles", obstacles)
-        if len(self.bounds) != 4:
-            raise ValueError(f"bounds: expected (xmin, ymin, xmax, ymax), got {self.bounds!r}")
-        bounds = tuple(float(b) for b in self.bounds)
+        bounds = _floats("bounds", self.bounds, "(xmin, ymin, xmax, ymax)")
+        if bounds.shape != (4,) or not np.all(np.isfinite(bounds)):
+            raise ValueError(
+                f"bounds: expected finite (xmin, ymin, xmax, ymax), got {bounds.tolist()}"
+            )
+        bounds = tuple(float(b) for b in bounds)
         if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
             raise ValueError(f"bounds: need xmin < xmax and ymin < ymax, got {bounds}")
         object.__setattr__(self, "bounds", bounds)
-        r = self.robot_radius
-        if not (isinstance(r, int | float) and math.isfinite(r) and r >= 0):
-            raise ValueError(f"robot_radius must be a number >= 0, got {r!r}")
-        object.__setattr__(self, "robot_radius", float(r))
-        if not (math.isfinite(self.time_limit) and self.time_limit > 0):
-            raise ValueError(f"time_limit must be > 0 seconds, got {self.time_limit!r}")
-        if not isinstance(self.seed, int | np.integer) or self.seed < 0:
-            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        r = _number("robot_radius", self.robot_radius, "a finite number >= 0", lo=0.0)
+        object.__setattr__(self, "robot_radius", r)
+        t = _number("time_limit", self.time_limit, "a finite number of seconds > 0", lo=0.0)
+        if t <= 0:
+            raise ValueError(f"time_limit must be a finite number of seconds > 0, got {t!r}")
+        object.__setattr__(self, "time_limit", t)
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+            raise ValueError(f"seed must be an integer in [0, {MAX_SEED}], got {seed!r}")
+        if not 0 <= seed <= MAX_SEED:  # OMPL's generator takes a 32-bit seed (seed + 1)
+            raise ValueError(f"seed must be an integer in [0, {MAX_SEED}], got {seed!r}")
+        object.__setattr__(self, "seed", int(seed))
         if self.footprint is not None:
-            fp = tuple(float(v) for v in self.footprint)
-            if len(fp) != 2 or min(fp) <= 0:
-                raise ValueError(f"footprint: expected (length, width) > 0, got {self.footprint}")
-            object.__setattr__(self, "footprint", fp)
+            fp = _floats("footprint", self.footprint, "(length, width)")
+            if fp.shape != (2,) or not np.all(np.isfinite(fp)) or fp.min() <= 0:
+                raise ValueError(
+                    f"footprint: expected finite (length, width) > 0, got {fp.tolist()}"
+                )
+            object.__setattr__(self, "footprint", (float(fp[0]), float(fp[1])))
         xmin, ymin, xmax, ymax = self.cspace_bounds
         if xmin > xmax or ymin > ymax:
-            raise ValueError(f"robot_radius {r} does not fit inside bounds {bounds}")
+            raise ValueError(f"robot_radius {r:g} does not fit inside bounds {bounds}")
         for name in ("start", "goal"):
-            p = np.asarray(getattr(self, name), dtype=float)
+            p = _floats(name, getattr(self, name), "(x, y) or (x, y, theta)")
             if p.shape not in ((2,), (3,)) or not np.all(np.isfinite(p)):
                 raise ValueError(
-                    f"{name}: expected finite (x, y) or (x, y, theta), got "
-                    f"{np.asarray(getattr(self, name)).tolist()}"
+                    f"{name}: expected finite (x, y) or (x, y, theta), got {p.tolist()}"
                 )
             object.__setattr__(self, name, p)
             if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
                 raise ValueError(
-                    f"{name} ({p[0]:g}, {p[1]:g}) is out of bounds: a disc robot of radius {r:g} "
-                    f"needs x in [{xmin:g}, {xmax:g}] and y in [{ymin:g}, {ymax:g}]"
+                    f"{name} ({p[0]:g}, {p[1]:g}) is out of bounds: a disc robot of "
+                    f"robot_radius {r:g} needs x in [{xmin:g}, {xmax:g}] and y in "
+                    f"[{ymin:g}, {ymax:g}]"
                 )
             d = np.hypot(obstacles[:, 0] - p[0], obstacles[:, 1] - p[1]) - obstacles[:, 2] - r
             if len(d) and d.min() < -1e-9:
                 i = int(np.argmin(d))
                 raise ValueError(
                     f"{name} ({p[0]:g}, {p[1]:g}) is in collision with obstacle "
-                    f"{i} {obstacles[i].tolist()} for robot radius {r:g}"
+                    f"{i} {obstacles[i].tolist()} for robot_radius {r:g}"
                 )
 
     @property
@@ -140,6 +151,29 @@ class Plan:
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+
+
+def _floats(name: str, value, expected: str) -> np.ndarray:
+    """``value`` as a float array, or an error naming the field."""
+    if isinstance(value, str | bytes | dict):
+        raise ValueError(f"{name}: expected {expected}, got {value!r}")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected {expected}, got {value!r}") from None
+
+
+def _number(name: str, value, expected: str, lo: float) -> float:
+    """A finite real number >= ``lo`` (not a bool), or an error naming the field."""
+    ok = (
+        isinstance(value, int | float | np.integer | np.floating)
+        and not isinstance(value, bool | np.bool_)
+        and math.isfinite(value)
+        and value >= lo
+    )
+    if not ok:
+        raise ValueError(f"{name} must be {expected}, got {value!r}")
+    return float(value)
 
 
 def path_length(path: np.ndarray) -> float:

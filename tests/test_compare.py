@@ -299,3 +299,70 @@ def test_an_older_database_gains_the_columns_added_since(tmp_path):
     rows = dict(store.db.execute("SELECT trial_id, recoveries FROM match").fetchall())
     assert rows == {"old": None, "new": 3}
     assert store.done() == {"old", "new"}
+
+
+TINY = """
+[run]
+{run}
+
+[[experiment]]
+name = "plan"
+kind = "planning"
+families = ["course"]
+seeds = 1
+time_limit = 0.1
+planners = [{planners}]
+"""
+
+
+@pytest.mark.parametrize("out", ["../elsewhere", "/tmp/anywhere", "a/../../b", ""])
+def test_run_out_must_stay_inside_the_configs_folder(out):
+    with pytest.raises(cfg.ConfigError, match=r"run\.out must be a relative folder inside"):
+        cfg.parse(TINY.format(run=f"out = {out!r}", planners='"asia"'), "c.toml", folder=".")
+
+
+def test_run_out_is_relative_to_the_config_and_imports_load_from_beside_it(tmp_path):
+    # the installed `arena` script, run from another folder, with no PYTHONPATH
+    script = os.path.join(os.path.dirname(sys.executable), "arena")
+    if not os.path.exists(script):
+        pytest.skip("the arena console script is not installed beside this Python")
+    project = tmp_path / "project"
+    project.mkdir()
+    (project / "beside_planners.py").write_text(
+        "import planners\n"
+        "from planners.tangent_graph import TangentGraph\n"
+        "class Mine(TangentGraph):\n    pass\n"
+        "planners.register('beside', Mine)\n"
+    )
+    (project / "c.toml").write_text(
+        TINY.format(run='out = "results"\nimports = ["beside_planners"]', planners='"beside"')
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run(
+        [script, "compare", "--config", str(project / "c.toml"), "--quiet"],
+        cwd=elsewhere, env=env, capture_output=True, text=True,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "(0 already stored, 1 run, 0 failed)" in done.stdout
+    rows = Store(project / "results" / "results.sqlite").rows("planning")
+    assert [(r["planner"], r["ok"], r["solved"]) for r in rows] == [("beside", 1, 1)]
+    assert (project / "results" / "report.html").is_file() and not list(elsewhere.iterdir())
+
+
+def test_a_report_from_an_old_database_writes_only_inside_its_folder(tmp_path):
+    # a database written before names were checked: its experiment name climbs out
+    store = Store(tmp_path / "db" / "results.sqlite")
+    store.add(MatchRow("m1", "../../escaped/x", "course", outcome="hit", hit=1, attacker="a",
+                       hider="h", time=1.0))  # fmt: skip
+    runner.run(cfg.parse(TINY.format(run="", planners='"asia"')), store, quiet=True)
+    con = store.db
+    con.execute("UPDATE planning SET experiment = '../../escaped/y'")
+    con.commit()
+    out = tmp_path / "db" / "report"
+    report.build(store, out)
+    written = [p for p in tmp_path.rglob("*") if p.is_file()]
+    assert written and all(p.resolve().is_relative_to((tmp_path / "db").resolve()) for p in written)
+    assert not (tmp_path / "escaped").exists()
+    assert any("escaped" in p.name for p in (out / "figures").iterdir())

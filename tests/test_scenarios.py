@@ -103,7 +103,7 @@ pose = [490.0, 240.0, 3.14]
     ("text", "message"),
     [
         ("this is = not toml [", "not valid TOML"),
-        ("[robots.A]\npose = [1, 2, 3]\n", "starts: missing robot 'B'"),
+        ("[robots.A]\npose = [1, 2, 3]\n", r"robots: missing \[robots.B\]"),
         (BASE + "[[obstacles]]\nx = 320\ny = 240\n", r"obstacles\[0\] is missing \['r'\]"),
         (BASE + "[[obstacles]]\nx = 630\ny = 240\nr = 30\n", r"obstacles\[0\].*not inside"),
         (BASE + "[[obstacles]]\nx = 120\ny = 240\nr = 20\n", r"starts.A: footprint overlaps"),

@@ -195,6 +195,7 @@ def _match_figure(rows: list[dict], ms: list[dict], folder: Path) -> Path:
             for r in rows
             if r["ok"]
             and r["hit"]
+            and r["time_to_hit"] is not None
             and (r["experiment"], r["attacker"], r["hider"])
             == (m["experiment"], m["attacker"], m["hider"])
         ]

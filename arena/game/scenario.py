@@ -129,6 +129,12 @@ class Scenario:
         robots = data.get("robots")
         if not isinstance(robots, dict):
             raise ScenarioError(f"{source}: missing table [robots.A] / [robots.B] with pose")
+        missing = [t for t in TEAMS if t not in robots]
+        if missing:
+            raise ScenarioError(
+                f"{source}: robots: missing {', '.join(f'[robots.{t}]' for t in missing)} "
+                f"(need {list(TEAMS)}, each with a pose)"
+            )
         starts = {}
         for team, table in robots.items():
             if not isinstance(table, dict) or "pose" not in table:
@@ -180,6 +186,8 @@ class Scenario:
     def load(cls, path: str | Path) -> Scenario:
         """Read a scenario from a TOML file."""
         path = Path(path)
+        if not path.is_file():
+            raise ScenarioError(f"{path}: no such scenario file")
         try:
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as e:
@@ -193,7 +201,10 @@ def _numbers(value: object, n: int, where: str) -> list[float]:
     if (
         not isinstance(value, list)
         or len(value) != n
-        or not all(isinstance(v, int | float) and math.isfinite(v) for v in value)
+        or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value
+        )
     ):
         raise ScenarioError(f"{where}: expected {n} numbers, got {value!r}")
     return [float(v) for v in value]
