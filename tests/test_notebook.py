@@ -1,17 +1,23 @@
-"""The analysis notebook runs, every cell, on a small results file made here."""
+"""The analysis notebook runs, every cell, with the README's command, from another working
+directory, on each kind of results database the harness writes."""
 
+import os
+import re
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
-import nbformat
-from nbclient import NotebookClient
+import pytest
 
 from arena.compare import config as cfg
-from arena.compare import runner
+from arena.compare import metrics, runner
+from arena.compare.results import find_results, load_results
 from arena.compare.store import Store
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "analysis.ipynb"
 
-CONFIG = """
+PLANNING = """
 [[experiment]]
 name = "plan"
 kind = "planning"
@@ -19,7 +25,8 @@ families = ["course", "cluttered"]
 seeds = 2
 time_limit = 0.1
 planners = ["asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }]
-""" + "".join(
+"""
+MATCHES = "".join(
     f"""
 [[experiment]]
 name = "noise-{n}"
@@ -39,18 +46,81 @@ tactic = "idle"
 """
     for n in (0, 6)
 )
+KINDS = {"both": PLANNING + MATCHES, "planning only": PLANNING, "matches only": MATCHES}
+#: plots each kind draws: the boxplots, length by obstacle count and time-to-solution for
+#: planning, hit rate against noise for matches
+PLOTS = {"both": 4, "planning only": 3, "matches only": 1}
 
 
-def test_notebook_executes_without_errors(tmp_path, monkeypatch):
-    store = Store(tmp_path / "results.sqlite")
-    runner.run(cfg.parse(CONFIG, "notebook"), store, workers=2, quiet=True)
-    store.close()
-    monkeypatch.setenv("ARENA_RESULTS", str(tmp_path / "results.sqlite"))
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    NotebookClient(
-        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
-    ).execute()
-    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
-    assert not [o for o in outputs if o.get("output_type") == "error"]
-    images = [o for o in outputs if "image/png" in o.get("data", {})]
-    assert len(images) >= 4  # the report's plots and the three new analyses
+@pytest.fixture(scope="module")
+def databases(tmp_path_factory):
+    out = {}
+    for kind, text in KINDS.items():
+        folder = tmp_path_factory.mktemp(kind.replace(" ", "-")) / "arena-results"
+        store = Store(folder / "results.sqlite")
+        runner.run(cfg.parse(text, kind), store, workers=2, quiet=True)
+        store.close()
+        out[kind] = folder / "results.sqlite"
+    return out
+
+
+def _jupyter() -> str:
+    path = Path(sys.executable).parent / "jupyter"
+    return str(path) if path.exists() else shutil.which("jupyter") or "jupyter"
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_the_readme_command_runs_the_notebook_from_another_folder(databases, kind):
+    # as a user would: in the folder that holds arena-results/, the notebook elsewhere
+    # (its kernel runs in the notebook's folder), no ARENA_RESULTS
+    home = databases[kind].parent.parent
+    env = {k: v for k, v in os.environ.items() if k != "ARENA_RESULTS"}
+    env["PWD"] = str(home)  # what a shell in that folder sets
+    done = subprocess.run(
+        [_jupyter(), "nbconvert", "--to", "html", "--execute", str(NOTEBOOK),
+         "--output-dir", "arena-results"],
+        cwd=home, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-3000:]
+    page = (home / "arena-results" / "analysis.html").read_text()
+    assert str(databases[kind]) in page  # it read this database, not another
+    assert "Traceback" not in page and "jp-RenderedText" in page  # printed, no error
+    assert len(re.findall(r'<img[^>]+src="data:image/png', page)) == PLOTS[kind]
+
+
+def test_find_results_looks_in_the_shells_folder_and_above(tmp_path, monkeypatch):
+    db = tmp_path / "arena-results" / "results.sqlite"
+    db.parent.mkdir()
+    Store(db).close()
+    below = tmp_path / "notebooks" / "deeper"
+    below.mkdir(parents=True)
+    monkeypatch.delenv("ARENA_RESULTS", raising=False)
+    monkeypatch.chdir(below)
+    monkeypatch.setenv("PWD", "/nonexistent")
+    assert find_results() == db  # two folders up
+    monkeypatch.setenv("ARENA_RESULTS", "elsewhere.sqlite")
+    with pytest.raises(FileNotFoundError, match="no results database 'elsewhere.sqlite'"):
+        find_results()
+    (tmp_path / "elsewhere.sqlite").write_bytes(db.read_bytes())
+    assert find_results() == tmp_path / "elsewhere.sqlite"
+
+
+def test_load_results_gives_every_column_for_an_empty_or_older_database(tmp_path):
+    import sqlite3
+
+    db = tmp_path / "old.sqlite"
+    con = sqlite3.connect(db)
+    con.execute("CREATE TABLE match (trial_id TEXT PRIMARY KEY, outcome TEXT)")
+    con.execute("INSERT INTO match VALUES ('m', 'hit')")
+    con.commit()
+    con.close()
+    planning, matches = load_results(db)
+    assert planning.empty and {"planner", "length_ratio", "feasible"} <= set(planning)
+    assert list(matches.outcome) == ["hit"] and matches.attacker.isna().all()
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 1), (6, 6), (0, 7), (7, 7), (3, 6), (1, 100)])
+def test_a_wilson_interval_contains_its_rate(k, n):
+    lo, hi = metrics.wilson(k, n)
+    assert 0.0 <= lo <= k / n <= hi <= 1.0
+    assert (lo == 0.0) == (k == 0) and (hi == 1.0) == (k == n)

@@ -85,4 +85,7 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     den = 1 + z * z / n
     mid = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(mid - half, 0.0), min(mid + half, 1.0)
+    # at k = 0 and k = n the bound is exactly 0 or 1 (floating point lands a hair inside)
+    lo = 0.0 if k == 0 else max(mid - half, 0.0)
+    hi = 1.0 if k == n else min(mid + half, 1.0)
+    return lo, hi
