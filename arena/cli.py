@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -492,9 +493,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_announcing = False
+
+
+def announce_compiling(stream=None) -> None:
+    """Say so, once, when numba compiles a kernel in this process: the first run after an
+    install compiles them all (10-20 s) and caches them; later runs load the cache."""
+    from numba.core import event
+
+    global _announcing
+    if _announcing:
+        return
+    _announcing = True
+    pid, said = os.getpid(), []
+
+    class Notice(event.Listener):
+        def on_start(self, ev: event.Event) -> None:
+            if not said and os.getpid() == pid:  # not once per forked trial
+                said.append(True)
+                print(
+                    "arena: compiling its kernels with numba on first use (once, up to "
+                    "20 s; later runs load them from numba's cache)",
+                    file=stream or sys.stderr,
+                    flush=True,
+                )
+
+        def on_end(self, ev: event.Event) -> None:
+            pass
+
+    event.register("numba:compile", Notice())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``arena`` console script."""
     args = build_parser().parse_args(argv)
+    if args.command not in ("scenarios", "cluster", "export-ompl", "recover"):
+        announce_compiling()
     try:
         return args.func(args)
     except (ValueError, OSError) as e:  # ConfigError is a ValueError

@@ -1,5 +1,6 @@
 """The command line, run as a user runs it."""
 
+import os
 import subprocess
 import sys
 
@@ -136,3 +137,13 @@ def test_a_missing_frame_is_one_clear_line(capfd, tmp_path):
     assert main(["see", str(tmp_path / "missing.png")]) == 2
     err = capfd.readouterr().err  # the file descriptor: OpenCV writes its warnings there
     assert err.startswith("arena see: error:") and "no such file" in err and "WARN" not in err
+
+
+def test_the_first_run_says_it_is_compiling_and_later_runs_do_not(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))  # a cold cache
+    args = [sys.executable, "-m", "arena", "render", "--out", str(tmp_path / "f.png")]
+    first = subprocess.run(args, env=env, capture_output=True, text=True)
+    again = subprocess.run(args, env=env, capture_output=True, text=True)
+    assert first.returncode == again.returncode == 0
+    assert first.stderr.count("compiling its kernels with numba on first use") == 1
+    assert "compiling" not in again.stderr
