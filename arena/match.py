@@ -117,6 +117,11 @@ class Team:
         return kwargs
 
 
+#: grey levels: the camera noise vision is measured to hold up to (at most 1.5 % of
+#: frames with a phantom object on any scenario family; at 20, 12 % on the trap family)
+MAX_NOISE = 16.0
+
+
 @dataclass(frozen=True)
 class MatchSpec:
     """A match: the scenario (a family name with ``scenario_seed``, a TOML path, or a
@@ -139,6 +144,12 @@ class MatchSpec:
     def __post_init__(self) -> None:
         if not self.vision_refresh >= 0:
             raise ValueError(f"vision_refresh must be >= 0 s, got {self.vision_refresh!r}")
+        seeing = [t for t in (self.attacker, self.hider) if t.perception == "vision"]
+        if seeing and not 0 <= self.noise <= MAX_NOISE:
+            raise ValueError(
+                f"noise must be in [0, {MAX_NOISE:g}] grey levels when a team perceives with "
+                f"vision (beyond it phantom objects multiply), got {self.noise!r}"
+            )
 
     def build_scenario(self) -> Scenario:
         if isinstance(self.scenario, Scenario):

@@ -44,6 +44,7 @@ from planners import Plan, Planner
         (('name = "plan-small"', 'name = "../../elsewhere/x"'), r"experiment\[0\]\.name must be"),
         (('name = "plan-small"', 'name = "a/b"'), r"no path separators"),
         (('name = "duel"', 'name = "duel"\nnoise = inf'), r"noise must be a finite number"),
+        (('name = "duel"', 'name = "duel"\nnoise = 17'), r"noise must be at most 16 grey levels"),
         (("seeds = 2", "seeds = -2"), r"experiment\[0\]\.seeds must be"),
         (('kind = "planning"', 'kind = "race"'), r"kind must be one of \['planning', 'match'\]"),
         (('tactic = "idle"', 'tactic = "dance"'), r"hiders\[0\]\.tactic: unknown 'dance'"),

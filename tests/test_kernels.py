@@ -143,7 +143,9 @@ def test_classify_and_owner():
     even_ref, cls_ref = ref.classify(frame, 100, 50, 300, 200, coef, RGB, cells, 4)
     assert np.allclose(even, even_ref) and np.array_equal(cls, cls_ref)
     ys, xs = np.mgrid[50:200, 100:300]
-    assert (cls[cells[ys // 4, xs // 4] == 0] == 0).all()  # outside the cells: background
+    outside = cells[ys // 4, xs // 4] == 0
+    assert (cls[outside] == perception.UNSEEN).all() and (cls[~outside] < len(RGB)).all()
+    assert np.allclose(even[outside], RGB[0])  # outside the cells: the background's colour
     comp = RNG.integers(0, 4, (30, 40)).astype(np.int32)
     labels = RNG.integers(0, 6, (20, 25)).astype(np.int32)
     for j in (1, 2, 3):

@@ -206,3 +206,13 @@ def test_a_near_goal_in_plain_view_is_driven_to_straight():
     nav.forget()
     path = nav.update(obs, Decision(np.array([450.0, 240.0, 0.0])), 1.0, counts)
     assert len(calls) == 1 and counts.replans == 2 and len(path) >= 2
+
+
+def test_camera_noise_beyond_what_vision_holds_is_refused_with_the_limit():
+    from arena.match import MAX_NOISE
+
+    with pytest.raises(ValueError, match=r"noise must be in \[0, 16\] grey levels"):
+        MatchSpec("course", 0, noise=MAX_NOISE + 1)
+    truth = Team(perception="truth")
+    spec = MatchSpec("course", 0, truth, Team(tactic="idle", perception="truth"), noise=40.0)
+    assert spec.noise == 40.0  # no camera is looked at: nothing to refuse

@@ -9,6 +9,7 @@ from arena import World, render
 from arena.compare.perception_eval import evaluate
 from arena.compare.problems import planning_problem
 from arena.game.scenarios import families, generate
+from arena.match import MAX_NOISE
 from planners import CollisionChecker
 
 pytestmark = pytest.mark.slow
@@ -38,6 +39,21 @@ def test_vision_goals_over_100_frames(family, noise, lighting, style):
         assert np.median(pos) <= 0.3 and np.median(radius) <= 0.5
     else:
         assert np.nanmedian(pos) <= 1.0
+
+
+@pytest.mark.parametrize("style", ["course", "flat"])
+@pytest.mark.parametrize("family", families())
+def test_vision_holds_up_to_the_noise_limit_over_100_frames(family, style):
+    # at the largest camera noise configs accept: no phantom (an object where there is
+    # none) in 99 % of frames, and every object identified in 99.5 % (seeds never tuned on)
+    clean = ident = total = 0
+    for seed in range(400, 500):
+        world = World(generate(family, seed))
+        frame = render(world, noise=MAX_NOISE, lighting=0.3, seed=seed, style=style)
+        e = evaluate(vision.perceive(frame), world)
+        clean += e.phantoms == 0
+        ident, total = ident + e.identified, total + e.objects
+    assert clean >= 99 and ident >= 0.995 * total
 
 
 @pytest.mark.parametrize("family", families())

@@ -233,3 +233,14 @@ def test_perceive_is_pure():
     a, b = vision.perceive(frame), vision.perceive(frame)
     assert np.array_equal(frame, before)
     assert np.array_equal(a.obstacles, b.obstacles) and a.objects == b.objects
+
+
+@pytest.mark.parametrize("seed", [56, 88])
+def test_a_marker_near_its_robots_front_stays_a_marker_under_heavy_noise(seed):
+    # flat look, noise 16: the front marker fails the whole-disc test and takes the general
+    # path, whose ring round it reaches pixels outside the region's cells; those are not
+    # looked at, and must not count as background (they had made it an obstacle)
+    world = World(generate("course", seed))
+    frame = render(world, noise=16, lighting=0.3, seed=seed, style="flat")
+    e = evaluate(vision.perceive(frame, "A"), world, "A")
+    assert e.identified == e.objects and e.spurious == 0 and e.phantoms == 0

@@ -116,6 +116,7 @@ def fit_edges(
     # exterior pixels look partial too; they are not edge evidence)
     half = (alpha > 0.5).astype(np.uint8)
     kernel = np.ones((3, 3), np.uint8)
+    half |= (~valid & cv2.morphologyEx(half, cv2.MORPH_CLOSE, kernel).astype(bool)).astype(np.uint8)
     band_mask = cv2.dilate(half, kernel).astype(bool) & ~cv2.erode(half, kernel).astype(bool)
     edge = valid & band_mask & (alpha > 0.02) & (alpha < 0.98)
     ex, ey, ea = xs[edge], ys[edge], alpha[edge]
@@ -191,6 +192,11 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
 #: two circles whose centres are nearer than this share of their radii's sum may be one disc
 #: seen in two pieces (neighbours in a chain sit at about 0.8)
 _JOIN_NEAR = 0.75
+#: one circle in place of two is the better model when it explains at least this share of
+#: the edge points the two do (it has three parameters fewer). Measured on 1,800 pairs:
+#: true neighbours score 0.14-0.96, one disc split in two 1.09-1.30 without noise and
+#: 0.97-1.0 under camera noise of 16 grey levels
+_JOIN_SHARE = 0.97
 
 
 @njit(cache=True, nogil=True)
@@ -233,7 +239,7 @@ def _join_split(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
                 trial[m, 1] = (out[i, 1] + out[j, 1]) / 2
                 trial[m, 2] = d / 2 + max(out[i, 2], out[j, 2])
                 trial = _fit_points(ex, ey, ea, trial, bands)
-                if _explained(ex, ey, ea, trial) >= base:
+                if _explained(ex, ey, ea, trial) >= _JOIN_SHARE * base:
                     out, joined = trial, True
                     break
             if joined:

@@ -265,7 +265,7 @@ def _analyse(
     xs = np.broadcast_to(np.arange(x0, x1, dtype=np.float32)[None, :] + 0.5, cls.shape)
     ys = np.broadcast_to(np.arange(y0, y1, dtype=np.float32)[:, None] + 0.5, cls.shape)
     out: list[_Disc] = []
-    counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()
+    counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()[: len(classes.rgb)]
     ring = classes.ring_class
     # the ring's colour last: a dark blob wholly round a marker found here is its ring
     order = sorted(range(len(counts)), key=lambda c: c == ring)
@@ -334,14 +334,19 @@ _ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
 _SQUARE3 = np.ones((3, 3), np.uint8)  # closes the 1-2 px seams where discs overlap
 
 
+#: the class of a pixel :func:`_classify` did not look at (outside the region's cells)
+UNSEEN = 255
+
+
 @njit(cache=True, nogil=True)
 def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cover - compiled
     """The box ``x0..x1, y0..y1`` as under even light (float32 RGB) and each pixel's
     nearest palette class, for the pixels whose detection-grid cell (``step`` px) is set in
-    ``cells``; the others are taken as background (class 0, its colour)."""
+    ``cells``; the others are :data:`UNSEEN` (and the background's colour): no class, so
+    that what lies round a disc is told only from pixels looked at."""
     norm2 = squared_norms(rgb)
     even = np.empty((y1 - y0, x1 - x0, 3), np.float32)
-    cls = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cls = np.full((y1 - y0, x1 - x0), UNSEEN, np.uint8)
     gh, gw = cells.shape
     for y in range(y0, y1):
         for x in range(x0, x1):

@@ -20,6 +20,7 @@ from vision.discs import (
     _FINE_MARGIN,
     _GROUND_MAX,
     _JOIN_NEAR,
+    _JOIN_SHARE,
     _MERGE,
     _RING_COS,
     _RING_SIN,
@@ -153,13 +154,14 @@ def free_mask(w: int, h: int, obstacles: np.ndarray) -> np.ndarray:
 
 def classify(frame, x0, y0, x1, y1, coef, rgb, cells, step) -> tuple[np.ndarray, np.ndarray]:
     """:func:`vision.perception._classify`: the box under even light, and its classes; a
-    pixel whose grid cell is not in ``cells`` is the background."""
+    pixel whose grid cell is not in ``cells`` is unseen (class 255, the background's
+    colour)."""
     ys, xs = np.mgrid[y0:y1, x0:x1]
     even = frame[y0:y1, x0:x1] / gain(coef, xs, ys)[..., None]
     cls = nearest(even, rgb).astype(np.uint8)
     gh, gw = cells.shape
     out = ~cells[np.minimum(ys // step, gh - 1), np.minimum(xs // step, gw - 1)].astype(bool)
-    even[out], cls[out] = rgb[0], 0
+    even[out], cls[out] = rgb[0], 255
     return even.astype(np.float32), cls
 
 
@@ -278,7 +280,7 @@ def join_split(ex, ey, ea, circles, bands) -> np.ndarray:
                 continue
             seed = [*(out[i, :2] + out[j, :2]) / 2, d / 2 + max(out[i, 2], out[j, 2])]
             trial = fit_points(ex, ey, ea, np.vstack([np.delete(out, [i, j], 0), seed]), bands)
-            if explained(ex, ey, ea, trial) >= base:
+            if explained(ex, ey, ea, trial) >= _JOIN_SHARE * base:
                 out = trial
                 break
         else:

@@ -23,7 +23,7 @@ import control
 import planners
 from arena import tactics
 from arena.game import scenarios
-from arena.match import PERCEPTIONS, Team
+from arena.match import MAX_NOISE, PERCEPTIONS, Team
 
 KINDS = ("planning", "match")
 _RUN_KEYS = {"trial_timeout", "workers", "out", "imports"}
@@ -249,9 +249,20 @@ def _experiment(t: dict, where: str) -> Experiment:
         attackers=attackers,
         hiders=hiders,
         control_period=_number(t.get("control_period", 1 / 30), f"{where}.control_period", lo=0.0),
-        noise=_number(t.get("noise", 0.0), f"{where}.noise", lo=0.0, strict=False, hi=MAX_NOISE),
+        noise=_noise(t.get("noise", 0.0), f"{where}.noise"),
         lighting=_number(t.get("lighting", 0.0), f"{where}.lighting", lo=0.0, strict=False),
     )
+
+
+def _noise(v, where: str) -> float:
+    """Camera noise: vision holds up to :data:`arena.match.MAX_NOISE` grey levels."""
+    noise = _number(v, where, lo=0.0, strict=False)
+    if noise > MAX_NOISE:
+        raise ConfigError(
+            f"{where} must be at most {MAX_NOISE:g} grey levels: beyond it vision sees "
+            f"phantom objects in more than 1 frame in 100 (got {noise:g})"
+        )
+    return noise
 
 
 def _planner(entry, where: str) -> PlannerEntry:
@@ -333,8 +344,6 @@ def _number(v, where: str, lo: float, strict: bool = True, hi: float = math.inf)
 MAX_SEEDS = 100_000
 #: px: a planner's disc wider than this leaves no room in the course's 640 x 480 image
 MAX_ROBOT_RADIUS = 200.0
-#: grey levels: camera noise beyond this is not a camera (a pixel's whole range is 255)
-MAX_NOISE = 64.0
 #: what an experiment's or a team's name may hold: it names files and report sections
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _.+=(),:-]*$")
 

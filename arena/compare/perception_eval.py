@@ -59,13 +59,14 @@ class PerceptionError:
 
     objects: int  # true objects in the frame
     identified: int  # found at the right place (within the object's radius) with its kind
-    spurious: int  # objects reported where there is none
+    spurious: int  # objects reported beyond the true ones (duplicates, wrong kinds too)
     self_position: float  # px, nan when not seen
     self_heading: float  # rad
     enemy_position: float
     enemy_heading: float
     centre_errors: tuple[float, ...]  # per matched obstacle, px
     radius_errors: tuple[float, ...]
+    phantoms: int = 0  # objects whose centre lies on no true object: where there is none
 
 
 def evaluate(scene: Scene, world: World, team: str = "A") -> PerceptionError:
@@ -98,5 +99,24 @@ def evaluate(scene: Scene, world: World, team: str = "A") -> PerceptionError:
     sp, sh = pose_error(scene.self_pose, team)
     ep, eh = pose_error(scene.enemy_pose, other)
     return PerceptionError(
-        len(truth), identified, len(found) - len(used), sp, sh, ep, eh, tuple(centres), tuple(radii)
+        len(truth),
+        identified,
+        len(found) - len(used),
+        sp,
+        sh,
+        ep,
+        eh,
+        tuple(centres),
+        tuple(radii),
+        sum(_phantom(o.centroid, world) for o in found),
     )
+
+
+def _phantom(centre: tuple[float, float], world: World) -> bool:
+    """Whether ``centre`` lies on no obstacle (hidden ones too) and on no marker."""
+    x, y = centre
+    discs = [tuple(o) for o in world.obstacles]
+    for t in ("A", "B"):
+        spec = world.specs[t]
+        discs += [(*m, spec.marker_radius + 2.0) for m in spec.marker_points(world.pose(t))]
+    return all(math.hypot(x - ox, y - oy) >= r for ox, oy, r in discs)

@@ -1,8 +1,10 @@
 """Perception accuracy against the renderer's ground truth, and its speed.
 
-Run: ``python benchmarks/vision/run.py [--frames 500]``. For every scenario family, noise-
-free and with ``noise=8, lighting=0.3``: identification of every visible object's kind,
-spurious objects, own and enemy pose errors, obstacle centre and radius errors; then the
+Run: ``python benchmarks/vision/run.py [--frames 500] [--noise 16]``. For every scenario
+family, noise-free and with ``noise=8`` (or each ``--noise``) and ``lighting=0.3``:
+identification of every visible object's kind, spurious objects (duplicates and wrong kinds
+too) and phantoms (an object where there is none), own and enemy pose errors, obstacle
+centre and radius errors; then the
 median time of ``perceive`` on a 640x480 frame and of its stages (illumination fit,
 detection grid, whole-disc fits; the rest is the general path for occluded, cut or merged
 discs, and building the scene), with the share of regions that needed the general path.
@@ -28,7 +30,7 @@ from vision.illumination import fit_gain
 
 
 def accuracy(family: str, frames: int, noise: float, lighting: float, style: str) -> dict:
-    ident = total = spurious = clean = 0
+    ident = total = spurious = clean = no_phantom = 0
     pos, head, centre, radius, times = [], [], [], [], []
     for seed in range(frames):
         world = World(generate(family, seed))
@@ -39,6 +41,7 @@ def accuracy(family: str, frames: int, noise: float, lighting: float, style: str
         e = evaluate(scene, world, "A")
         ident, total, spurious = ident + e.identified, total + e.objects, spurious + e.spurious
         clean += e.spurious == 0
+        no_phantom += e.phantoms == 0
         pos += [e.self_position, e.enemy_position]
         head += [e.self_heading, e.enemy_heading]
         centre += e.centre_errors
@@ -49,6 +52,7 @@ def accuracy(family: str, frames: int, noise: float, lighting: float, style: str
         "objects": total,
         "spurious": spurious / frames,
         "clean": clean / frames,
+        "no_phantom": no_phantom / frames,
         "unseen": int(np.isnan(pos).sum()),
         "pos": np.nanmedian(pos),
         "pos95": np.nanpercentile(pos, 95),
@@ -93,23 +97,30 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=500)
     parser.add_argument("--style", default="course", choices=["course", "flat"])
+    parser.add_argument(
+        "--noise",
+        type=float,
+        action="append",
+        help="camera noise levels besides none (repeatable; default 8, with lighting 0.3)",
+    )
     args = parser.parse_args()
+    levels = [(0.0, 0.0)] + [(n, 0.3) for n in (args.noise or [8.0])]
     cv2.setNumThreads(1)
     print(
         f"style {args.style}\n\n"
         "| family | frames | noise, lighting | identified | spurious/frame | frames with none "
-        "| pose unseen "
+        "| frames with no phantom | pose unseen "
         "| pose error median (px) | p95 | heading median (rad) | obstacle centre median "
         "(px) | radius median (px) | radius p95 | perceive median (ms) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for family in families():
-        for noise, lighting in ((0.0, 0.0), (8.0, 0.3)):
+        for noise, lighting in levels:
             a = accuracy(family, args.frames, noise, lighting, args.style)
             print(
                 f"| {family} | {args.frames} | {noise:g}, {lighting:g} | "
                 f"{100 * a['ident']:.2f}% of {a['objects']} | {a['spurious']:.3f} | "
-                f"{100 * a['clean']:.1f}% | "
+                f"{100 * a['clean']:.1f}% | {100 * a['no_phantom']:.1f}% | "
                 f"{a['unseen']} | {a['pos']:.3f} | {a['pos95']:.3f} | {a['head']:.4f} | "
                 f"{a['centre']:.3f} | {a['radius']:.3f} | {a['radius95']:.3f} | "
                 f"{a['time'] * 1e3:.2f} |",
