@@ -367,3 +367,15 @@ def test_a_report_from_an_old_database_writes_only_inside_its_folder(tmp_path):
     assert written and all(p.resolve().is_relative_to((tmp_path / "db").resolve()) for p in written)
     assert not (tmp_path / "escaped").exists()
     assert any("escaped" in p.name for p in (out / "figures").iterdir())
+
+
+def test_ompl_logs_from_an_old_database_stay_inside_their_folder(tmp_path):
+    from arena.compare.ompl_export import write_logs
+
+    store = Store(tmp_path / "db" / "results.sqlite")
+    runner.run(cfg.parse(TINY.format(run="", planners='"asia"')), store, quiet=True)
+    store.db.execute("UPDATE planning SET experiment = '../../../escaped'")
+    store.db.commit()
+    out = tmp_path / "db" / "logs"
+    (path,) = write_logs(store.rows("planning"), out, "OMPL 2.0.1")
+    assert path.parent == out and path.is_file() and not (tmp_path / "escaped-course.log").exists()

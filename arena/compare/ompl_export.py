@@ -21,6 +21,7 @@ from collections import defaultdict
 from importlib import metadata
 from pathlib import Path
 
+from arena.compare.paths import output_path
 from arena.compare.rows import ompl_properties
 from arena.compare.store import Store
 
@@ -99,7 +100,7 @@ def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[
             for r in sorted(rs, key=lambda r: r["seed"]):
                 lines.append("".join(f"{_value(get(r))}; " for _, _, get in PROPERTIES))
             lines.append(".")
-        path = out / f"{name}.log"
+        path = output_path(out, name, ".log")
         path.write_text("\n".join(lines) + "\n")
         paths.append(path)
     return paths

@@ -7,13 +7,13 @@ import base64
 import html
 import json
 import math
-import re
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from arena.compare import metrics
+from arena.compare.paths import output_path
 from arena.compare.rows import STAGES
 from arena.compare.store import Store
 
@@ -153,7 +153,7 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
                 if log:
                     ax.set_xscale("log")
                 ax.grid(alpha=0.3)
-            figs[f"{exp}-{metric}"] = _save(fig, _figure_path(folder, f"{exp}-{metric}"))
+            figs[f"{exp}-{metric}"] = _save(fig, output_path(folder, f"{exp}-{metric}", ".png"))
         fig, ax = plt.subplots(figsize=(8, 0.35 * len(planners) + 1.5))
         width = 0.8 / max(len(fams), 1)
         for i, fam in enumerate(sorted(fams)):
@@ -163,7 +163,7 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
         ax.set_xlabel("success rate (valid exact paths / feasible problems)")
         ax.set_xlim(0, 1.05)
         ax.legend(fontsize=8)
-        figs[f"{exp}-success"] = _save(fig, _figure_path(folder, f"{exp}-success"))
+        figs[f"{exp}-success"] = _save(fig, output_path(folder, f"{exp}-success", ".png"))
         drawn = _map(rows, exp, folder)
         if drawn is not None:
             figs[f"{exp}-map"] = drawn
@@ -208,17 +208,7 @@ def _match_figure(rows: list[dict], ms: list[dict], folder: Path) -> Path:
     axes[0].set_yticks(y, labels)
     for ax in axes:
         ax.grid(alpha=0.3)
-    return _save(fig, _figure_path(folder, "matches"))
-
-
-def _figure_path(folder: Path, name: str) -> Path:
-    """``folder/name.png``, with ``name`` (an experiment's, from a database that may be old
-    or foreign) reduced to safe characters, and checked to stay inside ``folder``."""
-    safe = re.sub(r"[^A-Za-z0-9 _.+=(),:-]", "_", name).replace("..", "_").lstrip(". ") or "_"
-    path = folder / f"{safe}.png"
-    if not path.resolve().is_relative_to(folder.resolve()):  # cannot happen: a last guard
-        raise ValueError(f"figure {name!r} would be written outside {folder}")
-    return path
+    return _save(fig, output_path(folder, "matches", ".png"))
 
 
 def _save(fig, path: Path) -> Path:
@@ -272,7 +262,7 @@ def _map(rows: list[dict], exp: str, folder: Path) -> Path | None:
         cv2.putText(
             img, text, (8, 16 + 15 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv2.LINE_AA
         )
-    path = _figure_path(folder, f"{exp}-map")
+    path = output_path(folder, f"{exp}-map", ".png")
     save_png(img, str(path))
     return path
 
