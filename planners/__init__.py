@@ -27,6 +27,7 @@ from planners.registry import (
     register_postprocessor,
 )
 from planners.shortcut import Shortcut
+from planners.simplify import Simplify
 from planners.tangent_graph import TangentGraph
 from planners.trajopt import Refine, TrajOpt, UnicycleTrajOpt
 
@@ -41,6 +42,7 @@ for _name, (_cls, _space) in PLANNERS_SE2.items():
 register("trajopt", TrajOpt)
 register("trajopt-unicycle", UnicycleTrajOpt)
 register_postprocessor("shortcut", Shortcut)
+register_postprocessor("simplify", Simplify)
 register_postprocessor("trajopt", Refine)
 
 __all__ = [
@@ -53,6 +55,7 @@ __all__ = [
     "Planner",
     "Problem",
     "Shortcut",
+    "Simplify",
     "TangentGraph",
     "available",
     "make",

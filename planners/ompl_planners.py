@@ -66,7 +66,9 @@ class OMPLPlanner(Planner):
     space: ``"r2"``, ``"dubins"`` or ``"reedsshepp"``.
     range: maximum edge length, px (``None``: OMPL's default, a fraction of the space).
     goal_bias: probability of sampling the goal (RRT family; ``None``: OMPL's 0.05).
-    simplify: run OMPL's path simplifier on the solution.
+    simplify: run OMPL's ``PathSimplifier`` on the solution (vertex reduction, shortcuts,
+        B-spline smoothing where it stays valid), as OMPL's users do; its time is planning
+        time, and the path before it is kept as ``Plan.raw_path`` / ``raw_length``.
     cost_threshold: stop an optimizing planner once its path is this short, px.
     max_checks: stop after this many collision checks (a deterministic budget; RRT family
         and BIT* only). With it, the same seed gives the same path.
@@ -86,7 +88,7 @@ class OMPLPlanner(Planner):
         space: str = "r2",
         range: float | None = None,
         goal_bias: float | None = None,
-        simplify: bool = False,
+        simplify: bool = True,
         cost_threshold: float | None = None,
         max_checks: int | None = None,
         num_samples: int | None = None,
@@ -157,6 +159,7 @@ class OMPLPlanner(Planner):
         if status != "exact":
             reason = result.get("reason") or f"OMPL: {status}"
             return failed_plan(status, reason, stats, path=path, dims=dims, **counts)
+        raw = result.get("raw_path")
         return Plan(
             solved=True,
             path=path,
@@ -164,6 +167,8 @@ class OMPLPlanner(Planner):
             time=0.0,
             status=status,
             stats=stats,
+            raw_path=None if raw is None else np.asarray(raw, dtype=float).reshape(-1, dims),
+            raw_length=result.get("raw_length"),
             **counts,
         )
 
@@ -183,27 +188,10 @@ def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
 _PRELOAD = ("planners.ompl_planners",)
 
 
-def _solve_safely(planner: OMPLPlanner, problem: Problem) -> dict:
-    """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result."""
-    try:
-        return _solve(planner, problem)
-    except Exception as e:  # noqa: BLE001 - a planner answers with a Plan, never raises
-        return {"error": f"OMPL raised {type(e).__name__}: {e}", "stats": {}, "status": "failed"}
-
-
-def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
-    """Set up and run OMPL; returns plain data (picklable across the fork)."""
-    ou.setLogLevel(ou.LOG_NONE)
-    if planner.isolate:
-        ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"
-    checker = CollisionChecker(
-        problem.obstacles,
-        problem.bounds,
-        problem.robot_radius,
-        backend=planner.backend,
-        footprint=problem.footprint,
-    )
-    se2 = planner.space != "r2"
+def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker):
+    """OMPL's state space (R2, Dubins or Reeds-Shepp) with this package's exact checks:
+    ``(SimpleSetup, SpaceInformation, space, counts)``, ``counts`` the checks made."""
+    se2 = space_name != "r2"
     xmin, ymin, xmax, ymax = (
         problem.cspace_bounds if not (se2 and problem.footprint) else problem.bounds
     )
@@ -213,7 +201,7 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     if se2:
         space = (
             ob.DubinsStateSpace(planner.turning_radius)
-            if planner.space == "dubins"
+            if space_name == "dubins"
             else ob.ReedsSheppStateSpace(planner.turning_radius)
         )
     else:
@@ -246,7 +234,59 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
                 return checker.segment_free((s1[0], s1[1]), (s2[0], s2[1]))
 
         si.setMotionValidator(ExactSegments(si))
+    return ss, si, space, counts
 
+
+def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: float) -> dict:
+    """OMPL's ``PathSimplifier`` on any planner's ``(K, 2)`` path, seeded by the problem
+    (run it in a fresh process, as :class:`~planners.simplify.Simplify` does, for the
+    seed to take): ``{"path", "length", "valid", "collision_checks", "time"}``."""
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(int(problem.seed) + 1)
+    checker = CollisionChecker(
+        problem.obstacles, problem.bounds, problem.robot_radius, backend=backend
+    )
+    ss, si, space, counts = _setup("r2", None, problem, checker)
+    geometric = og.PathGeometric(si)
+    state = space.allocState()
+    for x, y in np.asarray(path, dtype=float)[:, :2]:
+        state[0], state[1] = float(x), float(y)
+        geometric.append(state)
+    t0 = time.perf_counter()
+    og.PathSimplifier(si).simplify(geometric, max(max_time, _MIN_SIMPLIFY))
+    elapsed = time.perf_counter() - t0
+    states, length = _states(geometric, False, 1.0)
+    return {
+        "path": states,
+        "length": length,
+        "valid": _valid(states, checker, problem, False),
+        "collision_checks": counts["states"] + counts["motions"],
+        "time": elapsed,
+    }
+
+
+def _solve_safely(planner: OMPLPlanner, problem: Problem) -> dict:
+    """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result."""
+    try:
+        return _solve(planner, problem)
+    except Exception as e:  # noqa: BLE001 - a planner answers with a Plan, never raises
+        return {"error": f"OMPL raised {type(e).__name__}: {e}", "stats": {}, "status": "failed"}
+
+
+def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
+    """Set up and run OMPL; returns plain data (picklable across the fork)."""
+    ou.setLogLevel(ou.LOG_NONE)
+    if planner.isolate:
+        ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"
+    checker = CollisionChecker(
+        problem.obstacles,
+        problem.bounds,
+        problem.robot_radius,
+        backend=planner.backend,
+        footprint=problem.footprint,
+    )
+    ss, si, space, counts = _setup(planner.space, planner, problem, checker)
+    se2 = planner.space != "r2"
     start, goal = space.allocState(), space.allocState()
     travel = math.atan2(problem.goal[1] - problem.start[1], problem.goal[0] - problem.start[0])
     for state, p in ((start, problem.start), (goal, problem.goal)):
@@ -281,8 +321,25 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         )
     t0 = time.perf_counter()
     status = str(ss.solve(ptc))
+    raw: tuple[list, float] | None = None
+    simplify_time = 0.0
     if planner.simplify and ss.haveSolutionPath():
-        ss.simplifySolution(max(problem.time_limit - (time.perf_counter() - t0), 0.01))
+        raw = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
+        t1 = time.perf_counter()
+        left = max(problem.time_limit - (t1 - t0), _MIN_SIMPLIFY)
+        if planner.max_checks is None:
+            ss.simplifySolution(left)
+        else:  # a budgeted run: the simplifier stops by checks too, not only by the clock
+            stop = counts["states"] + counts["motions"] + planner.max_checks
+            ss.simplifySolution(
+                ob.plannerOrTerminationCondition(
+                    ob.timedPlannerTerminationCondition(left + problem.time_limit),
+                    ob.PlannerTerminationCondition(
+                        lambda: counts["states"] + counts["motions"] >= stop
+                    ),
+                )
+            )
+        simplify_time = time.perf_counter() - t1
     elapsed = time.perf_counter() - t0
 
     out: dict = {"status": _STATUS.get(status, "failed"), "time": elapsed}
@@ -295,19 +352,13 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     path_xy: list = []
     length = math.inf
     if ss.haveSolutionPath():
-        path = og.PathGeometric(ss.getSolutionPath())
-        if se2:
-            length = path.length()
-            path.interpolate(max(int(length / planner.resolution), 2))
-            path_xy = [
-                (path.getState(i).getX(), path.getState(i).getY(), path.getState(i).getYaw())
-                for i in range(path.getStateCount())
-            ]
-        else:
-            path_xy = [
-                (path.getState(i)[0], path.getState(i)[1]) for i in range(path.getStateCount())
-            ]
-            length = path_length(np.array(path_xy))
+        path_xy, length = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
+    valid = _valid(path_xy, checker, problem, se2)
+    if raw is not None:
+        out["raw_path"], out["raw_length"] = raw
+        if not valid or length > raw[1]:  # the simplifier made it worse: keep OMPL's own
+            path_xy, length = raw
+            valid = _valid(path_xy, checker, problem, se2)
     data = ob.PlannerData(si)
     p.getPlannerData(data)
     out["collision_checks"] = counts["states"] + counts["motions"]
@@ -317,12 +368,31 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         "nodes": int(data.numVertices()),
         "time_inside": elapsed,
     }
+    if raw is not None:
+        stats["simplify_time"] = simplify_time
     if hasattr(p, "numIterations"):
         stats["iterations"] = int(p.numIterations())
-    out.update(
-        path=path_xy, length=length, stats=stats, valid=_valid(path_xy, checker, problem, se2)
-    )
+    out.update(path=path_xy, length=length, stats=stats, valid=valid)
     return out
+
+
+#: s: the least time OMPL's simplifier is given (an anytime planner uses the whole limit)
+_MIN_SIMPLIFY = 0.005
+
+
+def _states(path, se2: bool, resolution: float) -> tuple[list, float]:
+    """A copy of an OMPL path as plain tuples, and its length (SE(2): the curve's length,
+    then interpolated every ``resolution`` px for the exact check and for drawing)."""
+    if se2:
+        length = path.length()
+        path.interpolate(max(int(length / resolution), 2))
+        states = [
+            (path.getState(i).getX(), path.getState(i).getY(), path.getState(i).getYaw())
+            for i in range(path.getStateCount())
+        ]
+        return states, length
+    states = [(path.getState(i)[0], path.getState(i)[1]) for i in range(path.getStateCount())]
+    return states, path_length(np.array(states))
 
 
 def _valid(path: list, checker: CollisionChecker, problem: Problem, se2: bool) -> bool:

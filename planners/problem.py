@@ -133,7 +133,8 @@ class Plan:
     ``overhead_s`` the seconds of the call that were process overhead, not planning (left out
     of ``time``); ``stats`` the planner's own extra counts (``iterations``, ``nodes``, ...);
     ``trajectory``, for planners that time the path (``trajopt-unicycle``), ``(K, 4)`` rows of
-    ``x, y, theta, t``.
+    ``x, y, theta, t``. ``raw_path``/``raw_length``: for a simplified path, the planner's own
+    before simplification (``None`` otherwise), as OMPL's Benchmark records both.
     """
 
     solved: bool
@@ -147,6 +148,8 @@ class Plan:
     trajectory: np.ndarray | None = None
     collision_checks: int = 0
     overhead_s: float = 0.0
+    raw_path: np.ndarray | None = None
+    raw_length: float | None = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:

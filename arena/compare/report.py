@@ -43,6 +43,9 @@ def planning_summary(rows: list[dict]) -> dict:
             "success": len(solved) / len(feasible) if feasible else math.nan,
             "time_ms": _median([1e3 * r["time"] for r in rs if r["time"] is not None]),
             "ratio": _median([r["length_ratio"] for r in solved]),
+            "raw_ratio": _median(
+                [r.get("raw_length_ratio") for r in solved if r.get("raw_length_ratio")]
+            ),
             "checks": _median([r["collision_checks"] for r in rs if r["collision_checks"]]),
             "cuts": sum(r["cuts_obstacle"] or 0 for r in rs),
         }
@@ -306,14 +309,15 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
                 f"### {fam}",
                 "",
                 "| planner | success | feasible / trials | median "
-                "time (ms) | median length / optimum | median checks | cuts between "
-                "points | failed trials |",
-                "|---|---|---|---|---|---|---|---|",
+                "time (ms) | median length / optimum | before simplifying | median checks "
+                "| cuts between points | failed trials |",
+                "|---|---|---|---|---|---|---|---|---|",
             ]
             for p, s in sorted(fams[fam].items()):
                 md.append(
                     f"| {p} | {_fmt(s['success'], 2)} | {s['feasible']}/{s['trials']} "
                     f"| {_fmt(s['time_ms'], 2)} | {_fmt(s['ratio'], 4)} | "
+                    f"{_fmt(s['raw_ratio'], 4)} | "
                     f"{_fmt(s['checks'], 0)} | {s['cuts']} | {s['failed_trials']} |"
                 )
             md.append("")

@@ -119,6 +119,9 @@ class PlanningRow(Row):
     optimum: float | None = None
     feasible: int | None = None
     length_ratio: float | None = _ompl("REAL", "length_over_optimum")
+    #: before simplification (OMPL planners, ``+simplify``): as OMPL's Benchmark keeps both
+    raw_length: float | None = _ompl("REAL")
+    raw_length_ratio: float | None = None
     min_clearance: float | None = _ompl("REAL")
     turning: float | None = _ompl("REAL")
     collision_checks: int | None = _ompl("INTEGER")

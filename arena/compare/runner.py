@@ -127,6 +127,10 @@ def _run_planning(t: dict) -> PlanningRow:
         optimum=best.length if best.solved else None,
         feasible=int(best.solved),
         length_ratio=_finite(metrics.length_ratio(plan.length, best.length)) if solved else None,
+        raw_length=_finite(plan.raw_length) if solved and plan.raw_length else None,
+        raw_length_ratio=_finite(metrics.length_ratio(plan.raw_length, best.length))
+        if solved and plan.raw_length
+        else None,
         min_clearance=_finite(metrics.min_clearance(path, problem.obstacles, r))
         if solved
         else None,

@@ -1,0 +1,124 @@
+"""The OMPL planners here against OMPL called directly, in one run.
+
+Run: ``python benchmarks/planners/against_ompl.py [--seeds 5] [--radius 40]``. For each
+scenario family and seed, each planner runs through ``planners.make(name).plan()`` (wall
+time of the call, the planner's own ``time``, length over the exact optimum, simplified and
+raw) and through OMPL's Python bindings by hand, as an OMPL user would write it: the same
+exact segment validator, ``solve``, then ``PathSimplifier`` (time and length, simplified).
+Medians over the problems; one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import warnings
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+import planners
+from arena.compare.problems import planning_problem
+from arena.game.scenarios import families, generate
+from planners import CollisionChecker, path_length
+
+#: (our name, OMPL's class, time limit s)
+PLANNERS = [
+    ("rrtconnect", "RRTConnect", 0.5),
+    ("rrtstar", "RRTstar", 0.1),
+    ("informedrrtstar", "InformedRRTstar", 0.1),
+]
+
+
+def raw_ompl(cls: str, problem: planners.Problem) -> tuple[float, float]:
+    """OMPL by hand: ``(seconds to solve and simplify, simplified length)``."""
+    checker = CollisionChecker(problem.obstacles, problem.bounds, problem.robot_radius)
+    space = ob.RealVectorStateSpace(2)
+    bounds = ob.RealVectorBounds(2)
+    xmin, ymin, xmax, ymax = problem.cspace_bounds
+    bounds.low, bounds.high = [xmin, ymin], [xmax, ymax]
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    si = ss.getSpaceInformation()
+    ss.setStateValidityChecker(lambda s: checker.state_free((s[0], s[1])))
+
+    class Segments(ob.MotionValidator):
+        def checkMotion(self, s1, s2, *rest) -> bool:
+            return checker.segment_free((s1[0], s1[1]), (s2[0], s2[1]))
+
+    si.setMotionValidator(Segments(si))
+    start, goal = space.allocState(), space.allocState()
+    start[0], start[1] = problem.start[:2]
+    goal[0], goal[1] = problem.goal[:2]
+    ss.setStartAndGoalStates(start, goal)
+    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    ss.setPlanner(getattr(og, cls)(si))
+    t0 = time.perf_counter()
+    solved = ss.solve(problem.time_limit)
+    if not (solved and ss.haveExactSolutionPath()):
+        return time.perf_counter() - t0, math.inf
+    ss.simplifySolution(problem.time_limit)
+    elapsed = time.perf_counter() - t0
+    path = ss.getSolutionPath()
+    pts = np.array(
+        [(path.getState(i)[0], path.getState(i)[1]) for i in range(path.getStateCount())]
+    )
+    return elapsed, path_length(pts)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--radius", type=float, default=40.0)
+    args = parser.parse_args()
+    ou.setLogLevel(ou.LOG_NONE)
+    print(
+        f"robot radius {args.radius:g} px, {args.seeds} seeds per family\n\n"
+        "| planner | family | here: plan() wall (ms) | here: own time (ms) | wall - own (ms) "
+        "| here: length / optimum (solved) | here, raw | OMPL: time (ms) "
+        "| OMPL: length / optimum |\n"
+        "|---|---|---|---|---|---|---|---|---|"
+    )
+    for name, cls, limit in PLANNERS:
+        planner = planners.make(name)
+        for family in families():
+            rows = []
+            for seed in range(args.seeds):
+                problem = planning_problem(
+                    generate(family, seed), robot_radius=args.radius, seed=seed, time_limit=limit
+                )
+                best = planners.make("tangent").plan(problem).length
+                planner.prepare(problem)
+                t0 = time.perf_counter()
+                plan = planner.plan(problem)
+                wall = time.perf_counter() - t0
+                raw_time, raw_length = raw_ompl(cls, problem)
+                rows.append(
+                    (
+                        wall,
+                        plan.time,
+                        plan.length / best,
+                        (plan.raw_length or plan.length) / best,
+                        raw_time,
+                        raw_length / best,
+                    )
+                )
+            a = np.array(rows)
+            a[~np.isfinite(a)] = np.nan  # unsolved (or infeasible): no ratio
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # a family none solved
+                m = np.nanmedian(a, axis=0)
+            solved = f"{int(np.isfinite(a[:, 2]).sum())}/{len(a)}"
+            print(
+                f"| {name} ({limit:g} s) | {family} | {1e3 * m[0]:.2f} | {1e3 * m[1]:.2f} | "
+                f"{1e3 * (m[0] - m[1]):.2f} | {m[2]:.4f} ({solved}) | {m[3]:.3f} | "
+                f"{1e3 * m[4]:.2f} | {m[5]:.4f} |",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
