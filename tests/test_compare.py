@@ -1,5 +1,6 @@
 """The comparison harness: configs, resumable sweeps, failure recording, reports."""
 
+import json
 import os
 import signal
 import sqlite3
@@ -379,3 +380,45 @@ def test_ompl_logs_from_an_old_database_stay_inside_their_folder(tmp_path):
     out = tmp_path / "db" / "logs"
     (path,) = write_logs(store.rows("planning"), out, "OMPL 2.0.1")
     assert path.parent == out and path.is_file() and not (tmp_path / "escaped-course.log").exists()
+
+
+BUDGETED = """
+[[experiment]]
+name = "by-checks"
+kind = "planning"
+families = ["course", "cluttered"]
+seeds = 2
+time_limit = 5.0
+budget = { checks = 3000 }
+planners = ["rrtconnect", "rrtstar", "informedrrtstar", "bitstar", "asia", "fmt"]
+"""
+
+
+def test_a_check_budgeted_sweep_repeats_exactly(tmp_path, key_rows):
+    config = cfg.parse(BUDGETED, "budgeted")
+    for run in ("a", "b"):
+        store = Store(tmp_path / run / "results.sqlite")
+        runner.run(config, store, workers=2, quiet=True)
+        store.close()
+    a, b = key_rows(tmp_path / "a" / "results.sqlite"), key_rows(tmp_path / "b" / "results.sqlite")
+    # FMT takes no check budget, but its fixed sample count ends it before the clock does
+    assert len(a["planning"]) == 24 and all(r["ok"] for r in a["planning"])
+    assert sum(r["solved"] for r in a["planning"]) >= 20  # ASIA fails some, the same each time
+    assert a["planning"] == b["planning"]
+    rows = Store(tmp_path / "a" / "results.sqlite").rows("planning")
+    for r in rows:
+        assert json.loads(r["budget"]) == {"checks": 3000}
+        if r["planner"] in ("rrtstar", "informedrrtstar"):  # anytime: they spend it all
+            # the budget, then the simplifier's own (at most as many again)
+            assert 3000 <= r["collision_checks"] <= 2 * 3000
+
+
+@pytest.mark.parametrize(
+    "budget", ["{ checks = 0 }", "{ seconds = 1 }", "3000", '{ checks = "many" }']
+)
+def test_a_bad_budget_is_named(budget):
+    assert cfg.budgeted("prm", {}, {"checks": 10}) == {}  # PRM cannot count its checks
+    assert cfg.budgeted("rrtstar", {}, {"checks": 10}) == {"max_checks": 10}
+    assert cfg.budgeted("rrtstar", {"max_checks": 5}, {"checks": 10}) == {"max_checks": 5}
+    with pytest.raises(cfg.ConfigError, match=r"experiment\[0\]\.budget"):
+        cfg.parse(BUDGETED.replace("{ checks = 3000 }", budget), "c.toml")

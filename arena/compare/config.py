@@ -27,7 +27,16 @@ from arena.match import MAX_NOISE, PERCEPTIONS, Team
 
 KINDS = ("planning", "match")
 _RUN_KEYS = {"trial_timeout", "workers", "out", "imports"}
-_PLANNING_KEYS = {"name", "kind", "families", "seeds", "robot_radius", "time_limit", "planners"}
+_PLANNING_KEYS = {
+    "name",
+    "kind",
+    "families",
+    "seeds",
+    "robot_radius",
+    "time_limit",
+    "planners",
+    "budget",
+}
 _MATCH_KEYS = {
     "name",
     "kind",
@@ -87,6 +96,9 @@ class Experiment:
     control_period: float = 1 / 30
     noise: float = 0.0
     lighting: float = 0.0
+    #: planning by a deterministic budget instead of seconds: ``{"checks": n}`` gives
+    #: every planner that can count its collision checks ``max_checks = n``
+    budget: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -234,9 +246,11 @@ def _experiment(t: dict, where: str) -> Experiment:
         if not isinstance(entries, list) or not entries:
             raise ConfigError(f"{where}.planners must be a non-empty list of planner names")
         plist = tuple(_planner(e, f"{where}.planners[{j}]") for j, e in enumerate(entries))
+        budget = _budget(t.get("budget"), f"{where}.budget")
         return Experiment(
-            name, kind, tuple(families), tuple(seeds), time_limit, radius, planners=plist
-        )
+            name, kind, tuple(families), tuple(seeds), time_limit, radius, planners=plist,
+            budget=budget,
+        )  # fmt: skip
     time_limit = _number(t.get("time_limit", 30.0), f"{where}.time_limit", lo=0.0)
     attackers = _teams(t.get("attackers"), f"{where}.attackers", "attack")
     hiders = _teams(t.get("hiders"), f"{where}.hiders", "hide")
@@ -252,6 +266,34 @@ def _experiment(t: dict, where: str) -> Experiment:
         noise=_noise(t.get("noise", 0.0), f"{where}.noise"),
         lighting=_number(t.get("lighting", 0.0), f"{where}.lighting", lo=0.0, strict=False),
     )
+
+
+def _budget(v, where: str) -> dict:
+    """``budget = { checks = N }``: plan by collision checks, not by the clock."""
+    if v is None:
+        return {}
+    if not isinstance(v, dict) or set(v) != {"checks"}:
+        raise ConfigError(f"{where} must be a table {{ checks = N }}, got {v!r}")
+    n = v["checks"]
+    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_CHECKS):
+        raise ConfigError(f"{where}.checks must be an integer from 1 to {MAX_CHECKS}, got {n!r}")
+    return {"checks": n}
+
+
+def budgeted(name: str, params: dict, budget: dict) -> dict:
+    """``params`` with ``budget`` applied where the planner takes it (``max_checks``: the
+    OMPL planners but PRM, PRM* and FMT); other planners keep their parameters."""
+    if not budget or "max_checks" in params:
+        return params
+    try:
+        planners.make(name, **params, max_checks=budget["checks"])
+    except (TypeError, ValueError):
+        return params  # deterministic already (ASIA, the tangent graph), or cannot count
+    return {**params, "max_checks": budget["checks"]}
+
+
+#: the largest check budget a config may ask for
+MAX_CHECKS = 10_000_000
 
 
 def _noise(v, where: str) -> float:

@@ -122,6 +122,8 @@ class PlanningRow(Row):
     #: before simplification (OMPL planners, ``+simplify``): as OMPL's Benchmark keeps both
     raw_length: float | None = _ompl("REAL")
     raw_length_ratio: float | None = None
+    #: the experiment's deterministic budget (``{"checks": n}``), empty when by the clock
+    budget: dict = field(default_factory=dict)
     min_clearance: float | None = _ompl("REAL")
     turning: float | None = _ompl("REAL")
     collision_checks: int | None = _ompl("INTEGER")
@@ -133,7 +135,11 @@ class PlanningRow(Row):
 
     @classmethod
     def _failed_extras(cls, trial: dict) -> dict:
-        return {"planner": trial["label"], "planner_name": trial["planner"]}
+        return {
+            "planner": trial["label"],
+            "planner_name": trial["planner"],
+            "budget": trial.get("budget", {}),
+        }
 
 
 @dataclass

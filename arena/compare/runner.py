@@ -23,7 +23,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 import numpy as np
 
 from arena.compare import metrics
-from arena.compare.config import Config, add_import_path
+from arena.compare.config import Config, add_import_path, budgeted
 from arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRow, Row, versions
 from arena.compare.store import Store
 from arena.compare.trials import label, trials
@@ -59,7 +59,7 @@ def prepare(trial: dict) -> None:
     global _warm_reference
     if trial["kind"] == "planning":
         problem = _problem(trial)
-        planners.make(trial["planner"], **trial["params"]).prepare(problem)
+        _planner(trial).prepare(problem)
         if not _warm_reference:  # the exact reference every planning trial runs
             planners.make("tangent").plan(problem)
             _warm_reference = True
@@ -103,12 +103,19 @@ def _warm_kernels() -> None:
     _warm = True
 
 
+def _planner(t: dict):
+    """The trial's planner, with the experiment's check budget where it takes one."""
+    import planners
+
+    return planners.make(t["planner"], **budgeted(t["planner"], t["params"], t.get("budget", {})))
+
+
 def _run_planning(t: dict) -> PlanningRow:
     import planners
 
     problem = _problem(t)
     best = planners.make("tangent").plan(problem)
-    plan = planners.make(t["planner"], **t["params"]).plan(problem)
+    plan = _planner(t).plan(problem)
     path = plan.path[:, :2] if len(plan.path) else np.zeros((0, 2))
     r, b = problem.robot_radius, problem.bounds
     solved = plan.solved
@@ -119,6 +126,7 @@ def _run_planning(t: dict) -> PlanningRow:
         params=t["params"],
         robot_radius=r,
         time_limit=t["time_limit"],
+        budget=t.get("budget", {}),
         solved=int(solved),
         status=plan.status,
         reason=plan.reason,

@@ -31,6 +31,8 @@ def trials(config: Config) -> list[dict]:
                             "params": p.params,
                             "robot_radius": exp.robot_radius,
                             "time_limit": exp.time_limit,
+                            # only when set: the ids of unbudgeted trials stay as they were
+                            **({"budget": exp.budget} if exp.budget else {}),
                         }
                         for p in exp.planners
                     ]
