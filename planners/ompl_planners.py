@@ -312,7 +312,9 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         p.setNumSamples(planner.num_samples)
     ss.setPlanner(p)
 
-    ptc = ob.timedPlannerTerminationCondition(problem.time_limit)
+    # the simplifier and the exact check of the result run within the limit too
+    solve_time = problem.time_limit * (1.0 - _SIMPLIFY_SHARE if planner.simplify else 1.0)
+    ptc = ob.timedPlannerTerminationCondition(max(solve_time - _AFTER_SOLVE, 1e-4))
     if planner.max_checks is not None:
         budget = planner.max_checks
         ptc = ob.plannerOrTerminationCondition(
@@ -326,7 +328,7 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     if planner.simplify and ss.haveSolutionPath():
         raw = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
         t1 = time.perf_counter()
-        left = max(problem.time_limit - (t1 - t0), _MIN_SIMPLIFY)
+        left = max(problem.time_limit - (t1 - t0) - _AFTER_SOLVE, _MIN_SIMPLIFY)
         if planner.max_checks is None:
             ss.simplifySolution(left)
         else:  # a budgeted run: the simplifier stops by checks too, not only by the clock
@@ -359,13 +361,17 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         if not valid or length > raw[1]:  # the simplifier made it worse: keep OMPL's own
             path_xy, length = raw
             valid = _valid(path_xy, checker, problem, se2)
-    data = ob.PlannerData(si)
-    p.getPlannerData(data)
+    if hasattr(p, "milestoneCount"):  # a roadmap's PlannerData costs up to 50 ms to copy
+        nodes = int(p.milestoneCount())
+    else:
+        data = ob.PlannerData(si)
+        p.getPlannerData(data)
+        nodes = int(data.numVertices())
     out["collision_checks"] = counts["states"] + counts["motions"]
     stats = {
         "state_checks": counts["states"],
         "motion_checks": counts["motions"],
-        "nodes": int(data.numVertices()),
+        "nodes": nodes,
         "time_inside": elapsed,
     }
     if raw is not None:
@@ -376,8 +382,12 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     return out
 
 
-#: s: the least time OMPL's simplifier is given (an anytime planner uses the whole limit)
-_MIN_SIMPLIFY = 0.005
+#: the share of the time limit an anytime planner leaves its path's simplification
+_SIMPLIFY_SHARE = 0.1
+#: s: kept back from the limit for what follows the solve (copying, the exact check)
+_AFTER_SOLVE = 0.002
+#: s: the least time OMPL's simplifier is given
+_MIN_SIMPLIFY = 0.001
 
 
 def _states(path, se2: bool, resolution: float) -> tuple[list, float]:

@@ -19,13 +19,20 @@ speeds at ``waypoints`` knots, with the kinematics as constraints, the wheel-spe
 bounds and the duration to minimize; it returns ``trajectory`` rows ``x, y, theta, t``.
 
 As in the MPC (control/mpc.py): the NLP is built once per shape (points, obstacle count)
-with the start, goal and obstacles as parameters; positions scaled to hundreds of pixels;
-ipopt, quiet.
+with the start, goal and obstacles as parameters (``prepare`` builds it ahead: with hundreds
+of obstacles that takes seconds); positions scaled to hundreds of pixels; ipopt, quiet.
+
+All three honour ``Problem.time_limit``: ipopt's iteration callback stops a solve at the
+deadline, restarts that do not fit are skipped, and the best valid path found so far is
+returned, with ``reason`` and ``stats["cut_short"]`` saying it was cut short (``timeout``
+when none was found). ``<planner>+trajopt`` gives the first planner half the limit.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+import time
 
 import casadi as ca
 import numpy as np
@@ -39,6 +46,65 @@ SCALE = 100.0
 
 # built NLPs, shared by every planner instance in the process: one per shape and settings
 _CACHE: dict[tuple, tuple[ca.Function, dict]] = {}
+
+
+class _Deadline(ca.Callback):
+    """ipopt's iteration callback: asks it to stop once the plan's time is up (its
+    ``deadline``, a ``time.perf_counter()`` instant, set before each solve), so that a
+    solve ends within the time limit with its last iterate."""
+
+    def __init__(self, name: str, nx: int, ng: int, np_: int):
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.np_ = nx, ng, np_
+        self.deadline = math.inf
+        self.stopped = False
+        self.last = None  # when the previous iteration ended
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        n = ca.nlpsol_out(i)
+        size = {"f": 1, "x": self.nx, "lam_x": self.nx, "g": self.ng, "lam_g": self.ng}
+        size["lam_p"] = self.np_
+        return ca.Sparsity.dense(size.get(n, 0), 1 if n in size else 0)
+
+    def eval(self, arg):
+        now = time.perf_counter()
+        step = 0.0 if self.last is None else now - self.last  # one iteration's time
+        self.last = now
+        if now + step >= self.deadline:  # the next iteration would end past it
+            self.stopped = True
+            return [1]  # nonzero: stop
+        return [0]
+
+
+def _with_deadline(name: str, nlp: dict, opts: dict) -> tuple[ca.Function, _Deadline]:
+    """``nlpsol`` of ``nlp`` with a :class:`_Deadline` as its iteration callback."""
+    sizes = [int(nlp[k].numel()) for k in ("x", "g", "p")]
+    deadline = _Deadline(f"{name}_deadline", *sizes)
+    return ca.nlpsol(name, "ipopt", nlp, {**opts, "iteration_callback": deadline}), deadline
+
+
+def _solve(solver: ca.Function, info: dict, deadline: float, **args) -> tuple[dict, dict, bool]:
+    """One solve that stops at ``deadline``: its result, stats and whether it was cut."""
+    watch = info["deadline"]
+    watch.deadline, watch.stopped, watch.last = deadline, False, None
+    try:
+        res = solver(**args)
+    finally:
+        watch.deadline = math.inf
+    return res, solver.stats(), watch.stopped
 
 
 def resample(path: np.ndarray, n: int) -> np.ndarray:
@@ -166,13 +232,16 @@ class TrajOpt(Planner):
             "print_time": 0,
             "ipopt": {"print_level": 0, "sb": "yes", "max_iter": self.max_iter, "tol": 1e-7},
         }
-        solver = ca.nlpsol("trajopt", "ipopt", nlp, opts)
-        info = {"ng": len(g)}
+        solver, deadline = _with_deadline("trajopt", nlp, opts)
+        info = {"ng": len(g), "deadline": deadline}
         _CACHE[key] = (solver, info)
         return solver, info
 
-    def optimize(self, problem: Problem, initial: np.ndarray) -> tuple[np.ndarray, bool, int]:
-        """Optimize the inner points of ``initial`` (``(waypoints, 2)``, px); returns the
+    def optimize(
+        self, problem: Problem, initial: np.ndarray, deadline: float = math.inf
+    ) -> tuple[np.ndarray, bool, int]:
+        """Optimize the inner points of ``initial`` (``(waypoints, 2)``, px), stopping at
+        ``deadline`` (a ``time.perf_counter()`` instant) with the last iterate; returns the
         path, whether ipopt converged, and its iteration count."""
         m = len(problem.obstacles)
         solver, info = self._solver(m)
@@ -185,10 +254,10 @@ class TrajOpt(Planner):
         lbx = np.tile([box[0], box[1]], n - 2)
         ubx = np.tile([box[2], box[3]], n - 2)
         x0 = np.clip((initial[1:-1] / SCALE).ravel(), lbx, ubx)
-        res = solver(
-            x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=np.zeros(info["ng"]), ubg=np.full(info["ng"], np.inf)
-        )
-        stats = solver.stats()
+        res, stats, _ = _solve(
+            solver, info, deadline,
+            x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=np.zeros(info["ng"]), ubg=np.full(info["ng"], np.inf),
+        )  # fmt: skip
         inner = np.array(res["x"]).reshape(-1, 2) * SCALE
         path = np.vstack([problem.start[:2], inner, problem.goal[:2]])
         return path, bool(stats["success"]), int(stats.get("iter_count", 0))
@@ -215,13 +284,17 @@ class TrajOpt(Planner):
                 )
         return out
 
-    def _plan(self, problem: Problem) -> Plan:
+    def _plan(self, problem: Problem, deadline: float | None = None) -> Plan:
+        if deadline is None:
+            deadline = time.perf_counter() + problem.time_limit
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
         best, iterations, solves, converged = None, 0, 0, 0
         for initial in self.initial_paths(problem):
-            path, ok, its = self.optimize(problem, initial)
+            if time.perf_counter() >= deadline:
+                break
+            path, ok, its = self.optimize(problem, initial, deadline)
             iterations += its
             solves += 1
             converged += ok
@@ -229,20 +302,25 @@ class TrajOpt(Planner):
                 length = path_length(path)
                 if best is None or length < best[1]:
                     best = (path, length)
+        cut = time.perf_counter() >= deadline
         stats = {
             "iterations": iterations,
             "solves": solves,
-            "converged": converged,  # solves ipopt finished, not cut by max_iter
+            "converged": converged,  # solves ipopt finished, not cut by max_iter or time
             "nodes": self.waypoints,
+            "cut_short": cut,
         }
+        why = f"cut short by the time limit after {solves} of {self.restarts} solves"
         if best is None:
             return failed_plan(
-                "failed",
-                "no restart gave a collision-free path",
+                "timeout" if cut else "failed",
+                why if cut else "no restart gave a collision-free path",
                 stats,
                 collision_checks=checker.checks,
             )
-        return solved_plan(best[0], stats, collision_checks=checker.checks)
+        return solved_plan(
+            best[0], stats, reason=why if cut else "", collision_checks=checker.checks
+        )
 
 
 class Refine(Planner):
@@ -271,13 +349,20 @@ class Refine(Planner):
         self.opt.prepare(problem)
 
     def _plan(self, problem: Problem) -> Plan:
-        first = self.inner.plan(problem)
+        deadline = time.perf_counter() + problem.time_limit  # the inner plan's time counts
+        # the inner planner gets half the limit, the optimization the rest
+        first = self.inner.plan(problem.replace(time_limit=problem.time_limit / 2))
         if not first.solved or first.path.shape[1] != 2:
             return first
+        if time.perf_counter() >= deadline:
+            reason = f"no time left to optimize: kept {self.inner.name}'s path"
+            return dataclasses.replace(first, time=0.0, reason=reason)
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
-        path, ok, its = self.opt.optimize(problem, resample(first.path, self.opt.waypoints))
+        path, ok, its = self.opt.optimize(
+            problem, resample(first.path, self.opt.waypoints), deadline
+        )
         stats = dict(
             first.stats,
             trajopt_iterations=its,
@@ -388,8 +473,8 @@ class UnicycleTrajOpt(Planner):
             "print_time": 0,
             "ipopt": {"print_level": 0, "sb": "yes", "max_iter": self.max_iter},
         }
-        solver = ca.nlpsol("trajopt_unicycle", "ipopt", nlp, opts)
-        info = {"n_eq": n_eq, "ng": int(ca.vertcat(*g).numel())}
+        solver, deadline = _with_deadline("trajopt_unicycle", nlp, opts)
+        info = {"n_eq": n_eq, "ng": int(ca.vertcat(*g).numel()), "deadline": deadline}
         _CACHE[key] = (solver, info)
         return solver, info
 
@@ -398,7 +483,10 @@ class UnicycleTrajOpt(Planner):
         self._solver(len(problem.obstacles), len(problem.goal) > 2)
 
     def _plan(self, problem: Problem) -> Plan:
-        first = self.path_planner.plan(problem)
+        t0 = time.perf_counter()
+        deadline = t0 + problem.time_limit
+        # the path it starts from gets half the time, the trajectory the rest
+        first = self.path_planner._plan(problem, deadline=t0 + problem.time_limit / 2)
         if not first.solved:
             return first
         n = self.waypoints
@@ -427,25 +515,30 @@ class UnicycleTrajOpt(Planner):
         ubx = np.concatenate([np.tile(hi_state, n + 1), np.ones(2 * n), [600.0]])
         lbg = np.zeros(info["ng"])
         ubg = np.concatenate([np.zeros(info["n_eq"]), np.full(info["ng"] - info["n_eq"], np.inf)])
-        res = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        ok = bool(solver.stats()["success"])
+        res, solver_stats, cut = _solve(
+            solver, info, deadline, x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg
+        )
+        ok = bool(solver_stats["success"])
         sol = np.array(res["x"]).ravel()
         poses = sol[: 3 * (n + 1)].reshape(n + 1, 3) * [SCALE, SCALE, 1]
         poses[:, 2] = wrap_angles(poses[:, 2])
         total = float(sol[-1])
         times = np.linspace(0.0, total, n + 1)
         stats = {
-            "iterations": int(solver.stats().get("iter_count", 0)),
+            "iterations": int(solver_stats.get("iter_count", 0)),
             "duration": total,
             "nodes": n + 1,
+            "cut_short": cut,
         }
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
         if not ok or not checker.path_free(poses):
             return failed_plan(
-                "failed",
-                "the unicycle optimization did not converge to a collision-free trajectory",
+                "timeout" if cut else "failed",
+                "cut short by the time limit before the trajectory converged"
+                if cut
+                else "the unicycle optimization did not converge to a collision-free trajectory",
                 stats,
                 dims=3,
                 collision_checks=checker.checks,

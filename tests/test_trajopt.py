@@ -23,7 +23,9 @@ def test_valid_on_every_family(name):
                 generate(family, seed), robot_radius=30.0, seed=seed, time_limit=0.25
             )
             feasible += planners.make("tangent").plan(problem).solved
-            plan = planners.make(name).plan(problem)
+            planner = planners.make(name)
+            planner.prepare(problem)  # the NLP's build is not planning (the time limit counts)
+            plan = planner.plan(problem)
             if not plan.solved:
                 assert plan.length == math.inf and plan.reason
                 continue
@@ -99,3 +101,39 @@ def test_unicycle_trajectory_respects_the_kinematics():
     best = planners.make("tangent").plan(problem.replace(start=(80, 240), goal=(560, 240)))
     assert plan.length >= best.length - 1e-6
     assert t[-1] <= 1.3 * best.length / 100.0
+
+
+def _many_small_obstacles(n=120, time_limit=0.03):
+    rng = np.random.default_rng(5)
+    obs = []
+    while len(obs) < n:
+        x, y = rng.uniform(40, 600), rng.uniform(40, 440)
+        if min(np.hypot(x - 60, y - 240), np.hypot(x - 580, y - 240)) > 40:
+            obs.append((x, y, 6.0))
+    return Problem(start=(60, 240), goal=(580, 240), obstacles=obs, robot_radius=10,
+                   time_limit=time_limit, seed=0)  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["trajopt", "trajopt-unicycle", "rrtconnect+trajopt"])
+def test_the_casadi_planners_stop_at_the_time_limit_and_say_so(name):
+    # many small obstacles and a short limit: the solves are cut (no timing is asserted:
+    # the iteration counts and the reasons show it)
+    problem = _many_small_obstacles()
+    planner = planners.make(name)
+    planner.prepare(problem)
+    plan = planner.plan(problem)
+    if name == "rrtconnect+trajopt":
+        assert plan.solved  # the first planner's path stands when the optimizer is cut
+        assert "time" in plan.reason or "kept" in plan.reason or plan.reason == ""
+        return
+    assert plan.stats["cut_short"] is True
+    assert plan.stats["iterations"] < planner.max_iter
+    assert ("cut short by the time limit" in plan.reason) and (
+        plan.status == "timeout" or plan.solved
+    )
+
+
+def test_without_a_pressing_limit_nothing_is_cut():
+    problem = _many_small_obstacles(n=10, time_limit=30.0)
+    plan = planners.make("trajopt").plan(problem)
+    assert plan.solved and plan.stats["cut_short"] is False and plan.reason == ""
