@@ -321,8 +321,24 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
             ptc,
             ob.PlannerTerminationCondition(lambda: counts["states"] + counts["motions"] >= budget),
         )
+    progress: list[list[float | None]] | None = None
+    if hasattr(p, "bestCost") and planner.planner not in _NO_PYTHON_PTC:
+        # an anytime planner: its best cost over time, polled from the stop condition
+        # (a Python thread cannot: solve holds the GIL), as OMPL's Benchmark records it
+        progress, due = [], [0.0]
+
+        def poll() -> bool:
+            now = time.perf_counter()
+            if now >= due[0]:
+                progress.append([now - t0, _cost(p.bestCost())])
+                due[0] = now + PROGRESS_PERIOD
+            return False
+
+        ptc = ob.plannerOrTerminationCondition(ptc, ob.PlannerTerminationCondition(poll))
     t0 = time.perf_counter()
     status = str(ss.solve(ptc))
+    if progress is not None:
+        progress.append([time.perf_counter() - t0, _cost(p.bestCost())])
     raw: tuple[list, float] | None = None
     simplify_time = 0.0
     if planner.simplify and ss.haveSolutionPath():
@@ -376,10 +392,22 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     }
     if raw is not None:
         stats["simplify_time"] = simplify_time
+    if progress is not None:
+        stats["progress"] = progress
     if hasattr(p, "numIterations"):
         stats["iterations"] = int(p.numIterations())
     out.update(path=path_xy, length=length, stats=stats, valid=valid)
     return out
+
+
+#: s between two samples of an anytime planner's best cost (``stats["progress"]``)
+PROGRESS_PERIOD = 0.01
+
+
+def _cost(cost) -> float | None:
+    """An OMPL cost's value, ``None`` while there is no solution (infinite cost)."""
+    value = float(cost.value())
+    return value if math.isfinite(value) else None
 
 
 #: the share of the time limit an anytime planner leaves its path's simplification

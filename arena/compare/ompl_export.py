@@ -97,13 +97,27 @@ def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[
             lines.append(f"{len(PROPERTIES)} properties for each run")
             lines += [f"{col} {kind}" for col, kind, _ in PROPERTIES]
             lines.append(f"{len(rs)} runs")
-            for r in sorted(rs, key=lambda r: r["seed"]):
+            ordered = sorted(rs, key=lambda r: r["seed"])
+            for r in ordered:
                 lines.append("".join(f"{_value(get(r))}; " for _, _, get in PROPERTIES))
+            series = [_progress(r) for r in ordered]
+            if any(series):  # an anytime planner: its best cost over time, per run
+                lines += ["2 progress properties for each run", "time REAL", "best cost REAL"]
+                lines.append(f"{len(ordered)} runs")
+                lines += ["".join(f"{t:.6g},{_value(c)},;" for t, c in one) for one in series]
             lines.append(".")
         path = output_path(out, name, ".log")
         path.write_text("\n".join(lines) + "\n")
         paths.append(path)
     return paths
+
+
+def _progress(row: dict) -> list:
+    """A row's stored progress series, ``[[seconds, cost or None], ...]`` (empty if none)."""
+    value = row.get("progress")
+    if isinstance(value, str):
+        value = json.loads(value)
+    return value or []
 
 
 def export(results: str | Path, out: str | Path, version: str | None = None) -> Path:

@@ -14,6 +14,7 @@ import numpy as np
 
 from arena.compare import metrics
 from arena.compare.paths import output_path
+from arena.compare.plots import anytime_figure, time_quality_figure
 from arena.compare.rows import STAGES
 from arena.compare.store import Store
 
@@ -167,6 +168,10 @@ def _figures(rows: list[dict], summary: dict, folder: Path) -> dict[str, Path]:
         ax.set_xlim(0, 1.05)
         ax.legend(fontsize=8)
         figs[f"{exp}-success"] = _save(fig, output_path(folder, f"{exp}-success", ".png"))
+        for key, draw in (("anytime", anytime_figure), ("quality", time_quality_figure)):
+            fig = draw(rows, exp)
+            if fig is not None:
+                figs[f"{exp}-{key}"] = _save(fig, output_path(folder, f"{exp}-{key}", ".png"))
         drawn = _map(rows, exp, folder)
         if drawn is not None:
             figs[f"{exp}-map"] = drawn
@@ -325,6 +330,8 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
             ("success", "Success rates"),
             ("time", "Planning time"),
             ("length_ratio", "Length / optimum"),
+            ("quality", "Planning time against length / optimum"),
+            ("anytime", "Anytime planners: best cost over time"),
             ("map", "One problem, every planner's path"),
         ):
             if f"{exp}-{key}" in figs:

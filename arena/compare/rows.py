@@ -124,6 +124,8 @@ class PlanningRow(Row):
     raw_length_ratio: float | None = None
     #: the experiment's deterministic budget (``{"checks": n}``), empty when by the clock
     budget: dict = field(default_factory=dict)
+    #: an anytime planner's best cost over time: ``[[seconds, cost or None], ...]``
+    progress: list | None = None
     min_clearance: float | None = _ompl("REAL")
     turning: float | None = _ompl("REAL")
     collision_checks: int | None = _ompl("INTEGER")

@@ -127,6 +127,7 @@ def _run_planning(t: dict) -> PlanningRow:
         robot_radius=r,
         time_limit=t["time_limit"],
         budget=t.get("budget", {}),
+        progress=plan.stats.get("progress"),
         solved=int(solved),
         status=plan.status,
         reason=plan.reason,
