@@ -63,7 +63,7 @@ def _key_rows(db):
     con = sqlite3.connect(db)
     out = {}
     for table, drop in (
-        ("planning", {"time", "wall", "created", "versions"}),
+        ("planning", {"time", "wall", "created", "versions", "progress"}),  # progress: timed
         (
             "match",
             {"wall", "created", "versions"} | {f"ms_{s}" for s in STAGES},
