@@ -80,3 +80,18 @@ def test_progress_is_stored_exported_and_plotted(tmp_path):
     assert main(["report", str(tmp_path / "results.sqlite")]) == 0
     md = (tmp_path / "report.md").read_text()
     assert "figures/any-anytime.png" in md and "figures/any-quality.png" in md
+
+
+def test_the_path_map_has_a_labelled_problem_per_family_with_the_optimum(tmp_path):
+    from arena.compare.figures import path_map
+
+    text = ANYTIME.replace('families = ["course"]', 'families = ["course", "cluttered"]')
+    store = Store(tmp_path / "results.sqlite")
+    runner.run(cfg.parse(text), store, workers=2, quiet=True)
+    img = path_map(store.rows("planning"), "any")
+    assert img.shape == (2 * 480 + 6, 640 + 300, 3)  # two families, stacked; legends beside
+    for top in (0, 486):
+        frame, legend = img[top : top + 480, :640], img[top : top + 480, 640:]
+        assert (legend[:40] < 200).any() and (legend[-100:] == 255).all()  # text, then blank
+        assert (frame == 255).all(axis=2).sum() > 200  # the optimum, drawn in white
+    assert path_map(store.rows("planning"), "no-such-experiment") is None

@@ -1,4 +1,5 @@
-"""Figures drawn over the camera frame: planned paths (``arena plan``)."""
+"""Figures drawn over the camera frame: planned paths (``arena plan`` and the report's path
+map), what vision found, match animations."""
 
 from __future__ import annotations
 
@@ -18,7 +19,12 @@ PATH_COLOURS = [
     (23, 190, 207),
     (227, 119, 194),
     (140, 86, 75),
+    (188, 189, 34),
+    (0, 0, 128),
+    (128, 0, 64),
+    (0, 110, 80),
 ]
+_LEGEND_WIDTH = 300  # px of white beside a map for its legend
 _SHIFT = 4
 
 
@@ -54,6 +60,79 @@ def draw_plans(
     for p, colour in ((problem.start, (0, 0, 0)), (problem.goal, (255, 255, 255))):
         cv2.drawMarker(img, (int(p[0]), int(p[1])), colour, cv2.MARKER_CROSS, 14, 2, cv2.LINE_AA)
     return img
+
+
+def path_map(rows: list[dict], experiment: str) -> np.ndarray | None:
+    """The report's path map: per scenario family, the problem where planners differ most
+    (the one whose optimum bends most round the obstacles), drawn over its camera frame with
+    the obstacles inflated by the robot radius, the exact optimum (white, dashed black) and
+    every planner's path, and a legend beside the frame; the families stacked. ``None``
+    when no trial of ``experiment`` finished."""
+    from arena.game.render import render
+    from arena.game.scenarios import generate
+    from arena.game.world import World
+    from planners import make
+
+    groups: dict = {}
+    for r in rows:
+        if r["experiment"] == experiment and r["ok"]:
+            groups.setdefault((r["family"], r["seed"]), []).append(r)
+    if not groups:
+        return None
+
+    def bends(rs: list[dict]) -> tuple:
+        r0 = rs[0]
+        sg = _json(r0["start_goal"])
+        solved = sum(1 for r in rs if r["length_ratio"])
+        if not sg or not r0["optimum"]:
+            return (False, 0.0)
+        return (solved >= 0.75 * len(rs), r0["optimum"] / max(np.hypot(*np.subtract(*sg)), 1e-9))
+
+    panels = []
+    for family in sorted({f for f, _ in groups}):
+        seed, rs = max(
+            ((s, rs) for (f, s), rs in groups.items() if f == family), key=lambda x: bends(x[1])
+        )
+        r0 = rs[0]
+        sg, radius = _json(r0["start_goal"]), r0["robot_radius"] or 0.0
+        obstacles = np.array(_json(r0["obstacles"]) or [], dtype=float).reshape(-1, 3)
+        img = render(World(generate(family, seed)), seed=0).copy()
+        for x, y, rad in obstacles:
+            cv2.circle(img, _pt(x, y), int(round((rad + radius) * 16)), (90, 90, 90), 1,
+                       cv2.LINE_AA, _SHIFT)  # fmt: skip
+        legend = np.full((img.shape[0], _LEGEND_WIDTH, 3), 255, np.uint8)
+        lines = [(f"{family}, seed {seed}", (0, 0, 0))]
+        if sg:
+            problem = Problem(start=sg[0], goal=sg[1], obstacles=obstacles, robot_radius=radius)
+            best = make("tangent").plan(problem)
+            if best.solved:
+                pts = np.array([_pt(p[0], p[1]) for p in best.path], dtype=np.int32)
+                cv2.polylines(img, [pts], False, (0, 0, 0), 5, cv2.LINE_AA, _SHIFT)
+                cv2.polylines(img, [pts], False, (255, 255, 255), 2, cv2.LINE_AA, _SHIFT)
+                lines.append((f"optimum {best.length:.1f} px (white)", (0, 0, 0)))
+        for k, r in enumerate(sorted(rs, key=lambda r: r["planner"])):
+            colour = PATH_COLOURS[k % len(PATH_COLOURS)]
+            path = np.array(_json(r["path"]) or [], dtype=float).reshape(-1, 2)
+            if len(path) >= 2:
+                pts = np.array([_pt(p[0], p[1]) for p in path], dtype=np.int32)
+                cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA, _SHIFT)
+            ratio = f"{r['length_ratio']:.3f} x opt" if r["length_ratio"] else r["status"]
+            lines.append((f"{r['planner']}: {ratio}", colour))
+        if sg:
+            for p, colour in ((sg[0], (0, 0, 0)), (sg[1], (255, 255, 255))):
+                cv2.drawMarker(img, (int(p[0]), int(p[1])), colour, cv2.MARKER_CROSS, 14, 2)
+        for k, (text, colour) in enumerate(lines):
+            cv2.putText(legend, text, (10, 24 + 20 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
+                        colour, 1, cv2.LINE_AA)  # fmt: skip
+        panels.append(np.hstack([img, legend]))
+        panels.append(np.full((6, panels[-1].shape[1], 3), 255, np.uint8))
+    return np.vstack(panels[:-1])
+
+
+def _json(value):
+    import json
+
+    return json.loads(value) if isinstance(value, str) else value
 
 
 _KIND_COLOURS = {

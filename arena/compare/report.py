@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -230,46 +229,13 @@ def _save(fig, path: Path) -> Path:
 
 
 def _map(rows: list[dict], exp: str, folder: Path) -> Path | None:
-    """One problem with every planner's path overlaid: the one whose shortest path bends
-    most round the obstacles (optimum over the straight line), where planners differ."""
-    from arena.compare.figures import PATH_COLOURS
-    from arena.game.render import render, save_png
-    from arena.game.scenarios import generate
-    from arena.game.world import World
+    """The path map (:func:`arena.compare.figures.path_map`) as a PNG in ``folder``."""
+    from arena.compare.figures import path_map
+    from arena.game.render import save_png
 
-    groups: dict = defaultdict(list)
-    for r in rows:
-        if r["experiment"] == exp and r["ok"]:
-            groups[(r["family"], r["seed"])].append(r)
-
-    def spread(rs):
-        solved = sum(1 for r in rs if r["length_ratio"])
-        r0 = rs[0]
-        sg = json.loads(r0["start_goal"]) if isinstance(r0["start_goal"], str) else None
-        if not sg or not r0["optimum"]:
-            return (0.0, solved)
-        straight = math.dist(*sg)
-        return (solved >= 0.75 * len(rs), r0["optimum"] / max(straight, 1e-9))
-
-    if not groups:  # every trial of the experiment failed: nothing to draw
+    img = path_map(rows, exp)
+    if img is None:  # every trial of the experiment failed: nothing to draw
         return None
-    (family, seed), rs = max(groups.items(), key=lambda kv: spread(kv[1]))
-    import cv2
-
-    frame = render(World(generate(family, seed)), seed=0)
-    img = frame.copy()
-    for k, r in enumerate(sorted(rs, key=lambda r: r["planner"])):
-        colour = PATH_COLOURS[k % len(PATH_COLOURS)]
-        path = np.array(json.loads(r["path"]) if isinstance(r["path"], str) else r["path"])
-        if len(path) >= 2:
-            pts = np.round((path - 0.5) * 16).astype(np.int32)
-            cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA, 4)
-        text = f"{r['planner']}: " + (
-            f"{r['length_ratio']:.3f} x opt" if r["length_ratio"] else r["status"]
-        )
-        cv2.putText(
-            img, text, (8, 16 + 15 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv2.LINE_AA
-        )
     path = output_path(folder, f"{exp}-map", ".png")
     save_png(img, str(path))
     return path
@@ -332,7 +298,7 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
             ("length_ratio", "Length / optimum"),
             ("quality", "Planning time against length / optimum"),
             ("anytime", "Anytime planners: best cost over time"),
-            ("map", "One problem, every planner's path"),
+            ("map", "One problem per family, every planner's path and the optimum"),
         ):
             if f"{exp}-{key}" in figs:
                 md += [f"![{title}](figures/{figs[f'{exp}-{key}'].name})", ""]
