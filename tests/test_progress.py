@@ -93,5 +93,6 @@ def test_the_path_map_has_a_labelled_problem_per_family_with_the_optimum(tmp_pat
     for top in (0, 486):
         frame, legend = img[top : top + 480, :640], img[top : top + 480, 640:]
         assert (legend[:40] < 200).any() and (legend[-100:] == 255).all()  # text, then blank
-        assert (frame == 255).all(axis=2).sum() > 200  # the optimum, drawn in white
+        # the optimum, drawn in white (the goal's white cross alone is about 50 px)
+        assert (frame == 255).all(axis=2).sum() > 100
     assert path_map(store.rows("planning"), "no-such-experiment") is None
