@@ -59,6 +59,8 @@ class _Deadline(ca.Callback):
         self.deadline = math.inf
         self.stopped = False
         self.last = None  # when the previous iteration ended
+        self.observe = None  # called with the iterate every PROGRESS_PERIOD s, if set
+        self.due = 0.0
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -83,6 +85,9 @@ class _Deadline(ca.Callback):
         now = time.perf_counter()
         step = 0.0 if self.last is None else now - self.last  # one iteration's time
         self.last = now
+        if self.observe is not None and now >= self.due:
+            self.observe(np.asarray(arg[0]).ravel())
+            self.due = now + PROGRESS_PERIOD
         if now + step >= self.deadline:  # the next iteration would end past it
             self.stopped = True
             return [1]  # nonzero: stop
@@ -96,15 +101,23 @@ def _with_deadline(name: str, nlp: dict, opts: dict) -> tuple[ca.Function, _Dead
     return ca.nlpsol(name, "ipopt", nlp, {**opts, "iteration_callback": deadline}), deadline
 
 
-def _solve(solver: ca.Function, info: dict, deadline: float, **args) -> tuple[dict, dict, bool]:
-    """One solve that stops at ``deadline``: its result, stats and whether it was cut."""
+def _solve(
+    solver: ca.Function, info: dict, deadline: float, observe=None, **args
+) -> tuple[dict, dict, bool]:
+    """One solve that stops at ``deadline`` (and shows ``observe`` its iterates): its
+    result, stats and whether it was cut."""
     watch = info["deadline"]
     watch.deadline, watch.stopped, watch.last = deadline, False, None
+    watch.observe, watch.due = observe, 0.0
     try:
         res = solver(**args)
     finally:
-        watch.deadline = math.inf
+        watch.deadline, watch.observe = math.inf, None
     return res, solver.stats(), watch.stopped
+
+
+#: s between two samples of trajopt's best valid path over its iterations
+PROGRESS_PERIOD = 0.01
 
 
 def resample(path: np.ndarray, n: int) -> np.ndarray:
@@ -238,11 +251,12 @@ class TrajOpt(Planner):
         return solver, info
 
     def optimize(
-        self, problem: Problem, initial: np.ndarray, deadline: float = math.inf
+        self, problem: Problem, initial: np.ndarray, deadline: float = math.inf, observe=None
     ) -> tuple[np.ndarray, bool, int]:
         """Optimize the inner points of ``initial`` (``(waypoints, 2)``, px), stopping at
         ``deadline`` (a ``time.perf_counter()`` instant) with the last iterate; returns the
-        path, whether ipopt converged, and its iteration count."""
+        path, whether ipopt converged, and its iteration count. ``observe(path)``, if given,
+        sees an iterate's path every ``PROGRESS_PERIOD`` s."""
         m = len(problem.obstacles)
         solver, info = self._solver(m)
         keep = problem.obstacles[:, 2] + problem.robot_radius + self.margin
@@ -254,12 +268,15 @@ class TrajOpt(Planner):
         lbx = np.tile([box[0], box[1]], n - 2)
         ubx = np.tile([box[2], box[3]], n - 2)
         x0 = np.clip((initial[1:-1] / SCALE).ravel(), lbx, ubx)
+
+        def path_of(x: np.ndarray) -> np.ndarray:
+            return np.vstack([problem.start[:2], x.reshape(-1, 2) * SCALE, problem.goal[:2]])
+
         res, stats, _ = _solve(
-            solver, info, deadline,
+            solver, info, deadline, None if observe is None else lambda x: observe(path_of(x)),
             x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=np.zeros(info["ng"]), ubg=np.full(info["ng"], np.inf),
         )  # fmt: skip
-        inner = np.array(res["x"]).reshape(-1, 2) * SCALE
-        path = np.vstack([problem.start[:2], inner, problem.goal[:2]])
+        path = path_of(np.array(res["x"]).ravel())
         return path, bool(stats["success"]), int(stats.get("iter_count", 0))
 
     def prepare(self, problem: Problem) -> None:
@@ -287,21 +304,30 @@ class TrajOpt(Planner):
     def _plan(self, problem: Problem, deadline: float | None = None) -> Plan:
         if deadline is None:
             deadline = time.perf_counter() + problem.time_limit
+        t0 = time.perf_counter()
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
         best, iterations, solves, converged = None, 0, 0, 0
-        for initial in self.initial_paths(problem):
-            if time.perf_counter() >= deadline:
-                break
-            path, ok, its = self.optimize(problem, initial, deadline)
-            iterations += its
-            solves += 1
-            converged += ok
+        progress: list[list[float | None]] = []
+
+        def consider(path: np.ndarray) -> None:
+            # any valid path seen, an iterate's too, may be the answer: the best so far
+            nonlocal best
             if checker.path_free(path):
                 length = path_length(path)
                 if best is None or length < best[1]:
-                    best = (path, length)
+                    best = (path.copy(), length)
+            progress.append([time.perf_counter() - t0, None if best is None else best[1]])
+
+        for initial in self.initial_paths(problem):
+            if time.perf_counter() >= deadline:
+                break
+            path, ok, its = self.optimize(problem, initial, deadline, observe=consider)
+            iterations += its
+            solves += 1
+            converged += ok
+            consider(path)
         cut = time.perf_counter() >= deadline
         stats = {
             "iterations": iterations,
@@ -309,6 +335,7 @@ class TrajOpt(Planner):
             "converged": converged,  # solves ipopt finished, not cut by max_iter or time
             "nodes": self.waypoints,
             "cut_short": cut,
+            "progress": progress,  # the best valid path's length over the iterations
         }
         why = f"cut short by the time limit after {solves} of {self.restarts} solves"
         if best is None:

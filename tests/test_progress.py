@@ -96,3 +96,13 @@ def test_the_path_map_has_a_labelled_problem_per_family_with_the_optimum(tmp_pat
         # the optimum, drawn in white (the goal's white cross alone is about 50 px)
         assert (frame == 255).all(axis=2).sum() > 100
     assert path_map(store.rows("planning"), "no-such-experiment") is None
+
+
+def test_trajopt_records_its_best_valid_path_over_the_iterations():
+    problem = planning_problem(generate("cluttered", 1), robot_radius=40.0, seed=1, time_limit=1)
+    planner = planners.make("trajopt")
+    planner.prepare(problem)
+    plan = planner.plan(problem)
+    costs = [c for _, c in plan.stats["progress"] if c is not None]
+    assert plan.solved and len(costs) >= plan.stats["solves"]
+    assert costs == sorted(costs, reverse=True) and costs[-1] == pytest.approx(plan.length)
