@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,6 +115,10 @@ def _bitangents(discs: np.ndarray) -> list[tuple[int, float, int, float]]:
     return out
 
 
+#: segments checked at once between two looks at the clock
+_CHUNK = 4096
+
+
 class TangentGraph(Planner):
     """The exact shortest path (see the module docstring); deterministic, no parameters to
     tune but ``arc_step``, the largest angle between waypoints along an arc (rad)."""
@@ -132,7 +137,16 @@ class TangentGraph(Planner):
         discs[:, 2] += problem.robot_radius
         start = (float(problem.start[0]), float(problem.start[1]))
         goal = (float(problem.goal[0]), float(problem.goal[1]))
-        graph = self._build(start, goal, discs, checker)
+        deadline = time.perf_counter() + problem.time_limit
+        graph = self._build(start, goal, discs, checker, deadline)
+        if graph is None:
+            return failed_plan(
+                "timeout",
+                f"the tangent graph was not built within the time limit "
+                f"({problem.time_limit:g} s for {len(discs)} discs)",
+                {},
+                collision_checks=checker.checks,
+            )
         stats = {
             "nodes": len(graph.points),
             "edges": sum(len(v) for v in graph.edges.values()) // 2,
@@ -160,7 +174,10 @@ class TangentGraph(Planner):
             collision_checks=checks,
         )
 
-    def _build(self, start, goal, discs: np.ndarray, checker: CollisionChecker) -> _Graph:
+    def _build(
+        self, start, goal, discs: np.ndarray, checker: CollisionChecker, deadline: float
+    ) -> _Graph | None:
+        """The graph, or ``None`` when its segments are not all checked by ``deadline``."""
         points, angle_of = [start, goal], [0.0, 0.0]
         on_disc: list[list[int]] = [[] for _ in discs]
 
@@ -181,7 +198,12 @@ class TangentGraph(Planner):
         pts = np.array(points)
         a_idx = np.array([s[0] for s in segments])
         b_idx = np.array([s[1] for s in segments])
-        free = checker.segments_free(pts[a_idx], pts[b_idx])
+        free = np.empty(len(segments), bool)
+        for k in range(0, len(segments), _CHUNK):  # the bulk of the work: a deadline between
+            part = slice(k, k + _CHUNK)
+            free[part] = checker.segments_free(pts[a_idx[part]], pts[b_idx[part]])
+            if time.perf_counter() > deadline:
+                return None
         for (u, v), ok in zip(segments, free, strict=True):
             if ok:
                 w = math.dist(points[u], points[v])

@@ -95,3 +95,16 @@ def test_never_longer_than_a_random_feasible_path():
             path = np.vstack([start, mids, goal])
             if checker.path_free(path):
                 assert plan.solved and plan.length <= path_length(path) + 1e-9
+
+
+def test_the_tangent_graph_keeps_to_its_time_limit():
+    # 120 small discs: about 29,000 segments to check, far more than 1 ms allows
+    rng = np.random.default_rng(2)
+    obs = np.column_stack([rng.uniform(30, 610, 120), rng.uniform(30, 450, 120), np.full(120, 3.0)])
+    obs = obs[np.hypot(obs[:, 0] - 15, obs[:, 1] - 240) > 20]
+    obs = obs[np.hypot(obs[:, 0] - 625, obs[:, 1] - 240) > 20]
+    quick = Problem(start=(15, 240), goal=(625, 240), obstacles=obs, time_limit=1e-3)
+    plan = planners.make("tangent").plan(quick)
+    assert plan.status == "timeout" and "within the time limit" in plan.reason
+    full = planners.make("tangent").plan(quick.replace(time_limit=120.0))
+    assert full.solved

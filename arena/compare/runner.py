@@ -61,7 +61,7 @@ def prepare(trial: dict) -> None:
         problem = _problem(trial)
         _planner(trial).prepare(problem)
         if not _warm_reference:  # the exact reference every planning trial runs
-            planners.make("tangent").plan(problem)
+            planners.make("tangent").plan(_reference(problem))
             _warm_reference = True
     else:  # a match: compiled kernels loaded, planning helpers started, once
         _warm_kernels()
@@ -103,6 +103,16 @@ def _warm_kernels() -> None:
     _warm = True
 
 
+#: s: the exact reference is not the planner under test: it gets this long (a trial's
+#: own timeout still bounds it)
+REFERENCE_TIME = 600.0
+
+
+def _reference(problem):
+    """The problem as the exact reference (``tangent``) solves it: with time to finish."""
+    return problem.replace(time_limit=max(problem.time_limit, REFERENCE_TIME))
+
+
 def _planner(t: dict):
     """The trial's planner, with the experiment's check budget where it takes one."""
     import planners
@@ -114,7 +124,7 @@ def _run_planning(t: dict) -> PlanningRow:
     import planners
 
     problem = _problem(t)
-    best = planners.make("tangent").plan(problem)
+    best = planners.make("tangent").plan(_reference(problem))
     plan = _planner(t).plan(problem)
     path = plan.path[:, :2] if len(plan.path) else np.zeros((0, 2))
     r, b = problem.robot_radius, problem.bounds
