@@ -63,7 +63,9 @@ def test_r2_planner_paths_are_valid_and_never_beat_the_optimum(name, optimum):
     solved = 0
     for family, seed, problem in problems():
         best = optimum[family, seed]
-        plan = make(name, best).plan(problem)
+        planner = make(name, best)
+        planner.prepare(problem)  # as the harness does: an NLP's build is not planning
+        plan = planner.plan(problem)
         assert plan.status in planners.STATUSES and plan.time >= 0
         assert plan.planner == name
         if not plan.solved:
@@ -98,7 +100,9 @@ def test_r2_planner_paths_are_valid_and_never_beat_the_optimum(name, optimum):
 def test_se2_planner_paths_have_headings_and_are_free(name, optimum):
     solved = feasible = 0
     for family, seed, problem in list(problems())[::3]:
-        plan = planners.make(name).plan(problem)
+        planner = planners.make(name)
+        planner.prepare(problem)
+        plan = planner.plan(problem)
         feasible += optimum[family, seed].solved
         if not plan.solved:
             assert plan.length == np.inf and plan.reason

@@ -14,6 +14,14 @@ from planners import CollisionChecker, Problem
 OPT = ["trajopt", "rrtconnect+trajopt", "asia+trajopt", "trajopt-unicycle"]
 
 
+def _plan(name: str, problem: Problem, **params):
+    """``name``'s plan with its NLP built ahead, as the harness does: a build is not
+    planning, yet counts against the time limit when it happens inside ``plan``."""
+    planner = planners.make(name, **params)
+    planner.prepare(problem)
+    return planner.plan(problem)
+
+
 @pytest.mark.parametrize("name", OPT)
 def test_valid_on_every_family(name):
     solved = feasible = 0
@@ -45,7 +53,7 @@ def test_within_one_percent_of_the_optimum_on_course_maps():
         )
         best = planners.make("tangent").plan(problem)
         for name in ratios:
-            plan = planners.make(name).plan(problem)
+            plan = _plan(name, problem)
             if plan.solved:
                 ratios[name].append(plan.length / best.length)
     for name, r in ratios.items():
@@ -59,7 +67,7 @@ def test_hybrid_is_never_longer_than_its_input():
             generate("cluttered", seed), robot_radius=30.0, seed=seed, time_limit=0.25
         )
         inner = planners.make("rrtconnect", max_checks=2000).plan(problem)
-        hybrid = planners.make("rrtconnect+trajopt", max_checks=2000).plan(problem)
+        hybrid = _plan("rrtconnect+trajopt", problem, max_checks=2000)
         assert hybrid.solved == inner.solved
         if inner.solved:
             assert hybrid.length <= inner.length + 1e-9
@@ -68,7 +76,7 @@ def test_hybrid_is_never_longer_than_its_input():
 
 def test_one_disc_closed_form():
     problem = Problem((60, 240), (580, 240), [(320, 240, 35.5)], robot_radius=40)
-    plan = planners.make("trajopt").plan(problem)
+    plan = _plan("trajopt", problem)
     R, d = 75.5, 260.0
     exact = 2 * math.sqrt(d * d - R * R) + R * (math.pi - 2 * math.acos(R / d))
     assert exact <= plan.length <= 1.01 * exact
@@ -79,15 +87,18 @@ def test_infeasible_start_reports_failed_never_a_colliding_path():
         (320 + 60 * math.cos(a), 240 + 60 * math.sin(a), 20.0)
         for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)
     ]
-    problem = Problem((320, 240), (580, 240), ring, robot_radius=5)
+    # time enough for every restart: then it is "failed" (none valid), not "timeout"
+    problem = Problem((320, 240), (580, 240), ring, robot_radius=5, time_limit=60.0)
     for name in ("trajopt", "trajopt-unicycle"):
-        plan = planners.make(name).plan(problem)
+        planner = planners.make(name)
+        planner.prepare(problem)
+        plan = planner.plan(problem)
         assert not plan.solved and plan.status == "failed"
 
 
 def test_unicycle_trajectory_respects_the_kinematics():
     problem = Problem((80, 240, 0.0), (560, 240), [(320, 240, 35.5)], robot_radius=45)
-    plan = planners.make("trajopt-unicycle").plan(problem)
+    plan = _plan("trajopt-unicycle", problem)
     assert plan.solved and plan.trajectory.shape[1] == 4
     x, y, th, t = plan.trajectory.T
     assert t[0] == 0.0 and np.all(np.diff(t) > 0)
@@ -135,5 +146,5 @@ def test_the_casadi_planners_stop_at_the_time_limit_and_say_so(name):
 
 def test_without_a_pressing_limit_nothing_is_cut():
     problem = _many_small_obstacles(n=10, time_limit=30.0)
-    plan = planners.make("trajopt").plan(problem)
+    plan = _plan("trajopt", problem)
     assert plan.solved and plan.stats["cut_short"] is False and plan.reason == ""
