@@ -240,21 +240,8 @@ def _nearest_pose(
         m += 1
         if axis_only:
             ux, uy = math.cos(qth), math.sin(qth)
-            for k in range(nl):
-                den = ux * lines[k, 3] - uy * lines[k, 2]
-                if abs(den) > 1e-12:
-                    t = ((lines[k, 0] - qx) * lines[k, 3] - (lines[k, 1] - qy) * lines[k, 2]) / den
-                    cand[m, 0], cand[m, 1] = qx + t * ux, qy + t * uy
-                    m += 1
-            for c in range(nc):
-                fx, fy = qx - circles[c, 0], qy - circles[c, 1]
-                bq = fx * ux + fy * uy
-                disc = bq * bq - (fx * fx + fy * fy - circles[c, 2] ** 2)
-                if disc >= 0:
-                    root = math.sqrt(disc)
-                    for t in (-bq - root, -bq + root):
-                        cand[m, 0], cand[m, 1] = qx + t * ux, qy + t * uy
-                        m += 1
+            m = _line_crossings(qx, qy, ux, uy, lines, 0, nl, cand, m)
+            m = _circle_crossings(qx, qy, ux, uy, circles, nc, cand, m)
         if not axis_only:
             for k in range(n):
                 cand[m, 0], cand[m, 1] = poly[k, 0], poly[k, 1]
@@ -278,23 +265,8 @@ def _nearest_pose(
                 m += 1
             for k in range(nl):
                 ax, ay, aux, auy = lines[k, 0], lines[k, 1], lines[k, 2], lines[k, 3]
-                for k2 in range(k + 1, nl):
-                    den = aux * lines[k2, 3] - auy * lines[k2, 2]
-                    if abs(den) > 1e-12:
-                        t = (
-                            (lines[k2, 0] - ax) * lines[k2, 3] - (lines[k2, 1] - ay) * lines[k2, 2]
-                        ) / den
-                        cand[m, 0], cand[m, 1] = ax + t * aux, ay + t * auy
-                        m += 1
-                for c in range(nc):
-                    fx, fy = ax - circles[c, 0], ay - circles[c, 1]
-                    bq = fx * aux + fy * auy
-                    disc = bq * bq - (fx * fx + fy * fy - circles[c, 2] ** 2)
-                    if disc >= 0:
-                        root = math.sqrt(disc)
-                        for t in (-bq - root, -bq + root):
-                            cand[m, 0], cand[m, 1] = ax + t * aux, ay + t * auy
-                            m += 1
+                m = _line_crossings(ax, ay, aux, auy, lines, k + 1, nl, cand, m)
+                m = _circle_crossings(ax, ay, aux, auy, circles, nc, cand, m)
             for c in range(nc):
                 for c2 in range(c + 1, nc):
                     x1_, y1_, r1 = circles[c, 0], circles[c, 1], circles[c, 2]
@@ -336,6 +308,34 @@ def _nearest_pose(
             if inside:
                 best, bx, by, bth = cost, x, y, th
     return best, bx, by, bth
+
+
+@njit(cache=True, nogil=True)
+def _line_crossings(px, py, ux, uy, lines, start, nl, cand, m):  # pragma: no cover
+    """Append to ``cand`` (from row ``m``) where the line through ``(px, py)`` along the
+    unit ``(ux, uy)`` crosses ``lines[start:nl]`` (point, unit direction); the new ``m``."""
+    for k in range(start, nl):
+        den = ux * lines[k, 3] - uy * lines[k, 2]
+        if abs(den) > 1e-12:
+            t = ((lines[k, 0] - px) * lines[k, 3] - (lines[k, 1] - py) * lines[k, 2]) / den
+            cand[m, 0], cand[m, 1] = px + t * ux, py + t * uy
+            m += 1
+    return m
+
+
+@njit(cache=True, nogil=True)
+def _circle_crossings(px, py, ux, uy, circles, nc, cand, m):  # pragma: no cover
+    """Append to ``cand`` where that line crosses ``circles[:nc]``; the new ``m``."""
+    for c in range(nc):
+        fx, fy = px - circles[c, 0], py - circles[c, 1]
+        bq = fx * ux + fy * uy
+        disc = bq * bq - (fx * fx + fy * fy - circles[c, 2] ** 2)
+        if disc >= 0:
+            root = math.sqrt(disc)
+            for t in (-bq - root, -bq + root):
+                cand[m, 0], cand[m, 1] = px + t * ux, py + t * uy
+                m += 1
+    return m
 
 
 @njit(cache=True, nogil=True)

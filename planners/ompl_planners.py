@@ -286,6 +286,10 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         footprint=problem.footprint,
     )
     ss, si, space, counts = _setup(planner.space, planner, problem, checker)
+
+    def checks() -> int:
+        return counts["states"] + counts["motions"]
+
     se2 = planner.space != "r2"
     start, goal = space.allocState(), space.allocState()
     travel = math.atan2(problem.goal[1] - problem.start[1], problem.goal[0] - problem.start[0])
@@ -319,7 +323,7 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         budget = planner.max_checks
         ptc = ob.plannerOrTerminationCondition(
             ptc,
-            ob.PlannerTerminationCondition(lambda: counts["states"] + counts["motions"] >= budget),
+            ob.PlannerTerminationCondition(lambda: checks() >= budget),
         )
     progress: list[list[float | None]] | None = None
     if hasattr(p, "bestCost") and planner.planner not in _NO_PYTHON_PTC:
@@ -348,13 +352,11 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         if planner.max_checks is None:
             ss.simplifySolution(left)
         else:  # a budgeted run: the simplifier stops by checks too, not only by the clock
-            stop = counts["states"] + counts["motions"] + planner.max_checks
+            stop = checks() + planner.max_checks
             ss.simplifySolution(
                 ob.plannerOrTerminationCondition(
                     ob.timedPlannerTerminationCondition(left + problem.time_limit),
-                    ob.PlannerTerminationCondition(
-                        lambda: counts["states"] + counts["motions"] >= stop
-                    ),
+                    ob.PlannerTerminationCondition(lambda: checks() >= stop),
                 )
             )
         simplify_time = time.perf_counter() - t1
@@ -383,7 +385,7 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         data = ob.PlannerData(si)
         p.getPlannerData(data)
         nodes = int(data.numVertices())
-    out["collision_checks"] = counts["states"] + counts["motions"]
+    out["collision_checks"] = checks()
     stats = {
         "state_checks": counts["states"],
         "motion_checks": counts["motions"],

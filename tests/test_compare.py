@@ -326,8 +326,7 @@ def test_run_out_must_stay_inside_the_configs_folder(out):
 def test_run_out_is_relative_to_the_config_and_imports_load_from_beside_it(tmp_path):
     # the installed `arena` script, run from another folder, with no PYTHONPATH
     script = os.path.join(os.path.dirname(sys.executable), "arena")
-    if not os.path.exists(script):
-        pytest.skip("the arena console script is not installed beside this Python")
+    assert os.path.exists(script), "the install puts the arena script beside its Python"
     project = tmp_path / "project"
     project.mkdir()
     (project / "beside_planners.py").write_text(
