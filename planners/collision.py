@@ -17,7 +17,7 @@ import math
 import fcl
 import numpy as np
 
-from core.geometry import segment_closest, segments_param
+from core.geometry import segments_param
 
 TOL = 1e-7
 BACKENDS = ("fcl", "analytic")
@@ -107,9 +107,19 @@ class CollisionChecker:
 
     def segment_free(self, a, b) -> bool:
         """Whether the robot can slide straight from ``a`` to ``b``: exact, not sampled."""
+        return self.segment_free_xy(float(a[0]), float(a[1]), float(b[0]), float(b[1]))
+
+    def segment_free_xy(self, ax: float, ay: float, bx: float, by: float) -> bool:
+        """:meth:`segment_free` from ``a = (ax, ay)`` to ``b = (bx, by)`` given as floats:
+        the call a planner's motion validator makes thousands of times a plan."""
         self.checks += 1
-        ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
-        if not (self._inside(ax, ay) and self._inside(bx, by)):  # the C-space box is convex
+        xmin, ymin, xmax, ymax = self.cspace_bounds
+        if not (  # the C-space box is convex: both ends inside is the whole segment inside
+            xmin - TOL <= ax <= xmax + TOL
+            and ymin - TOL <= ay <= ymax + TOL
+            and xmin - TOL <= bx <= xmax + TOL
+            and ymin - TOL <= by <= ymax + TOL
+        ):
             return False
         if self.backend == "analytic":
             return _segment_clear(ax, ay, bx, by, self._discs)
@@ -226,11 +236,24 @@ class CollisionChecker:
 def _segment_clear(
     ax: float, ay: float, bx: float, by: float, discs: list[tuple[float, float, float]]
 ) -> bool:
-    """Plain-float closed form: the segment's nearest point to each centre is outside."""
+    """Plain-float closed form: the segment's nearest point to each centre is outside.
+
+    The planners' inner loop, so :func:`~core.geometry.segment_closest` is written out in
+    it, after a test that skips a disc lying wholly beside the segment's bounding box (no
+    point of the segment is then nearer its centre than its radius)."""
+    dx, dy = bx - ax, by - ay
+    dd = dx * dx + dy * dy
+    inv = 1.0 / dd if dd > 0.0 else 0.0
+    lox, hix = (ax, bx) if ax <= bx else (bx, ax)
+    loy, hiy = (ay, by) if ay <= by else (by, ay)
     for cx, cy, rad in discs:
-        _, qx, qy = segment_closest(cx, cy, ax, ay, bx, by)
-        px, py = qx - cx, qy - cy
-        if px * px + py * py < (rad - TOL) ** 2:
+        r = rad - TOL
+        if cx + r <= lox or cx - r >= hix or cy + r <= loy or cy - r >= hiy:
+            continue
+        t = ((cx - ax) * dx + (cy - ay) * dy) * inv
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        px, py = ax + t * dx - cx, ay + t * dy - cy
+        if px * px + py * py < r * r:
             return False
     return True
 

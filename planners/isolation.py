@@ -1,16 +1,19 @@
-"""Run a function in a fresh forked child: seedable, crash-proof planning for OMPL.
+"""Run a function in another process: crash-proof planning for OMPL.
 
-OMPL's random generator can be seeded only once per process, and a crash inside OMPL
-would take the caller down, so each OMPL plan runs in a child process of its own. Forking
-costs about as much as the forking process's memory map (5-8 ms for one that has loaded
-numpy, OpenCV, CasADi and a match, and its children pay again on every page they touch),
-so the children are forked from a *zygote*: a small helper interpreter that imported only
-what planning needs (about 50 MB), started once per process and reused. A call sends the
-function and its arguments to the zygote over a pipe; the zygote forks a child that runs
-it and writes the result straight back, then reaps the child while the caller goes on.
+A crash inside OMPL would take the caller down, so OMPL plans run in a helper process: a
+small interpreter that imported only what planning needs (about 50 MB), started once per
+calling thread and reused. A call sends the function and its arguments to it over a pipe
+and waits for the answer. Two ways to answer:
 
-:func:`call` runs a function through the zygote. Where the zygote cannot run (no ``fork``,
-no interpreter to start), it falls back to :func:`fork_call`, which forks the caller itself:
+- ``fresh=False`` (a *warm worker*): the helper runs the function itself. About 0.1 ms of
+  pickling and pipes a call; a crash or an overrun kills the helper, and the next call
+  starts a new one (a few tenths of a second).
+- ``fresh=True`` (a *zygote*): the helper forks a child that runs the function and writes
+  the result straight back, so every call starts from the same process state (about 2 ms:
+  forking, and the child's first touch of every page it uses).
+
+:func:`call` runs a function through the helper. Where it cannot run (no ``fork``, no
+interpreter to start), it falls back to :func:`fork_call`, which forks the caller itself:
 the way to isolate work that needs all the caller has loaded (the harness's trials).
 """
 
@@ -36,15 +39,34 @@ from typing import Any
 _HEADER = struct.Struct("<QQ")  # request id, payload length
 
 
+#: in a helper process: what a warm call asked to keep until its answer has been sent
+_kept: list | None = None
+
+
+def keep_until_answered(*objects: Any) -> None:
+    """In a helper, keep ``objects`` alive until this call's answer has gone back: their
+    teardown (an OMPL planner's tree, say) then costs the caller no time. Elsewhere, it
+    does nothing."""
+    if _kept is not None:
+        _kept.extend(objects)
+
+
 class IsolationError(RuntimeError):
     """The child crashed, overran its time, or sent nothing back."""
 
 
-def call(fn: Callable, args: tuple, timeout: float, preload: tuple[str, ...] = ()) -> Any:
-    """``fn(*args)`` in a fresh child process, within ``timeout`` seconds of wall time.
+def call(
+    fn: Callable,
+    args: tuple,
+    timeout: float,
+    preload: tuple[str, ...] = (),
+    fresh: bool = True,
+) -> Any:
+    """``fn(*args)`` in another process, within ``timeout`` seconds of wall time.
 
     ``fn`` and ``args`` must be picklable (``fn`` a module-level function); ``preload``
-    names modules the zygote imports once, so that children do not. An exception in
+    names modules the helper imports once, so that calls do not. ``fresh`` runs it in a
+    child forked for this call alone; otherwise the warm helper runs it. An exception in
     ``fn`` is raised again here; a crash or an overrun raises :class:`IsolationError`.
     """
     try:
@@ -54,7 +76,7 @@ def call(fn: Callable, args: tuple, timeout: float, preload: tuple[str, ...] = (
     if zygote is None:
         tag, value = fork_call(fn, args, timeout)
     else:
-        tag, value = zygote.call(fn, args, timeout)
+        tag, value = zygote.call(fn, args, timeout, fresh)
     if tag == "ok":
         return value
     if tag == "raised":
@@ -95,8 +117,8 @@ class _Zygote:
         except OSError:
             return False
 
-    def call(self, fn: Callable, args: tuple, timeout: float) -> tuple[str, Any]:
-        payload = pickle.dumps((fn, args))
+    def call(self, fn: Callable, args: tuple, timeout: float, fresh: bool) -> tuple[str, Any]:
+        payload = pickle.dumps((fn, args, fresh))
         # ids carry the caller's pid: answers meant for an adopting child that died are
         # never taken for this process's own
         self.next_id += 1
@@ -105,7 +127,11 @@ class _Zygote:
             self.proc.stdin.write(_HEADER.pack(rid, len(payload)) + payload)
             self.proc.stdin.flush()
             return self._answer(rid, time.monotonic() + timeout, timeout)
-        except (BrokenPipeError, EOFError, OSError, pickle.UnpicklingError) as e:
+        except EOFError:  # it died while running the function itself
+            code = self.close()
+            why = f"crashed (signal {-code})" if code is not None and code < 0 else None
+            return "error", why or "the planning process exited without a result"
+        except (BrokenPipeError, OSError, pickle.UnpicklingError) as e:
             self.close()
             return "error", f"the planning process failed: {type(e).__name__}: {e}"
 
@@ -139,20 +165,21 @@ class _Zygote:
             left -= len(chunk)
         return b"".join(chunks)
 
-    def close(self) -> None:
-        try:
+    def close(self) -> int | None:
+        """Kill the helper and its children; its exit code (negative: the signal that ended
+        it first), if this process could learn it."""
+        code = None
+        if not self.adopted:
+            with contextlib.suppress(subprocess.TimeoutExpired, ChildProcessError):
+                code = self.proc.wait(timeout=0.05)  # a crash: it is already gone
+        with contextlib.suppress(ProcessLookupError, PermissionError):
             os.killpg(self.proc.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
-        try:
+        with contextlib.suppress(subprocess.TimeoutExpired, ChildProcessError):
             self.proc.wait(timeout=5)
-        except (subprocess.TimeoutExpired, ChildProcessError):
-            pass
         for f in (self.proc.stdin, self.proc.stdout):
-            try:
+            with contextlib.suppress(OSError):
                 f.close()
-            except OSError:
-                pass
+        return code
 
 
 #: one zygote per (process, thread, preload): a thread has its own, used by it alone
@@ -225,12 +252,14 @@ def _close_all() -> None:
 
 
 def serve() -> None:
-    """The zygote's loop: read a request, fork a child to answer it; reap children as they
-    end (not waiting for each: a big child takes a while to tear down), and answer for any
-    that died without answering."""
+    """The helper's loop: read a request; answer it itself (a warm call) or fork a child to
+    answer it (a fresh one). Children are reaped as they end (not waited for: a big child
+    takes a while to tear down), and answered for if they died without answering."""
     import gc
     import importlib
 
+    global _kept
+    _kept = []
     for module in sys.argv[1:]:
         importlib.import_module(module)
     gc.freeze()  # children then touch fewer pages
@@ -256,10 +285,20 @@ def serve() -> None:
             # objects only makes nanobind report OMPL's types as leaked)
             os._exit(0)
         rid = _HEADER.unpack(head)[0]
+        try:
+            fn, args, fresh = pickle.loads(payload)
+        except BaseException as e:  # noqa: BLE001 - any error goes back to the caller
+            _write(out, rid, pickle.dumps(("error", f"{type(e).__name__}: {e}")))
+            continue
+        if not fresh:
+            _write(out, rid, _answer(fn, args))
+            del fn, args
+            _kept.clear()
+            continue
         pid = os.fork()
         if pid == 0:
             gc.disable()
-            _write(out, rid, _run(payload))
+            _write(out, rid, _answer(fn, args))
             os._exit(0)
         pending[pid] = rid
 
@@ -273,14 +312,6 @@ def _read_exactly(fd: int, n: int) -> bytes | None:
         chunks.append(chunk)
         n -= len(chunk)
     return b"".join(chunks)
-
-
-def _run(payload: bytes) -> bytes:
-    try:
-        fn, args = pickle.loads(payload)
-    except BaseException as e:  # noqa: BLE001 - any error goes back to the caller
-        return pickle.dumps(("error", f"{type(e).__name__}: {e}"))
-    return _answer(fn, args)
 
 
 def _answer(fn: Callable, args: tuple) -> bytes:

@@ -8,13 +8,22 @@ path-length objective, and a termination condition.
 
 Facts about OMPL 2.0.1's Python bindings that shape it:
 
-- OMPL's RNG can be seeded only once per process, and ``solve`` holds the GIL. So by default
-  (``isolate=True``) each ``plan`` runs in a fresh child process (:mod:`planners.isolation`:
-  forked from a small helper process, ~2 ms a plan) that seeds OMPL with the problem's
-  seed, plans, and sends the result back: the same seed then gives the same path for runs
-  bounded by iterations (``max_checks``), a crash in OMPL cannot take the caller down, and
-  the ``time`` reported is the planning inside the child (the rest is in
-  ``Plan.overhead_s``).
+- ``ompl.util.RNG.setSeed`` restarts the generator that seeds every OMPL object drawing
+  random numbers (it also logs "random number generation already started", silenced here).
+  Each plan calls it with the problem's seed, then makes every such object afresh (space,
+  samplers, planner, simplifier): the same seed gives the same path for runs bounded by
+  iterations (``max_checks``) in any process, whatever it planned before.
+- So plans need no fresh process, and by default (``isolate="none"``) they run in the
+  caller: ``plan()`` costs about 0.02 ms above the planning itself. A crash inside OMPL
+  would then take the caller down, which is why isolation is there to be asked for:
+  ``"worker"`` plans in a warm helper process that outlives one plan
+  (:mod:`planners.isolation`; 0.4-1.2 ms a plan on 2 cores, the two wake-ups across
+  processes; a crash or a hang is then a failed plan and a new helper answers the next),
+  ``"fork"`` in a fresh child of that helper for every plan (about 5 ms). The comparison
+  harness needs neither: each of its trials runs in a process of its own, so a crash there
+  is a failed trial, never a dead sweep. Isolated plans report the planning inside the
+  helper as ``time`` (the rest is in ``Plan.overhead_s``). ``solve`` holds the GIL: plans
+  in one process run one at a time.
 - A termination condition written in Python hangs PRM, PRM* and FMT: ``max_checks`` is not
   offered there (FMT is bounded by ``num_samples`` anyway).
 - OMPL does not count calls to a Python motion validator: the adapter counts them.
@@ -23,6 +32,7 @@ Facts about OMPL 2.0.1's Python bindings that shape it:
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import numpy as np
@@ -75,8 +85,10 @@ class OMPLPlanner(Planner):
     num_samples: FMT's sample count.
     turning_radius: minimum turning radius for Dubins / Reeds-Shepp spaces, px.
     resolution: SE(2) motions are checked every ``resolution`` px along the curve.
-    isolate: plan in a forked child process (seedable, crash-proof); ``False`` plans in this
-        process (faster by ~2 ms; OMPL's seed then only takes the first time).
+    isolate: where plans run: ``"none"`` (this process, the fastest), ``"worker"`` (a warm
+        helper process: a crash or hang in OMPL is a failed plan, not a dead caller), or
+        ``"fork"`` (a fresh child of that helper for every plan). ``True`` means
+        ``"worker"``, ``False`` ``"none"``.
     backend: collision backend, ``"analytic"`` or ``"fcl"``.
     """
 
@@ -94,7 +106,7 @@ class OMPLPlanner(Planner):
         num_samples: int | None = None,
         turning_radius: float = 40.0,
         resolution: float = 2.0,
-        isolate: bool = True,
+        isolate: bool | str = "none",
         backend: str = "analytic",
     ):
         super().__init__(backend)
@@ -130,24 +142,30 @@ class OMPLPlanner(Planner):
         self.num_samples = num_samples
         self.turning_radius = float(turning_radius)
         self.resolution = float(resolution)
-        self.isolate = isolate
+        self.isolate = _isolation_mode(isolate)
 
     def prepare(self, problem: Problem | None) -> None:
-        """Start the helper process isolated plans fork from (once per thread)."""
-        if self.isolate:
+        """Start the helper process plans run in (once per thread)."""
+        if self.isolate != "none":
             isolation.warm(_PRELOAD)
 
     def _plan(self, problem: Problem) -> Plan:
         t0 = time.perf_counter()
-        result = _in_child(self, problem) if self.isolate else _solve_safely(self, problem)
+        if self.isolate == "none":
+            with _in_process:  # seeding, then making OMPL's objects: one plan at a time
+                result = _solve_safely(self, problem)
+        else:
+            result = _isolated(self, problem, fresh=self.isolate == "fork")
         stats = result.get("stats", {})
         counts = {"collision_checks": result.get("collision_checks", 0)}
-        if self.isolate and "time_inside" in stats:
-            # the fork is an artefact of seeding: Planner.plan leaves it out of ``time``
+        if self.isolate != "none" and "time_inside" in stats:
+            # the trip to the helper is an artefact of isolation: Planner.plan leaves it out
+            # of ``time``
             counts["overhead_s"] = max(time.perf_counter() - t0 - stats["time_inside"], 0.0)
         dims = 2 if self.space == "r2" else 3
-        if "error" in result:
-            return failed_plan("failed", result["error"], stats, dims=dims, **counts)
+        if "error" in result:  # OMPL raised, crashed or hung
+            status = result.get("status", "failed")
+            return failed_plan(status, result["error"], stats, dims=dims, **counts)
         path = np.asarray(result["path"], dtype=float).reshape(-1, dims)
         status = result["status"]
         if status == "exact" and len(path) < 2:
@@ -173,12 +191,37 @@ class OMPLPlanner(Planner):
         )
 
 
-def _in_child(planner: OMPLPlanner, problem: Problem) -> dict:
-    """Run :func:`_solve` in a fresh child process; a crash or hang becomes a failed
-    result."""
+#: s an isolated plan may overrun its time limit before it counts as hung (twice the limit
+#: and this): a plan stopped by collision checks alone has no limit of its own to keep
+HANG_GRACE = 10.0
+
+
+def helper_timeout(problem: Problem) -> float:
+    """The wall time after which an isolated plan is taken as hung and its helper killed."""
+    return 2 * problem.time_limit + HANG_GRACE
+
+
+#: the values ``OMPLPlanner(isolate=...)`` takes
+ISOLATION = ("none", "worker", "fork")
+_in_process = threading.Lock()
+
+
+def _isolation_mode(isolate: bool | str) -> str:
+    if isolate is True:
+        return "worker"
+    if isolate is False:
+        return "none"
+    if isolate not in ISOLATION:
+        raise ValueError(f"isolate must be one of {ISOLATION} (or True / False), got {isolate!r}")
+    return isolate
+
+
+def _isolated(planner: OMPLPlanner, problem: Problem, fresh: bool) -> dict:
+    """Run :func:`_solve` in the helper process (``fresh``: a child forked for this plan);
+    a crash or hang becomes a failed result."""
     try:
         return isolation.call(
-            _solve_safely, (planner, problem), 2 * problem.time_limit + 10.0, _PRELOAD
+            _solve_safely, (planner, problem), helper_timeout(problem), _PRELOAD, fresh
         )
     except isolation.IsolationError as e:
         status = "timeout" if str(e).startswith("timeout") else "failed"
@@ -221,40 +264,45 @@ def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker
         ss.setStateValidityChecker(valid)
         si.setStateValidityCheckingResolution(planner.resolution / space.getMaximumExtent())
     else:
+        point, segment = checker.state_free, checker.segment_free_xy
 
         def valid(s) -> bool:
             counts["states"] += 1
-            return checker.state_free((s[0], s[1]))
+            return point((s[0], s[1]))
 
         ss.setStateValidityChecker(valid)
 
         class ExactSegments(ob.MotionValidator):
             def checkMotion(self, s1, s2, *rest) -> bool:
                 counts["motions"] += 1
-                return checker.segment_free((s1[0], s1[1]), (s2[0], s2[1]))
+                return segment(s1[0], s1[1], s2[0], s2[1])
 
         si.setMotionValidator(ExactSegments(si))
     return ss, si, space, counts
 
 
 def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: float) -> dict:
-    """OMPL's ``PathSimplifier`` on any planner's ``(K, 2)`` path, seeded by the problem
-    (run it in a fresh process, as :class:`~planners.simplify.Simplify` does, for the
-    seed to take): ``{"path", "length", "valid", "collision_checks", "time"}``."""
+    """OMPL's ``PathSimplifier`` on any planner's ``(K, 2)`` path, seeded by the problem:
+    ``{"path", "length", "valid", "collision_checks", "time"}``."""
+    level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
-    ou.RNG.setSeed(int(problem.seed) + 1)
-    checker = CollisionChecker(
-        problem.obstacles, problem.bounds, problem.robot_radius, backend=backend
-    )
-    ss, si, space, counts = _setup("r2", None, problem, checker)
-    geometric = og.PathGeometric(si)
-    state = space.allocState()
-    for x, y in np.asarray(path, dtype=float)[:, :2]:
-        state[0], state[1] = float(x), float(y)
-        geometric.append(state)
-    t0 = time.perf_counter()
-    og.PathSimplifier(si).simplify(geometric, max(max_time, _MIN_SIMPLIFY))
-    elapsed = time.perf_counter() - t0
+    try:
+        with _in_process:
+            ou.RNG.setSeed(int(problem.seed) + 1)
+            checker = CollisionChecker(
+                problem.obstacles, problem.bounds, problem.robot_radius, backend=backend
+            )
+            ss, si, space, counts = _setup("r2", None, problem, checker)
+            geometric = og.PathGeometric(si)
+            state = space.allocState()
+            for x, y in np.asarray(path, dtype=float)[:, :2]:
+                state[0], state[1] = float(x), float(y)
+                geometric.append(state)
+            t0 = time.perf_counter()
+            og.PathSimplifier(si).simplify(geometric, max(max_time, _MIN_SIMPLIFY))
+            elapsed = time.perf_counter() - t0
+    finally:
+        ou.setLogLevel(level)
     states, length = _states(geometric, False, 1.0)
     return {
         "path": states,
@@ -266,18 +314,23 @@ def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: fl
 
 
 def _solve_safely(planner: OMPLPlanner, problem: Problem) -> dict:
-    """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result."""
+    """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result, and
+    OMPL's log level as it was (the caller's own OMPL code keeps its messages)."""
+    level = ou.getLogLevel()
     try:
         return _solve(planner, problem)
     except Exception as e:  # noqa: BLE001 - a planner answers with a Plan, never raises
         return {"error": f"OMPL raised {type(e).__name__}: {e}", "stats": {}, "status": "failed"}
+    finally:
+        ou.setLogLevel(level)
 
 
 def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
-    """Set up and run OMPL; returns plain data (picklable across the fork)."""
+    """Set up and run OMPL; returns plain data (picklable, to cross from the helper).
+    ``stats["time_inside"]`` is all of it: setting up, solving, simplifying, checking."""
+    started = time.perf_counter()
     ou.setLogLevel(ou.LOG_NONE)
-    if planner.isolate:
-        ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"
+    ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"
     checker = CollisionChecker(
         problem.obstacles,
         problem.bounds,
@@ -379,9 +432,11 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         if not valid or length > raw[1]:  # the simplifier made it worse: keep OMPL's own
             path_xy, length = raw
             valid = _valid(path_xy, checker, problem, se2)
+    data = None
+    nodes: int | None = None
     if hasattr(p, "milestoneCount"):  # a roadmap's PlannerData costs up to 50 ms to copy
         nodes = int(p.milestoneCount())
-    else:
+    elif planner.planner != "BITstar":  # BIT*'s PlannerData leaks its whole graph (0.7 MB)
         data = ob.PlannerData(si)
         p.getPlannerData(data)
         nodes = int(data.numVertices())
@@ -389,9 +444,10 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     stats = {
         "state_checks": counts["states"],
         "motion_checks": counts["motions"],
-        "nodes": nodes,
-        "time_inside": elapsed,
+        "time_inside": time.perf_counter() - started,
     }
+    if nodes is not None:
+        stats["nodes"] = nodes
     if raw is not None:
         stats["simplify_time"] = simplify_time
     if progress is not None:
@@ -399,6 +455,7 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     if hasattr(p, "numIterations"):
         stats["iterations"] = int(p.numIterations())
     out.update(path=path_xy, length=length, stats=stats, valid=valid)
+    isolation.keep_until_answered(ss, si, p, space, data, checker)  # a big tree is slow to free
     return out
 
 

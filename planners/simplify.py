@@ -2,9 +2,10 @@
 
 The same step the OMPL planners take by default (vertex reduction, shortcuts, B-spline
 smoothing where the path stays valid), for paths from ASIA, the tangent graph, CasADi or
-a user's planner, so that every planner can be compared simplified. It runs in a fresh
-child process (:mod:`planners.isolation`), as OMPL's generator is seeded once per
-process; the result is kept only if it passes the exact check and is no longer.
+a user's planner, so that every planner can be compared simplified. Seeded by the problem,
+it runs where the inner planner's OMPL plans would (its ``isolate``: this process unless
+it asks for the helper process of :mod:`planners.isolation`); the result is kept only if
+it passes the exact check and is no longer.
 """
 
 from __future__ import annotations
@@ -41,7 +42,12 @@ class Simplify(Planner):
 
     def prepare(self, problem: Problem) -> None:
         self.inner.prepare(problem)
-        isolation.warm(_PRELOAD)
+        if self._isolate != "none":
+            isolation.warm(_PRELOAD)
+
+    @property
+    def _isolate(self) -> str:
+        return getattr(self.inner, "isolate", "none")
 
     def _plan(self, problem: Problem) -> Plan:
         plan = self.inner.plan(problem)
@@ -50,19 +56,26 @@ class Simplify(Planner):
         from planners import ompl_planners
 
         budget = min(self.share * problem.time_limit, problem.time_limit - plan.time)
+        args = (plan.path, problem, self.backend, budget)
         t0 = time.perf_counter()
         try:
-            out = isolation.call(
-                ompl_planners.simplify_path,
-                (plan.path, problem, self.backend, budget),
-                2 * problem.time_limit + 10.0,
-                _PRELOAD,
-            )
+            if self._isolate == "none":
+                out = ompl_planners.simplify_path(*args)
+            else:
+                out = isolation.call(
+                    ompl_planners.simplify_path,
+                    args,
+                    ompl_planners.helper_timeout(problem),
+                    _PRELOAD,
+                    fresh=self._isolate == "fork",
+                )
         except Exception as e:  # noqa: BLE001 - a failed simplification keeps the plan
             stats = {**plan.stats, "simplify_error": f"{type(e).__name__}: {e}"}
             return dataclasses.replace(plan, stats=stats, time=0.0, overhead_s=0.0)
-        # the fork is an artefact of seeding, left out of ``time`` as the OMPL planners do
-        fork = max(time.perf_counter() - t0 - out["time"], 0.0)
+        # the trip to a helper, left out of ``time`` as the OMPL planners do
+        trip = 0.0
+        if self._isolate != "none":
+            trip = max(time.perf_counter() - t0 - out["time"], 0.0)
         stats = {**plan.stats, "simplify_time": out["time"], "nodes": len(out["path"])}
         better = out["valid"] and out["length"] <= plan.length
         return dataclasses.replace(
@@ -73,7 +86,7 @@ class Simplify(Planner):
             stats=stats,
             collision_checks=plan.collision_checks + out["collision_checks"],
             trajectory=None,
-            overhead_s=plan.overhead_s + fork,
+            overhead_s=plan.overhead_s + trip,
             raw_path=plan.path,
             raw_length=plan.length,
         )

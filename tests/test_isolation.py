@@ -1,4 +1,5 @@
-"""Fresh-process calls through the planning helper (planners.isolation)."""
+"""Calls through the planning helper (planners.isolation): fresh children and the warm
+worker."""
 
 import operator
 import os
@@ -66,6 +67,35 @@ def test_a_forked_child_adopts_its_threads_helper():
     _, status = os.waitpid(pid, 0)
     assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
     assert isolation.call(helper, (), 10.0) == zygote  # and the parent's still works
+
+
+def count_calls():
+    global CALLS
+    CALLS = globals().get("CALLS", 0) + 1
+    return os.getpid(), CALLS
+
+
+def test_warm_calls_run_in_one_helper_that_keeps_its_state():
+    pid, n = isolation.call(count_calls, (), 10.0, fresh=False)
+    assert pid != os.getpid()
+    assert isolation.call(count_calls, (), 10.0, fresh=False) == (pid, n + 1)
+    # a fresh call forks from the helper: it sees the helper's state, and leaves it as it was
+    child, m = isolation.call(count_calls, (), 10.0, fresh=True)
+    assert child != pid and m == n + 2
+    assert isolation.call(count_calls, (), 10.0, fresh=False) == (pid, n + 2)
+
+
+def test_a_warm_crash_or_overrun_is_an_error_and_a_new_helper_answers_next():
+    pid, _ = isolation.call(count_calls, (), 10.0, fresh=False)
+    with pytest.raises(isolation.IsolationError, match=r"crashed \(signal 9\)"):
+        isolation.call(crash, (), 10.0, fresh=False)
+    after_crash, n = isolation.call(count_calls, (), 10.0, fresh=False)
+    assert after_crash != pid and n == 1  # a new helper, with nothing left from the old one
+    with pytest.raises(isolation.IsolationError, match="timeout"):
+        isolation.call(sleep, (5.0,), 0.3, fresh=False)
+    assert isolation.call(count_calls, (), 10.0, fresh=False)[0] not in (pid, after_crash)
+    with pytest.raises(KeyError, match="no such thing"):
+        isolation.call(fails, (), 10.0, fresh=False)
 
 
 def test_the_fallback_fork_gives_the_same_answers(monkeypatch):

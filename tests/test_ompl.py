@@ -59,6 +59,69 @@ def test_in_process_mode_plans_too():
     assert plan.solved and plan.overhead_s == 0.0 and plan.collision_checks > 0
 
 
+@pytest.mark.parametrize("name", ["rrtconnect", "rrtstar", "bitstar", "rrtconnect-reedsshepp"])
+def test_a_seed_takes_in_any_process_whatever_was_planned_before(name):
+    # in one process, seeds 3, 4, 3: OMPL is seeded per plan, so the third plan repeats the
+    # first, and both equal the plans of a fresh process (a child forked for each plan)
+    budget = {"max_checks": 4000}
+    here = planners.make(name, isolate="none", **budget)
+    fresh = planners.make(name, isolate="fork", **budget)
+    warm = planners.make(name, isolate="worker", **budget)
+    a, b, c = (here.plan(PROBLEM.replace(seed=s)) for s in (3, 4, 3))
+    assert a.solved and np.array_equal(a.path, c.path) and not np.array_equal(a.path, b.path)
+    for other in (fresh, warm):
+        for s, want in ((3, a), (4, b)):
+            got = other.plan(PROBLEM.replace(seed=s))
+            assert np.array_equal(got.path, want.path), (other.isolate, s)
+            assert got.overhead_s > 0.0  # the trip to the helper, left out of ``time``
+
+
+def test_planning_leaves_the_callers_ompl_log_level_alone():
+    from ompl import util as ou
+
+    before = ou.getLogLevel()
+    try:
+        ou.setLogLevel(ou.LOG_WARN)
+        planners.make("rrtconnect").plan(PROBLEM)
+        assert ou.getLogLevel() == ou.LOG_WARN
+    finally:
+        ou.setLogLevel(before)
+
+
+def test_isolate_names_its_values():
+    with pytest.raises(ValueError, match=r"isolate must be one of \('none', 'worker', 'fork'\)"):
+        planners.make("rrtconnect", isolate="thread")
+    assert planners.make("rrtconnect", isolate=True).isolate == "worker"
+    assert planners.make("rrtconnect").isolate == "none"
+
+
+@pytest.mark.parametrize("isolate", ["worker", "fork"])
+def test_a_crash_inside_ompl_is_a_failed_plan_and_the_next_plan_works(isolate):
+    # OMPL 2.0.1's AORRTC segfaults inside solve (so the registry does not offer it): set
+    # behind the adapter's back, it is a real crash of OMPL's own code
+    crashing = planners.make("rrtconnect", isolate=isolate)
+    crashing.planner = "AORRTC"
+    plan = crashing.plan(PROBLEM)
+    assert not plan.solved and plan.status == "failed"
+    assert "crashed (signal 11)" in plan.reason
+    assert planners.make("rrtconnect", isolate=isolate).plan(PROBLEM).solved
+
+
+@pytest.mark.parametrize("isolate", ["worker", "fork"])
+def test_a_hang_inside_ompl_is_a_timeout_and_the_next_plan_works(isolate, monkeypatch):
+    # a stop condition written in Python deadlocks PRM (so the adapter refuses max_checks
+    # for it): set behind its back, OMPL hangs for ever
+    from planners import ompl_planners
+
+    monkeypatch.setattr(ompl_planners, "HANG_GRACE", 1.0)
+    hanging = planners.make("prm", isolate=isolate)
+    hanging.max_checks = 100
+    plan = hanging.plan(PROBLEM.replace(time_limit=0.2))
+    assert not plan.solved and plan.status == "timeout"
+    assert "no result within 1.4 s" in plan.reason
+    assert planners.make("rrtconnect", isolate=isolate).plan(PROBLEM).solved
+
+
 def test_se2_with_the_rectangle_passes_where_the_disc_cannot():
     # a 100 px gap between two rows: the 82 px wide box fits lengthwise, an 80 px disc not
     rows = [(x, y, 20.0) for x in range(200, 441, 30) for y in (240 - 70, 240 + 70)]

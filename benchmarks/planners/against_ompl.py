@@ -1,11 +1,13 @@
 """The OMPL planners here against OMPL called directly, in one run.
 
-Run: ``python benchmarks/planners/against_ompl.py [--seeds 5] [--radius 40]``. For each
-scenario family and seed, each planner runs through ``planners.make(name).plan()`` (wall
-time of the call, the planner's own ``time``, length over the exact optimum, simplified and
-raw) and through OMPL's Python bindings by hand, as an OMPL user would write it: the same
-exact segment validator, ``solve``, then ``PathSimplifier`` (time and length, simplified).
-Medians over the problems; one core.
+Run: ``python benchmarks/planners/against_ompl.py [--seeds 5] [--radius 40] [--repeats 5]``.
+For each scenario family and seed, each planner runs through ``planners.make(name).plan()``
+(wall time of the call, the planner's own ``time``, their difference: the cost of planning
+in the helper process; length over the exact optimum, simplified and raw) and through
+OMPL's Python bindings by hand, as an OMPL user would write it: the same exact segment
+validator, ``solve``, then ``PathSimplifier`` (time and length, simplified). Each problem is
+planned ``--repeats`` times in a row (the same seed, so the same path); the table gives
+medians over all calls. A second table runs rrtconnect in each ``isolate`` mode.
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--radius", type=float, default=40.0)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     ou.setLogLevel(ou.LOG_NONE)
     print(
@@ -92,32 +95,58 @@ def main() -> None:
                 )
                 best = planners.make("tangent").plan(problem).length
                 planner.prepare(problem)
-                t0 = time.perf_counter()
-                plan = planner.plan(problem)
-                wall = time.perf_counter() - t0
-                raw_time, raw_length = raw_ompl(cls, problem)
-                rows.append(
-                    (
-                        wall,
-                        plan.time,
-                        plan.length / best,
-                        (plan.raw_length or plan.length) / best,
-                        raw_time,
-                        raw_length / best,
+                for _ in range(args.repeats):
+                    t0 = time.perf_counter()
+                    plan = planner.plan(problem)
+                    wall = time.perf_counter() - t0
+                    raw_time, raw_length = raw_ompl(cls, problem)
+                    rows.append(
+                        (
+                            wall,
+                            plan.time,
+                            wall - plan.time,
+                            plan.length / best,
+                            (plan.raw_length or plan.length) / best,
+                            raw_time,
+                            raw_length / best,
+                        )
                     )
-                )
             a = np.array(rows)
             a[~np.isfinite(a)] = np.nan  # unsolved (or infeasible): no ratio
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # a family none solved
                 m = np.nanmedian(a, axis=0)
-            solved = f"{int(np.isfinite(a[:, 2]).sum())}/{len(a)}"
+            solved = f"{int(np.isfinite(a[:: args.repeats, 3]).sum())}/{args.seeds}"
             print(
                 f"| {name} ({limit:g} s) | {family} | {1e3 * m[0]:.2f} | {1e3 * m[1]:.2f} | "
-                f"{1e3 * (m[0] - m[1]):.2f} | {m[2]:.4f} ({solved}) | {m[3]:.3f} | "
-                f"{1e3 * m[4]:.2f} | {m[5]:.4f} |",
+                f"{1e3 * m[2]:.2f} | {m[3]:.4f} ({solved}) | {m[4]:.3f} | "
+                f"{1e3 * m[5]:.2f} | {m[6]:.4f} |",
                 flush=True,
             )
+    isolation_modes(args)
+
+
+def isolation_modes(args: argparse.Namespace) -> None:
+    """rrtconnect on every family's problems in each ``isolate`` mode: what isolation costs."""
+    print("\n| isolate | plan() wall (ms) | own time (ms) | wall - own (ms) |\n|---|---|---|---|")
+    problems = [
+        planning_problem(generate(family, seed), robot_radius=args.radius, seed=seed)
+        for family in families()
+        if family != "trap"  # its unsolvable seeds run to the limit: nothing to see
+        for seed in range(args.seeds)
+    ]
+    for mode in ("worker", "fork", "none"):
+        planner = planners.make("rrtconnect", isolate=mode)
+        planner.prepare(problems[0])
+        rows = []
+        for problem in problems:
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                plan = planner.plan(problem)
+                wall = time.perf_counter() - t0
+                rows.append((wall, plan.time, wall - plan.time))
+        m = 1e3 * np.median(np.array(rows), axis=0)
+        print(f"| {mode} | {m[0]:.2f} | {m[1]:.2f} | {m[2]:.2f} |", flush=True)
 
 
 if __name__ == "__main__":
