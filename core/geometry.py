@@ -70,6 +70,44 @@ def segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray
     return np.hypot(a[:, 0] + t * d[:, 0] - p[0], a[:, 1] + t * d[:, 1] - p[1])
 
 
+# --- convex hulls ------------------------------------------------------------------------
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """The convex hull of ``(N, 2)`` points, counter-clockwise in a y-up frame (Andrew's
+    monotone chain), without repeated or collinear vertices: ``(H, 2)``."""
+    pts = np.unique(np.asarray(points, dtype=float)[:, :2], axis=0)  # sorted by x, then y
+    if len(pts) <= 2:
+        return pts
+
+    def half(seq) -> list:
+        out: list = []
+        for p in seq:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0:
+                    break
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def disc_meets_polygon(cx: float, cy: float, r: float, polygon: np.ndarray) -> bool:
+    """Whether the disc of centre ``(cx, cy)`` and radius ``r`` overlaps the convex
+    ``polygon`` (``(H, 2)``, as :func:`convex_hull` gives it; one or two points: a point
+    or a segment)."""
+    poly = np.asarray(polygon, dtype=float)
+    a, b = poly, np.roll(poly, -1, axis=0)
+    if len(poly) >= 3:
+        cross = (b[:, 0] - a[:, 0]) * (cy - a[:, 1]) - (b[:, 1] - a[:, 1]) * (cx - a[:, 0])
+        if np.all(cross >= 0) or np.all(cross <= 0):
+            return True  # the centre is inside
+    return bool(np.min(segments_distance(np.array([cx, cy]), a, b)) < r)
+
+
 # --- rectangles --------------------------------------------------------------------------
 
 

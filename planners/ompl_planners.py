@@ -300,6 +300,7 @@ def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: fl
                 geometric.append(state)
             t0 = time.perf_counter()
             og.PathSimplifier(si).simplify(geometric, max(max_time, _MIN_SIMPLIFY))
+            _smooth_tight(si, geometric)
             elapsed = time.perf_counter() - t0
     finally:
         ou.setLogLevel(level)
@@ -412,6 +413,8 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
                     ob.PlannerTerminationCondition(lambda: checks() >= stop),
                 )
             )
+        if not se2 and (planner.max_checks is not None or time.perf_counter() - t1 < left):
+            _smooth_tight(si, ss.getSolutionPath())
         simplify_time = time.perf_counter() - t1
     elapsed = time.perf_counter() - t0
 
@@ -467,6 +470,21 @@ def _cost(cost) -> float | None:
     """An OMPL cost's value, ``None`` while there is no solution (infinite cost)."""
     value = float(cost.value())
     return value if math.isfinite(value) else None
+
+
+#: B-spline smoothing after OMPL's own simplification (which smooths 3 rounds, stopping once
+#: a round changes the length by less than 1 %): this many rounds, down to changes of this
+#: many px. It pulls the path's corners onto the arcs of the obstacles it hugs, which
+#: shortcuts between vertices cannot: RRT*'s 0.1 s paths go from 1.007 to 1.003 of the
+#: optimum on the trap family, for about 2 ms (``benchmarks/planners/against_ompl.py``).
+SMOOTH_ROUNDS = 4
+SMOOTH_MIN_CHANGE = 1e-3
+
+
+def _smooth_tight(si, path) -> None:
+    """OMPL's B-spline smoothing of ``path`` in place (:data:`SMOOTH_ROUNDS`); every new
+    segment is checked, so the path stays valid."""
+    og.PathSimplifier(si).smoothBSpline(path, SMOOTH_ROUNDS, SMOOTH_MIN_CHANGE)
 
 
 #: the share of the time limit an anytime planner leaves its path's simplification

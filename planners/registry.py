@@ -63,6 +63,7 @@ def make(name: str, **params) -> Planner:
             f"valid: {sorted(parameters(name))}"
         )
     planner = PLANNERS.factory(base)(**stage_params[0])
+    planner.name = base  # what a post-processor's messages call it
     for (_, post), kwargs in zip(stages[1:], stage_params[1:], strict=True):
         planner = POSTPROCESSORS.factory(post)(planner, **kwargs)
     planner.name = name

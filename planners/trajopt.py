@@ -37,7 +37,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from core.geometry import wrap_angle, wrap_angles
+from core.geometry import convex_hull, disc_meets_polygon, wrap_angle, wrap_angles
 from planners.base import Planner, failed_plan, solved_plan
 from planners.collision import CollisionChecker
 from planners.problem import Plan, Problem, path_length
@@ -251,15 +251,22 @@ class TrajOpt(Planner):
         return solver, info
 
     def optimize(
-        self, problem: Problem, initial: np.ndarray, deadline: float = math.inf, observe=None
+        self,
+        problem: Problem,
+        initial: np.ndarray,
+        deadline: float = math.inf,
+        observe=None,
+        margin: float | None = None,
     ) -> tuple[np.ndarray, bool, int]:
         """Optimize the inner points of ``initial`` (``(waypoints, 2)``, px), stopping at
         ``deadline`` (a ``time.perf_counter()`` instant) with the last iterate; returns the
         path, whether ipopt converged, and its iteration count. ``observe(path)``, if given,
-        sees an iterate's path every ``PROGRESS_PERIOD`` s."""
+        sees an iterate's path every ``PROGRESS_PERIOD`` s; ``margin`` (px) replaces the
+        planner's own for this solve."""
         m = len(problem.obstacles)
         solver, info = self._solver(m)
-        keep = problem.obstacles[:, 2] + problem.robot_radius + self.margin
+        margin = self.margin if margin is None else margin
+        keep = problem.obstacles[:, 2] + problem.robot_radius + margin
         obs = np.column_stack([problem.obstacles[:, :2], keep]) / SCALE
         xmin, ymin, xmax, ymax = problem.cspace_bounds
         box = np.array([xmin, ymin, xmax, ymax]) / SCALE
@@ -353,21 +360,41 @@ class TrajOpt(Planner):
 class Refine(Planner):
     """``<planner>+trajopt``: optimize another planner's path, in its homotopy class.
 
-    Parameters are trajopt's (``waypoints``, ``margin``, ``smoothness``, ``max_iter``).
+    Parameters are trajopt's (``waypoints``, ``smoothness``, ``max_iter``), and
+
+    - ``margin``: px kept from the obstacles at the constrained points (waypoints and
+      segment midpoints); ``None`` (the default) takes the least that covers the sag of the
+      segments between them: a chord of length ``c`` with both ends on a circle of radius
+      ``R`` dips ``c^2 / (8 R)`` inside it, and ``c`` is half the waypoint spacing. A fixed
+      1 px costs about 1/75 of every arc the path hugs (robot 40 px, disc 35 px).
+    - ``nearby_only``: constrain the path by the obstacles that meet the convex hull of the
+      first path alone. Shortening a path in its homotopy class never takes it out of that
+    hull (the taut string lies in the hull of any path it is pulled from), so the others
+    cannot touch the optimum; the NLP is then a fraction of the size (the exact check of
+    the result still sees every obstacle).
     """
 
     def __init__(
         self,
         inner: Planner,
         waypoints: int = 30,
-        margin: float = 1.0,
+        margin: float | None = None,
         smoothness: float = 0.0,
         max_iter: int = 200,
+        nearby_only: bool = True,
     ):
         super().__init__(inner.backend)
+        if margin is not None and not margin >= 0:
+            raise ValueError(f"+trajopt: margin must be >= 0 or None, got {margin!r}")
         self.inner = inner
+        self.margin = margin
+        self.nearby_only = bool(nearby_only)
         self.opt = TrajOpt(
-            waypoints=waypoints, margin=margin, smoothness=smoothness, restarts=1, max_iter=max_iter
+            waypoints=waypoints,
+            margin=1.0 if margin is None else margin,
+            smoothness=smoothness,
+            restarts=1,
+            max_iter=max_iter,
         )
         self.name = f"{inner.name}+trajopt"
 
@@ -387,15 +414,22 @@ class Refine(Planner):
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
-        path, ok, its = self.opt.optimize(
-            problem, resample(first.path, self.opt.waypoints), deadline
-        )
+        initial = resample(first.path, self.opt.waypoints)
+        margin = self.margin
+        if margin is None:
+            margin = sag_margin(problem, first.length, self.opt.waypoints)
+        local = problem
+        if self.nearby_only:
+            local = problem.replace(obstacles=nearby_obstacles(problem, initial, margin))
+        path, ok, its = self.opt.optimize(local, initial, deadline, margin=margin)
         stats = dict(
             first.stats,
             trajopt_iterations=its,
             trajopt_converged=ok,
             inner_length=first.length,
             inner_time=first.time,
+            trajopt_obstacles=len(local.obstacles),
+            trajopt_margin=margin,
         )
         length = path_length(path)
         kept = None
@@ -415,6 +449,27 @@ class Refine(Planner):
             trajectory=first.trajectory if kept else None,
             overhead_s=0.0,  # the inner plan's time already leaves its overhead out
         )
+
+
+def sag_margin(problem: Problem, length: float, waypoints: int) -> float:
+    """px: the most a segment between two constrained points (a waypoint and a midpoint,
+    half the spacing of ``waypoints`` points along ``length`` px) dips into the tightest
+    inflated obstacle when both its ends lie on it (``c^2 / (8 R)``), with a tenth more."""
+    if len(problem.obstacles) == 0:
+        return 0.0
+    tightest = float(np.min(problem.obstacles[:, 2])) + problem.robot_radius
+    chord = length / (waypoints - 1) / 2
+    return 1.1 * chord**2 / (8 * tightest)
+
+
+def nearby_obstacles(problem: Problem, path: np.ndarray, margin: float) -> np.ndarray:
+    """The rows of ``problem.obstacles`` whose disc, inflated by the robot's radius and
+    ``margin``, meets the convex hull of ``path`` (the only ones the shortest path of its
+    homotopy class can touch)."""
+    hull = convex_hull(path)
+    grow = problem.robot_radius + margin
+    keep = [disc_meets_polygon(x, y, r + grow, hull) for x, y, r in problem.obstacles]
+    return problem.obstacles[np.array(keep, dtype=bool)].reshape(-1, 3)
 
 
 class UnicycleTrajOpt(Planner):

@@ -128,3 +128,39 @@ def test_disc_free_mask_against_every_pixel_centre():
     assert np.array_equal(mask, brute)
     assert not mask.all()
     assert g.disc_free_mask(10, 10, np.zeros((0, 3))).all()
+
+
+def test_convex_hull_of_a_square_with_points_inside_is_its_corners():
+    inside = RNG.uniform(1, 9, (50, 2))
+    edge = np.array([[5.0, 0.0], [10.0, 5.0]])  # collinear with the sides: not vertices
+    corners = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    hull = g.convex_hull(np.vstack([inside, edge, corners, corners]))
+    assert sorted(map(tuple, hull)) == sorted(map(tuple, corners))
+    # counter-clockwise (y up): positive signed area, the square's 100
+    x, y = hull[:, 0], hull[:, 1]
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) == pytest.approx(100.0)
+
+
+def test_convex_hull_holds_every_point_and_is_convex():
+    pts = RNG.normal(0, 50, (200, 2))
+    hull = g.convex_hull(pts)
+    a, b = hull, np.roll(hull, -1, axis=0)
+    for p in pts:  # every point on the inner side of (or on) every edge
+        cross = (b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (p[0] - a[:, 0])
+        assert np.all(cross >= -1e-9)
+    assert all(any(np.array_equal(v, p) for p in pts) for v in hull)  # vertices are inputs
+    assert len(g.convex_hull(pts[:1])) == 1 and len(g.convex_hull(pts[:2])) == 2
+
+
+def test_disc_meets_polygon_against_the_distance_to_a_square():
+    square = g.convex_hull(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]))
+    for cx, cy in RNG.uniform(-20, 30, (300, 2)):
+        # the distance from a point to the filled square, closed form
+        dx, dy = max(0.0 - cx, 0.0, cx - 10.0), max(0.0 - cy, 0.0, cy - 10.0)
+        gap = math.hypot(dx, dy)
+        for r in (0.5, 3.0, 8.0):
+            if abs(gap - r) > 1e-6:
+                assert g.disc_meets_polygon(cx, cy, r, square) == (gap < r)
+    segment = np.array([[0.0, 0.0], [10.0, 0.0]])  # a two-point hull: a segment
+    assert g.disc_meets_polygon(5.0, 2.0, 2.5, segment)
+    assert not g.disc_meets_polygon(5.0, 2.0, 1.5, segment)

@@ -132,3 +132,28 @@ def test_se2_with_the_rectangle_passes_where_the_disc_cannot():
     assert plan.solved
     checker = CollisionChecker(rows, box.bounds, 41.0, backend="analytic", footprint=(138.0, 82.0))
     assert all(checker.pose_free(q) for q in plan.path)
+
+
+def test_the_tight_smoothing_shortens_rrtstar_paths_round_obstacles(monkeypatch):
+    # the B-spline rounds after OMPL's simplification pull corners onto the arcs; budgeted
+    # runs are deterministic, so the same plan with and without them can be compared
+    from arena.compare.problems import planning_problem
+    from arena.game.scenarios import generate
+    from planners import ompl_planners
+
+    problems = [
+        planning_problem(generate("contested", s), robot_radius=40, seed=s, time_limit=30.0)
+        for s in range(4)
+    ]
+    smoothed = [planners.make("rrtstar", max_checks=6000).plan(p) for p in problems]
+    monkeypatch.setattr(ompl_planners, "SMOOTH_ROUNDS", 0)
+    plain = [planners.make("rrtstar", max_checks=6000).plan(p) for p in problems]
+    shorter = 0
+    for p, a, b in zip(problems, smoothed, plain, strict=True):
+        assert a.solved and b.solved
+        assert np.array_equal(a.raw_path, b.raw_path)  # the same tree: only the smoothing differs
+        assert a.length <= b.length + 1e-9
+        shorter += a.length < b.length - 1e-6
+        checker = CollisionChecker(p.obstacles, p.bounds, 40, backend="fcl")
+        assert checker.path_free(a.path)
+    assert shorter >= 3

@@ -148,3 +148,32 @@ def test_without_a_pressing_limit_nothing_is_cut():
     problem = _many_small_obstacles(n=10, time_limit=30.0)
     plan = _plan("trajopt", problem)
     assert plan.solved and plan.stats["cut_short"] is False and plan.reason == ""
+
+
+def test_the_sag_margin_covers_a_chord_between_constrained_points():
+    problem = Problem((60, 240), (580, 240), [(320, 240, 35.5), (200, 100, 20.0)], robot_radius=40)
+    from planners.trajopt import sag_margin
+
+    length, n = 700.0, 30
+    margin = sag_margin(problem, length, n)
+    # a chord half the waypoint spacing long, both ends on the tightest inflated disc
+    c, R = length / (n - 1) / 2, 20.0 + 40.0
+    sagitta = R - math.sqrt(R * R - c * c / 4)  # the exact dip of the chord's middle
+    assert sagitta <= margin <= 1.2 * sagitta
+    assert sag_margin(problem.replace(obstacles=np.zeros((0, 3))), length, n) == 0.0
+
+
+def test_refining_with_the_nearby_obstacles_finds_the_same_path():
+    # the obstacles off the first path's convex hull cannot touch its homotopy's optimum
+    for seed in range(4):
+        problem = planning_problem(
+            generate("cluttered", seed), robot_radius=40.0, seed=seed, time_limit=2.0
+        )
+        near = _plan("rrtconnect+trajopt", problem, max_checks=3000)
+        every = _plan("rrtconnect+trajopt", problem, max_checks=3000, nearby_only=False)
+        assert near.solved and every.solved
+        assert near.stats["trajopt_obstacles"] < len(problem.obstacles)
+        assert every.stats["trajopt_obstacles"] == len(problem.obstacles)
+        assert near.length == pytest.approx(every.length, rel=1e-4)
+        checker = CollisionChecker(problem.obstacles, problem.bounds, 40.0, backend="fcl")
+        assert checker.path_free(near.path)

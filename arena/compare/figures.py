@@ -65,9 +65,9 @@ def draw_plans(
 def path_map(rows: list[dict], experiment: str) -> np.ndarray | None:
     """The report's path map: per scenario family, the problem where planners differ most
     (the one whose optimum bends most round the obstacles), drawn over its camera frame with
-    the obstacles inflated by the robot radius, the exact optimum (white, dashed black) and
-    every planner's path, and a legend beside the frame; the families stacked. ``None``
-    when no trial of ``experiment`` finished."""
+    the obstacles inflated by the robot radius, the exact optimum (a wide white band edged
+    in black, under the paths) and every planner's path, and a legend beside the frame; the
+    families stacked. ``None`` when no trial of ``experiment`` finished."""
     from arena.game.render import render
     from arena.game.scenarios import generate
     from arena.game.world import World
@@ -107,8 +107,10 @@ def path_map(rows: list[dict], experiment: str) -> np.ndarray | None:
             best = make("tangent").plan(problem)
             if best.solved:
                 pts = np.array([_pt(p[0], p[1]) for p in best.path], dtype=np.int32)
-                cv2.polylines(img, [pts], False, (0, 0, 0), 5, cv2.LINE_AA, _SHIFT)
-                cv2.polylines(img, [pts], False, (255, 255, 255), 2, cv2.LINE_AA, _SHIFT)
+                # a wide band under the planners' paths: one that runs along the optimum
+                # still shows it on either side
+                cv2.polylines(img, [pts], False, (0, 0, 0), 9, cv2.LINE_AA, _SHIFT)
+                cv2.polylines(img, [pts], False, (255, 255, 255), 6, cv2.LINE_AA, _SHIFT)
                 lines.append((f"optimum {best.length:.1f} px (white)", (0, 0, 0)))
         for k, r in enumerate(sorted(rs, key=lambda r: r["planner"])):
             colour = PATH_COLOURS[k % len(PATH_COLOURS)]

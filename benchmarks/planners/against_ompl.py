@@ -27,11 +27,12 @@ from arena.compare.problems import planning_problem
 from arena.game.scenarios import families, generate
 from planners import CollisionChecker, path_length
 
-#: (our name, OMPL's class, time limit s)
+#: (our name, OMPL's class to run by hand beside it or None, time limit s)
 PLANNERS = [
     ("rrtconnect", "RRTConnect", 0.5),
     ("rrtstar", "RRTstar", 0.1),
     ("informedrrtstar", "InformedRRTstar", 0.1),
+    ("rrtconnect+trajopt", None, 0.2),
 ]
 
 
@@ -80,10 +81,11 @@ def main() -> None:
     ou.setLogLevel(ou.LOG_NONE)
     print(
         f"robot radius {args.radius:g} px, {args.seeds} seeds per family\n\n"
-        "| planner | family | here: plan() wall (ms) | here: own time (ms) | wall - own (ms) "
+        "| planner | family | here: plan() wall (ms) | wall, solved only (ms) "
+        "| here: own time (ms) | wall - own (ms) "
         "| here: length / optimum (solved) | here, raw | OMPL: time (ms) "
         "| OMPL: length / optimum |\n"
-        "|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|"
     )
     for name, cls, limit in PLANNERS:
         planner = planners.make(name)
@@ -99,7 +101,7 @@ def main() -> None:
                     t0 = time.perf_counter()
                     plan = planner.plan(problem)
                     wall = time.perf_counter() - t0
-                    raw_time, raw_length = raw_ompl(cls, problem)
+                    raw_time, raw_length = raw_ompl(cls, problem) if cls else (math.nan,) * 2
                     rows.append(
                         (
                             wall,
@@ -117,8 +119,11 @@ def main() -> None:
                 warnings.simplefilter("ignore", RuntimeWarning)  # a family none solved
                 m = np.nanmedian(a, axis=0)
             solved = f"{int(np.isfinite(a[:: args.repeats, 3]).sum())}/{args.seeds}"
+            ok = np.isfinite(a[:, 3])
+            wall_solved = 1e3 * np.median(a[ok, 0]) if ok.any() else math.nan
             print(
-                f"| {name} ({limit:g} s) | {family} | {1e3 * m[0]:.2f} | {1e3 * m[1]:.2f} | "
+                f"| {name} ({limit:g} s) | {family} | {1e3 * m[0]:.2f} | {wall_solved:.2f} | "
+                f"{1e3 * m[1]:.2f} | "
                 f"{1e3 * m[2]:.2f} | {m[3]:.4f} ({solved}) | {m[4]:.3f} | "
                 f"{1e3 * m[5]:.2f} | {m[6]:.4f} |",
                 flush=True,
