@@ -13,6 +13,7 @@ obstacles' boundaries.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 
 import fcl
 import numpy as np
@@ -64,6 +65,11 @@ class CollisionChecker:
         xmin, ymin, xmax, ymax = self.bounds
         self.cspace_bounds = (xmin + r, ymin + r, xmax - r, ymax - r)
         self._discs = [(float(x), float(y), float(rad + r)) for x, y, rad in obstacles]
+        # the same discs by centre x, for the one-query checks: only those whose x lies
+        # within the largest inflated radius of the query's x range can touch it
+        self._by_x = sorted(self._discs)
+        self._xs = [d[0] for d in self._by_x]
+        self._reach = max((d[2] for d in self._discs), default=0.0)
         self.checks = 0
         if backend == "fcl" or footprint is not None:
             self._objects = [
@@ -99,7 +105,7 @@ class CollisionChecker:
         if not self._inside(x, y):
             return False
         if self.backend == "analytic":
-            for cx, cy, rad in self._discs:
+            for cx, cy, rad in self._near_x(x, x):
                 if (x - cx) ** 2 + (y - cy) ** 2 < (rad - TOL) ** 2:
                     return False
             return True
@@ -122,7 +128,7 @@ class CollisionChecker:
         ):
             return False
         if self.backend == "analytic":
-            return _segment_clear(ax, ay, bx, by, self._discs)
+            return _segment_clear(ax, ay, bx, by, self._near_x(min(ax, bx), max(ax, bx)))
         length = math.hypot(bx - ax, by - ay)
         if length < 1e-12:
             return not self._fcl_collides(self._disc, _xy_transform(ax, ay))
@@ -131,6 +137,11 @@ class CollisionChecker:
             _xy_transform((ax + bx) / 2, (ay + by) / 2, math.atan2(by - ay, bx - ax), lie_down=True)
         )
         return not self._fcl_collides(capsule, None)
+
+    def _near_x(self, lo: float, hi: float) -> list[tuple[float, float, float]]:
+        """The inflated discs whose centre's x lies within reach of ``[lo, hi]``."""
+        xs, reach = self._xs, self._reach
+        return self._by_x[bisect_left(xs, lo - reach) : bisect_right(xs, hi + reach)]
 
     def clearance(self, p) -> float:
         """Signed gap from the robot at ``p`` to the nearest obstacle or bound (< 0: inside)."""

@@ -399,22 +399,19 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         progress.append([time.perf_counter() - t0, _cost(p.bestCost())])
     raw: tuple[list, float] | None = None
     simplify_time = 0.0
-    if planner.simplify and ss.haveSolutionPath():
+    if planner.simplify and ss.haveExactSolutionPath():  # an approximate one is a failure
         raw = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
         t1 = time.perf_counter()
         left = max(problem.time_limit - (t1 - t0) - _AFTER_SOLVE, _MIN_SIMPLIFY)
         if planner.max_checks is None:
-            ss.simplifySolution(left)
+            stop = ob.timedPlannerTerminationCondition(left)
         else:  # a budgeted run: the simplifier stops by checks too, not only by the clock
-            stop = checks() + planner.max_checks
-            ss.simplifySolution(
-                ob.plannerOrTerminationCondition(
-                    ob.timedPlannerTerminationCondition(left + problem.time_limit),
-                    ob.PlannerTerminationCondition(lambda: checks() >= stop),
-                )
+            most = checks() + planner.max_checks
+            stop = ob.plannerOrTerminationCondition(
+                ob.timedPlannerTerminationCondition(left + problem.time_limit),
+                ob.PlannerTerminationCondition(lambda: checks() >= most),
             )
-        if not se2 and (planner.max_checks is not None or time.perf_counter() - t1 < left):
-            _smooth_tight(si, ss.getSolutionPath())
+        _simplify(ss, si, se2, stop)
         simplify_time = time.perf_counter() - t1
     elapsed = time.perf_counter() - t0
 
@@ -479,6 +476,15 @@ def _cost(cost) -> float | None:
 #: optimum on the trap family, for about 2 ms (``benchmarks/planners/against_ompl.py``).
 SMOOTH_ROUNDS = 4
 SMOOTH_MIN_CHANGE = 1e-3
+
+
+def _simplify(ss, si, se2: bool, stop) -> None:
+    """OMPL's ``PathSimplifier`` on the solution, in place, until ``stop`` (a termination
+    condition: the one SimpleSetup made, which knows the goal); in R^2 then
+    :func:`_smooth_tight`."""
+    ss.simplifySolution(stop)
+    if not se2 and not stop():
+        _smooth_tight(si, ss.getSolutionPath())
 
 
 def _smooth_tight(si, path) -> None:

@@ -97,21 +97,21 @@ def _point_tangents(p: tuple[float, float], discs: np.ndarray) -> list[tuple[int
     return out
 
 
-def _bitangents(discs: np.ndarray) -> list[tuple[int, float, int, float]]:
-    """(disc i, angle on i, disc j, angle on j) of every outer and inner bitangent."""
+def _bitangents(discs: np.ndarray, i: int) -> list[tuple[int, float, int, float]]:
+    """(disc i, angle on i, disc j, angle on j) of every outer and inner bitangent from
+    disc ``i`` to the discs after it."""
     out = []
-    for i in range(len(discs)):
-        ci, ri = discs[i, :2], discs[i, 2]
-        for j in range(i + 1, len(discs)):
-            cj, rj = discs[j, :2], discs[j, 2]
-            d = float(np.hypot(*(cj - ci)))
-            beta = math.atan2(cj[1] - ci[1], cj[0] - ci[0])
-            if d > abs(ri - rj):
-                g = math.acos((ri - rj) / d)
-                out += [(i, beta + g, j, beta + g), (i, beta - g, j, beta - g)]
-            if d > ri + rj:
-                g = math.acos((ri + rj) / d)
-                out += [(i, beta + g, j, beta + g + math.pi), (i, beta - g, j, beta - g + math.pi)]
+    ci, ri = discs[i, :2], discs[i, 2]
+    for j in range(i + 1, len(discs)):
+        cj, rj = discs[j, :2], discs[j, 2]
+        d = float(np.hypot(*(cj - ci)))
+        beta = math.atan2(cj[1] - ci[1], cj[0] - ci[0])
+        if d > abs(ri - rj):
+            g = math.acos((ri - rj) / d)
+            out += [(i, beta + g, j, beta + g), (i, beta - g, j, beta - g)]
+        if d > ri + rj:
+            g = math.acos((ri + rj) / d)
+            out += [(i, beta + g, j, beta + g + math.pi), (i, beta - g, j, beta - g + math.pi)]
     return out
 
 
@@ -192,7 +192,10 @@ class TangentGraph(Planner):
         segments: list[tuple[int, int]] = [(0, 1)]
         for k, p in ((0, start), (1, goal)):
             segments += [(k, node(i, a)) for i, a in _point_tangents(p, discs)]
-        segments += [(node(i, ai), node(j, aj)) for i, ai, j, aj in _bitangents(discs)]
+        for i in range(len(discs)):  # n^2 / 2 pairs: a deadline between discs
+            segments += [(node(i, ai), node(j, aj)) for i, ai, j, aj in _bitangents(discs, i)]
+            if time.perf_counter() > deadline:
+                return None
 
         edges: dict[int, list] = {k: [] for k in range(len(points))}
         pts = np.array(points)

@@ -59,6 +59,7 @@ class _Deadline(ca.Callback):
         self.deadline = math.inf
         self.stopped = False
         self.last = None  # when the previous iteration ended
+        self.typical = 0.0  # s: a recent iteration's time, decaying (kept across solves)
         self.observe = None  # called with the iterate every PROGRESS_PERIOD s, if set
         self.due = 0.0
         self.construct(name, {})
@@ -85,10 +86,12 @@ class _Deadline(ca.Callback):
         now = time.perf_counter()
         step = 0.0 if self.last is None else now - self.last  # one iteration's time
         self.last = now
+        # the first look comes before any iteration of this solve: the earlier solves' time
+        self.typical = max(step, 0.8 * self.typical)
         if self.observe is not None and now >= self.due:
             self.observe(np.asarray(arg[0]).ravel())
             self.due = now + PROGRESS_PERIOD
-        if now + step >= self.deadline:  # the next iteration would end past it
+        if now + max(step, self.typical) >= self.deadline:  # the next would end past it
             self.stopped = True
             return [1]  # nonzero: stop
         return [0]
@@ -182,6 +185,12 @@ class TrajOpt(Planner):
     smoothness: weight of the turning term (squared second differences, px).
     restarts: initial paths tried (straight-nudged, then either side, then seeded jitter).
     max_iter: ipopt iterations per solve.
+    nearby_only: constrain each solve by the obstacles that meet the convex hull of its
+        initial path alone (:func:`nearby_obstacles`): shortening a path in its homotopy
+        class never takes it out of that hull, so the others cannot touch the optimum, and
+        the NLP is a fraction of the size (the exact check of every result still sees every
+        obstacle). The NLPs are built for 0, 1, 2, 4, ... obstacles, padded with obstacles
+        far away.
     """
 
     name = "trajopt"
@@ -193,6 +202,7 @@ class TrajOpt(Planner):
         smoothness: float = 0.0,
         restarts: int = 3,
         max_iter: int = 200,
+        nearby_only: bool = True,
     ):
         super().__init__("analytic")
         if not (isinstance(waypoints, int) and waypoints >= 3):
@@ -203,6 +213,7 @@ class TrajOpt(Planner):
             raise ValueError("trajopt: restarts must be an integer >= 1")
         self.waypoints, self.margin, self.smoothness = waypoints, float(margin), smoothness
         self.restarts, self.max_iter = restarts, max_iter
+        self.nearby_only = bool(nearby_only)
 
     # --- the NLP ----------------------------------------------------------------------
 
@@ -257,17 +268,22 @@ class TrajOpt(Planner):
         deadline: float = math.inf,
         observe=None,
         margin: float | None = None,
-    ) -> tuple[np.ndarray, bool, int]:
+    ) -> tuple[np.ndarray, bool, int, int]:
         """Optimize the inner points of ``initial`` (``(waypoints, 2)``, px), stopping at
         ``deadline`` (a ``time.perf_counter()`` instant) with the last iterate; returns the
-        path, whether ipopt converged, and its iteration count. ``observe(path)``, if given,
-        sees an iterate's path every ``PROGRESS_PERIOD`` s; ``margin`` (px) replaces the
-        planner's own for this solve."""
-        m = len(problem.obstacles)
-        solver, info = self._solver(m)
+        path, whether ipopt converged, its iteration count and how many obstacles
+        constrained it. ``observe(path)``, if given, sees an iterate's path every
+        ``PROGRESS_PERIOD`` s; ``margin`` (px) replaces the planner's own for this solve."""
         margin = self.margin if margin is None else margin
-        keep = problem.obstacles[:, 2] + problem.robot_radius + margin
-        obs = np.column_stack([problem.obstacles[:, :2], keep]) / SCALE
+        obstacles = problem.obstacles
+        if self.nearby_only:
+            obstacles = nearby_obstacles(problem, initial, margin)
+        size = _bucket(len(obstacles), len(problem.obstacles)) if self.nearby_only else None
+        solver, info = self._solver(len(obstacles) if size is None else size)
+        keep = obstacles[:, 2] + problem.robot_radius + margin
+        obs = np.column_stack([obstacles[:, :2], keep]) / SCALE
+        if size is not None and size > len(obs):  # padding: far away, never in the way
+            obs = np.vstack([obs, np.tile(_FAR, (size - len(obs), 1))])
         xmin, ymin, xmax, ymax = problem.cspace_bounds
         box = np.array([xmin, ymin, xmax, ymax]) / SCALE
         p = np.concatenate([problem.start[:2] / SCALE, problem.goal[:2] / SCALE, obs.ravel(), box])
@@ -279,15 +295,21 @@ class TrajOpt(Planner):
         def path_of(x: np.ndarray) -> np.ndarray:
             return np.vstack([problem.start[:2], x.reshape(-1, 2) * SCALE, problem.goal[:2]])
 
+        if deadline - time.perf_counter() < 2 * info["deadline"].typical:
+            # ipopt's set-up and first iteration would not end in time: no solve at all
+            return path_of(x0), False, 0, len(obstacles)
+
         res, stats, _ = _solve(
             solver, info, deadline, None if observe is None else lambda x: observe(path_of(x)),
             x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=np.zeros(info["ng"]), ubg=np.full(info["ng"], np.inf),
         )  # fmt: skip
         path = path_of(np.array(res["x"]).ravel())
-        return path, bool(stats["success"]), int(stats.get("iter_count", 0))
+        return path, bool(stats["success"]), int(stats.get("iter_count", 0)), len(obstacles)
 
     def prepare(self, problem: Problem) -> None:
-        self._solver(len(problem.obstacles))
+        m = len(problem.obstacles)
+        for size in _buckets(m) if self.nearby_only else [m]:
+            self._solver(size)
 
     def initial_paths(self, problem: Problem) -> list[np.ndarray]:
         rng = np.random.default_rng([problem.seed, 0x7A])
@@ -330,7 +352,7 @@ class TrajOpt(Planner):
         for initial in self.initial_paths(problem):
             if time.perf_counter() >= deadline:
                 break
-            path, ok, its = self.optimize(problem, initial, deadline, observe=consider)
+            path, ok, its, _ = self.optimize(problem, initial, deadline, observe=consider)
             iterations += its
             solves += 1
             converged += ok
@@ -367,11 +389,7 @@ class Refine(Planner):
       segments between them: a chord of length ``c`` with both ends on a circle of radius
       ``R`` dips ``c^2 / (8 R)`` inside it, and ``c`` is half the waypoint spacing. A fixed
       1 px costs about 1/75 of every arc the path hugs (robot 40 px, disc 35 px).
-    - ``nearby_only``: constrain the path by the obstacles that meet the convex hull of the
-      first path alone. Shortening a path in its homotopy class never takes it out of that
-    hull (the taut string lies in the hull of any path it is pulled from), so the others
-    cannot touch the optimum; the NLP is then a fraction of the size (the exact check of
-    the result still sees every obstacle).
+    - ``nearby_only``: as trajopt's.
     """
 
     def __init__(
@@ -395,6 +413,7 @@ class Refine(Planner):
             smoothness=smoothness,
             restarts=1,
             max_iter=max_iter,
+            nearby_only=nearby_only,
         )
         self.name = f"{inner.name}+trajopt"
 
@@ -418,17 +437,14 @@ class Refine(Planner):
         margin = self.margin
         if margin is None:
             margin = sag_margin(problem, first.length, self.opt.waypoints)
-        local = problem
-        if self.nearby_only:
-            local = problem.replace(obstacles=nearby_obstacles(problem, initial, margin))
-        path, ok, its = self.opt.optimize(local, initial, deadline, margin=margin)
+        path, ok, its, used = self.opt.optimize(problem, initial, deadline, margin=margin)
         stats = dict(
             first.stats,
             trajopt_iterations=its,
             trajopt_converged=ok,
             inner_length=first.length,
             inner_time=first.time,
-            trajopt_obstacles=len(local.obstacles),
+            trajopt_obstacles=used,
             trajopt_margin=margin,
         )
         length = path_length(path)
@@ -449,6 +465,25 @@ class Refine(Planner):
             trajectory=first.trajectory if kept else None,
             overhead_s=0.0,  # the inner plan's time already leaves its overhead out
         )
+
+
+#: a padding obstacle (scaled centre x, y and keep-out radius): far outside any image
+_FAR = np.array([-100.0, -100.0, 0.0])
+
+
+def _bucket(k: int, m: int) -> int:
+    """The NLP size for ``k`` of ``m`` obstacles: the next power of two, at most ``m``."""
+    if k == 0:
+        return 0
+    size = 1
+    while size < k:
+        size *= 2
+    return min(size, m)
+
+
+def _buckets(m: int) -> list[int]:
+    """Every size :func:`_bucket` gives for ``m`` obstacles."""
+    return sorted({_bucket(k, m) for k in range(m + 1)})
 
 
 def sag_margin(problem: Problem, length: float, waypoints: int) -> float:
