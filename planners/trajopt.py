@@ -59,6 +59,7 @@ class _Deadline(ca.Callback):
         self.deadline = math.inf
         self.stopped = False
         self.last = None  # when the previous iteration ended
+        self.started = 0.0  # when this solve began
         self.typical = 0.0  # s: a recent iteration's time, decaying (kept across solves)
         self.observe = None  # called with the iterate every PROGRESS_PERIOD s, if set
         self.due = 0.0
@@ -84,9 +85,9 @@ class _Deadline(ca.Callback):
 
     def eval(self, arg):
         now = time.perf_counter()
-        step = 0.0 if self.last is None else now - self.last  # one iteration's time
+        # one iteration's time; before the first, ipopt's set-up (about as long)
+        step = now - (self.started if self.last is None else self.last)
         self.last = now
-        # the first look comes before any iteration of this solve: the earlier solves' time
         self.typical = max(step, 0.8 * self.typical)
         if self.observe is not None and now >= self.due:
             self.observe(np.asarray(arg[0]).ravel())
@@ -111,6 +112,7 @@ def _solve(
     result, stats and whether it was cut."""
     watch = info["deadline"]
     watch.deadline, watch.stopped, watch.last = deadline, False, None
+    watch.started = time.perf_counter()
     watch.observe, watch.due = observe, 0.0
     try:
         res = solver(**args)
@@ -268,12 +270,13 @@ class TrajOpt(Planner):
         deadline: float = math.inf,
         observe=None,
         margin: float | None = None,
-    ) -> tuple[np.ndarray, bool, int, int]:
+    ) -> tuple[np.ndarray | None, bool, int, int]:
         """Optimize the inner points of ``initial`` (``(waypoints, 2)``, px), stopping at
         ``deadline`` (a ``time.perf_counter()`` instant) with the last iterate; returns the
-        path, whether ipopt converged, its iteration count and how many obstacles
-        constrained it. ``observe(path)``, if given, sees an iterate's path every
-        ``PROGRESS_PERIOD`` s; ``margin`` (px) replaces the planner's own for this solve."""
+        path (``None`` when there was no time to begin), whether ipopt converged, its
+        iteration count and how many obstacles constrained it. ``observe(path)``, if given,
+        sees an iterate's path every ``PROGRESS_PERIOD`` s; ``margin`` (px) replaces the
+        planner's own for this solve."""
         margin = self.margin if margin is None else margin
         obstacles = problem.obstacles
         if self.nearby_only:
@@ -297,7 +300,7 @@ class TrajOpt(Planner):
 
         if deadline - time.perf_counter() < 2 * info["deadline"].typical:
             # ipopt's set-up and first iteration would not end in time: no solve at all
-            return path_of(x0), False, 0, len(obstacles)
+            return None, False, 0, len(obstacles)
 
         res, stats, _ = _solve(
             solver, info, deadline, None if observe is None else lambda x: observe(path_of(x)),
@@ -307,9 +310,20 @@ class TrajOpt(Planner):
         return path, bool(stats["success"]), int(stats.get("iter_count", 0)), len(obstacles)
 
     def prepare(self, problem: Problem) -> None:
+        """Build the NLPs for ``problem``'s obstacle count, and time each one's set-up on a
+        dummy problem (stopped at its first look at the clock), so that a plan does not
+        begin a solve it cannot finish within its time limit."""
         m = len(problem.obstacles)
         for size in _buckets(m) if self.nearby_only else [m]:
-            self._solver(size)
+            solver, info = self._solver(size)
+            if info["deadline"].typical == 0.0:
+                n = self.waypoints
+                p = np.concatenate([[0.5, 0.5, 6.0, 4.0], np.tile(_FAR, size), [0, 0, 6.4, 4.8]])
+                line = np.linspace([0.5, 0.5], [6.0, 4.0], n)[1:-1].ravel()
+                _solve(
+                    solver, info, 0.0, x0=line, p=p, lbx=0.0, ubx=10.0,
+                    lbg=np.zeros(info["ng"]), ubg=np.full(info["ng"], np.inf),
+                )  # fmt: skip
 
     def initial_paths(self, problem: Problem) -> list[np.ndarray]:
         rng = np.random.default_rng([problem.seed, 0x7A])
@@ -349,15 +363,19 @@ class TrajOpt(Planner):
                     best = (path.copy(), length)
             progress.append([time.perf_counter() - t0, None if best is None else best[1]])
 
+        out_of_time = False
         for initial in self.initial_paths(problem):
             if time.perf_counter() >= deadline:
                 break
             path, ok, its, _ = self.optimize(problem, initial, deadline, observe=consider)
+            if path is None:  # too little time left to begin a solve
+                out_of_time = True
+                break
             iterations += its
             solves += 1
             converged += ok
             consider(path)
-        cut = time.perf_counter() >= deadline
+        cut = out_of_time or time.perf_counter() >= deadline
         stats = {
             "iterations": iterations,
             "solves": solves,
@@ -384,6 +402,11 @@ class Refine(Planner):
 
     Parameters are trajopt's (``waypoints``, ``smoothness``, ``max_iter``), and
 
+    - ``waypoints``: 60 by default, twice trajopt's: a polygon round an arc of radius ``R``
+      with chords of length ``h`` is about ``h^2 / (12 R^2)`` longer than the arc, and a
+      refined path hugs the obstacles (30 points leave the trap family's paths 1.005 of
+      the optimum, 60 points 1.0014, for 1-2 ms more on the other families).
+
     - ``margin``: px kept from the obstacles at the constrained points (waypoints and
       segment midpoints); ``None`` (the default) takes the least that covers the sag of the
       segments between them: a chord of length ``c`` with both ends on a circle of radius
@@ -395,7 +418,7 @@ class Refine(Planner):
     def __init__(
         self,
         inner: Planner,
-        waypoints: int = 30,
+        waypoints: int = 60,
         margin: float | None = None,
         smoothness: float = 0.0,
         max_iter: int = 200,
@@ -438,6 +461,9 @@ class Refine(Planner):
         if margin is None:
             margin = sag_margin(problem, first.length, self.opt.waypoints)
         path, ok, its, used = self.opt.optimize(problem, initial, deadline, margin=margin)
+        if path is None:
+            reason = f"no time left to optimize: kept {self.inner.name}'s path"
+            return dataclasses.replace(first, time=0.0, reason=reason)
         stats = dict(
             first.stats,
             trajopt_iterations=its,

@@ -77,6 +77,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--radius", type=float, default=40.0)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--planners", nargs="+", choices=[p[0] for p in PLANNERS], help="a subset (default: all)"
+    )
     args = parser.parse_args()
     ou.setLogLevel(ou.LOG_NONE)
     print(
@@ -88,6 +91,8 @@ def main() -> None:
         "|---|---|---|---|---|---|---|---|---|---|"
     )
     for name, cls, limit in PLANNERS:
+        if args.planners and name not in args.planners:
+            continue
         planner = planners.make(name)
         for family in families():
             rows = []
@@ -128,7 +133,8 @@ def main() -> None:
                 f"{1e3 * m[5]:.2f} | {m[6]:.4f} |",
                 flush=True,
             )
-    isolation_modes(args)
+    if not args.planners:
+        isolation_modes(args)
 
 
 def isolation_modes(args: argparse.Namespace) -> None:
