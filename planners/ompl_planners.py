@@ -32,6 +32,7 @@ Facts about OMPL 2.0.1's Python bindings that shape it:
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 
@@ -204,6 +205,17 @@ def helper_timeout(problem: Problem) -> float:
 #: the values ``OMPLPlanner(isolate=...)`` takes
 ISOLATION = ("none", "worker", "fork")
 _in_process = threading.Lock()
+
+
+def _fresh_lock_in_child() -> None:
+    # a child forked while another thread of its parent planned would find the lock held
+    # for ever (it has no such thread to release it)
+    global _in_process
+    _in_process = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_fresh_lock_in_child)
 
 
 def _isolation_mode(isolate: bool | str) -> str:
