@@ -355,7 +355,10 @@ class Attack(Tactic):
     With no clear line it drives to the nearest vantage point: of points round the enemy
     (``standoff`` px away and nearer and farther), clear of the obstacles by
     ``robot_radius``, the nearest from which a line to its footprint is open (where a line
-    of fire opens soonest); ``standoff``: in range with a clear line it stands and aims.
+    of fire opens soonest). With a clear line the servo can reach it stands and aims,
+    however far (the laser sits ahead of the axle: driving on would swing it off a line
+    that may be open only from there); a clear line beyond the servo's reach it turns the
+    body for within ``standoff`` px, and drives to ``standoff`` px first from farther.
     """
 
     name = "attack"
@@ -455,9 +458,10 @@ class Attack(Tactic):
         self._servo += min(max(angle - self._servo, -step), step)
         dx, dy = ex - x, ey - y
         d = math.hypot(dx, dy)
-        if clear and d <= self.standoff + 10:
-            # in range with a clear line: stand and aim; turn the body towards the target
-            # when it lies beyond the servo's reach
+        if clear and (d <= self.standoff + 10 or abs(error) < 1e-9):
+            # a clear line the servo can reach: stand and aim, however far (driving on
+            # would swing the laser, which sits ahead of the axle, off the open line); in
+            # range, turn the body towards a target beyond the servo's reach
             goal = None if abs(error) < 1e-9 else np.array([x, y, math.atan2(dy, dx)])
         elif clear:
             back = self.standoff / max(d, 1e-9)

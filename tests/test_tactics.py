@@ -198,6 +198,18 @@ def test_the_attacker_turns_its_body_to_a_target_beyond_the_servo():
     assert decision.goal is None
 
 
+def test_a_far_attacker_with_a_clear_line_stands_and_aims_instead_of_driving_on():
+    # 400 px away (beyond the standoff), in the open, within the servo's reach: driving on
+    # would turn the body and swing the laser (ahead of the axle) off a line that may be
+    # open only from here, so it stands and fires from where it is
+    attack = tactics.make("attack")
+    attack.reset(0)
+    obs = observation((100.0, 240.0, 0.3), (500.0, 240.0, 0.0), [])
+    decisions = [attack.decide(obs) for _ in range(40)]
+    assert all(d.goal is None for d in decisions)
+    assert any(d.fire for d in decisions)
+
+
 def test_the_attacker_aims_at_an_exposed_part_of_the_footprint():
     # both markers behind the obstacle, the tail's far side in view: the footprint attacker
     # fires there (and its beam lands on the robot); the report's marker rule does not
