@@ -33,6 +33,7 @@ import sys
 import tempfile
 import threading
 import time
+import weakref
 from collections.abc import Callable
 from typing import Any
 
@@ -182,31 +183,38 @@ class _Zygote:
         return code
 
 
+class ForkSafeLock:
+    """A lock, as ``lock``, that a forked child gets afresh: one that another thread of
+    the parent held at the fork would stay held in the child for ever (the child has no
+    such thread to release it). Use it as ``with guard.lock: ...``."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        if hasattr(os, "register_at_fork"):
+            me = weakref.ref(self)
+            os.register_at_fork(after_in_child=lambda: _renew(me))
+
+
+def _renew(ref: weakref.ref) -> None:
+    guard = ref()
+    if guard is not None:
+        guard.lock = threading.Lock()
+
+
 #: one zygote per (process, thread, preload): a thread has its own, used by it alone
 _zygotes: dict[tuple[int, int, tuple[str, ...]], _Zygote] = {}
-_zygotes_lock = threading.Lock()
-
-
-def _fresh_lock_in_child() -> None:
-    # another thread of the parent may have held the lock at the fork: in the child it
-    # would stay held for ever (the child has no such thread to release it)
-    global _zygotes_lock
-    _zygotes_lock = threading.Lock()
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_fresh_lock_in_child)
+_zygotes_guard = ForkSafeLock()
 
 
 def _zygote(preload: tuple[str, ...]) -> _Zygote | None:
     if not hasattr(os, "fork"):
         return None
     key = (os.getpid(), threading.get_ident(), tuple(preload))
-    with _zygotes_lock:
+    with _zygotes_guard.lock:
         z = _zygotes.get(key)
     if z is None or not z.alive():
         z = _Zygote(tuple(preload))
-        with _zygotes_lock:
+        with _zygotes_guard.lock:
             _zygotes[key] = z
     return z
 
@@ -224,7 +232,7 @@ def adopt() -> None:
     """In a child just forked (by one thread of a process that waits for it): take over
     that thread's zygotes, so that the child's calls need not start their own."""
     me, tid = os.getpid(), threading.get_ident()
-    with _zygotes_lock:
+    with _zygotes_guard.lock:
         mine = {k: z for k, z in _zygotes.items() if k[1] == tid and k[0] != me}
         _zygotes.clear()
         for (_, _, preload), z in mine.items():
@@ -236,7 +244,7 @@ def discard() -> None:
     """Close this thread's zygotes (after killing a child that had adopted them: its
     pipes may hold half an answer)."""
     me, tid = os.getpid(), threading.get_ident()
-    with _zygotes_lock:
+    with _zygotes_guard.lock:
         gone = [k for k in _zygotes if k[0] == me and k[1] == tid]
         zs = [_zygotes.pop(k) for k in gone]
     for z in zs:

@@ -32,8 +32,6 @@ Facts about OMPL 2.0.1's Python bindings that shape it:
 from __future__ import annotations
 
 import math
-import os
-import threading
 import time
 
 import numpy as np
@@ -153,7 +151,7 @@ class OMPLPlanner(Planner):
     def _plan(self, problem: Problem) -> Plan:
         t0 = time.perf_counter()
         if self.isolate == "none":
-            with _in_process:  # seeding, then making OMPL's objects: one plan at a time
+            with _in_process.lock:  # seeding, then making OMPL's objects: one plan at a time
                 result = _solve_safely(self, problem)
         else:
             result = _isolated(self, problem, fresh=self.isolate == "fork")
@@ -204,18 +202,8 @@ def helper_timeout(problem: Problem) -> float:
 
 #: the values ``OMPLPlanner(isolate=...)`` takes
 ISOLATION = ("none", "worker", "fork")
-_in_process = threading.Lock()
-
-
-def _fresh_lock_in_child() -> None:
-    # a child forked while another thread of its parent planned would find the lock held
-    # for ever (it has no such thread to release it)
-    global _in_process
-    _in_process = threading.Lock()
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_fresh_lock_in_child)
+#: in-process plans, one at a time (seeding, then making OMPL's objects)
+_in_process = isolation.ForkSafeLock()
 
 
 def _isolation_mode(isolate: bool | str) -> str:
@@ -299,7 +287,7 @@ def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: fl
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
     try:
-        with _in_process:
+        with _in_process.lock:
             ou.RNG.setSeed(int(problem.seed) + 1)
             checker = CollisionChecker(
                 problem.obstacles, problem.bounds, problem.robot_radius, backend=backend

@@ -112,34 +112,10 @@ def test_the_fallback_fork_gives_the_same_answers(monkeypatch):
 def test_a_child_forked_while_another_thread_holds_the_lock_can_adopt():
     # a trial's child forked by one worker thread while another held the zygotes' lock
     # (discarding after a timeout) used to wait for that lock for ever
-    import threading
+    from tests.forking import child_runs_while_lock_held
 
-    held, release = threading.Event(), threading.Event()
+    def adopts() -> bool:
+        isolation.adopt()
+        return True
 
-    def holder():
-        with isolation._zygotes_lock:
-            held.set()
-            release.wait()
-
-    t = threading.Thread(target=holder)
-    t.start()
-    held.wait()
-    try:
-        pid = os.fork()
-        if pid == 0:
-            isolation.adopt()
-            os._exit(0)
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                break
-            time.sleep(0.02)
-        else:
-            os.kill(pid, 9)
-            os.waitpid(pid, 0)
-            raise AssertionError("the child waited for a lock held by a thread it does not have")
-        assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
-    finally:
-        release.set()
-        t.join()
+    assert child_runs_while_lock_held(isolation._zygotes_guard, adopts, 10.0)

@@ -162,38 +162,10 @@ def test_the_tight_smoothing_shortens_rrtstar_paths_round_obstacles(monkeypatch)
 def test_a_child_forked_while_another_thread_plans_can_plan():
     # the in-process planning lock, held by one thread at the fork, is a fresh one in the
     # child (else its first plan would wait for ever)
-    import os
-    import threading
-    import time
-
     from planners import ompl_planners
+    from tests.forking import child_runs_while_lock_held
 
-    held, release = threading.Event(), threading.Event()
+    def plans() -> bool:
+        return planners.make("rrtconnect", max_checks=2000).plan(PROBLEM).solved
 
-    def holder():
-        with ompl_planners._in_process:
-            held.set()
-            release.wait()
-
-    t = threading.Thread(target=holder)
-    t.start()
-    held.wait()
-    try:
-        pid = os.fork()
-        if pid == 0:  # pragma: no cover - runs in the child
-            ok = planners.make("rrtconnect", max_checks=2000).plan(PROBLEM).solved
-            os._exit(0 if ok else 1)
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:
-            done, status = os.waitpid(pid, os.WNOHANG)
-            if done:
-                break
-            time.sleep(0.02)
-        else:
-            os.kill(pid, 9)
-            os.waitpid(pid, 0)
-            raise AssertionError("the child waited for the lock of a thread it does not have")
-        assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
-    finally:
-        release.set()
-        t.join()
+    assert child_runs_while_lock_held(ompl_planners._in_process, plans, 20.0)

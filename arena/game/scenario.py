@@ -97,7 +97,11 @@ class Scenario:
             if d <= 0.0:
                 raise ScenarioError(f"starts.{team}: footprint overlaps obstacles[{i}]")
         if collider.robots_distance(self.starts) <= 0.0:
-            raise ScenarioError("starts: the robots' footprints overlap")
+            a, b = TEAMS
+            raise ScenarioError(
+                f"starts.{a} and starts.{b}: the robots' footprints overlap "
+                f"(poses {_pose_text(self.starts[a])} and {_pose_text(self.starts[b])})"
+            )
 
     # --- TOML -------------------------------------------------------------------------
 
@@ -208,3 +212,8 @@ def _numbers(value: object, n: int, where: str) -> list[float]:
     ):
         raise ScenarioError(f"{where}: expected {n} numbers, got {value!r}")
     return [float(v) for v in value]
+
+
+def _pose_text(pose) -> str:
+    """``(x, y, theta)`` as a message shows it."""
+    return "(" + ", ".join(f"{float(v):g}" for v in pose) + ")"
