@@ -145,16 +145,15 @@ class OMPLPlanner(Planner):
 
     def prepare(self, problem: Problem | None) -> None:
         """Start the helper process plans run in (once per thread)."""
-        if self.isolate != "none":
-            isolation.warm(_PRELOAD)
+        warm(self.isolate)
 
     def _plan(self, problem: Problem) -> Plan:
         t0 = time.perf_counter()
-        if self.isolate == "none":
-            with _in_process.lock:  # seeding, then making OMPL's objects: one plan at a time
-                result = _solve_safely(self, problem)
-        else:
-            result = _isolated(self, problem, fresh=self.isolate == "fork")
+        try:
+            result = run(_solve_safely, (self, problem), problem, self.isolate)
+        except isolation.IsolationError as e:  # a crash or hang in the helper
+            status = "timeout" if str(e).startswith("timeout") else "failed"
+            result = {"error": f"OMPL {e}", "stats": {}, "status": status}
         stats = result.get("stats", {})
         counts = {"collision_checks": result.get("collision_checks", 0)}
         if self.isolate != "none" and "time_inside" in stats:
@@ -216,16 +215,24 @@ def _isolation_mode(isolate: bool | str) -> str:
     return isolate
 
 
-def _isolated(planner: OMPLPlanner, problem: Problem, fresh: bool) -> dict:
-    """Run :func:`_solve` in the helper process (``fresh``: a child forked for this plan);
-    a crash or hang becomes a failed result."""
+def run(fn, args: tuple, problem: Problem, isolate: str):
+    """``fn(*args)``, OMPL work for ``problem``, where ``isolate`` says: in this process
+    (one at a time, OMPL's log level left as it was) or in the helper process
+    (:func:`planners.isolation.call`, which raises ``IsolationError`` for a crash or hang)."""
+    if isolate != "none":
+        return isolation.call(fn, args, helper_timeout(problem), _PRELOAD, isolate == "fork")
+    level = ou.getLogLevel()
     try:
-        return isolation.call(
-            _solve_safely, (planner, problem), helper_timeout(problem), _PRELOAD, fresh
-        )
-    except isolation.IsolationError as e:
-        status = "timeout" if str(e).startswith("timeout") else "failed"
-        return {"error": f"OMPL {e}", "stats": {}, "status": status}
+        with _in_process.lock:
+            return fn(*args)
+    finally:
+        ou.setLogLevel(level)
+
+
+def warm(isolate: str) -> None:
+    """Start this thread's helper process now if ``isolate`` plans there."""
+    if isolate != "none":
+        isolation.warm(_PRELOAD)
 
 
 _PRELOAD = ("planners.ompl_planners",)
@@ -282,28 +289,24 @@ def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker
 
 
 def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: float) -> dict:
-    """OMPL's ``PathSimplifier`` on any planner's ``(K, 2)`` path, seeded by the problem:
-    ``{"path", "length", "valid", "collision_checks", "time"}``."""
-    level = ou.getLogLevel()
+    """OMPL's ``PathSimplifier`` on any planner's ``(K, 2)`` path, seeded by the problem
+    (run it through :func:`run`): ``{"path", "length", "valid", "collision_checks",
+    "time"}``."""
     ou.setLogLevel(ou.LOG_NONE)
-    try:
-        with _in_process.lock:
-            ou.RNG.setSeed(int(problem.seed) + 1)
-            checker = CollisionChecker(
-                problem.obstacles, problem.bounds, problem.robot_radius, backend=backend
-            )
-            ss, si, space, counts = _setup("r2", None, problem, checker)
-            geometric = og.PathGeometric(si)
-            state = space.allocState()
-            for x, y in np.asarray(path, dtype=float)[:, :2]:
-                state[0], state[1] = float(x), float(y)
-                geometric.append(state)
-            t0 = time.perf_counter()
-            og.PathSimplifier(si).simplify(geometric, max(max_time, _MIN_SIMPLIFY))
-            _smooth_tight(si, geometric)
-            elapsed = time.perf_counter() - t0
-    finally:
-        ou.setLogLevel(level)
+    ou.RNG.setSeed(int(problem.seed) + 1)
+    checker = CollisionChecker(
+        problem.obstacles, problem.bounds, problem.robot_radius, backend=backend
+    )
+    ss, si, space, counts = _setup("r2", None, problem, checker)
+    geometric = og.PathGeometric(si)
+    state = space.allocState()
+    for x, y in np.asarray(path, dtype=float)[:, :2]:
+        state[0], state[1] = float(x), float(y)
+        geometric.append(state)
+    t0 = time.perf_counter()
+    og.PathSimplifier(si).simplify(geometric, max(max_time, _MIN_SIMPLIFY))
+    _smooth_tight(si, geometric)
+    elapsed = time.perf_counter() - t0
     states, length = _states(geometric, False, 1.0)
     return {
         "path": states,
@@ -315,15 +318,11 @@ def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: fl
 
 
 def _solve_safely(planner: OMPLPlanner, problem: Problem) -> dict:
-    """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result, and
-    OMPL's log level as it was (the caller's own OMPL code keeps its messages)."""
-    level = ou.getLogLevel()
+    """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result."""
     try:
         return _solve(planner, problem)
     except Exception as e:  # noqa: BLE001 - a planner answers with a Plan, never raises
         return {"error": f"OMPL raised {type(e).__name__}: {e}", "stats": {}, "status": "failed"}
-    finally:
-        ou.setLogLevel(level)
 
 
 def _solve(planner: OMPLPlanner, problem: Problem) -> dict:

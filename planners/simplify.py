@@ -15,7 +15,6 @@ import time
 
 import numpy as np
 
-from planners import isolation
 from planners.base import Planner
 from planners.problem import Plan, Problem
 
@@ -41,9 +40,10 @@ class Simplify(Planner):
         self.name = f"{inner.name}+simplify"
 
     def prepare(self, problem: Problem) -> None:
+        from planners import ompl_planners
+
         self.inner.prepare(problem)
-        if self._isolate != "none":
-            isolation.warm(_PRELOAD)
+        ompl_planners.warm(self._isolate)
 
     @property
     def _isolate(self) -> str:
@@ -59,16 +59,7 @@ class Simplify(Planner):
         args = (plan.path, problem, self.backend, budget)
         t0 = time.perf_counter()
         try:
-            if self._isolate == "none":
-                out = ompl_planners.simplify_path(*args)
-            else:
-                out = isolation.call(
-                    ompl_planners.simplify_path,
-                    args,
-                    ompl_planners.helper_timeout(problem),
-                    _PRELOAD,
-                    fresh=self._isolate == "fork",
-                )
+            out = ompl_planners.run(ompl_planners.simplify_path, args, problem, self._isolate)
         except Exception as e:  # noqa: BLE001 - a failed simplification keeps the plan
             stats = {**plan.stats, "simplify_error": f"{type(e).__name__}: {e}"}
             return dataclasses.replace(plan, stats=stats, time=0.0, overhead_s=0.0)
@@ -90,6 +81,3 @@ class Simplify(Planner):
             raw_path=plan.path,
             raw_length=plan.length,
         )
-
-
-_PRELOAD = ("planners.ompl_planners",)

@@ -281,11 +281,13 @@ class TrajOpt(Planner):
         obstacles = problem.obstacles
         if self.nearby_only:
             obstacles = nearby_obstacles(problem, initial, margin)
-        size = _bucket(len(obstacles), len(problem.obstacles)) if self.nearby_only else None
-        solver, info = self._solver(len(obstacles) if size is None else size)
+        size = len(obstacles)
+        if self.nearby_only:  # an NLP of the next size built, padded
+            size = _bucket(size, len(problem.obstacles))
+        solver, info = self._solver(size)
         keep = obstacles[:, 2] + problem.robot_radius + margin
         obs = np.column_stack([obstacles[:, :2], keep]) / SCALE
-        if size is not None and size > len(obs):  # padding: far away, never in the way
+        if size > len(obs):  # padding: far away, never in the way
             obs = np.vstack([obs, np.tile(_FAR, (size - len(obs), 1))])
         xmin, ymin, xmax, ymax = problem.cspace_bounds
         box = np.array([xmin, ymin, xmax, ymax]) / SCALE
