@@ -17,7 +17,7 @@ from arena.game import render as render_mod
 from arena.game.scenarios import generate
 from arena.tactics import _line_free, line_free_reference
 from core.geometry import disc_free_mask
-from vision import discs, grid, illumination, linalg, perception, scene, tracker
+from vision import discs, grid, illumination, linalg, noise, perception, scene, tracker
 from vision import reference as ref
 from vision.palette import Palette
 
@@ -125,6 +125,12 @@ def test_illumination_fit():
     assert np.array_equal(
         illumination._fit_plane(np.zeros((40, 40, 3), np.uint8), 4, 200.0, 24.0), [1.0, 0, 0]
     )
+
+
+def test_noise_estimate():
+    for frame in [*FRAMES, random_frame()]:
+        assert math.isclose(noise._noise(frame, 8), ref.noise(frame, 8), rel_tol=1e-9)
+    assert noise._noise(np.full((40, 40, 3), 255, np.uint8), 4) == 0.0  # all clipped
 
 
 def test_free_mask():

@@ -10,6 +10,8 @@ import vision
 from arena import Command, RobotSpec, Scenario, World, render
 from arena.compare.perception_eval import evaluate
 from arena.game.scenarios import families, generate
+from vision import perception
+from vision.noise import noise_level
 
 STYLES = ("course", "flat")
 
@@ -244,3 +246,25 @@ def test_a_marker_near_its_robots_front_stays_a_marker_under_heavy_noise(seed):
     frame = render(world, noise=16, lighting=0.3, seed=seed, style="flat")
     e = evaluate(vision.perceive(frame, "A"), world, "A")
     assert e.identified == e.objects and e.spurious == 0 and e.phantoms == 0
+
+
+@pytest.mark.parametrize("sigma", [4.0, 8.0, 16.0])
+def test_the_noise_estimate_is_the_cameras(sigma):
+    """Gaussian noise of a known deviation over a flat-style frame (noise-free without it),
+    with objects, lighting and edges in it: the estimate is within 5 %."""
+    world = World(generate("cluttered", 2))
+    assert noise_level(render(world, style="flat")) < 0.1
+    got = noise_level(render(world, noise=sigma, lighting=0.3, seed=1, style="flat"))
+    assert got == pytest.approx(sigma, rel=0.05)
+
+
+def test_a_noisy_camera_keeps_whole_discs_on_the_fast_path():
+    """At noise 16 a sixth of a disc's pixels stray more than 30 grey levels from its mix:
+    the mix test widens with the measured noise, so lone discs stay whole discs."""
+    world = World(generate("course", 0))
+    assert vision.perceive(render(world), "A").stats["general_path"] == 0
+    scene = vision.perceive(render(world, noise=16, lighting=0.3, seed=0), "A")
+    assert scene.stats["noise"] == pytest.approx(16.0, rel=0.1)
+    assert scene.stats["general_path"] == 0
+    assert perception.mix_residual(scene.stats["noise"]) > 50
+    assert perception.mix_residual(2.0) == 30.0

@@ -39,6 +39,7 @@ from vision.discs import (
 )
 from vision.grid import Grid, nearest, squared_norms
 from vision.illumination import fit_gain
+from vision.noise import noise_level
 from vision.palette import Palette
 from vision.scene import Scene, SceneObject
 
@@ -46,6 +47,15 @@ SCALE = 4  # px per cell of the detection grid
 _MIN_RADIUS = 4.0  # px: smaller regions are noise
 _RING_BODY = 0.6  # a region whose surround is mostly body grey is a marker
 _MIX_RESIDUAL = 30.0  # grey levels: farther than this from the colour/under mix: occluded
+#: ... or farther than this many standard deviations of the camera's noise, if more
+_NOISE_SIGMAS = 3.5
+
+
+def mix_residual(noise: float) -> float:
+    """How far (grey levels) a pixel may lie from the mix of a disc's colour and what is
+    under it and still be that mix: 30, or 3.5 standard deviations of the camera's
+    ``noise`` (the distance is Rayleigh-distributed: 0.2 % of a disc's pixels beyond)."""
+    return max(_MIX_RESIDUAL, _NOISE_SIGMAS * noise)
 
 
 def perceive(
@@ -65,6 +75,8 @@ def perceive(
     h, w = frame.shape[:2]
     classes = _classes(palette, team)
     coef = fit_gain(frame, palette.background)
+    noise = noise_level(frame)
+    resid = mix_residual(noise)
     grid = Grid(frame, coef, classes.rgb64, classes.chroma_threshold, classes.dark_threshold, SCALE)
     ring = classes.ring_class
     count = grid.count
@@ -73,12 +85,12 @@ def perceive(
         count[:, ring] = 0  # dark samples: the rings' and wheels' first (below)
     discs, fallback = whole_discs(
         frame, coef, classes.rgb64, count, grid.mean, grid.box, SCALE,
-        _MIN_RADIUS, _RING_BODY, classes.surfaces, _MIX_RESIDUAL,
+        _MIN_RADIUS, _RING_BODY, classes.surfaces, resid,
     )  # fmt: skip
     if count is not grid.count:
         discs, fallback = _dark_cells_explained(grid, discs, fallback, ring)
         discs, fallback = _lone_dark_discs(
-            frame, coef, classes, grid, discs, fallback, ring
+            frame, coef, classes, grid, discs, fallback, ring, resid
         )  # fmt: skip
     found = [
         _Disc(
@@ -102,7 +114,7 @@ def perceive(
             min(int((x0 + bw) * SCALE) + 6, w),
             min(int((y0 + bh) * SCALE) + 6, h),
         )
-        found += _analyse(frame, roi, coef, classes, grid.labels, k, (SCALE, SCALE))
+        found += _analyse(frame, roi, coef, classes, grid.labels, k, (SCALE, SCALE), resid)
     if general:
         found = _dedupe(found)
     found = _without_robot_parts(found, classes.ring_class, classes.names, (w, h))
@@ -123,7 +135,7 @@ def perceive(
         enemy_pose=enemy_pose,
         self_reason=self_why,
         enemy_reason=enemy_why,
-        stats={"regions": grid.regions - 1, "general_path": len(general)},
+        stats={"regions": grid.regions - 1, "general_path": len(general), "noise": noise},
         gain=tuple(coef.tolist()),
     )
 
@@ -255,6 +267,7 @@ def _analyse(
     labels: np.ndarray,
     region: int,
     scale: tuple[float, float],
+    resid: float,
 ) -> list:
     x0, y0, x1, y1 = roi
     h, w = frame.shape[:2]
@@ -291,7 +304,7 @@ def _analyse(
                 continue
             sub_roi = (x0 + wx0, y0 + wy0, x0 + wx1, y0 + wy1)
             out += _circles(
-                even[win], cls[win], c, blob, xs[win], ys[win], classes, sub_roi, (w, h)
+                even[win], cls[win], c, blob, xs[win], ys[win], classes, sub_roi, (w, h), resid
             )
     return out
 
@@ -376,13 +389,13 @@ def _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale):  # pragma: no cove
     return int(np.argmax(votes)) if votes.max() > 0 else 0
 
 
-def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size) -> list:
+def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size, resid: float) -> list:
     blob8 = blob.view(np.uint8)
     support = cv2.dilate(blob8, _SQUARE5)
     ring = cv2.dilate(support, _SQUARE9)
     x0, y0, x1, y1 = roi
     marker, alpha, valid, st = coverage_map(
-        even, cls, blob8, support, ring, c, classes.rgb64, _MIX_RESIDUAL, _RING_BODY,
+        even, cls, blob8, support, ring, c, classes.rgb64, resid, _RING_BODY,
         classes.surfaces, x0, y0,
     )  # fmt: skip
     cx, cy, area, roundness, hidden, count = st[:COV_LEFT].tolist()
@@ -434,7 +447,7 @@ def _dark_cells_explained(grid: Grid, discs: np.ndarray, fallback: np.ndarray, r
     return discs[keep], fallback
 
 
-def _lone_dark_discs(frame, coef, classes, grid: Grid, discs, fallback, ring: int):
+def _lone_dark_discs(frame, coef, classes, grid: Grid, discs, fallback, ring: int, resid: float):
     """Regions with dark cells and no marker (a black obstacle on its own) fitted whole
     after all, dark samples included, instead of on the general path."""
     with_markers = {int(k) for k, *_, marker, _r, _g, _b in discs.tolist() if marker}
@@ -449,7 +462,7 @@ def _lone_dark_discs(frame, coef, classes, grid: Grid, discs, fallback, ring: in
     count[lone] = grid.count[lone]
     more, again = whole_discs(
         frame, coef, classes.rgb64, count, grid.mean, grid.box, SCALE,
-        _MIN_RADIUS, _RING_BODY, classes.surfaces, _MIX_RESIDUAL,
+        _MIN_RADIUS, _RING_BODY, classes.surfaces, resid,
     )  # fmt: skip
     fallback = fallback.copy()
     fallback[lone] = again[lone]

@@ -141,6 +141,24 @@ def fit_plane(frame, step, background, chroma_max) -> np.ndarray:
     return np.array([coef[0], coef[1] / 1000.0, coef[2] / 1000.0])
 
 
+# --- vision.noise -------------------------------------------------------------------------
+
+
+def noise(frame, step) -> float:
+    """:func:`vision.noise._noise`: the trimmed mean square of horizontal neighbours'
+    differences (unclipped pairs), about the robust median's scale."""
+    h, w = frame.shape[:2]
+    ys, xs = np.mgrid[step // 2 : h : step, step // 2 : w - 1 : step]
+    a, b = frame[ys, xs].astype(float), frame[ys, xs + 1].astype(float)
+    ok = np.all((a < 250) & (a > 5) & (b < 250) & (b > 5), axis=2)
+    d = np.abs(b - a)[ok].ravel()
+    if len(d) < 30:
+        return 0.0
+    mad = 0.6744897501960817 * math.sqrt(2.0)
+    d = d[d <= 3.5 * math.sqrt(2.0) * np.median(d) / mad + 1.0]
+    return math.sqrt(np.mean(d * d) / 2.0)
+
+
 # --- vision.scene --------------------------------------------------------------------------
 
 

@@ -36,12 +36,12 @@ from vision.discs import (
 from vision.palette import Palette
 from vision.perception import (
     _DEFAULT_PALETTE,
-    _MIX_RESIDUAL,
     _RING_BODY,
     _axle_pose,
     _check_frame,
     _check_settings,
     _classes,
+    mix_residual,
     perceive,
 )
 from vision.scene import KINDS, Scene, SceneObject
@@ -76,6 +76,7 @@ class Tracker:
         self._since = 0
         self._markers: list[int] | None = None  # where the last scene's markers are in it
         self._seeds = np.zeros((4, 4))  # and their x, y, r, class
+        self._coef, self._resid = np.array([1.0, 0.0, 0.0]), mix_residual(0.0)
         self._pairs: dict[str, tuple[int, int]] = {}
         self._keys: list[tuple[float, float]] = []  # per side, its front and rear marker
         self._coef = np.zeros(3)
@@ -117,6 +118,7 @@ class Tracker:
             self._seeds[j] = (*o.centroid, o.radius, names.index(o.colour))
         self._pairs = _pairs(kinds)
         self._coef = np.asarray(scene.gain, dtype=float)
+        self._resid = mix_residual(scene.stats.get("noise", 0.0))
 
     def _follow(self, frame: np.ndarray, last: Scene) -> Scene | None:
         """``last`` with its markers fitted again where they were; ``None`` when a full
@@ -125,7 +127,7 @@ class Tracker:
         # markers: on their robot's body (class 1), as the full look found them
         # markers: on their robot's body or in their dark rings: the ring of points tells
         rows = refit_discs(
-            frame, self._coef, rgb, self._seeds, _MIX_RESIDUAL, _RING_BODY,
+            frame, self._coef, rgb, self._seeds, self._resid, _RING_BODY,
             self._classes.surfaces, -1,
         )  # fmt: skip
         if not _vouch(rows, self._seeds, _REACH):
