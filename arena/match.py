@@ -24,6 +24,7 @@ from arena.game.robot import Command, RobotSpec
 from arena.game.scenario import Scenario
 from arena.game.scenarios import generate
 from arena.game.world import Event, World
+from arena.manoeuvre import Manoeuvre, Stall, left_to_go
 from arena.navigation import Navigator
 from arena.recovery import Clearance, Recovery, edge_escape, keep_inside
 from arena.tactics import Decision, Observation
@@ -164,7 +165,8 @@ class MatchCounts:
     """What happened in a match, counted over both teams: replans, plans that failed,
     fallbacks to the reachable point nearest the goal, collisions, recoveries from being
     stuck, manoeuvres round an obstacle a command was about to hit
-    (:class:`arena.recovery.Clearance`), and failed MPC solves. ``counts["replans"]`` reads
+    (:class:`arena.recovery.Clearance`), failed MPC solves, and the many-point turns
+    planned out of tight spots (:class:`arena.manoeuvre.Manoeuvre`). ``counts["replans"]`` reads
     a count by name too."""
 
     replans: int = 0
@@ -174,6 +176,7 @@ class MatchCounts:
     recoveries: int = 0
     manoeuvres: int = 0
     mpc_failures: int = 0
+    planned_manoeuvres: int = 0
 
     def __getitem__(self, name: str) -> int:
         if name not in self.__dataclass_fields__:
@@ -248,6 +251,9 @@ class _Side:
         self.fire_held = False
         self.recovery = Recovery(spec, team.stuck_time)
         self.clearance = Clearance(spec)
+        self.manoeuvre = Manoeuvre(spec)
+        self.stall = Stall()
+        self.manoeuvring = False
         self.image = (0.0, 0.0, 640.0, 480.0)
 
 
@@ -332,6 +338,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     for side in sides:
         counts.recoveries += side.recovery.recoveries
         counts.manoeuvres += side.clearance.manoeuvres
+        counts.planned_manoeuvres += side.manoeuvre.planned
         stats = getattr(side.nav.controller, "stats", None)
         if isinstance(stats, dict) and "solve_times" in stats:  # an optimizing controller
             counts.mpc_failures += stats.get("failures", 0)
@@ -405,6 +412,15 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
     left = right = 0.0
     nav = side.nav
     if obs.own is not None:
+        way_out = side.manoeuvre.command(obs.time, obs.own, dt)
+        if way_out is not None:  # driving a planned manoeuvre: the safety layers are in it
+            left, right = way_out
+            left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
+            return Command(left, right, decision.laser_angle, fire)
+        if side.manoeuvring:  # it has just ended: plan on from here
+            side.manoeuvring = False
+            nav.forget()
+            side.stall.reset()
         left, right = nav.steer(obs, decision, dt)
         # a turn by the edge would swing a corner out: first move to where there is room
         # (driving straight on or back needs none; keep_inside below sees to that)
@@ -418,5 +434,14 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
         if fresh:  # backed off: plan afresh from here, wider for a while
             nav.backed_off(obs.time)
         left, right = side.clearance.step(obs.time, obs.own, left, right, obs.obstacles, side.image)
+        if nav.path is not None and nav.follower is not None and not nav.follower.done:
+            rest, k = left_to_go(nav.path, obs.own)
+            if side.stall.update(obs.time, rest):  # boxed in: plan the way out
+                ahead = np.vstack([obs.own[None, :2], nav.path[k + 1 :, :2]])
+                if side.manoeuvre.plan(obs.time, obs.own, ahead, obs.obstacles, side.image):
+                    side.manoeuvring = True
+                    left, right = side.manoeuvre.command(obs.time, obs.own, dt)
+        else:
+            side.stall.update(obs.time, None)
         left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
     return Command(left, right, decision.laser_angle, fire)

@@ -13,6 +13,7 @@ from control.laser import aim_laser
 from control.mpc import MPC
 from control.path_follower import PathFollower
 from control.pi import PIController
+from control.two_way_follower import TwoWayFollower
 
 register("pi", PIController)
 register("mpc", MPC)
@@ -24,6 +25,7 @@ __all__ = [
     "DiffDrive",
     "PIController",
     "PathFollower",
+    "TwoWayFollower",
     "aim_laser",
     "available",
     "body_twist",

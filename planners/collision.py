@@ -41,7 +41,8 @@ class CollisionChecker:
 
     ``obstacles`` is ``(N, 3)`` of ``x, y, r``; ``bounds`` ``(xmin, ymin, xmax, ymax)`` that
     the whole robot must stay inside; ``footprint`` ``(length, width)``, if given, is the
-    robot's rectangle for :meth:`pose_free` (SE(2) planners). ``checks`` counts queries
+    robot's rectangle for :meth:`pose_free` (SE(2) planners), about the pose point or with
+    its centre a third value ``offset`` px ahead of it. ``checks`` counts queries
     (states and segments, batch items included), a machine-independent cost.
     """
 
@@ -51,7 +52,7 @@ class CollisionChecker:
         bounds: tuple[float, float, float, float],
         robot_radius: float,
         backend: str = "fcl",
-        footprint: tuple[float, float] | None = None,
+        footprint: tuple[float, ...] | None = None,
     ):
         if backend not in BACKENDS:
             raise ValueError(f"unknown collision backend {backend!r}; choose from {BACKENDS}")
@@ -161,12 +162,16 @@ class CollisionChecker:
         return best
 
     def pose_free(self, pose) -> bool:
-        """Whether the rectangular ``footprint`` at ``(x, y, theta)`` is inside and clear."""
+        """Whether the rectangular ``footprint`` at ``(x, y, theta)`` is inside ``bounds`` and
+        clear of the obstacles."""
         if self.footprint is None:
             raise ValueError("pose_free needs a footprint=(length, width)")
         self.checks += 1
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        length, width = self.footprint
+        length, width = self.footprint[:2]
+        if len(self.footprint) > 2:  # the rectangle's centre, ahead of the pose point
+            x += self.footprint[2] * math.cos(th)
+            y += self.footprint[2] * math.sin(th)
         c, s = abs(math.cos(th)), abs(math.sin(th))
         ex, ey = 0.5 * (length * c + width * s), 0.5 * (length * s + width * c)
         xmin, ymin, xmax, ymax = self.bounds

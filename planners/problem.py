@@ -20,8 +20,10 @@ class Problem:
     others ignore theta); ``obstacles`` an ``(N, 3)`` array of ``x, y, r`` as vision
     extracts them; ``bounds`` ``(xmin, ymin, xmax, ymax)``. The robot is a disc of
     ``robot_radius`` (obstacles and bounds are inflated by it); ``footprint`` optionally
-    gives the real rectangle ``(length, width)`` about the pose point, which SE(2) planners
-    check instead. ``time_limit`` is in seconds, ``seed`` drives every random choice.
+    gives the real rectangle ``(length, width)`` about the pose point, or ``(length, width,
+    offset)`` with its centre ``offset`` px ahead of it (negative: behind; a robot turning
+    about an axle at its front), which SE(2) planners check instead. ``time_limit`` is in
+    seconds, ``seed`` drives every random choice.
     """
 
     start: np.ndarray
@@ -66,12 +68,13 @@ class Problem:
             raise ValueError(f"seed must be an integer in [0, {MAX_SEED}], got {seed!r}")
         object.__setattr__(self, "seed", int(seed))
         if self.footprint is not None:
-            fp = _floats("footprint", self.footprint, "(length, width)")
-            if fp.shape != (2,) or not np.all(np.isfinite(fp)) or fp.min() <= 0:
+            fp = _floats("footprint", self.footprint, "(length, width[, offset])")
+            if fp.shape not in ((2,), (3,)) or not np.all(np.isfinite(fp)) or fp[:2].min() <= 0:
                 raise ValueError(
-                    f"footprint: expected finite (length, width) > 0, got {fp.tolist()}"
+                    "footprint: expected finite (length, width) > 0, optionally with the "
+                    f"rectangle's centre offset ahead of the pose point, got {fp.tolist()}"
                 )
-            object.__setattr__(self, "footprint", (float(fp[0]), float(fp[1])))
+            object.__setattr__(self, "footprint", tuple(float(v) for v in fp))
         xmin, ymin, xmax, ymax = self.cspace_bounds
         if xmin > xmax or ymin > ymax:
             raise ValueError(f"robot_radius {r:g} does not fit inside bounds {bounds}")

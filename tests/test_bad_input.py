@@ -223,7 +223,8 @@ def test_a_hostile_problem_field_is_a_value_error_naming_it(name, value):
     assert np.all(np.isfinite(problem.start)) and np.all(np.isfinite(problem.goal))
     assert np.all(np.isfinite(problem.bounds)) and math.isfinite(problem.robot_radius)
     assert 0 < problem.time_limit < math.inf and 0 <= problem.seed <= 2**32 - 2
-    assert problem.footprint is None or all(0 < v < math.inf for v in problem.footprint)
+    fp = problem.footprint
+    assert fp is None or (all(0 < v < math.inf for v in fp[:2]) and np.all(np.isfinite(fp)))
 
 
 def test_the_issues_problems_are_refused_with_the_field_named():

@@ -88,3 +88,22 @@ def test_pose_free_uses_the_rectangle():
     assert not c.pose_free((pose[0], pose[1], math.pi / 2))  # turned: its long side hits
     with pytest.raises(ValueError, match="footprint"):
         CollisionChecker(OBS, BOUNDS, 80.0).pose_free((0, 0, 0))
+
+
+def test_pose_free_with_the_rectangle_offset_behind_the_pose_point():
+    """A course robot's rectangle lies 42 px behind its axle: facing +x with the axle
+    just left of the disc, the plain rectangle about the axle would reach into it, the
+    offset one (behind) does not; facing -x it does. Closed forms: the rectangle's front
+    edge is 138/2 - 42 = 27 px ahead of the axle."""
+    fp = (138.0, 82.0, -42.0)
+    c = CollisionChecker(OBS, BOUNDS, 0.0, backend="analytic", footprint=fp)
+    plain = CollisionChecker(OBS, BOUNDS, 0.0, backend="analytic", footprint=fp[:2])
+    x = 320.0 - 35.5 - 27.0 - 1.0  # the front edge 1 px short of the disc
+    assert c.pose_free((x, 240.0, 0.0))
+    assert not plain.pose_free((x, 240.0, 0.0))
+    assert not c.pose_free((x + 2.0, 240.0, 0.0))  # 1 px into the disc
+    # facing away, the tail (111 px behind the axle) reaches into it
+    assert not c.pose_free((320.0 - 35.5 - 100.0, 240.0, math.pi))
+    assert c.pose_free((320.0 - 35.5 - 112.0, 240.0, math.pi))
+    # the image edge: the tail 111 px behind an axle at x = 120 facing +x stays inside
+    assert c.pose_free((112.0, 300.0, 0.0)) and not c.pose_free((110.0, 300.0, 0.0))

@@ -18,7 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("core", "planners", "vision", "control", "arena")
-AGENTS = {"tactics", "hiding", "recovery", "navigation", "match", "env"}
+AGENTS = {"tactics", "hiding", "recovery", "manoeuvre", "navigation", "match", "env"}
 
 
 def modules(package: str) -> dict[str, Path]:

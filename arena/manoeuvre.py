@@ -1,0 +1,190 @@
+"""Planned manoeuvres for tight spots: forward and backward arcs for the whole body.
+
+A robot whose way on needs a turn it has no room for (the course robot's tail swings 120
+px about its axle), between an obstacle and the image edge or between two obstacles, gets
+out by no single short move: it needs a many-point turn, planned. As a driver parks, it
+plans a path of forward and backward arcs (OMPL's Reeds-Shepp state space, RRT-Connect)
+for its whole footprint, checked exactly against the obstacles and the image edge (FCL),
+from where it stands to a pose on its path further on, and drives it
+(:class:`control.TwoWayFollower`). Plans are budgeted by collision checks, so a match
+replays exactly.
+
+:class:`Stall` says when: the robot has followed its path for ``stall_time`` s without
+getting on along it (the safety layers turning each other's commands back, a turn that
+the image edge forbids).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import control
+import planners
+from arena.game.robot import RobotSpec
+from arena.recovery import turning_room
+
+#: px of room the planned footprint keeps round the real one (the follower's tolerance)
+MARGIN = 4.0
+#: px a manoeuvre goes at least before room to turn in place ends it
+ROOM_AFTER = 20.0
+
+
+class Manoeuvre:
+    """One robot's planned way out of a tight spot, and its driving.
+
+    ``turning_radius`` (px) is the tightest arc planned, ``max_checks`` the plan's budget of
+    collision checks, ``reach`` how far along its path (px) the manoeuvre aims, ``timeout``
+    (s) how long driving one may take before it is given up. ``planned`` counts the
+    manoeuvres planned and driven.
+    """
+
+    def __init__(
+        self,
+        spec: RobotSpec,
+        turning_radius: float = 45.0,
+        max_checks: int = 30_000,
+        reach: tuple[float, ...] = (150.0, 110.0, 190.0, 230.0, 80.0),
+        timeout: float = 12.0,
+    ):
+        self.spec = spec
+        self.planner = planners.make(
+            "rrtconnect-reedsshepp",
+            turning_radius=turning_radius,
+            max_checks=max_checks,
+            backend="fcl",
+        )
+        self.reach, self.timeout = reach, timeout
+        self.drive = control.DiffDrive(spec.wheel_base, spec.max_wheel_speed)
+        self.follower: control.TwoWayFollower | None = None
+        self.planned = 0
+        self._until = -math.inf
+        self._scene: tuple = ()
+
+    @property
+    def active(self) -> bool:
+        return self.follower is not None
+
+    def plan(
+        self,
+        now: float,
+        pose: np.ndarray,
+        path: np.ndarray,
+        obstacles: np.ndarray,
+        image: tuple[float, float, float, float],
+    ) -> bool:
+        """Plan a manoeuvre from ``pose`` onto ``path`` (``(K, 2+)``, from the robot on);
+        whether one was found (then :meth:`command` drives it)."""
+        footprint = (
+            self.spec.length + 2 * MARGIN,
+            self.spec.width + 2 * MARGIN,
+            self.spec.axle_offset,
+        )
+        checker = planners.CollisionChecker(obstacles, image, 0.0, footprint=footprint)
+        start = np.asarray(pose, dtype=float)[:3]
+        if not checker.pose_free(start):
+            # already nearer than the margin: plan for the footprint as it is
+            footprint = (self.spec.length + 1.0, self.spec.width + 1.0, self.spec.axle_offset)
+            checker = planners.CollisionChecker(obstacles, image, 0.0, footprint=footprint)
+            if not checker.pose_free(start):
+                return False
+        for goal in _goals(path, self.reach):
+            if not checker.pose_free(goal):
+                continue
+            problem = planners.Problem(
+                start=start,
+                goal=goal,
+                obstacles=obstacles,
+                bounds=image,
+                time_limit=2.0,  # a backstop: the check budget ends it first
+                seed=int(round(now * 1000)) % 2**31,
+                footprint=footprint,
+            )
+            result = self.planner.plan(problem)
+            if result.solved and len(result.path) >= 2:
+                self.follower = control.TwoWayFollower(result.path[:, :3], self.drive)
+                self._until = now + self.timeout
+                self._scene = (np.asarray(obstacles, float).reshape(-1, 3), image, start)
+                self.planned += 1
+                return True
+        return False
+
+    def command(self, now: float, pose: np.ndarray, dt: float) -> tuple[float, float] | None:
+        """The wheel speeds that drive the manoeuvre; ``None`` once it is over: done, off
+        its path by more than twice the margin, out of time, or somewhere it has room to
+        turn in place, away from where it began (the path on is the planner's again)."""
+        if self.follower is None:
+            return None
+        obstacles, image, start = self._scene
+        moved = math.hypot(pose[0] - start[0], pose[1] - start[1]) > ROOM_AFTER
+        if (
+            self.follower.done
+            or now > self._until
+            or self.follower.error(pose) > 2 * MARGIN + self.follower.tolerance
+            or (moved and turning_room(self.spec, pose, obstacles, image) > MARGIN)
+        ):
+            self.follower = None
+            return None
+        return self.follower.command(pose, dt)
+
+    def cancel(self) -> None:
+        self.follower = None
+
+
+def _goals(path: np.ndarray, reach: tuple[float, ...]) -> list[np.ndarray]:
+    """Poses on ``path`` at the arc lengths ``reach`` from its start (its end, if shorter),
+    then its end, each facing along the path there."""
+    pts = np.asarray(path, dtype=float)[:, :2]
+    if len(pts) < 2:
+        return []
+    steps = np.hypot(*np.diff(pts, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(steps)])
+    out = []
+    for d in (*reach, s[-1]):
+        d = min(d, s[-1])
+        k = min(max(int(np.searchsorted(s, d)), 1), len(pts) - 1)
+        t = (d - s[k - 1]) / steps[k - 1] if steps[k - 1] > 0 else 1.0
+        x, y = pts[k - 1] + t * (pts[k] - pts[k - 1])
+        heading = math.atan2(*(pts[k] - pts[k - 1])[::-1])
+        goal = np.array([x, y, heading])
+        if not any(np.allclose(goal, g) for g in out):
+            out.append(goal)
+    return out
+
+
+class Stall:
+    """Watches whether a robot following a path gets on along it.
+
+    ``update`` answers ``True`` when the path left to go (:func:`left_to_go`) has not
+    shrunk by ``min_progress`` px for ``stall_time`` s (then it starts watching afresh).
+    """
+
+    def __init__(self, stall_time: float = 2.0, min_progress: float = 15.0):
+        self.stall_time, self.min_progress = stall_time, min_progress
+        self._best: tuple[float, float] | None = None  # (left to go, since)
+
+    def reset(self) -> None:
+        self._best = None
+
+    def update(self, now: float, left: float | None) -> bool:
+        """``left``: the path left to go now, px (``None``: no path to follow)."""
+        if left is None:
+            self._best = None
+            return False
+        if self._best is None or left < self._best[0] - self.min_progress:
+            self._best = (left, now)
+            return False
+        if now - self._best[1] >= self.stall_time:
+            self._best = None
+            return True
+        return False
+
+
+def left_to_go(path: np.ndarray, pose) -> tuple[float, int]:
+    """The length of ``path`` (``(K, 2+)``) from its point nearest ``pose`` to its end, px,
+    and that point's index."""
+    pts = np.asarray(path, dtype=float)[:, :2]
+    k = int(np.argmin(np.hypot(pts[:, 0] - pose[0], pts[:, 1] - pose[1])))
+    rest = pts[k:]
+    return float(np.hypot(*np.diff(rest, axis=0).T).sum()) if len(rest) > 1 else 0.0, k

@@ -1,0 +1,141 @@
+"""Planned manoeuvres out of tight spots (arena.manoeuvre) and the two-way path follower
+that drives them (control.two_way_follower)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from arena import RobotSpec
+from arena.manoeuvre import Manoeuvre, Stall, left_to_go
+from arena.match import MatchSpec, Team, play
+from arena.recovery import clearance, edge_clearance, turning_room
+from control import DiffDrive, TwoWayFollower, integrate
+from control.two_way_follower import stretches
+
+SPEC = RobotSpec()
+IMAGE = (0.0, 0.0, 640.0, 480.0)
+DT = 1 / 30
+
+
+def arc(x, y, theta, radius, angle, sign, n=40):
+    """Poses along a circular arc from ``(x, y, theta)``, driven forwards (sign +1) or
+    backwards (-1), turning left (angle > 0, in the image's theta) by ``angle``."""
+    out = []
+    for k in range(n + 1):
+        a = angle * k / n
+        # the centre is to the robot's left (theta + pi/2) for a left turn, px
+        cx, cy = x - radius * math.sin(theta), y + radius * math.cos(theta)
+        th = theta + sign * a
+        out.append((cx + radius * math.sin(th), cy - radius * math.cos(th), th))
+    return np.array(out)
+
+
+def test_a_path_splits_at_its_cusps():
+    forward = np.column_stack([np.linspace(100, 200, 11), np.full(11, 240.0), np.zeros(11)])
+    back = np.column_stack([np.linspace(200, 150, 6), np.full(6, 240.0), np.zeros(6)])
+    parts = stretches(np.vstack([forward, back[1:]]))
+    assert [sign for _, _, sign in parts] == [1, -1]
+    assert parts[0][1][-1] == pytest.approx(100.0) and parts[1][1][-1] == pytest.approx(50.0)
+    assert parts[0][0][-1, 0] == pytest.approx(200.0) == parts[1][0][0, 0]
+
+
+def test_the_follower_drives_each_stretch_its_own_way_to_the_end():
+    """Forwards 90 px, then backwards round a 60 px arc by a quarter turn: it ends within
+    its tolerance of the end pose, moving forwards on the first stretch and backwards on
+    the second."""
+    first = np.column_stack([np.linspace(150, 240, 31), np.full(31, 240.0), np.zeros(31)])
+    second = arc(240.0, 240.0, 0.0, 60.0, math.pi / 2, -1)
+    path = np.vstack([first, second[1:]])
+    follower = TwoWayFollower(path, DiffDrive(SPEC.wheel_base, SPEC.max_wheel_speed))
+    pose = path[0].copy()
+    directions = []
+    for _ in range(900):
+        if follower.done:
+            break
+        left, right = follower.command(pose, DT)
+        directions.append((follower._stretch, (left + right) / 2))
+        pose = integrate(pose, left, right, SPEC.wheel_base, DT)
+    assert follower.done
+    end = path[-1]
+    assert math.hypot(pose[0] - end[0], pose[1] - end[1]) < follower.tolerance + 1.0
+    assert abs(math.remainder(pose[2] - end[2], 2 * math.pi)) < 0.15
+    assert all(v >= 0 for k, v in directions if k == 0)
+    assert all(v <= 0 for k, v in directions if k == 1)
+    assert any(v < -10 for k, v in directions if k == 1)
+
+
+def test_the_follower_rejects_a_bad_path():
+    with pytest.raises(ValueError, match="path"):
+        TwoWayFollower(np.zeros((1, 3)), DiffDrive())
+    with pytest.raises(ValueError, match="speed"):
+        TwoWayFollower(np.zeros((3, 3)), DiffDrive(), speed=0.0)
+
+
+def test_stall_fires_only_without_progress():
+    stall = Stall(stall_time=2.0, min_progress=15.0)
+    t, fired = 0.0, []
+    for left in np.linspace(300, 100, 61):  # 200 px in 2 s: progress
+        fired.append(stall.update(t, float(left)))
+        t += 1 / 30
+    assert not any(fired)
+    t0 = t
+    while not stall.update(t, 100.0):  # then none
+        t += 1 / 30
+    assert t - t0 == pytest.approx(2.0, abs=0.05)
+    assert not stall.update(t, None)
+    rest, k = left_to_go(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 20.0]]), (9.0, 1.0))
+    assert (rest, k) == (pytest.approx(20.0), 1)
+
+
+# contested seed 3: the attacker ends up with an obstacle ahead and the image's left edge
+# behind; its way on (to the right) needs a turn its tail has no room for
+PINNED = np.array([94.6, 212.7, 1.05])
+OBSTACLE = np.array([[160.1, 264.7, 39.6]])
+WAY_ON = np.array([PINNED[:2], [200.0, 150.0], [300.0, 150.0]])
+
+
+def test_a_planned_manoeuvre_gets_a_boxed_in_robot_out_touching_nothing():
+    assert turning_room(SPEC, PINNED, OBSTACLE, IMAGE) < 0
+    path = WAY_ON
+    manoeuvre = Manoeuvre(SPEC)
+    assert manoeuvre.plan(3.0, PINNED, path, OBSTACLE, IMAGE)
+    pose, t = PINNED.copy(), 3.0
+    while True:
+        command = manoeuvre.command(t, pose, DT)
+        if command is None:
+            break
+        pose = integrate(pose, *command, SPEC.wheel_base, DT)
+        t += DT
+        assert clearance(SPEC, pose, OBSTACLE) > 0 and edge_clearance(SPEC, pose, IMAGE) > 0
+    assert manoeuvre.planned == 1
+    # it got on: room to turn, or nearer its way on and facing along it
+    assert turning_room(SPEC, pose, OBSTACLE, IMAGE) > 0 or (
+        abs(math.remainder(pose[2], 2 * math.pi)) < 0.5 and pose[0] > 150
+    )
+
+
+def test_the_same_plan_from_the_same_seed():
+    path = WAY_ON
+    runs = []
+    for _ in range(2):
+        m = Manoeuvre(SPEC)
+        assert m.plan(3.0, PINNED, path, OBSTACLE, IMAGE)
+        runs.append(np.vstack([p for p, _, _ in m.follower.stretches]))
+    assert np.array_equal(*runs)
+
+
+def test_no_manoeuvre_from_a_pose_that_overlaps_an_obstacle():
+    inside = np.array([160.0, 264.0, 0.0])
+    assert not Manoeuvre(SPEC).plan(
+        0.0, inside, np.array([[160, 262], [300, 262]]), OBSTACLE, IMAGE
+    )
+
+
+def test_the_attacker_boxed_in_by_the_edge_gets_its_shot():
+    # contested seed 3 against a robot that stays put: it used to turn back and forth by
+    # the image edge until the time limit; a planned manoeuvre gets it out
+    teams = [Team(t, "rrtconnect", "pi", "truth") for t in ("attack", "idle")]
+    result = play(MatchSpec("contested", 3, *teams, time_limit=30.0, seed=3))
+    assert result.outcome == "hit" and result.counts.collisions == 0
+    assert result.counts.planned_manoeuvres >= 1
