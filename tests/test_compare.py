@@ -235,7 +235,8 @@ def test_the_hiders_scores():
     def row(winner, time, hit, ok=True):
         r = dict(experiment="m", attacker="a", hider="h", ok=ok, winner=winner, time=time)
         r.update(hit=hit, time_to_hit=time if hit else None, collisions=1, out_of_bounds=0)
-        r.update(recoveries=2, mpc_median_ms=None, **{f"ms_{s}": 0.1 for s in STAGES})
+        r.update(recoveries=2, planned_manoeuvres=1, mpc_median_ms=None)
+        r.update({f"ms_{s}": 0.1 for s in STAGES})
         return r
 
     rows = [row("attacker", 3.0, 1), row("hider", 30.0, 0), row("hider", 30.0, 0)]
@@ -244,7 +245,7 @@ def test_the_hiders_scores():
     assert (m["survived"], m["matches"], m["failed_trials"]) == (2, 5, 1)
     assert m["survival"] == 0.5 and (m["survival_lo"], m["survival_hi"]) == metrics.wilson(2, 4)
     assert m["time_survived"] == 21.0  # the median of 3, 30, 30, 12
-    assert m["recoveries"] == 8 and m["hits"] == 1
+    assert m["recoveries"] == 8 and m["planned_manoeuvres"] == 4 and m["hits"] == 1
 
 
 def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path, small_config):

@@ -113,6 +113,7 @@ def match_summary(rows: list[dict]) -> list[dict]:
                 "survival_hi": alive_hi,
                 "time_survived": _median([r["time"] for r in ok if r["time"] is not None]),
                 "recoveries": sum(r["recoveries"] or 0 for r in ok),
+                "planned_manoeuvres": sum(r["planned_manoeuvres"] or 0 for r in ok),
                 "mpc_median_ms": _median([r["mpc_median_ms"] for r in ok if r["mpc_median_ms"]]),
                 "collisions": sum(r["collisions"] or 0 for r in ok),
                 "out_of_bounds": sum(r["out_of_bounds"] or 0 for r in ok),
@@ -325,8 +326,8 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
             "",
             "| experiment | attacker | hider | survived | survival rate "
             "| 95% Wilson interval | median time survived (s) | collisions per match "
-            "| recoveries | MPC median solve (ms) |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            "| recoveries | planned manoeuvres | MPC median solve (ms) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for m in ms:
             n = max(m["matches"] - m["failed_trials"], 1)
@@ -335,7 +336,7 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
                 f"| {_fmt(m['survival'], 2)} | [{_fmt(m['survival_lo'], 2)}, "
                 f"{_fmt(m['survival_hi'], 2)}] | {_fmt(m['time_survived'], 2)} "
                 f"| {_fmt(m['collisions'] / n, 2)} | {m['recoveries']} "
-                f"| {_fmt(m['mpc_median_ms'], 2)} |"
+                f"| {m['planned_manoeuvres']} | {_fmt(m['mpc_median_ms'], 2)} |"
             )
         md.append("")
         if "matches" in figs:

@@ -177,6 +177,7 @@ class MatchRow(Row):
     recoveries: int | None = None
     manoeuvres: int | None = None
     mpc_failures: int | None = None
+    planned_manoeuvres: int | None = None
     ticks: int | None = None
     ms_render: float | None = None  # the ms_<stage> fields: one per STAGES entry
     ms_vision: float | None = None

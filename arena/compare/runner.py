@@ -195,6 +195,7 @@ def _run_match(t: dict) -> MatchRow:
         recoveries=c.recoveries,
         manoeuvres=c.manoeuvres,
         mpc_failures=c.mpc_failures,
+        planned_manoeuvres=c.planned_manoeuvres,
         ticks=result.ticks,
         **{f"ms_{k}": 1e3 * result.timings[k] / ticks for k in STAGES},
         mpc_solves=result.mpc["solves"],
