@@ -139,3 +139,14 @@ def test_the_attacker_boxed_in_by_the_edge_gets_its_shot():
     result = play(MatchSpec("contested", 3, *teams, time_limit=30.0, seed=3))
     assert result.outcome == "hit" and result.counts.collisions == 0
     assert result.counts.planned_manoeuvres >= 1
+
+
+@pytest.mark.parametrize("controller", ["pi", "mpc"])
+@pytest.mark.parametrize("hider", ["hide", "idle"])
+def test_course_seed_9_pins_no_one(controller, hider):
+    # the pinned configuration: the attacker was pinned against an obstacle for
+    # 30 s there; now it gets its shot, touching nothing
+    teams = Team("attack", "asia", controller, "truth"), Team(hider, "asia", controller, "truth")
+    result = play(MatchSpec("course", 9, *teams, time_limit=30.0, seed=9))
+    assert result.outcome == "hit" and result.time < 10.0
+    assert result.counts.collisions == 0

@@ -1,7 +1,7 @@
 """Match speed and a first hit-rate table.
 
 Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--seeds 100]
-[--family contested] [--workers 2]``.
+[--family contested] [--workers 2] [--attackers asia rrtconnect] [--controllers pi mpc]``.
 
 - ``--speed``: simulated seconds per wall second, for planners ``asia`` and ``rrtconnect``
   (attack against hide, both teams alike) x perception (vision through the tracker, a full
@@ -12,8 +12,8 @@ Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--s
 - ``--hits``: attacker planners ``asia``, ``asia-segment``, ``rrtstar``, ``rrtconnect``
   against an ``idle``, a ``hide-report`` and a ``hide`` opponent, seeds 0..N-1 of the
   ``contested`` family (no line of fire at the start), 30 s matches, ground-truth
-  perception, PI control: hit rate and the hider's survival rate with 95 % Wilson
-  intervals, collisions per match.
+  perception, PI control (or each of ``--controllers``): hit rate and the hider's survival
+  rate with 95 % Wilson intervals, collisions and planned manoeuvres per match.
 """
 
 from __future__ import annotations
@@ -77,38 +77,46 @@ def speed(seeds: int = 20) -> None:
                 )
 
 
-def _one(args: tuple[str, str, str, int]) -> tuple[str, str, int, object]:
-    family, planner, opponent, seed = args
+def _one(args: tuple[str, str, str, str, int]) -> tuple[str, str, int, object]:
+    family, planner, controller, opponent, seed = args
     spec = MatchSpec(
         family,
         seed,
-        Team("attack", planner, "pi", "truth"),
+        Team("attack", planner, controller, "truth"),
         Team(opponent, "rrtconnect", "pi", "truth"),
         time_limit=30.0,
         seed=seed,
     )
     result = play(spec)
-    return planner, opponent, seed, (result.outcome, result.winner, result.time, result.counts)
+    attacker = planner if controller == "pi" else f"{planner} / {controller}"
+    return attacker, opponent, seed, (result.outcome, result.winner, result.time, result.counts)
 
 
 ATTACKERS = ("asia", "asia-segment", "rrtstar", "rrtconnect")
 OPPONENTS = ("idle", "hide-report", "hide")
 
 
-def hits(seeds: int, workers: int, family: str) -> None:
-    jobs = [(family, p, o, s) for o in OPPONENTS for p in ATTACKERS for s in range(seeds)]
+def hits(seeds: int, workers: int, family: str, attackers=ATTACKERS, controllers=("pi",)) -> None:
+    jobs = [
+        (family, p, c, o, s)
+        for o in OPPONENTS
+        for p in attackers
+        for c in controllers
+        for s in range(seeds)
+    ]
+    names = [p if c == "pi" else f"{p} / {c}" for p in attackers for c in controllers]
     with get_context("fork").Pool(workers) as pool:
         rows = pool.map(_one, jobs, chunksize=4)
-    print(f"{family} seeds 0-{seeds - 1}, 30 s matches, ground truth, PI")
+    print(f"{family} seeds 0-{seeds - 1}, 30 s matches, ground truth, PI unless named")
     print()
     print(
         "| attacker planner | opponent | matches | hits | hit rate | 95% Wilson interval "
         "| median time to hit (s) | survival rate | 95% Wilson interval | collisions per match "
-        "| misses | out of bounds | timeouts |"
+        "| planned manoeuvres per match | misses | out of bounds | timeouts |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for opponent in OPPONENTS:
-        for planner in ATTACKERS:
+        for planner in names:
             mine = [r[3] for r in rows if r[0] == planner and r[1] == opponent]
             n = len(mine)
             k = sum(o == "hit" for o, *_ in mine)
@@ -117,11 +125,12 @@ def hits(seeds: int, workers: int, family: str) -> None:
             slo, shi = wilson(alive, n)
             t_hit = [t for o, _, t, _ in mine if o == "hit"]
             collisions = sum(c.collisions for *_, c in mine) / n
+            planned = sum(c.planned_manoeuvres for *_, c in mine) / n
             count = {o: sum(r[0] == o for r in mine) for o in ("miss", "out_of_bounds", "timeout")}
             print(
                 f"| {planner} | {opponent} | {n} | {k} | {k / n:.2f} | [{lo:.2f}, {hi:.2f}] | "
                 f"{np.median(t_hit) if t_hit else math.nan:.2f} | {alive / n:.2f} | "
-                f"[{slo:.2f}, {shi:.2f}] | {collisions:.2f} | {count['miss']} | "
+                f"[{slo:.2f}, {shi:.2f}] | {collisions:.2f} | {planned:.2f} | {count['miss']} | "
                 f"{count['out_of_bounds']} | {count['timeout']} |"
             )
 
@@ -134,13 +143,19 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=100, help="seeds of the family, --hits")
     parser.add_argument("--family", default="contested", help="scenario family, --hits")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--attackers", nargs="+", default=list(ATTACKERS), help="attacker planners, --hits"
+    )
+    parser.add_argument(
+        "--controllers", nargs="+", default=["pi"], help="attacker controllers, --hits"
+    )
     args = parser.parse_args()
     if not (args.speed or args.hits):
         args.speed = args.hits = True
     if args.speed:
         speed(args.speed_seeds)
     if args.hits:
-        hits(args.seeds, args.workers, args.family)
+        hits(args.seeds, args.workers, args.family, args.attackers, args.controllers)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,122 @@
+"""How well could any hider do? A bound: a holonomic ghost against the real attacker.
+
+Run: ``python benchmarks/match/hiding_bound.py [--seeds 100] [--workers 2]``.
+
+The course robot is wider (84 px) than any obstacle (71-79 px across), so its body fits
+in a shadow only where the shadow has widened, and a differential drive cannot slide
+sideways to follow a shadow that swings as the attacker moves. This measures what no
+tactic for that robot can beat: a hider that moves in any direction at the robot's top
+speed (100 px/s) and turns at its top turning rate (1.65 rad/s) at once, every tick
+straight for the nearest pose whose whole footprint is hidden from the attacker's laser
+(:func:`arena.hiding.hide_pose`, 4 px inside the shadow, any heading), never planning,
+never stopping to turn; the attacker is the real one (rrtconnect, PI, ground truth). Each
+``contested`` seed is played three ways: against ``idle``, against ``hide`` and against
+the ghost. A ghost hit rate close to idle's says the game's geometry, not the tactic,
+decides: a body wider than the obstacles cannot stay hidden from an attacker that moves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from multiprocessing import get_context
+
+import numpy as np
+
+import arena.match as match
+from arena import hiding
+from arena.compare.metrics import wilson
+from arena.game.shadow import viewpoints
+from arena.game.world import World
+from arena.match import MatchSpec, Team, play
+
+
+class GhostWorld(World):
+    """The world with robot B moved as the holonomic ghost before each step."""
+
+    def step(self, commands, dt):
+        if self.outcome is None:
+            self._ghost(dt)
+        return super().step(commands, dt)
+
+    def _ghost(self, dt: float) -> None:
+        spec = self.specs["B"]
+        own, laser = self.pose("B"), spec.laser_point(self.pose("A"))
+        w, h = self.size
+        goal, _ = hiding.hide_pose(
+            own, viewpoints(laser, 0.0), self.obstacles, spec.footprint_dims, (0.0, 0.0, w, h)
+        )
+        if goal is None:
+            return
+        step = spec.max_wheel_speed * dt
+        turn = 2.0 * spec.max_wheel_speed / spec.wheel_base * dt
+        d = goal[:2] - own[:2]
+        gap = float(np.hypot(*d))
+        xy = own[:2] + (d * min(1.0, step / gap) if gap > 1e-9 else 0.0)
+        dth = math.remainder(float(goal[2] - own[2]), 2 * math.pi)
+        theta = own[2] + max(-turn, min(turn, dth))
+        pose = (float(xy[0]), float(xy[1]), float(theta))
+        robot = self._robot("B")
+        if self._fits(pose):
+            robot.pose = pose
+
+    def _fits(self, pose) -> bool:
+        """Whether B's footprint at ``pose`` is inside the image and off the obstacles and
+        the attacker."""
+        from arena.recovery import clearance, edge_clearance
+
+        spec = self.specs["B"]
+        w, h = self.size
+        if edge_clearance(spec, pose, (0.0, 0.0, w, h)) < 1.0:
+            return False
+        if len(self.obstacles) and clearance(spec, pose, self.obstacles) < 1.0:
+            return False
+        a = self.pose("A")
+        return math.hypot(pose[0] - a[0], pose[1] - a[1]) > 2 * spec.circumscribed_radius or (
+            clearance(spec, pose, np.array([[a[0], a[1], spec.width / 2]])) > 1.0
+        )
+
+
+def _one(args: tuple[str, int]) -> tuple[str, int, str, float]:
+    opponent, seed = args
+    ghost = opponent == "ghost"
+    match.World = GhostWorld if ghost else World
+    spec = MatchSpec(
+        "contested",
+        seed,
+        Team("attack", "rrtconnect", "pi", "truth"),
+        Team("idle" if ghost else opponent, "rrtconnect", "pi", "truth"),
+        time_limit=30.0,
+        seed=seed,
+    )
+    result = play(spec)
+    return opponent, seed, result.outcome, result.time
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    opponents = ("idle", "hide", "ghost")
+    jobs = [(o, s) for o in opponents for s in range(args.seeds)]
+    with get_context("fork").Pool(args.workers) as pool:
+        rows = pool.map(_one, jobs, chunksize=4)
+    print(f"contested seeds 0-{args.seeds - 1}, 30 s, attacker rrtconnect / PI / ground truth")
+    print()
+    print("| hider | matches | hits | hit rate | 95% Wilson interval | median time to hit (s) |")
+    print("|---|---|---|---|---|---|")
+    for opponent in opponents:
+        mine = [r for r in rows if r[0] == opponent]
+        k = sum(r[2] == "hit" for r in mine)
+        lo, hi = wilson(k, len(mine))
+        times = [r[3] for r in mine if r[2] == "hit"]
+        median = float(np.median(times)) if times else math.nan
+        print(
+            f"| {opponent} | {len(mine)} | {k} | {k / len(mine):.2f} | [{lo:.2f}, {hi:.2f}] "
+            f"| {median:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
