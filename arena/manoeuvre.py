@@ -23,7 +23,8 @@ import numpy as np
 import control
 import planners
 from arena.game.robot import RobotSpec
-from arena.recovery import turning_room
+from arena.recovery import clearance, turning_room
+from control import integrate
 
 #: px of room the planned footprint keeps round the real one (the follower's tolerance)
 MARGIN = 4.0
@@ -110,10 +111,14 @@ class Manoeuvre:
                 return True
         return False
 
-    def command(self, now: float, pose: np.ndarray, dt: float) -> tuple[float, float] | None:
+    def command(
+        self, now: float, pose: np.ndarray, dt: float, moving: np.ndarray | None = None
+    ) -> tuple[float, float] | None:
         """The wheel speeds that drive the manoeuvre; ``None`` once it is over: done, off
-        its path by more than twice the margin, out of time, or somewhere it has room to
-        turn in place, away from where it began (the path on is the planner's again)."""
+        its path by more than twice the margin, out of time, somewhere it has room to turn
+        in place, away from where it began (the path on is the planner's again), or about
+        to come nearer than 1 px to one of the ``moving`` discs (the other robot, which
+        was elsewhere when the manoeuvre was planned)."""
         if self.follower is None:
             return None
         obstacles, image, start = self._scene
@@ -126,7 +131,16 @@ class Manoeuvre:
         ):
             self.follower = None
             return None
-        return self.follower.command(pose, dt)
+        left, right = self.follower.command(pose, dt)
+        if moving is not None and len(moving):
+            gap = clearance(self.spec, pose, moving)
+            after = clearance(
+                self.spec, integrate(pose, left, right, self.spec.wheel_base, 3 * dt), moving
+            )
+            if after < min(gap, 1.0):
+                self.follower = None
+                return None
+        return left, right
 
     def cancel(self) -> None:
         self.follower = None

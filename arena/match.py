@@ -31,6 +31,9 @@ from arena.tactics import Decision, Observation
 from core.geometry import disc_free_mask
 
 PERCEPTIONS = ("vision", "truth")
+#: px the safety layers and the manoeuvres keep round the other robot's footprint (it
+#: moves while they look ahead)
+ENEMY_MARGIN = 4.0
 STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
 
 
@@ -412,7 +415,15 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
     left = right = 0.0
     nav = side.nav
     if obs.own is not None:
-        way_out = side.manoeuvre.command(obs.time, obs.own, dt)
+        # what the safety layers keep the footprint off: the obstacles and the other robot
+        # (as discs holding its footprint, where it is seen)
+        enemy = (
+            side.spec.covering_discs(obs.enemy, margin=ENEMY_MARGIN)
+            if obs.enemy is not None
+            else np.zeros((0, 3))
+        )
+        around = np.vstack([np.asarray(obs.obstacles, float).reshape(-1, 3), enemy])
+        way_out = side.manoeuvre.command(obs.time, obs.own, dt, enemy)
         if way_out is not None:  # driving a planned manoeuvre: the safety layers are in it
             left, right = way_out
             left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
@@ -426,21 +437,19 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
         # (driving straight on or back needs none; keep_inside below sees to that)
         turning = abs(right - left) > 0.1 * max(abs(left), abs(right), 1.0)
         if turning and (decision.goal is not None or nav.path is not None):
-            escape = edge_escape(side.spec, obs.own, side.image, obs.obstacles)
+            escape = edge_escape(side.spec, obs.own, side.image, around)
             left, right = escape if escape is not None else (left, right)
-        left, right, fresh = side.recovery.step(
-            obs.time, obs.own, obs.obstacles, side.image, left, right
-        )
+        left, right, fresh = side.recovery.step(obs.time, obs.own, around, side.image, left, right)
         if fresh:  # backed off: plan afresh from here, wider for a while
             nav.backed_off(obs.time)
-        left, right = side.clearance.step(obs.time, obs.own, left, right, obs.obstacles, side.image)
+        left, right = side.clearance.step(obs.time, obs.own, left, right, around, side.image)
         if nav.path is not None and nav.follower is not None and not nav.follower.done:
             rest, k = left_to_go(nav.path, obs.own)
             if side.stall.update(obs.time, rest):  # boxed in: plan the way out
                 ahead = np.vstack([obs.own[None, :2], nav.path[k + 1 :, :2]])
-                if side.manoeuvre.plan(obs.time, obs.own, ahead, obs.obstacles, side.image):
+                if side.manoeuvre.plan(obs.time, obs.own, ahead, around, side.image):
                     side.manoeuvring = True
-                    left, right = side.manoeuvre.command(obs.time, obs.own, dt)
+                    left, right = side.manoeuvre.command(obs.time, obs.own, dt, enemy)
         else:
             side.stall.update(obs.time, None)
         left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)

@@ -102,3 +102,23 @@ def test_a_robot_centred_on_its_axle_stays_available():
     assert old.marker_points((0.0, 0.0, 0.0))[0] == pytest.approx([40.0, 0.0])
     with pytest.raises(ValueError, match="ring_radius"):
         RobotSpec(ring_radius=10.0)
+
+
+def test_covering_discs_hold_the_footprint_and_little_more():
+    spec = RobotSpec()
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        pose = np.array([*rng.uniform(100, 400, 2), rng.uniform(-math.pi, math.pi)])
+        discs = spec.covering_discs(pose)
+        # every point of the footprint (its corners, edges and inside) is in some disc
+        u, v = np.meshgrid(np.linspace(0, 1, 15), np.linspace(0, 1, 9))
+        c = spec.corners(pose)
+        pts = c[0] + u.reshape(-1, 1) * (c[1] - c[0]) + v.reshape(-1, 1) * (c[3] - c[0])
+        d = np.hypot(pts[:, None, 0] - discs[:, 0], pts[:, None, 1] - discs[:, 1])
+        assert np.all((d <= discs[:, 2] + 1e-9).any(axis=1))
+        # and reach at most r - w/2 (the slice's bulge) beyond its long sides
+        assert discs[0, 2] == pytest.approx(math.hypot(spec.length / 6, spec.width / 2))
+        grown = spec.covering_discs(pose, margin=5.0)
+        assert np.allclose(grown[:, 2], discs[:, 2] + 5.0) and np.allclose(
+            grown[:, :2], discs[:, :2]
+        )

@@ -112,6 +112,19 @@ class RobotSpec:
         hl, hw = self.length / 2, self.width / 2
         return np.array(rectangle_corners(x, y, th, hl, hw, self.axle_offset))
 
+    def covering_discs(self, pose, pieces: int = 3, margin: float = 0.0) -> np.ndarray:
+        """``(pieces, 3)`` discs ``x, y, r`` whose union holds the footprint at ``pose``
+        grown by ``margin`` px: one per equal slice of its length, each through its slice's
+        corners. The other robot as the obstacle discs a planner or a guard knows."""
+        cx, cy = self.footprint_centre(pose)
+        th = float(pose[2])
+        piece = self.length / pieces
+        r = math.hypot(piece / 2, self.width / 2) + margin
+        along = (np.arange(pieces) + 0.5) * piece - self.length / 2
+        return np.column_stack(
+            [cx + along * math.cos(th), cy + along * math.sin(th), np.full(pieces, r)]
+        )
+
     def marker_points(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres of the front and rear markers at ``pose``."""
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
