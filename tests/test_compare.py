@@ -1,6 +1,7 @@
 """The comparison harness: configs, resumable sweeps, failure recording, reports."""
 
 import json
+import math
 import os
 import signal
 import sqlite3
@@ -422,3 +423,39 @@ def test_a_bad_budget_is_named(budget):
     assert cfg.budgeted("rrtstar", {"max_checks": 5}, {"checks": 10}) == {"max_checks": 5}
     with pytest.raises(cfg.ConfigError, match=r"experiment\[0\]\.budget"):
         cfg.parse(BUDGETED.replace("{ checks = 3000 }", budget), "c.toml")
+
+
+def test_the_median_interval_is_the_textbooks_and_covers():
+    from arena.compare.metrics import median_interval
+
+    # n = 100: the 40th and 61st values (the binomial table's 95 % ranks)
+    assert median_interval(range(1, 101)) == (40.0, 61.0)
+    assert all(math.isnan(v) for v in median_interval([]))
+    assert math.isnan(median_interval([1.0, 2.0])[0])  # too few for a bound
+    # exact coverage: the chance that the median lies outside is at most about 5 %
+    for n in (10, 25, 50, 99, 200):
+        lo, hi = median_interval(range(1, n + 1))
+        lo, hi = int(lo), int(hi)
+        below = sum(math.comb(n, j) for j in range(lo)) / 2**n  # fewer than lo under it
+        above = sum(math.comb(n, j) for j in range(hi, n + 1)) / 2**n
+        assert below + above <= 0.06, (n, lo, hi)
+
+
+def test_teams_are_ranked_with_intervals():
+    from arena.compare.report import match_ranking
+
+    def row(attacker, hider, hit, time):
+        return dict(experiment="m", attacker=attacker, hider=hider, ok=True, hit=hit,
+                    time=time, time_to_hit=time if hit else None,
+                    winner="attacker" if hit else "hider")  # fmt: skip
+
+    rows = [row("sure", "idle", 1, 1.0 + 0.01 * i) for i in range(40)]
+    rows += [row("slow", "idle", 1, 5.0 + 0.01 * i) for i in range(40)]
+    rows += [row("poor", "idle", i % 4 == 0, 30.0) for i in range(40)]
+    ranked = match_ranking(rows, "attacker")
+    assert [t["team"] for t in ranked] == ["sure", "slow", "poor"]
+    assert ranked[0]["rate"] == 1.0 and ranked[2]["rate"] == 0.25
+    assert not ranked[0]["apart"] and ranked[1]["apart"]  # the same rate; 1.0 vs 0.25
+    assert ranked[1]["time_lo"] <= ranked[1]["time"] <= ranked[1]["time_hi"]
+    (hider,) = match_ranking(rows, "hider")
+    assert hider["wins"] == 30 and hider["matches"] == 120

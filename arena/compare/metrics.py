@@ -89,3 +89,18 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     lo = 0.0 if k == 0 else max(mid - half, 0.0)
     hi = 1.0 if k == n else min(mid + half, 1.0)
     return lo, hi
+
+
+def median_interval(values, z: float = 1.96) -> tuple[float, float]:
+    """A distribution-free interval for the median of ``values`` (95 % by default): the
+    order statistics of ranks ``floor((n - z sqrt n) / 2)`` and ``ceil(1 + (n + z sqrt n)
+    / 2)`` (1-based), which hold the median with at least that probability, by the
+    binomial count of values below it (the normal approximation of its quantiles). With
+    too few values for a bound, that end is nan."""
+    v = np.sort(np.asarray([x for x in values if x is not None and math.isfinite(x)], float))
+    n = len(v)
+    if n == 0:
+        return math.nan, math.nan
+    half = z * math.sqrt(n)
+    lo, hi = math.floor((n - half) / 2), math.ceil(1 + (n + half) / 2)
+    return (float(v[lo - 1]) if lo >= 1 else math.nan, float(v[hi - 1]) if hi <= n else math.nan)

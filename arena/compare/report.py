@@ -82,6 +82,47 @@ def ranking(summary: dict) -> list[tuple[str, float, float, float]]:
     )
 
 
+def match_ranking(rows: list[dict], side: str) -> list[dict]:
+    """The teams of one ``side`` (``"attacker"`` or ``"hider"``) of each experiment, over
+    all their opponents, best first: the attackers by hit rate, then the sooner median time
+    to hit; the hiders by survival rate, then the longer median time survived. Each with
+    its 95 % Wilson interval, the median's distribution-free interval
+    (:func:`metrics.median_interval`), and whether its rate's interval and the next one's
+    are disjoint (the ranking between them is not down to chance)."""
+    groups: dict = defaultdict(list)
+    for r in rows:
+        if r["ok"]:
+            groups[(r["experiment"], r[side])].append(r)
+    table = []
+    for (exp, team), rs in groups.items():
+        if side == "attacker":
+            k = sum(r["hit"] for r in rs)
+            times = [r["time_to_hit"] for r in rs if r["hit"]]
+        else:
+            k = sum(r["winner"] == "hider" for r in rs)
+            times = [r["time"] for r in rs if r["time"] is not None]
+        lo, hi = metrics.wilson(k, len(rs))
+        t_lo, t_hi = metrics.median_interval(times)
+        table.append(
+            {
+                "experiment": exp, "team": team, "matches": len(rs), "wins": k,
+                "rate": k / len(rs), "lo": lo, "hi": hi, "time": _median(times),
+                "time_lo": t_lo, "time_hi": t_hi,
+            }
+        )  # fmt: skip
+    sign = 1.0 if side == "attacker" else -1.0  # sooner hits, longer survival first
+    table.sort(key=lambda t: (t["experiment"], -t["rate"], _nan_last(sign * t["time"])))
+    for a, b in zip(table, table[1:], strict=False):
+        a["apart"] = a["experiment"] == b["experiment"] and (a["lo"] > b["hi"] or b["lo"] > a["hi"])
+    if table:
+        table[-1]["apart"] = False
+    return table
+
+
+def _nan_last(x: float) -> float:
+    return math.inf if x is None or math.isnan(x) else x
+
+
 def match_summary(rows: list[dict]) -> list[dict]:
     groups: dict = defaultdict(list)
     for r in rows:
@@ -320,6 +361,31 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
                 f"| {m['out_of_bounds']} | {_fmt(m['ms_per_tick'], 2)} | "
                 f"{m['failed_trials']} |"
             )
+        md += [
+            "",
+            "## Matches: the teams ranked",
+            "",
+            "Each team over all its opponents: attackers by hit rate, then the sooner median "
+            "time to hit; hiders by survival rate, then the longer median time survived. "
+            "Intervals are 95 % (Wilson for rates; for medians, the order statistics that "
+            'hold the median whatever the distribution). "apart": its rate\'s interval '
+            "and the next team's do not overlap.",
+            "",
+            "| experiment | side | rank | team | matches | rate | 95% interval | median "
+            "time (s) | 95% interval | apart from the next |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for side, word in (("attacker", "attacker (hits)"), ("hider", "hider (survives)")):
+            rank, last = 0, None
+            for t in match_ranking(matches, side):
+                rank = rank + 1 if t["experiment"] == last else 1
+                last = t["experiment"]
+                md.append(
+                    f"| {t['experiment']} | {word} | {rank} | {t['team']} | {t['matches']} "
+                    f"| {_fmt(t['rate'], 2)} | [{_fmt(t['lo'], 2)}, {_fmt(t['hi'], 2)}] "
+                    f"| {_fmt(t['time'], 2)} | [{_fmt(t['time_lo'], 2)}, "
+                    f"{_fmt(t['time_hi'], 2)}] | {'yes' if t['apart'] else 'no'} |"
+                )
         md += [
             "",
             "## Matches: the hider's side",

@@ -8,7 +8,8 @@ sideways to follow a shadow that swings as the attacker moves. This measures wha
 tactic for that robot can beat: a hider that moves in any direction at the robot's top
 speed (100 px/s) and turns at its top turning rate (1.65 rad/s) at once, every tick
 straight for the nearest pose whose whole footprint is hidden from the attacker's laser
-(:func:`arena.hiding.hide_pose`, 4 px inside the shadow, any heading), never planning,
+(:func:`arena.hiding.hide_pose`, 4 px inside the shadow, any heading, from anywhere the
+laser can be within 30 px where there is such a pose, else from where it is), never planning,
 never stopping to turn; the attacker is the real one (rrtconnect, PI, ground truth). Each
 ``contested`` seed is played three ways: against ``idle``, against ``hide`` and against
 the ghost. A ghost hit rate close to idle's says the game's geometry, not the tactic,
@@ -30,6 +31,10 @@ from arena.game.shadow import viewpoints
 from arena.game.world import World
 from arena.match import MatchSpec, Team, play
 
+#: px: the ghost hides from anywhere the attacker's laser can be within about 0.3 s, where
+#: it can (as ``hide`` does)
+REACH = 30.0
+
 
 class GhostWorld(World):
     """The world with robot B moved as the holonomic ghost before each step."""
@@ -43,10 +48,14 @@ class GhostWorld(World):
         spec = self.specs["B"]
         own, laser = self.pose("B"), spec.laser_point(self.pose("A"))
         w, h = self.size
-        goal, _ = hiding.hide_pose(
-            own, viewpoints(laser, 0.0), self.obstacles, spec.footprint_dims, (0.0, 0.0, w, h)
-        )
-        if goal is None:
+        for reach in (REACH, 0.0):  # hidden from where the laser can be soon, else from now
+            goal, _ = hiding.hide_pose(
+                own, viewpoints(laser, reach), self.obstacles, spec.footprint_dims,
+                (0.0, 0.0, w, h),
+            )  # fmt: skip
+            if goal is not None:
+                break
+        else:
             return
         step = spec.max_wheel_speed * dt
         turn = 2.0 * spec.max_wheel_speed / spec.wheel_base * dt
