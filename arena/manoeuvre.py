@@ -74,8 +74,11 @@ class Manoeuvre:
         path: np.ndarray,
         obstacles: np.ndarray,
         image: tuple[float, float, float, float],
+        end_heading: float | None = None,
     ) -> bool:
-        """Plan a manoeuvre from ``pose`` onto ``path`` (``(K, 2+)``, from the robot on);
+        """Plan a manoeuvre from ``pose`` onto ``path`` (``(K, 2+)``, from the robot on,
+        ending facing ``end_heading`` if given): to the first pose along it, 80-230 px on
+        or at its end, where the footprint fits (:func:`_goals`), trying at most three;
         whether one was found (then :meth:`command` drives it)."""
         footprint = (
             self.spec.length + 2 * MARGIN,
@@ -90,9 +93,13 @@ class Manoeuvre:
             checker = planners.CollisionChecker(obstacles, image, 0.0, footprint=footprint)
             if not checker.pose_free(start):
                 return False
-        for goal in _goals(path, self.reach):
+        attempts = 0
+        for goal in _goals(path, self.reach, end_heading):
+            if attempts >= _ATTEMPTS:
+                break
             if not checker.pose_free(goal):
                 continue
+            attempts += 1
             problem = planners.Problem(
                 start=start,
                 goal=goal,
@@ -146,25 +153,36 @@ class Manoeuvre:
         self.follower = None
 
 
-def _goals(path: np.ndarray, reach: tuple[float, ...]) -> list[np.ndarray]:
+def _goals(path: np.ndarray, reach: tuple[float, ...], end_heading: float | None = None):
     """Poses on ``path`` at the arc lengths ``reach`` from its start (its end, if shorter),
-    then its end, each facing along the path there."""
+    then its end (facing ``end_heading``, if given), each facing along the path there and
+    then turned by ever more, either way, up to facing back along it: where the pose along
+    the path does not fit, one turned may."""
     pts = np.asarray(path, dtype=float)[:, :2]
     if len(pts) < 2:
-        return []
+        return
     steps = np.hypot(*np.diff(pts, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(steps)])
-    out = []
+    seen: list[tuple[float, float]] = []
     for d in (*reach, s[-1]):
         d = min(d, s[-1])
         k = min(max(int(np.searchsorted(s, d)), 1), len(pts) - 1)
         t = (d - s[k - 1]) / steps[k - 1] if steps[k - 1] > 0 else 1.0
         x, y = pts[k - 1] + t * (pts[k] - pts[k - 1])
+        if any(math.hypot(x - a, y - b) < 1.0 for a, b in seen):
+            continue
+        seen.append((x, y))
         heading = math.atan2(*(pts[k] - pts[k - 1])[::-1])
-        goal = np.array([x, y, heading])
-        if not any(np.allclose(goal, g) for g in out):
-            out.append(goal)
-    return out
+        if d == s[-1] and end_heading is not None:
+            heading = end_heading
+        for turn in _TURNS:
+            yield np.array([x, y, heading + turn])
+
+
+#: the turns from facing along the path that :func:`_goals` tries, in order
+_TURNS = (0.0, *[sign * k * math.pi / 8 for k in range(1, 8) for sign in (1, -1)], math.pi)
+#: plans a manoeuvre tries before giving up (each spends up to its check budget)
+_ATTEMPTS = 3
 
 
 class Stall:

@@ -34,6 +34,8 @@ PERCEPTIONS = ("vision", "truth")
 #: px the safety layers and the manoeuvres keep round the other robot's footprint (it
 #: moves while they look ahead)
 ENEMY_MARGIN = 4.0
+#: px: a goal this far that the robot has no path to is one to manoeuvre towards
+FAR_GOAL = 40.0
 STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
 
 
@@ -409,6 +411,20 @@ def _observe(side: _Side, world: World, scene, truth_free, image) -> Observation
     )
 
 
+def _way_on(nav: Navigator, obs: Observation, decision: Decision):
+    """Where the robot is to go on from here, and how far that is (px): the rest of the
+    path it follows; with none, straight to a goal farther than :data:`FAR_GOAL` (one the
+    planner found no way to); ``None`` with neither (standing, aiming, turning in place)."""
+    if nav.path is not None and nav.follower is not None and not nav.follower.done:
+        rest, k = left_to_go(nav.path, obs.own)
+        return np.vstack([obs.own[None, :2], nav.path[k + 1 :, :2]]), rest
+    if decision.goal is not None:
+        far = float(np.hypot(*(np.asarray(decision.goal[:2], float) - obs.own[:2])))
+        if far > FAR_GOAL:
+            return np.vstack([obs.own[:2], decision.goal[:2]]), far
+    return None
+
+
 def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Command:
     fire = decision.fire and not side.fire_held
     side.fire_held = decision.fire
@@ -443,14 +459,13 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
         if fresh:  # backed off: plan afresh from here, wider for a while
             nav.backed_off(obs.time)
         left, right = side.clearance.step(obs.time, obs.own, left, right, around, side.image)
-        if nav.path is not None and nav.follower is not None and not nav.follower.done:
-            rest, k = left_to_go(nav.path, obs.own)
-            if side.stall.update(obs.time, rest):  # boxed in: plan the way out
-                ahead = np.vstack([obs.own[None, :2], nav.path[k + 1 :, :2]])
-                if side.manoeuvre.plan(obs.time, obs.own, ahead, around, side.image):
-                    side.manoeuvring = True
-                    left, right = side.manoeuvre.command(obs.time, obs.own, dt, enemy)
-        else:
-            side.stall.update(obs.time, None)
+        ahead = _way_on(nav, obs, decision)
+        if side.stall.update(obs.time, None if ahead is None else ahead[1]):
+            # boxed in, or no way the planner's disc fits: plan the footprint's way on
+            goal = decision.goal
+            heading = float(goal[2]) if goal is not None and len(goal) == 3 else None
+            if side.manoeuvre.plan(obs.time, obs.own, ahead[0], around, side.image, heading):
+                side.manoeuvring = True
+                left, right = side.manoeuvre.command(obs.time, obs.own, dt, enemy)
         left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
     return Command(left, right, decision.laser_angle, fire)

@@ -351,9 +351,27 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
             heading = p[2] if len(p) > 2 else travel  # no heading given: the travel direction
             state.setX(float(p[0]))
             state.setY(float(p[1]))
-            state.setYaw(float(heading))
+            # OMPL's SO(2) bounds hold [-pi, pi), and a goal at yaw pi is out of them
+            state.setYaw((float(heading) + math.pi) % (2 * math.pi) - math.pi)
         else:
             state[0], state[1] = float(p[0]), float(p[1])
+    if se2:
+        # OMPL waits for a valid goal until the clock stops it (checks do not grow): refuse
+        # a pose the footprint cannot take at once (the disc's are refused by Problem)
+        for which, state in (("start", start), ("goal", goal)):
+            if not (si.satisfiesBounds(state) and si.isValid(state)):
+                pose = (state.getX(), state.getY(), state.getYaw())
+                return {
+                    "status": "failed",
+                    "reason": f"the {which} pose ({pose[0]:.1f}, {pose[1]:.1f}, "
+                    f"{pose[2]:.2f}) is not free for the robot's footprint",
+                    "time": time.perf_counter() - started,
+                    "path": [],
+                    "length": math.inf,
+                    "valid": False,
+                    "collision_checks": checks(),
+                    "stats": {"time_inside": time.perf_counter() - started},
+                }
     ss.setStartAndGoalStates(start, goal)
     objective = ob.PathLengthOptimizationObjective(si)
     if planner.cost_threshold is not None:

@@ -169,3 +169,46 @@ def test_a_child_forked_while_another_thread_plans_can_plan():
         return planners.make("rrtconnect", max_checks=2000).plan(PROBLEM).solved
 
     assert child_runs_while_lock_held(ompl_planners._in_process, plans, 20.0)
+
+
+def test_an_se2_goal_the_footprint_cannot_take_fails_at_once():
+    # OMPL would wait for a valid goal until the clock stops it, making no checks: the
+    # adapter refuses the pose first, and says which one
+    obstacles = np.array([[400.0, 300.0, 40.0]])
+    footprint = (148.0, 92.0, -42.0)
+    problem = planners.Problem(
+        start=np.array([200.0, 300.0, 0.0]),
+        goal=np.array([470.0, 300.0, 0.0]),  # its tail over the obstacle
+        obstacles=obstacles,
+        time_limit=5.0,
+        seed=1,
+        footprint=footprint,
+    )
+    plan = planners.make("rrtconnect-reedsshepp", max_checks=1000).plan(problem)
+    assert plan.status == "failed" and "goal pose" in plan.reason and plan.time < 1.0
+    # facing back, the tail of a robot at x = 300 reaches over the disc (from x = 360)
+    start_bad = problem.replace(
+        start=np.array([300.0, 300.0, math.pi]), goal=np.array([150.0, 300.0, 0.0])
+    )
+    plan = planners.make("rrtconnect-reedsshepp", max_checks=1000).plan(start_bad)
+    assert plan.status == "failed" and "start pose" in plan.reason
+    # a little further on, facing back, it fits, and is planned to
+    ok = problem.replace(goal=np.array([480.0, 300.0, math.pi]))  # its front 8 px clear
+    assert planners.make("rrtconnect-reedsshepp", max_checks=20000).plan(ok).solved
+
+
+@pytest.mark.parametrize("heading", [math.pi, -math.pi, 3 * math.pi, -2.5])
+def test_any_se2_heading_is_a_goal(heading):
+    # OMPL's SO(2) bounds hold [-pi, pi): a yaw of exactly pi was an "invalid goal", found
+    # only when the clock ran out
+    problem = planners.Problem(
+        start=np.array([200.0, 300.0, 0.0]),
+        goal=np.array([480.0, 300.0, heading]),
+        obstacles=np.array([[400.0, 300.0, 40.0]]) if abs(heading) > 3 else np.zeros((0, 3)),
+        time_limit=5.0,
+        seed=1,
+        footprint=(148.0, 92.0, -42.0),
+    )
+    plan = planners.make("rrtconnect-reedsshepp", max_checks=20000).plan(problem)
+    assert plan.solved, plan.reason
+    assert math.cos(plan.path[-1, 2] - heading) == pytest.approx(1.0, abs=1e-6)
