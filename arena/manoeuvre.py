@@ -155,26 +155,36 @@ class Manoeuvre:
 
 def _goals(path: np.ndarray, reach: tuple[float, ...], end_heading: float | None = None):
     """Poses on ``path`` at the arc lengths ``reach`` from its start (its end, if shorter),
-    then its end (facing ``end_heading``, if given), each facing along the path there and
-    then turned by ever more, either way, up to facing back along it: where the pose along
-    the path does not fit, one turned may."""
+    then its end (facing ``end_heading``, if given), then points round the end: each facing
+    along the path there and then turned by ever more, either way, up to facing back along
+    it (where the pose along the path does not fit, one turned may)."""
     pts = np.asarray(path, dtype=float)[:, :2]
     if len(pts) < 2:
         return
     steps = np.hypot(*np.diff(pts, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(steps)])
     seen: list[tuple[float, float]] = []
+    points = []
     for d in (*reach, s[-1]):
         d = min(d, s[-1])
         k = min(max(int(np.searchsorted(s, d)), 1), len(pts) - 1)
         t = (d - s[k - 1]) / steps[k - 1] if steps[k - 1] > 0 else 1.0
         x, y = pts[k - 1] + t * (pts[k] - pts[k - 1])
+        heading = math.atan2(*(pts[k] - pts[k - 1])[::-1])
+        points.append((x, y, heading))
+    x, y, heading = points[-1]
+    if end_heading is not None:
+        points[-1] = (x, y, end_heading)
+    # then round the end: a goal need not be reached exactly (a vantage point, a hiding
+    # place), and where the footprint does not fit there it may a little way off
+    for radius in _AROUND:
+        for k in range(8):
+            a = 2 * math.pi * k / 8
+            points.append((x + radius * math.cos(a), y + radius * math.sin(a), points[-1][2]))
+    for x, y, heading in points:
         if any(math.hypot(x - a, y - b) < 1.0 for a, b in seen):
             continue
         seen.append((x, y))
-        heading = math.atan2(*(pts[k] - pts[k - 1])[::-1])
-        if d == s[-1] and end_heading is not None:
-            heading = end_heading
         for turn in _TURNS:
             yield np.array([x, y, heading + turn])
 
@@ -183,6 +193,8 @@ def _goals(path: np.ndarray, reach: tuple[float, ...], end_heading: float | None
 _TURNS = (0.0, *[sign * k * math.pi / 8 for k in range(1, 8) for sign in (1, -1)], math.pi)
 #: plans a manoeuvre tries before giving up (each spends up to its check budget)
 _ATTEMPTS = 3
+#: px from the path's end that :func:`_goals` tries round it
+_AROUND = (30.0, 60.0)
 
 
 class Stall:

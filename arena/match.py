@@ -413,15 +413,19 @@ def _observe(side: _Side, world: World, scene, truth_free, image) -> Observation
 
 def _way_on(nav: Navigator, obs: Observation, decision: Decision):
     """Where the robot is to go on from here, and how far that is (px): the rest of the
-    path it follows; with none, straight to a goal farther than :data:`FAR_GOAL` (one the
-    planner found no way to); ``None`` with neither (standing, aiming, turning in place)."""
+    path it follows to its goal; else (no path, or one that ends short of the goal: the
+    planner's disc found no way there) straight to a goal farther than :data:`FAR_GOAL`;
+    ``None`` with neither (standing, aiming, turning in place)."""
+    goal = None if decision.goal is None else np.asarray(decision.goal[:2], float)
     if nav.path is not None and nav.follower is not None and not nav.follower.done:
-        rest, k = left_to_go(nav.path, obs.own)
-        return np.vstack([obs.own[None, :2], nav.path[k + 1 :, :2]]), rest
-    if decision.goal is not None:
-        far = float(np.hypot(*(np.asarray(decision.goal[:2], float) - obs.own[:2])))
+        short = goal is not None and float(np.hypot(*(nav.path[-1, :2] - goal))) > FAR_GOAL
+        if not short:
+            rest, k = left_to_go(nav.path, obs.own)
+            return np.vstack([obs.own[None, :2], nav.path[k + 1 :, :2]]), rest
+    if goal is not None:
+        far = float(np.hypot(*(goal - obs.own[:2])))
         if far > FAR_GOAL:
-            return np.vstack([obs.own[:2], decision.goal[:2]]), far
+            return np.vstack([obs.own[:2], goal]), far
     return None
 
 

@@ -132,11 +132,14 @@ def test_no_manoeuvre_from_a_pose_that_overlaps_an_obstacle():
     )
 
 
-def test_the_attacker_boxed_in_by_the_edge_gets_its_shot():
-    # contested seed 3 against a robot that stays put: it used to turn back and forth by
-    # the image edge until the time limit; a planned manoeuvre gets it out
+@pytest.mark.parametrize("seed", [3, 51, 78])
+def test_the_attacker_boxed_in_gets_its_shot(seed):
+    # contested seeds against a robot that stays put, each a timeout before: 3, turning
+    # back and forth by the image edge; 51 and 78, hemmed in by three obstacles where the
+    # planner's disc (kept 120 px from the edge, to turn anywhere) finds no way on, while
+    # the footprint, driven lengthwise, has one. A planned manoeuvre gets it out
     teams = [Team(t, "rrtconnect", "pi", "truth") for t in ("attack", "idle")]
-    result = play(MatchSpec("contested", 3, *teams, time_limit=30.0, seed=3))
+    result = play(MatchSpec("contested", seed, *teams, time_limit=30.0, seed=seed))
     assert result.outcome == "hit" and result.counts.collisions == 0
     assert result.counts.planned_manoeuvres >= 1
 

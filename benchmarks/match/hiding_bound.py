@@ -8,8 +8,9 @@ sideways to follow a shadow that swings as the attacker moves. This measures wha
 tactic for that robot can beat: a hider that moves in any direction at the robot's top
 speed (100 px/s) and turns at its top turning rate (1.65 rad/s) at once, every tick
 straight for the nearest pose whose whole footprint is hidden from the attacker's laser
-(:func:`arena.hiding.hide_pose`, 4 px inside the shadow, any heading, from anywhere the
-laser can be within 30 px where there is such a pose, else from where it is), never planning,
+(:func:`arena.hiding.hide_pose`, 4 px inside the shadow, any heading; hidden from the
+laser where it is, or, the second ghost, from anywhere it can be within 30 px where there
+is such a pose), never planning,
 never stopping to turn; the attacker is the real one (rrtconnect, PI, ground truth). Each
 ``contested`` seed is played three ways: against ``idle``, against ``hide`` and against
 the ghost. A ghost hit rate close to idle's says the game's geometry, not the tactic,
@@ -31,13 +32,15 @@ from arena.game.shadow import viewpoints
 from arena.game.world import World
 from arena.match import MatchSpec, Team, play
 
-#: px: the ghost hides from anywhere the attacker's laser can be within about 0.3 s, where
-#: it can (as ``hide`` does)
+#: px: the ghost hides from anywhere the attacker's laser can be within this much (0.3 s at
+#: top speed), where it can, as ``hide`` does; its other variant hides from the laser now
 REACH = 30.0
 
 
 class GhostWorld(World):
     """The world with robot B moved as the holonomic ghost before each step."""
+
+    reach = REACH
 
     def step(self, commands, dt):
         if self.outcome is None:
@@ -48,7 +51,7 @@ class GhostWorld(World):
         spec = self.specs["B"]
         own, laser = self.pose("B"), spec.laser_point(self.pose("A"))
         w, h = self.size
-        for reach in (REACH, 0.0):  # hidden from where the laser can be soon, else from now
+        for reach in (self.reach, 0.0):  # hidden from where the laser can be soon, else now
             goal, _ = hiding.hide_pose(
                 own, viewpoints(laser, reach), self.obstacles, spec.footprint_dims,
                 (0.0, 0.0, w, h),
@@ -88,7 +91,8 @@ class GhostWorld(World):
 
 def _one(args: tuple[str, int]) -> tuple[str, int, str, float]:
     opponent, seed = args
-    ghost = opponent == "ghost"
+    ghost = opponent.startswith("ghost")
+    GhostWorld.reach = REACH if opponent == "ghost, 30 px ahead" else 0.0
     match.World = GhostWorld if ghost else World
     spec = MatchSpec(
         "contested",
@@ -107,7 +111,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=100)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    opponents = ("idle", "hide", "ghost")
+    opponents = ("idle", "hide", "ghost", "ghost, 30 px ahead")
     jobs = [(o, s) for o in opponents for s in range(args.seeds)]
     with get_context("fork").Pool(args.workers) as pool:
         rows = pool.map(_one, jobs, chunksize=4)
