@@ -105,7 +105,7 @@ class Manoeuvre:
                 goal=goal,
                 obstacles=obstacles,
                 bounds=image,
-                time_limit=2.0,  # a backstop: the check budget ends it first
+                time_limit=10.0,  # a backstop only: the check budget ends it first
                 seed=int(round(now * 1000)) % 2**31,
                 footprint=footprint,
             )
