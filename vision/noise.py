@@ -27,7 +27,7 @@ _MAD_PAIR = 0.6744897501960817 * math.sqrt(2.0)
 _CLIPPED = 250
 
 
-def noise_level(frame: np.ndarray, step: int = 8) -> float:
+def noise_level(frame: np.ndarray, step: int = 16) -> float:
     """The camera noise's standard deviation (grey levels, per channel) in ``frame``, an
     RGB ``uint8`` image, from pairs of horizontal neighbours every ``step`` px (pairs with a
     channel near 0 or 255, where the camera clips the noise, left out); 0 when there are
@@ -38,7 +38,9 @@ def noise_level(frame: np.ndarray, step: int = 8) -> float:
 @njit(cache=True, nogil=True)
 def _noise(frame, step):  # pragma: no cover - compiled
     h, w = frame.shape[0], frame.shape[1]
-    diffs = np.empty(3 * ((h + step - 1) // step) * ((w + step - 1) // step))
+    # the differences are whole grey levels: a histogram gives the median and the trimmed
+    # mean square without sorting
+    hist = np.zeros(256, np.int64)
     n = 0
     for y in range(step // 2, h, step):
         for x in range(step // 2, w - 1, step):
@@ -51,13 +53,28 @@ def _noise(frame, step):  # pragma: no cover - compiled
             if not usable:
                 continue
             for k in range(3):
-                diffs[n] = abs(float(frame[y, x + 1, k]) - float(frame[y, x, k]))
+                # signed: uint8 arithmetic would wrap (and index out of the histogram)
+                hist[abs(np.int64(frame[y, x + 1, k]) - np.int64(frame[y, x, k]))] += 1
                 n += 1
     if n < 30:
         return 0.0
-    d = diffs[:n]
+    median = (_order(hist, (n - 1) // 2) + _order(hist, n // 2)) / 2.0
     # the median is robust but coarse (whole grey levels); the mean square of the pairs
     # within 3.5 sigma of it is not (the edge pairs are beyond)
-    reach = 3.5 * math.sqrt(2.0) * np.median(d) / _MAD_PAIR + 1.0
-    inside = d[d <= reach]
-    return math.sqrt(np.mean(inside * inside) / 2.0)
+    reach = 3.5 * math.sqrt(2.0) * median / _MAD_PAIR + 1.0
+    count = total = 0.0
+    for d in range(min(int(math.floor(reach)), 255) + 1):
+        count += hist[d]
+        total += hist[d] * d * d
+    return math.sqrt(total / count / 2.0)
+
+
+@njit(cache=True, nogil=True)
+def _order(hist, k):  # pragma: no cover - compiled
+    """The ``k``-th smallest value (0-based) of the values a histogram counts."""
+    seen = 0
+    for v in range(len(hist)):
+        seen += hist[v]
+        if seen > k:
+            return float(v)
+    return float(len(hist) - 1)
