@@ -114,7 +114,11 @@ def perceive(
             min(int((x0 + bw) * SCALE) + 6, w),
             min(int((y0 + bh) * SCALE) + 6, h),
         )
-        found += _analyse(frame, roi, coef, classes, grid.labels, k, (SCALE, SCALE), resid)
+        # (at the fixed residual its edge fit and the joining of split discs were tuned for:
+        # wider, noisy edge points split a disc in two in 1.5 % of noisy trap frames)
+        found += _analyse(
+            frame, roi, coef, classes, grid.labels, k, (SCALE, SCALE), _MIX_RESIDUAL
+        )  # fmt: skip
     if general:
         found = _dedupe(found)
     found = _without_robot_parts(found, classes.ring_class, classes.names, (w, h))
