@@ -65,6 +65,7 @@ class Manoeuvre:
 
     @property
     def active(self) -> bool:
+        """Whether a manoeuvre is being driven."""
         return self.follower is not None
 
     def plan(
@@ -148,9 +149,6 @@ class Manoeuvre:
                 self.follower = None
                 return None
         return left, right
-
-    def cancel(self) -> None:
-        self.follower = None
 
 
 def _goals(path: np.ndarray, reach: tuple[float, ...], end_heading: float | None = None):

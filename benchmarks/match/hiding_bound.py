@@ -1,6 +1,7 @@
 """How well could any hider do? A bound: a holonomic ghost against the real attacker.
 
-Run: ``python benchmarks/match/hiding_bound.py [--seeds 100] [--workers 2]``.
+Run: ``python benchmarks/match/hiding_bound.py [--seeds 100] [--workers 2]
+[--obstacle-scale 1.0]``.
 
 The course robot is wider (84 px) than any obstacle (71-79 px across), so its body fits
 in a shadow only where the shadow has widened, and a differential drive cannot slide
@@ -20,6 +21,7 @@ decides: a body wider than the obstacles cannot stay hidden from an attacker tha
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from multiprocessing import get_context
 
@@ -28,6 +30,9 @@ import numpy as np
 import arena.match as match
 from arena import hiding
 from arena.compare.metrics import wilson
+from arena.game.robot import RobotSpec
+from arena.game.scenario import Scenario
+from arena.game.scenarios import generate
 from arena.game.shadow import viewpoints
 from arena.game.world import World
 from arena.match import MatchSpec, Team, play
@@ -89,13 +94,32 @@ class GhostWorld(World):
         )
 
 
-def _one(args: tuple[str, int]) -> tuple[str, int, str, float]:
-    opponent, seed = args
+def scenario(seed: int, scale: float) -> Scenario | None:
+    """Contested seed ``seed`` with every obstacle's radius times ``scale``; ``None`` when
+    the wider obstacles reach a robot's start (the seed is left out, and counted)."""
+    base = generate("contested", seed)
+    if scale == 1.0:
+        return base
+    wide = base.obstacles.copy()
+    wide[:, 2] *= scale
+    try:
+        out = dataclasses.replace(base, obstacles=wide)
+        out.validate(RobotSpec())
+    except ValueError:
+        return None
+    return out
+
+
+def _one(args: tuple[str, int, float]) -> tuple[str, int, str | None, float]:
+    opponent, seed, scale = args
     ghost = opponent.startswith("ghost")
     GhostWorld.reach = REACH if opponent == "ghost, 30 px ahead" else 0.0
     match.World = GhostWorld if ghost else World
+    world = scenario(seed, scale)
+    if world is None:
+        return opponent, seed, None, math.nan
     spec = MatchSpec(
-        "contested",
+        world,
         seed,
         Team("attack", "rrtconnect", "pi", "truth"),
         Team("idle" if ghost else opponent, "rrtconnect", "pi", "truth"),
@@ -110,12 +134,25 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=100)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--obstacle-scale",
+        type=float,
+        default=1.0,
+        help="every obstacle's radius times this (the seeds where they reach a start are "
+        "left out): does hiding work once the obstacles are wider than the robot?",
+    )
     args = parser.parse_args()
-    opponents = ("idle", "hide", "ghost", "ghost, 30 px ahead")
-    jobs = [(o, s) for o in opponents for s in range(args.seeds)]
+    opponents = ("idle", "hide-report", "hide", "ghost", "ghost, 30 px ahead")
+    jobs = [(o, s, args.obstacle_scale) for o in opponents for s in range(args.seeds)]
     with get_context("fork").Pool(args.workers) as pool:
         rows = pool.map(_one, jobs, chunksize=4)
-    print(f"contested seeds 0-{args.seeds - 1}, 30 s, attacker rrtconnect / PI / ground truth")
+    left_out = sorted({r[1] for r in rows if r[2] is None})
+    rows = [r for r in rows if r[2] is not None]
+    print(
+        f"contested seeds 0-{args.seeds - 1}, obstacles x{args.obstacle_scale:g} "
+        f"({len(left_out)} seeds left out: the obstacles reach a start), 30 s, attacker "
+        "rrtconnect / PI / ground truth"
+    )
     print()
     print("| hider | matches | hits | hit rate | 95% Wilson interval | median time to hit (s) |")
     print("|---|---|---|---|---|---|")
