@@ -387,3 +387,10 @@ def test_blobs_worked_on_their_box_equal_the_whole_mask():
         n, comp, stats, _ = cv2.connectedComponentsWithStats(whole, connectivity=8)
         n2, comp2, stats2 = perception._blobs(mask)
         assert n2 == n and np.array_equal(comp2, comp) and np.array_equal(stats2[1:], stats[1:])
+        # the stats counted in one compiled pass are OpenCV's, background row included
+        sub = (slice(3, None), slice(2, None))
+        n3, part = cv2.connectedComponents(whole[sub], connectivity=8)
+        _, _, want, _ = cv2.connectedComponentsWithStats(whole[sub], connectivity=8)
+        got = perception._component_stats(part, n3)
+        seen = want[:, 4] > 0  # (an empty background's box is OpenCV's sentinels: not ours)
+        assert np.array_equal(got[:, 4], want[:, 4]) and np.array_equal(got[seen], want[seen])

@@ -316,8 +316,9 @@ def _analyse(
 def _blobs(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
     """The blobs of one colour's ``mask``: closed over the 1-2 px seams where discs overlap,
     opened to drop thin pieces (anti-aliased rims of other colours, the laser), labelled
-    (``cv2.connectedComponentsWithStats``' count, labels and stats). Worked on the box the
-    mask fills, with a margin that keeps every operation exact."""
+    (``cv2.connectedComponentsWithStats``' count, labels and stats; the stats counted here,
+    in one pass: OpenCV's own took three times its labelling). Worked on the box the mask
+    fills, with a margin that keeps every operation exact."""
     bx, by, bw, bh = cv2.boundingRect(mask)
     h, w = mask.shape
     # even origins: OpenCV labels 2x2 blocks, so the labels' order follows the grid's parity
@@ -325,12 +326,44 @@ def _blobs(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
     ox1, oy1 = min(bx + bw + 10, w), min(by + bh + 10, h)
     sub = cv2.morphologyEx(mask[oy0:oy1, ox0:ox1], cv2.MORPH_CLOSE, _SQUARE3)
     sub = cv2.morphologyEx(sub, cv2.MORPH_OPEN, _ELLIPSE5)
-    n, part, stats, _ = cv2.connectedComponentsWithStats(sub, connectivity=8)
+    n, part = cv2.connectedComponents(sub, connectivity=8)
+    stats = _component_stats(part, n)
     comp = np.zeros(mask.shape, np.int32)
     comp[oy0:oy1, ox0:ox1] = part
     stats[:, 0] += ox0
     stats[:, 1] += oy0
     return n, comp, stats
+
+
+@njit(cache=True, nogil=True)
+def _component_stats(labels, n):  # pragma: no cover - compiled
+    """Each label's box and area, as ``cv2.connectedComponentsWithStats`` gives them
+    (rows: left, top, width, height, area; an empty label's box is undefined). The
+    background (0, most pixels) in scalars."""
+    stats = np.zeros((n, 5), np.int32)
+    h, w = labels.shape
+    for k in range(n):
+        stats[k, 0], stats[k, 1], stats[k, 2], stats[k, 3] = w, h, -1, -1
+    bx0, by0, bx1, by1, area = w, h, -1, -1, 0
+    for y in range(h):
+        for x in range(w):
+            k = labels[y, x]
+            if k == 0:
+                area += 1
+                bx0, bx1 = min(bx0, x), max(bx1, x)
+                by0, by1 = min(by0, y), max(by1, y)
+                continue
+            stats[k, 0] = min(stats[k, 0], x)
+            stats[k, 1] = min(stats[k, 1], y)
+            stats[k, 2] = max(stats[k, 2], x)
+            stats[k, 3] = max(stats[k, 3], y)
+            stats[k, 4] += 1
+    if n > 0:
+        stats[0, 0], stats[0, 1], stats[0, 2], stats[0, 3], stats[0, 4] = bx0, by0, bx1, by1, area
+    for k in range(n):
+        stats[k, 2] -= stats[k, 0] - 1
+        stats[k, 3] -= stats[k, 1] - 1
+    return stats
 
 
 def _is_ring(blob: np.ndarray, x0: int, y0: int, found: list[_Disc]) -> bool:
