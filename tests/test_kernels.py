@@ -17,7 +17,18 @@ from arena.game import render as render_mod
 from arena.game.scenarios import generate
 from arena.tactics import _line_free, line_free_reference
 from core.geometry import disc_free_mask
-from vision import discs, grid, illumination, linalg, noise, perception, scene, tracker
+from vision import (
+    discs,
+    grid,
+    illumination,
+    linalg,
+    morphology,
+    noise,
+    occluded,
+    perception,
+    scene,
+    tracker,
+)
 from vision import reference as ref
 from vision.palette import Palette
 
@@ -156,7 +167,7 @@ def test_classify_and_owner():
     labels = RNG.integers(0, 6, (20, 25)).astype(np.int32)
     for j in (1, 2, 3):
         args = (comp, j, 3, 2, 30, 25, labels, 16, 12, 4.0)
-        assert perception._owner(*args) == ref.owner(*args)
+        assert occluded._owner(*args) == ref.owner(*args)
 
 
 def test_merge_close():
@@ -394,3 +405,65 @@ def test_blobs_worked_on_their_box_equal_the_whole_mask():
         got = perception._component_stats(part, n3)
         seen = want[:, 4] > 0  # (an empty background's box is OpenCV's sentinels: not ours)
         assert np.array_equal(got[:, 4], want[:, 4]) and np.array_equal(got[seen], want[seen])
+
+
+def test_morphology_is_opencvs():
+    for _ in range(150):
+        h, w = RNG.integers(1, 60, 2)
+        mask = (RNG.random((h, w)) < RNG.uniform(0.2, 0.95)).astype(np.uint8)
+        for k in (3, 5, 9):
+            assert np.array_equal(morphology.dilate(mask, k), ref.dilate(mask, k))
+            assert np.array_equal(morphology.erode(mask, k), ref.erode(mask, k))
+        dist = morphology.distance(mask)
+        assert np.array_equal(dist, ref.distance(mask))  # bit for bit, float32
+        assert np.array_equal(morphology.dilate_max5(dist), ref.dilate_max5(dist))
+
+
+def test_chamfer_distance_closed_forms():
+    mask = np.ones((41, 41), np.uint8)
+    mask[20, 20] = 0
+    dist = morphology.distance(mask)
+    assert dist[20, 20] == 0 and dist[20, 27] == pytest.approx(7.0)  # 7 straight steps
+    assert dist[23, 23] == pytest.approx(3 * 1.4, rel=1e-6)  # 3 diagonal steps
+    assert dist[21, 22] == pytest.approx(2.1969, rel=1e-6)  # one knight's move
+    # within 2 % of the Euclidean distance everywhere (Borgefors' bound for 5x5)
+    ys, xs = np.mgrid[0:41, 0:41]
+    true = np.hypot(xs - 20, ys - 20)
+    assert np.all(np.abs(dist - true) <= 0.02 * true + 1e-6)
+    assert np.all(morphology.distance(np.ones((3, 4), np.uint8)) == np.finfo(np.float32).max)
+
+
+def test_seeds_and_edge_points_match_their_twins():
+    for _ in range(60):
+        size = int(RNG.integers(30, 70))
+        ys, xs = np.mgrid[0:size, 0:size] + 0.5
+        alpha = np.zeros((size, size))
+        for _ in range(int(RNG.integers(1, 4))):
+            cx, cy, r = RNG.uniform(10, size - 10, 2).tolist() + [RNG.uniform(5, 18)]
+            alpha = np.maximum(alpha, np.clip(r + 0.5 - np.hypot(xs - cx, ys - cy), 0, 1))
+        alpha = (alpha + RNG.normal(0, 0.03, alpha.shape)).clip(0, 1).astype(np.float32)
+        valid = RNG.random((size, size)) > 0.05
+        blob = (alpha > 0.5).view(np.uint8)
+        assert np.array_equal(occluded._seeds(blob, 4.0), ref.seeds(blob, 4.0))
+        got, want = occluded._edge_points(alpha, valid, 7, 11), ref.edge_points(alpha, valid, 7, 11)
+        assert len(got[0]) > 20 and all(
+            np.array_equal(g, v) for g, v in zip(got, want, strict=True)
+        )
+
+
+@pytest.mark.parametrize("k", [6, 7, 8, 9, 10, 11])  # trap and corridor, every style
+def test_occluded_discs_match_their_twin_on_real_frames(k, monkeypatch):
+    # the general path's compiled kernel, on the blobs perception hands it, against the
+    # plain twin that does the same blob by blob with OpenCV
+    calls = []
+
+    def spy(*args):
+        out = occluded.blob_circles(*args)
+        calls.append((args, out))
+        return out
+
+    monkeypatch.setattr(perception, "blob_circles", spy)
+    perception.perceive(FRAMES[k], "A")
+    assert calls and sum(len(out) for _, out in calls) >= 2
+    for args, out in calls:
+        assert np.array_equal(out, ref.blob_circles(*args))

@@ -8,14 +8,14 @@ A pixel a disc of colour ``c`` partly covers, over a surface of colour ``u``, is
 centre and second moment come from the coverage map's moments, to a small fraction of a
 pixel. :func:`whole_discs` does that for every region of the detection grid in one compiled
 pass; what it cannot vouch for (a disc occluded, cut by the image edge, merged with a
-neighbour) goes to :func:`seeds` and :func:`fit_edges`.
+neighbour) goes to :mod:`vision.occluded`, which seeds circles and refines them on their
+visible edges with :func:`_fit_points` and :func:`_join_split`.
 """
 
 from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 from numba import njit
 
@@ -75,76 +75,32 @@ def is_whole_disc(cut, hidden, support, roundness):  # pragma: no cover - compil
     return not cut and hidden <= WHOLE_HIDDEN * support and roundness < WHOLE_ROUNDNESS
 
 
-#: seeds nearer each other than this share of the larger one's depth are one disc's
-_SEED_APART = 0.7
-
-
-def seeds(mask: np.ndarray, min_radius: float) -> list[tuple[float, float, float]]:
-    """Initial circles ``(x, y, r)`` (ROI pixel coordinates) at the distance transform's
-    peaks: one per disc of a merged chain, greedily, strongest first."""
-    dist = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5)
-    peak = (dist >= cv2.dilate(dist, np.ones((5, 5), np.uint8))) & (dist >= min_radius)
-    ys, xs = np.nonzero(peak)
-    order = np.argsort(-dist[ys, xs])
-    chosen: list[tuple[float, float, float]] = []
-    for i in order:
-        x, y, r = float(xs[i]) + 0.5, float(ys[i]) + 0.5, float(dist[ys[i], xs[i]])
-        if all(math.hypot(x - cx, y - cy) > _SEED_APART * max(r, cr) for cx, cy, cr in chosen):
-            chosen.append((x, y, r))
-    return chosen
-
-
-def fit_edges(
-    alpha: np.ndarray,
-    valid: np.ndarray,
-    xs: np.ndarray,
-    ys: np.ndarray,
-    circles: list[tuple[float, float, float]],
-    bands: tuple[float, ...] = (6.0, 4.0, 2.5, 1.5, 1.5, 1.5),
-) -> list[tuple[float, float, float]]:
-    """Refine ``circles`` on their visible edges.
+@njit(cache=True, nogil=True)
+def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
+    """Refine ``circles`` on their visible edges ``(ex, ey)`` of coverage ``ea``.
 
     A pixel of partial coverage ``alpha`` straddles the edge, which lies ``alpha - 1/2`` px
     beyond its centre along the radius; those sub-pixel edge points, each given to the
     circle whose rim is nearest, are fitted by least squares (Kasa's algebraic fit), in
-    passes that take edge points ever nearer the current rim (``bands``, px): wide at first,
-    since a seed from a partly hidden disc can be several px off.
-    Pixels that are not ``valid`` (covered by another object, outside the image) say
-    nothing about the edge and are left out.
-    """
-    # partial pixels on the boundary of the half-covered mask (noise makes interior and
-    # exterior pixels look partial too; they are not edge evidence)
-    half = (alpha > 0.5).astype(np.uint8)
-    kernel = np.ones((3, 3), np.uint8)
-    half |= (~valid & cv2.morphologyEx(half, cv2.MORPH_CLOSE, kernel).astype(bool)).astype(np.uint8)
-    band_mask = cv2.dilate(half, kernel).astype(bool) & ~cv2.erode(half, kernel).astype(bool)
-    edge = valid & band_mask & (alpha > 0.02) & (alpha < 0.98)
-    ex, ey, ea = xs[edge], ys[edge], alpha[edge]
-    if not circles:
-        return []
-    seeds_ = np.array(circles, dtype=float).reshape(-1, 3)
-    ex, ey, ea, bands_ = ex.astype(float), ey.astype(float), ea.astype(float), np.array(bands)
-    fitted = _join_split(ex, ey, ea, _fit_points(ex, ey, ea, seeds_, bands_), bands_)
-    return [tuple(c) for c in fitted.tolist()]
-
-
-@njit(cache=True, nogil=True)
-def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
-    """:func:`fit_edges`' passes over the edge points ``(ex, ey)`` of coverage ``ea``."""
+    passes that take edge points ever nearer the current rim (``bands``, px): wide at
+    first, since a seed from a partly hidden disc can be several px off. Points covered by
+    another object or outside the image say nothing about the edge and are not given."""
     out = circles.copy()
     n = len(ex)
     owner = np.empty(n, np.int64)
     rim = np.empty(n)
+    reach = np.empty(n)  # each point's distance from its circle's centre
     for band in bands:
         if len(out) == 0 or n < 8:
             break
         for i in range(n):  # each point goes to the circle whose rim is nearest
-            best, arg = np.inf, 0
+            best, arg, at = np.inf, 0, 0.0
             for k in range(len(out)):
-                d = abs(math.hypot(ex[i] - out[k, 0], ey[i] - out[k, 1]) - out[k, 2])
+                c = math.hypot(ex[i] - out[k, 0], ey[i] - out[k, 1])
+                d = abs(c - out[k, 2])
                 if d < best:
-                    best, arg = d, k
-            owner[i], rim[i] = arg, best
+                    best, arg, at = d, k, c
+            owner[i], rim[i], reach[i] = arg, best, at
         new = out.copy()
         for k in range(len(out)):
             cx, cy = out[k, 0], out[k, 1]
@@ -163,7 +119,7 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
             for i in range(n):
                 if owner[i] == k and rim[i] < band:
                     # the edge lies alpha - 1/2 px beyond the pixel centre, radially
-                    d = max(math.hypot(ex[i] - cx, ey[i] - cy), 1e-9)
+                    d = max(reach[i], 1e-9)
                     shift = ea[i] - 0.5
                     qx = ex[i] + shift * (ex[i] - cx) / d - mx
                     qy = ey[i] + shift * (ey[i] - cy) / d - my

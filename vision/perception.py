@@ -28,18 +28,11 @@ import cv2
 import numpy as np
 from numba import njit
 
-from vision.discs import (
-    COV_LEFT,
-    COV_RED,
-    coverage_map,
-    fit_edges,
-    is_whole_disc,
-    seeds,
-    whole_discs,
-)
+from vision.discs import whole_discs
 from vision.grid import Grid, nearest, squared_norms
 from vision.illumination import fit_gain
 from vision.noise import noise_level
+from vision.occluded import RING_REACH, blob_circles
 from vision.palette import Palette
 from vision.scene import Scene, SceneObject
 
@@ -279,37 +272,25 @@ def _analyse(
     # background inside the chain's bend, and other regions' objects)
     near = cv2.dilate((labels == region).view(np.uint8), _SQUARE5)
     even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64, near, int(scale[0]))
-    xs = np.broadcast_to(np.arange(x0, x1, dtype=np.float32)[None, :] + 0.5, cls.shape)
-    ys = np.broadcast_to(np.arange(y0, y1, dtype=np.float32)[:, None] + 0.5, cls.shape)
     out: list[_Disc] = []
     counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()[: len(classes.rgb)]
     ring = classes.ring_class
     # the ring's colour last: a dark blob wholly round a marker found here is its ring
     order = sorted(range(len(counts)), key=lambda c: c == ring)
     for c in order:
-        count = counts[c]
-        if c < 2 or c >= classes.plate_class or count < math.pi * _MIN_RADIUS**2:
+        if c < 2 or c >= classes.plate_class or counts[c] < math.pi * _MIN_RADIUS**2:
             continue
         n, comp, stats = _blobs((cls == c).view(np.uint8))
-        for j in range(1, n):
-            bx0, by0, bw, bh, area = stats[j].tolist()
-            if area < math.pi * _MIN_RADIUS**2:
-                continue
-            # keep blobs of this region only (neighbouring regions' boxes overlap): the
-            # region most of its pixels fall in at the detection scale
-            if _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale[0]) != region:
-                continue
-            # work in the blob's own window: a chain's box holds many blobs
-            wy0, wy1 = max(by0 - 8, 0), min(by0 + bh + 8, cls.shape[0])
-            wx0, wx1 = max(bx0 - 8, 0), min(bx0 + bw + 8, cls.shape[1])
-            win = np.s_[wy0:wy1, wx0:wx1]
-            blob = comp[win] == j
-            if c == ring and _is_ring(blob, x0 + wx0, y0 + wy0, out):
-                continue
-            sub_roi = (x0 + wx0, y0 + wy0, x0 + wx1, y0 + wy1)
-            out += _circles(
-                even[win], cls[win], c, blob, xs[win], ys[win], classes, sub_roi, (w, h), resid
-            )
+        markers = np.array([(d.x, d.y) for d in out if d.kind != "obstacle"]).reshape(-1, 2)
+        rows = blob_circles(
+            comp, stats, n, even, cls, c, ring, labels, region, x0, y0, scale[0],
+            classes.rgb64, resid, _RING_BODY, classes.surfaces, (w, h), _MIN_RADIUS, markers,
+        )  # fmt: skip
+        kind = classes.roles.get(c, "obstacle")
+        out += [
+            _Disc(x, y, r, kind if marker else "obstacle", classes.names[c], (red, green, blue))
+            for x, y, r, marker, red, green, blue in rows.tolist()
+        ]
     return out
 
 
@@ -366,20 +347,6 @@ def _component_stats(labels, n):  # pragma: no cover - compiled
     return stats
 
 
-def _is_ring(blob: np.ndarray, x0: int, y0: int, found: list[_Disc]) -> bool:
-    """Whether every pixel of ``blob`` (origin ``x0, y0``) lies within ``_RING_REACH`` of
-    one marker among ``found``: the dark ring round a course marker, whole or in pieces,
-    not an obstacle (nothing else fits there beside a robot's marker)."""
-    markers = [(d.x, d.y) for d in found if d.kind != "obstacle"]
-    if not markers:
-        return False
-    ys, xs = np.nonzero(blob)
-    xs, ys = xs + (x0 + 0.5), ys + (y0 + 0.5)
-    return any(
-        float(np.max((xs - mx) ** 2 + (ys - my) ** 2)) < _RING_REACH**2 for mx, my in markers
-    )
-
-
 _ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
 _SQUARE3 = np.ones((3, 3), np.uint8)  # closes the 1-2 px seams where discs overlap
 
@@ -398,9 +365,13 @@ def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cove
     even = np.empty((y1 - y0, x1 - x0, 3), np.float32)
     cls = np.full((y1 - y0, x1 - x0), UNSEEN, np.uint8)
     gh, gw = cells.shape
+    column = np.empty(x1 - x0, np.int64)  # each column's cell (no division per pixel)
+    for x in range(x0, x1):
+        column[x - x0] = min(x // step, gw - 1)
     for y in range(y0, y1):
+        row = cells[min(y // step, gh - 1)]
         for x in range(x0, x1):
-            if not cells[min(y // step, gh - 1), min(x // step, gw - 1)]:
+            if not row[column[x - x0]]:
                 even[y - y0, x - x0, 0], even[y - y0, x - x0, 1] = rgb[0, 0], rgb[0, 1]
                 even[y - y0, x - x0, 2] = rgb[0, 2]
                 continue
@@ -412,48 +383,7 @@ def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cove
     return even, cls
 
 
-@njit(cache=True, nogil=True)
-def _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale):  # pragma: no cover
-    """The detection-grid region most of blob ``j``'s pixels fall in (0: none)."""
-    votes = np.zeros(labels.max() + 1, np.int64)
-    gh, gw = labels.shape
-    for y in range(by0, by0 + bh):
-        ly = min(int((y + y0) / scale), gh - 1)
-        for x in range(bx0, bx0 + bw):
-            if comp[y, x] == j:
-                votes[labels[ly, min(int((x + x0) / scale), gw - 1)]] += 1
-    votes[0] = 0
-    return int(np.argmax(votes)) if votes.max() > 0 else 0
-
-
-def _circles(even, cls, c, blob, xs, ys, classes: _Classes, roi, size, resid: float) -> list:
-    blob8 = blob.view(np.uint8)
-    support = cv2.dilate(blob8, _SQUARE5)
-    ring = cv2.dilate(support, _SQUARE9)
-    x0, y0, x1, y1 = roi
-    marker, alpha, valid, st = coverage_map(
-        even, cls, blob8, support, ring, c, classes.rgb64, resid, _RING_BODY,
-        classes.surfaces, x0, y0,
-    )  # fmt: skip
-    cx, cy, area, roundness, hidden, count = st[:COV_LEFT].tolist()
-    left, top, right, bottom = st[COV_LEFT : COV_LEFT + 4].tolist()
-    w, h = size
-    cut = (x0 == 0 and left) or (y0 == 0 and top) or (x1 == w and right) or (y1 == h and bottom)
-    if is_whole_disc(bool(cut), hidden, count, roundness):
-        circles = [(cx, cy, math.sqrt(area / math.pi))]
-    else:
-        init = seeds(blob, _MIN_RADIUS)
-        circles = [(s[0] + x0, s[1] + y0, s[2]) for s in init] or [
-            (cx, cy, math.sqrt(area / math.pi))
-        ]
-        circles = fit_edges(alpha, valid, xs, ys, circles)
-    kind = classes.roles.get(c, "obstacle") if marker else "obstacle"
-    mean = tuple(st[COV_RED : COV_RED + 3].tolist())
-    return [_Disc(x, y, r, kind, classes.names[c], mean) for x, y, r in circles]
-
-
 _SQUARE5 = np.ones((5, 5), np.uint8)
-_SQUARE9 = np.ones((9, 9), np.uint8)
 
 
 def _dark_cells_explained(grid: Grid, discs: np.ndarray, fallback: np.ndarray, ring: int):
@@ -510,7 +440,7 @@ def _lone_dark_discs(frame, coef, classes, grid: Grid, discs, fallback, ring: in
 
 #: a dark disc centred this near a marker is its ring, px; a small one (radius under
 #: _WHEEL_RADIUS) this near, a wheel beside it
-_RING_REACH, _WHEEL_REACH, _WHEEL_RADIUS = 34.0, 56.0, 9.0
+_RING_REACH, _WHEEL_REACH, _WHEEL_RADIUS = RING_REACH, 56.0, 9.0
 
 
 def _without_robot_parts(

@@ -25,12 +25,18 @@ from vision.discs import (
     _RING_COS,
     _RING_SIN,
     _SATURATED,
+    COV_LEFT,
+    COV_RED,
     COVERAGE_FIELDS,
     DISC_FIELDS,
     FIT_FIELDS,
     WHOLE_HIDDEN,
     WHOLE_ROUNDNESS,
+    _fit_points,
+    _join_split,
 )
+from vision.discs import coverage_map as _coverage_map
+from vision.occluded import BANDS, CIRCLE_FIELDS, RING_REACH, SEED_APART, WINDOW_MARGIN
 
 # --- vision.linalg -------------------------------------------------------------------------
 
@@ -184,7 +190,7 @@ def classify(frame, x0, y0, x1, y1, coef, rgb, cells, step) -> tuple[np.ndarray,
 
 
 def owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) -> int:
-    """:func:`vision.perception._owner`: the grid region most of blob ``j`` falls in."""
+    """:func:`vision.occluded._owner`: the grid region most of blob ``j`` falls in."""
     ys, xs = np.nonzero(comp[by0 : by0 + bh, bx0 : bx0 + bw] == j)
     gh, gw = labels.shape
     ly = np.minimum(((ys + by0 + y0) / scale).astype(int), gh - 1)
@@ -491,3 +497,108 @@ def vouch(rows, seeds, reach) -> bool:
         ):
             return False
     return True
+
+
+# --- vision.morphology ---------------------------------------------------------------------
+
+
+def dilate(mask: np.ndarray, k: int) -> np.ndarray:
+    """:func:`vision.morphology.dilate`."""
+    return cv2.dilate(mask, np.ones((k, k), np.uint8))
+
+
+def erode(mask: np.ndarray, k: int) -> np.ndarray:
+    """:func:`vision.morphology.erode`."""
+    return cv2.erode(mask, np.ones((k, k), np.uint8))
+
+
+def dilate_max5(img: np.ndarray) -> np.ndarray:
+    """:func:`vision.morphology.dilate_max5`."""
+    return cv2.dilate(img, np.ones((5, 5), np.uint8))
+
+
+def distance(mask: np.ndarray) -> np.ndarray:
+    """:func:`vision.morphology.distance`: OpenCV's 5x5 chamfer distance transform."""
+    return cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 5)
+
+
+# --- vision.occluded -----------------------------------------------------------------------
+
+
+def blob_circles(
+    comp, stats, n, even, cls, c, ring_class, labels, region, x0, y0, scale,
+    rgb, resid, ring_body, surfaces, size, min_radius, markers,
+) -> np.ndarray:  # fmt: skip
+    """:func:`vision.occluded.blob_circles`, blob by blob with OpenCV (the compiled
+    coverage map and edge fit have twins of their own above)."""
+    h, w = cls.shape
+    out = [np.empty((0, len(CIRCLE_FIELDS)))]
+    for j in range(1, n):
+        bx0, by0, bw, bh, area = stats[j].tolist()
+        if area < math.pi * min_radius**2:
+            continue
+        if owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) != region:
+            continue
+        wy0, wy1 = max(by0 - WINDOW_MARGIN, 0), min(by0 + bh + WINDOW_MARGIN, h)
+        wx0, wx1 = max(bx0 - WINDOW_MARGIN, 0), min(bx0 + bw + WINDOW_MARGIN, w)
+        win = np.s_[wy0:wy1, wx0:wx1]
+        blob = (comp[win] == j).view(np.uint8)
+        ox, oy = x0 + wx0, y0 + wy0
+        ys, xs = np.nonzero(blob)
+        if c == ring_class and any(
+            np.max((xs + ox + 0.5 - mx) ** 2 + (ys + oy + 0.5 - my) ** 2) < RING_REACH**2
+            for mx, my in markers
+        ):
+            continue
+        support = dilate(blob, 5)
+        marker, alpha, valid, st = _coverage_map(
+            even[win], cls[win], blob, support, dilate(support, 9), c, rgb, resid,
+            ring_body, surfaces, ox, oy,
+        )  # fmt: skip
+        left, top, right, bottom = st[COV_LEFT : COV_LEFT + 4]
+        cut = (
+            (ox == 0 and left)
+            or (oy == 0 and top)
+            or (x0 + wx1 == size[0] and right)
+            or (y0 + wy1 == size[1] and bottom)
+        )
+        cx, cy, s0, roundness, hidden, count = st[:COV_LEFT]
+        circles = np.array([[cx, cy, math.sqrt(s0 / math.pi)]])
+        if not is_whole_disc(bool(cut), hidden, count, roundness):
+            found = seeds(blob, min_radius) + [ox, oy, 0.0]
+            circles = found if len(found) else circles
+            ex, ey, ea = edge_points(alpha, valid, ox, oy)
+            circles = _join_split(ex, ey, ea, _fit_points(ex, ey, ea, circles, BANDS), BANDS)
+        rows = np.empty((len(circles), len(CIRCLE_FIELDS)))
+        rows[:, :3], rows[:, 3], rows[:, 4:] = circles, marker, st[COV_RED : COV_RED + 3]
+        out.append(rows)
+    return np.vstack(out)
+
+
+def seeds(mask: np.ndarray, min_radius: float) -> np.ndarray:
+    """:func:`vision.occluded._seeds`: circles ``(x, y, r)`` at the distance transform's
+    peaks (at least as deep as every pixel in their 5x5 square, and ``min_radius``), the
+    deepest first, each kept unless within 0.7 of the deeper one's depth of a kept one."""
+    dist = distance(mask)
+    peak = (dist >= dilate_max5(dist)) & (dist >= min_radius)
+    ys, xs = np.nonzero(peak)
+    order = np.argsort(-dist[ys, xs], kind="stable")
+    chosen: list[tuple[float, float, float]] = []
+    for i in order:
+        x, y, r = float(xs[i]) + 0.5, float(ys[i]) + 0.5, float(dist[ys[i], xs[i]])
+        if all(math.hypot(x - cx, y - cy) > SEED_APART * max(r, cr) for cx, cy, cr in chosen):
+            chosen.append((x, y, r))
+    return np.array(chosen).reshape(-1, 3)
+
+
+def edge_points(alpha, valid, ox, oy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`vision.occluded._edge_points`: partial pixels (coverage 0.02-0.98, not
+    hidden) on the boundary of the half-covered mask, with the hidden pixels inside its
+    closing counted as covered."""
+    half = (alpha > 0.5).astype(np.uint8)
+    closed = cv2.morphologyEx(half, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)).astype(bool)
+    half |= (~valid & closed).astype(np.uint8)
+    band = dilate(half, 3).astype(bool) & ~erode(half, 3).astype(bool)
+    edge = valid & band & (alpha > 0.02) & (alpha < 0.98)
+    ys, xs = np.nonzero(edge)
+    return xs + (ox + 0.5), ys + (oy + 0.5), alpha[edge].astype(float)

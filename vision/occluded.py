@@ -1,0 +1,221 @@
+"""The general path's circles, compiled: every blob of one colour in one region, at once.
+
+A disc the whole-disc pass cannot vouch for (partly hidden by a neighbour, cut by the
+image edge, merged with a same-coloured one) is measured blob by blob: in a window round
+the blob, the coverage of its colour over what lies under it (:func:`coverage_map`); a
+whole disc from its moments; otherwise seeds at the distance transform's peaks, one per
+disc of a merged chain, refined on the visible sub-pixel edge (:func:`_fit_points`) and
+joined where one circle explains the edge as well as two (:func:`_join_split`).
+
+The trap's and corridor's walls are chains of 20-30 discs, one blob each; done one Python
+call and a dozen OpenCV calls a blob, the calls were most of a frame's time. Here a whole
+colour's blobs are one call. The plain twin, :func:`vision.reference.blob_circles`, does the
+same with OpenCV's morphology and distance transform; the tests hold the two equal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from vision.discs import (
+    COV_AREA,
+    COV_HIDDEN,
+    COV_LEFT,
+    COV_RED,
+    COV_ROUND,
+    COV_SUPPORT,
+    COV_X,
+    COV_Y,
+    _fit_points,
+    _join_split,
+    coverage_map,
+    is_whole_disc,
+)
+from vision.morphology import dilate, dilate_max5, distance, erode
+
+#: columns of :func:`blob_circles`' rows
+CIRCLE_FIELDS = ("x", "y", "r", "marker", "red", "green", "blue")
+#: px round a blob's box: its support (5x5) and the ring round that (9x9) fit inside
+WINDOW_MARGIN = 8
+#: the edge fit's passes: edge points ever nearer the current rim (px)
+BANDS = np.array([6.0, 4.0, 2.5, 1.5, 1.5, 1.5])
+#: seeds nearer each other than this share of the larger one's depth are one disc's
+SEED_APART = 0.7
+#: a dark blob wholly within this of a marker found before is its ring (px)
+RING_REACH = 34.0
+
+
+@njit(cache=True, nogil=True)
+def blob_circles(
+    comp, stats, n, even, cls, c, ring_class, labels, region, x0, y0, scale,
+    rgb, resid, ring_body, surfaces, size, min_radius, markers,
+):  # fmt: skip  # pragma: no cover - compiled
+    """The circles of blobs ``1..n-1`` of class ``c`` (``comp``: their labels over the
+    region's box at ``x0, y0``; ``stats``: OpenCV's boxes and areas), keeping the blobs
+    whose pixels fall mostly in detection-grid ``region`` (``labels``, ``scale`` px a cell).
+    ``even``, ``cls``: the box under even light and its nearest classes. A blob of the
+    ring's class wholly round one of ``markers`` (``(k, 2)``, found before) is that
+    marker's ring, not an obstacle. ``size``: the frame's ``(w, h)``.
+
+    Returns rows of :data:`CIRCLE_FIELDS` (``marker``: 1 where the blob lies on a robot).
+    """
+    h, w = cls.shape
+    out = np.empty((0, len(CIRCLE_FIELDS)))
+    smallest = math.pi * min_radius * min_radius
+    for j in range(1, n):
+        bx0, by0, bw, bh, area = stats[j, 0], stats[j, 1], stats[j, 2], stats[j, 3], stats[j, 4]
+        if area < smallest:
+            continue
+        if _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) != region:
+            continue
+        wy0, wy1 = max(by0 - WINDOW_MARGIN, 0), min(by0 + bh + WINDOW_MARGIN, h)
+        wx0, wx1 = max(bx0 - WINDOW_MARGIN, 0), min(bx0 + bw + WINDOW_MARGIN, w)
+        blob = np.zeros((wy1 - wy0, wx1 - wx0), np.uint8)
+        for y in range(wy0, wy1):
+            for x in range(wx0, wx1):
+                blob[y - wy0, x - wx0] = comp[y, x] == j
+        ox, oy = x0 + wx0, y0 + wy0  # the window's origin in the frame
+        if c == ring_class and _is_ring(blob, ox, oy, markers):
+            continue
+        rows = _circles(
+            even[wy0:wy1, wx0:wx1], cls[wy0:wy1, wx0:wx1], c, blob, rgb, resid, ring_body,
+            surfaces, ox, oy, x0 + wx1, y0 + wy1, size, min_radius,
+        )  # fmt: skip
+        out = np.concatenate((out, rows))
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale):  # pragma: no cover - compiled
+    """The detection-grid region most of blob ``j``'s pixels fall in (0: none)."""
+    votes = np.zeros(labels.max() + 1, np.int64)
+    gh, gw = labels.shape
+    for y in range(by0, by0 + bh):
+        ly = min(int((y + y0) / scale), gh - 1)
+        for x in range(bx0, bx0 + bw):
+            if comp[y, x] == j:
+                votes[labels[ly, min(int((x + x0) / scale), gw - 1)]] += 1
+    votes[0] = 0
+    return int(np.argmax(votes)) if votes.max() > 0 else 0
+
+
+@njit(cache=True, nogil=True)
+def _is_ring(blob, ox, oy, markers):  # pragma: no cover - compiled
+    """Whether every pixel of ``blob`` (origin ``ox, oy``) lies within :data:`RING_REACH`
+    of one of ``markers``: the dark ring round a course marker, whole or in pieces."""
+    for k in range(len(markers)):
+        mx, my = markers[k, 0], markers[k, 1]
+        far = 0.0
+        for y in range(blob.shape[0]):
+            for x in range(blob.shape[1]):
+                if blob[y, x]:
+                    dx, dy = x + ox + 0.5 - mx, y + oy + 0.5 - my
+                    far = max(far, dx * dx + dy * dy)
+        if far < RING_REACH * RING_REACH:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _circles(
+    even, cls, c, blob, rgb, resid, ring_body, surfaces, ox, oy, ox1, oy1, size, min_radius
+):  # pragma: no cover - compiled
+    """One blob's circles, in its window (frame box ``ox, oy .. ox1, oy1``)."""
+    support = dilate(blob, 5)
+    around = dilate(support, 9)
+    marker, alpha, valid, st = coverage_map(
+        even, cls, blob, support, around, c, rgb, resid, ring_body, surfaces, ox, oy
+    )
+    w, h = size
+    cut = (
+        (ox == 0 and st[COV_LEFT] != 0)
+        or (oy == 0 and st[COV_LEFT + 1] != 0)
+        or (ox1 == w and st[COV_LEFT + 2] != 0)
+        or (oy1 == h and st[COV_LEFT + 3] != 0)
+    )
+    moments = np.array([[st[COV_X], st[COV_Y], math.sqrt(st[COV_AREA] / math.pi)]])
+    if is_whole_disc(cut, st[COV_HIDDEN], st[COV_SUPPORT], st[COV_ROUND]):
+        circles = moments
+    else:
+        circles = _seeds(blob, min_radius)
+        circles[:, 0] += ox
+        circles[:, 1] += oy
+        if len(circles) == 0:
+            circles = moments
+        ex, ey, ea = _edge_points(alpha, valid, ox, oy)
+        circles = _join_split(ex, ey, ea, _fit_points(ex, ey, ea, circles, BANDS), BANDS)
+    rows = np.empty((len(circles), len(CIRCLE_FIELDS)))
+    for i in range(len(circles)):
+        rows[i, 0], rows[i, 1], rows[i, 2] = circles[i, 0], circles[i, 1], circles[i, 2]
+        rows[i, 3] = marker
+        rows[i, 4], rows[i, 5], rows[i, 6] = st[COV_RED], st[COV_RED + 1], st[COV_RED + 2]
+    return rows
+
+
+@njit(cache=True, nogil=True)
+def _seeds(blob, min_radius):  # pragma: no cover - compiled
+    """Initial circles ``(x, y, r)`` (window coordinates) at the distance transform's
+    peaks: one per disc of a merged chain, greedily, deepest first (ties in raster
+    order)."""
+    dist = distance(blob)
+    top = dilate_max5(dist)
+    h, w = blob.shape
+    px, py, depth = [], [], []
+    for y in range(h):
+        for x in range(w):
+            if dist[y, x] >= top[y, x] and dist[y, x] >= min_radius:
+                px.append(x)
+                py.append(y)
+                depth.append(-dist[y, x])
+    order = np.argsort(np.array(depth, np.float32), kind="mergesort")
+    chosen = np.empty((len(order), 3))
+    m = 0
+    for i in order:
+        x, y, r = px[i] + 0.5, py[i] + 0.5, -float(depth[i])
+        apart = True
+        for k in range(m):
+            gap = math.hypot(x - chosen[k, 0], y - chosen[k, 1])
+            if gap <= SEED_APART * max(r, chosen[k, 2]):
+                apart = False
+                break
+        if apart:
+            chosen[m, 0], chosen[m, 1], chosen[m, 2] = x, y, r
+            m += 1
+    return chosen[:m]
+
+
+@njit(cache=True, nogil=True)
+def _edge_points(alpha, valid, ox, oy):  # pragma: no cover - compiled
+    """The blob's edge evidence: pixels of partial coverage on the boundary of the
+    half-covered mask (noise makes interior and exterior pixels look partial too), where
+    a hidden pixel inside the closed mask counts as covered; their centres (frame
+    coordinates, raster order) and coverage."""
+    h, w = alpha.shape
+    half = np.zeros((h, w), np.uint8)
+    for y in range(h):
+        for x in range(w):
+            half[y, x] = alpha[y, x] > np.float32(0.5)
+    closed = erode(dilate(half, 3), 3)
+    for y in range(h):
+        for x in range(w):
+            if not valid[y, x] and closed[y, x]:
+                half[y, x] = 1
+    grown, shrunk = dilate(half, 3), erode(half, 3)
+    ex, ey, ea = [], [], []
+    for y in range(h):
+        for x in range(w):
+            a = alpha[y, x]
+            if (
+                valid[y, x]
+                and grown[y, x]
+                and not shrunk[y, x]
+                and a > np.float32(0.02)
+                and a < np.float32(0.98)
+            ):
+                ex.append(float(ox + x) + 0.5)
+                ey.append(float(oy + y) + 0.5)
+                ea.append(float(a))
+    return np.array(ex), np.array(ey), np.array(ea)
