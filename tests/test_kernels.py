@@ -8,7 +8,6 @@ a kernel that drifted from its meaning fails here.
 
 import math
 
-import cv2
 import numpy as np
 import pytest
 
@@ -382,29 +381,33 @@ def test_line_of_sight_walk():
         assert got == line_free_reference(free, ax, ay, bx, by, margin)
 
 
-def test_blobs_worked_on_their_box_equal_the_whole_mask():
-    # perception._blobs crops a colour's mask to the box it fills: the same closing,
-    # opening and labels (in the same order) as on the whole mask
-    for _ in range(200):
-        h, w = RNG.integers(20, 160, 2)
-        yy, xx = np.mgrid[0:h, 0:w]
-        mask = np.zeros((h, w), np.uint8)
-        for _ in range(int(RNG.integers(0, 5))):
-            cx, cy, r = RNG.uniform(0, w), RNG.uniform(0, h), RNG.uniform(2, 30)
-            mask |= ((xx - cx) ** 2 + (yy - cy) ** 2 < r * r).astype(np.uint8)
-        mask &= (RNG.random((h, w)) > 0.02).astype(np.uint8)  # seams and holes
-        whole = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
-        whole = cv2.morphologyEx(whole, cv2.MORPH_OPEN, perception._ELLIPSE5)
-        n, comp, stats, _ = cv2.connectedComponentsWithStats(whole, connectivity=8)
-        n2, comp2, stats2 = perception._blobs(mask)
-        assert n2 == n and np.array_equal(comp2, comp) and np.array_equal(stats2[1:], stats[1:])
-        # the stats counted in one compiled pass are OpenCV's, background row included
-        sub = (slice(3, None), slice(2, None))
-        n3, part = cv2.connectedComponents(whole[sub], connectivity=8)
-        _, _, want, _ = cv2.connectedComponentsWithStats(whole[sub], connectivity=8)
-        got = perception._component_stats(part, n3)
-        seen = want[:, 4] > 0  # (an empty background's box is OpenCV's sentinels: not ours)
-        assert np.array_equal(got[:, 4], want[:, 4]) and np.array_equal(got[seen], want[seen])
+def test_blobs_grouped_by_cells_are_opencvs_over_the_whole_mask():
+    # region_circles labels each colour's mask group by group (cells that no blob spans),
+    # the twin over the whole box with OpenCV: the same circles, on random class maps
+    # whose discs touch, nearly touch, overlap and are cut by the box
+    ring = CLASSES.ring_class
+    found = 0
+    for _ in range(25):
+        h, w = RNG.integers(60, 200, 2)
+        ys, xs = np.mgrid[0:h, 0:w] + 0.5
+        cls = np.zeros((h, w), np.uint8)
+        for _ in range(int(RNG.integers(2, 9))):
+            cx, cy, r = RNG.uniform(-10, w + 10), RNG.uniform(-10, h + 10), RNG.uniform(3, 25)
+            cls[(xs - cx) ** 2 + (ys - cy) ** 2 < r * r] = RNG.choice([2, 3, ring])
+        even = RGB[cls].astype(np.float32) + RNG.normal(0, 4, (h, w, 3)).astype(np.float32)
+        cls[RNG.random((h, w)) < 0.01] = perception.UNSEEN
+        labels = np.ones((h // 4 + 3, w // 4 + 3), np.int32)
+        colours = np.array([2, 3, ring], np.int64)
+        args = (
+            even, cls, colours, ring, CLASSES.has_role, labels, 1, 8, 4, 4.0, RGB, 30.0,
+            perception._RING_BODY, CLASSES.surfaces, (w + 8, h + 4), 4.0,
+        )  # fmt: skip
+        got, want = occluded.region_circles(*args), ref.region_circles(*args)
+        assert got.shape == want.shape
+        order = lambda a: a[np.lexsort(a.T[::-1])]  # noqa: E731 (rows in any order)
+        assert np.array_equal(order(got), order(want))
+        found += len(got)
+    assert found > 50
 
 
 def test_morphology_is_opencvs():
@@ -453,17 +456,19 @@ def test_seeds_and_edge_points_match_their_twins():
 
 @pytest.mark.parametrize("k", [6, 7, 8, 9, 10, 11])  # trap and corridor, every style
 def test_occluded_discs_match_their_twin_on_real_frames(k, monkeypatch):
-    # the general path's compiled kernel, on the blobs perception hands it, against the
-    # plain twin that does the same blob by blob with OpenCV
+    # the general path's compiled kernel, on the regions perception hands it, against the
+    # plain twin that labels with OpenCV over the whole box and fits blob by blob
     calls = []
 
     def spy(*args):
-        out = occluded.blob_circles(*args)
+        out = occluded.region_circles(*args)
         calls.append((args, out))
         return out
 
-    monkeypatch.setattr(perception, "blob_circles", spy)
+    monkeypatch.setattr(perception, "region_circles", spy)
     perception.perceive(FRAMES[k], "A")
     assert calls and sum(len(out) for _, out in calls) >= 2
     for args, out in calls:
-        assert np.array_equal(out, ref.blob_circles(*args))
+        want = ref.region_circles(*args)
+        assert out.shape == want.shape
+        assert np.array_equal(out[np.lexsort(out.T[::-1])], want[np.lexsort(want.T[::-1])])

@@ -7,6 +7,8 @@ calls they stand for compute (twins in :mod:`vision.reference`, compared in the 
 
 - :func:`dilate` and :func:`erode` with a square, as ``cv2.dilate`` / ``cv2.erode`` with
   ``np.ones((k, k))`` and the default border (pixels outside the window are ignored);
+  :func:`close3` and :func:`open_disc5`, as ``cv2.morphologyEx`` closing with a 3x3 square
+  and opening with ``cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))``;
 - :func:`dilate_max5` of a float image over a 5x5 square, the same;
 - :func:`distance` as ``cv2.distanceTransform(mask, cv2.DIST_L2, 5)``: Borgefors' 5x5
   chamfer (steps 1, 1.4 and 2.1969 px straight, diagonally and as a knight moves) in single
@@ -26,44 +28,69 @@ _FAR = np.finfo(np.float32).max  # no unset pixel: a step beyond it rounds back 
 @njit(cache=True, nogil=True)
 def dilate(mask, k):  # pragma: no cover - compiled
     """``mask`` (0/1 ``uint8``) dilated by a ``k`` x ``k`` square (``k`` odd)."""
-    return _square(mask, k, True)
+    return _rect(mask, k, k, True)
 
 
 @njit(cache=True, nogil=True)
 def erode(mask, k):  # pragma: no cover - compiled
     """``mask`` (0/1 ``uint8``) eroded by a ``k`` x ``k`` square (``k`` odd)."""
-    return _square(mask, k, False)
+    return _rect(mask, k, k, False)
 
 
 @njit(cache=True, nogil=True)
-def _square(mask, k, grow):  # pragma: no cover - compiled
-    """The square's max (``grow``) or min over the pixels inside the window: along rows,
-    then along columns (a square is the product of two segments), each segment's count of
-    set pixels from running sums (set anywhere: max 1; set everywhere inside: min 1)."""
+def open_disc5(mask):  # pragma: no cover - compiled
+    """``mask`` opened by OpenCV's 5x5 ellipse (a 5 x 3 bar and a 1 x 5 bar crossed):
+    eroded by both bars (by their union: where both erosions hold), then dilated by them."""
+    eroded = _rect(mask, 3, 5, False) & _rect(mask, 5, 1, False)
+    return _rect(eroded, 3, 5, True) | _rect(eroded, 5, 1, True)
+
+
+@njit(cache=True, nogil=True)
+def close3(mask):  # pragma: no cover - compiled
+    """``mask`` closed by a 3x3 square: dilated, then eroded."""
+    return _rect(_rect(mask, 3, 3, True), 3, 3, False)
+
+
+@njit(cache=True, nogil=True)
+def _rect(mask, kh, kw, grow):  # pragma: no cover - compiled
+    """The ``kh`` x ``kw`` rectangle's max (``grow``) or min over the pixels inside the
+    window: along rows, then along columns (a rectangle is the product of two segments),
+    each a few passes of whole rows shifted against each other (pairs that would reach
+    outside the window are not made, so the outside is ignored)."""
     h, w = mask.shape
-    r = k // 2
-    runs = np.zeros((h + 1, w + 1), np.int32)
+    src = np.empty((h, w), np.uint8)
     for y in range(h):
         for x in range(w):
-            runs[y, x + 1] = runs[y, x] + (mask[y, x] != 0)
-    rows = np.empty((h, w), np.uint8)
+            src[y, x] = mask[y, x] != 0
+    rows = src.copy()
     for y in range(h):
-        for x in range(w):
-            lo, hi = max(x - r, 0), min(x + r + 1, w)
-            n = runs[y, hi] - runs[y, lo]
-            rows[y, x] = (n > 0) if grow else (n == hi - lo)
-    runs[0, :w] = 0
+        _shifted(rows[y], src[y], kw // 2, grow)
+    out = rows.copy()
     for y in range(h):
-        for x in range(w):
-            runs[y + 1, x] = runs[y, x] + rows[y, x]
-    out = np.empty((h, w), np.uint8)
-    for y in range(h):
-        lo, hi = max(y - r, 0), min(y + r + 1, h)
-        full = hi - lo
-        for x in range(w):
-            n = runs[hi, x] - runs[lo, x]
-            out[y, x] = (n > 0) if grow else (n == full)
+        o = out[y]
+        for u in range(max(y - kh // 2, 0), min(y + kh // 2 + 1, h)):
+            _combine(o, rows[u], 0, len(o), 0, grow)
     return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _shifted(row, src, r, grow):  # pragma: no cover - compiled
+    """``row`` combined with ``src`` shifted by 1..``r`` either way."""
+    w = len(row)
+    for d in range(1, min(r, w - 1) + 1):
+        _combine(row, src, 0, w - d, d, grow)
+        _combine(row, src, d, w, -d, grow)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _combine(row, src, lo, hi, shift, grow):  # pragma: no cover - compiled
+    """``row[x] |= src[x + shift]`` (``grow``; else ``&=``) for ``lo <= x < hi``."""
+    if grow:
+        for x in range(lo, hi):
+            row[x] |= src[x + shift]
+    else:
+        for x in range(lo, hi):
+            row[x] &= src[x + shift]
 
 
 @njit(cache=True, nogil=True)

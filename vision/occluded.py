@@ -8,9 +8,10 @@ disc of a merged chain, refined on the visible sub-pixel edge (:func:`_fit_point
 joined where one circle explains the edge as well as two (:func:`_join_split`).
 
 The trap's and corridor's walls are chains of 20-30 discs, one blob each; done one Python
-call and a dozen OpenCV calls a blob, the calls were most of a frame's time. Here a whole
-colour's blobs are one call. The plain twin, :func:`vision.reference.blob_circles`, does the
-same with OpenCV's morphology and distance transform; the tests hold the two equal.
+call and a dozen OpenCV calls a blob, and each colour's mask labelled over the whole box of
+the chain, the calls were most of a frame's time. Here a region is one call. The plain
+twin, :func:`vision.reference.region_circles`, does the same with OpenCV's morphology,
+labelling and distance transform over the whole box; the tests hold the two equal.
 """
 
 from __future__ import annotations
@@ -34,12 +35,17 @@ from vision.discs import (
     coverage_map,
     is_whole_disc,
 )
-from vision.morphology import dilate, dilate_max5, distance, erode
+from vision.grid import _label
+from vision.morphology import close3, dilate, dilate_max5, distance, erode, open_disc5
 
 #: columns of :func:`blob_circles`' rows
 CIRCLE_FIELDS = ("x", "y", "r", "marker", "red", "green", "blue")
 #: px round a blob's box: its support (5x5) and the ring round that (9x9) fit inside
 WINDOW_MARGIN = 8
+#: px a side of the cells that split a colour's mask into groups no blob spans
+CELL = 4
+#: px round a group's cells: a pixel's closing and opening depend on the mask within 6 px
+GROUP_MARGIN = 8
 #: the edge fit's passes: edge points ever nearer the current rim (px)
 BANDS = np.array([6.0, 4.0, 2.5, 1.5, 1.5, 1.5])
 #: seeds nearer each other than this share of the larger one's depth are one disc's
@@ -49,43 +55,96 @@ RING_REACH = 34.0
 
 
 @njit(cache=True, nogil=True)
-def blob_circles(
-    comp, stats, n, even, cls, c, ring_class, labels, region, x0, y0, scale,
-    rgb, resid, ring_body, surfaces, size, min_radius, markers,
+def region_circles(
+    even, cls, colours, ring_class, roles, labels, region, x0, y0, scale,
+    rgb, resid, ring_body, surfaces, size, min_radius,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """The circles of blobs ``1..n-1`` of class ``c`` (``comp``: their labels over the
-    region's box at ``x0, y0``; ``stats``: OpenCV's boxes and areas), keeping the blobs
-    whose pixels fall mostly in detection-grid ``region`` (``labels``, ``scale`` px a cell).
-    ``even``, ``cls``: the box under even light and its nearest classes. A blob of the
-    ring's class wholly round one of ``markers`` (``(k, 2)``, found before) is that
-    marker's ring, not an obstacle. ``size``: the frame's ``(w, h)``.
+    """The circles of detection-grid ``region`` (``labels``, ``scale`` px a cell), from
+    its box at ``x0, y0``: ``even``, its pixels under even light, and ``cls``, their
+    nearest classes. ``colours``: the object classes to look for, in order (the ring's
+    last: a blob of its colour wholly round a marker found before is that marker's ring,
+    not an obstacle); ``roles[c]``: whether class ``c`` is a marker colour. ``size``: the
+    frame's ``(w, h)``.
 
-    Returns rows of :data:`CIRCLE_FIELDS` (``marker``: 1 where the blob lies on a robot).
+    Each colour's mask is closed over the 1-2 px seams where discs overlap, opened to drop
+    thin pieces (anti-aliased rims of other colours, the laser) and labelled, piece by
+    piece: the 4x4 cells holding the colour, grown by a cell, fall apart into groups that
+    no blob spans, each worked in its own window (a chain's box is mostly other colours).
+
+    Returns rows of :data:`CIRCLE_FIELDS` and a last column, the class.
     """
     h, w = cls.shape
-    out = np.empty((0, len(CIRCLE_FIELDS)))
+    ncls = len(rgb)
+    ch, cw = (h + CELL - 1) // CELL, (w + CELL - 1) // CELL
+    occupied = np.zeros((ncls, ch, cw), np.uint8)
+    for y in range(h):
+        for x in range(w):
+            k = cls[y, x]
+            if k < ncls:
+                occupied[k, y // CELL, x // CELL] = 1
+    out = np.empty((0, len(CIRCLE_FIELDS) + 1))
     smallest = math.pi * min_radius * min_radius
-    for j in range(1, n):
-        bx0, by0, bw, bh, area = stats[j, 0], stats[j, 1], stats[j, 2], stats[j, 3], stats[j, 4]
-        if area < smallest:
-            continue
-        if _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) != region:
-            continue
-        wy0, wy1 = max(by0 - WINDOW_MARGIN, 0), min(by0 + bh + WINDOW_MARGIN, h)
-        wx0, wx1 = max(bx0 - WINDOW_MARGIN, 0), min(bx0 + bw + WINDOW_MARGIN, w)
-        blob = np.zeros((wy1 - wy0, wx1 - wx0), np.uint8)
-        for y in range(wy0, wy1):
-            for x in range(wx0, wx1):
-                blob[y - wy0, x - wx0] = comp[y, x] == j
-        ox, oy = x0 + wx0, y0 + wy0  # the window's origin in the frame
-        if c == ring_class and _is_ring(blob, ox, oy, markers):
-            continue
-        rows = _circles(
-            even[wy0:wy1, wx0:wx1], cls[wy0:wy1, wx0:wx1], c, blob, rgb, resid, ring_body,
-            surfaces, ox, oy, x0 + wx1, y0 + wy1, size, min_radius,
-        )  # fmt: skip
-        out = np.concatenate((out, rows))
+    for c in colours:
+        markers = np.empty((0, 2))
+        if c == ring_class:
+            for i in range(len(out)):
+                if out[i, 3] and roles[int(out[i, -1])]:
+                    markers = np.concatenate((markers, out[i : i + 1, :2]))
+        n, groups, boxes = _label(dilate(occupied[c], 3))
+        for g in range(1, n):
+            # the group's cells, and as many px round them as the closing and opening reach
+            gy0 = max(boxes[g, 1] * CELL - GROUP_MARGIN, 0)
+            gx0 = max(boxes[g, 0] * CELL - GROUP_MARGIN, 0)
+            gy1 = min((boxes[g, 1] + boxes[g, 3]) * CELL + GROUP_MARGIN, h)
+            gx1 = min((boxes[g, 0] + boxes[g, 2]) * CELL + GROUP_MARGIN, w)
+            mask = np.zeros((gy1 - gy0, gx1 - gx0), np.uint8)
+            for y in range(gy0, gy1):
+                for x in range(gx0, gx1):
+                    mask[y - gy0, x - gx0] = cls[y, x] == c
+            m, comp, stats = _label(open_disc5(close3(mask)))
+            for j in range(1, m):
+                bx0, by0, bw, bh = stats[j, 0], stats[j, 1], stats[j, 2], stats[j, 3]
+                if stats[j, 4] < smallest:
+                    continue
+                # another group's blob the window reaches into is that group's
+                first = bx0
+                while comp[by0, first] != j:
+                    first += 1
+                if groups[(by0 + gy0) // CELL, (first + gx0) // CELL] != g:
+                    continue
+                if _owner(comp, j, bx0, by0, bw, bh, labels, x0 + gx0, y0 + gy0, scale) != region:
+                    continue
+                rows = _blob(
+                    comp, j, bx0 + gx0, by0 + gy0, bw, bh, gx0, gy0, even, cls, c, ring_class,
+                    x0, y0, rgb, resid, ring_body, surfaces, size, min_radius, markers,
+                )  # fmt: skip
+                tagged = np.empty((len(rows), len(CIRCLE_FIELDS) + 1))
+                tagged[:, :-1], tagged[:, -1] = rows, c
+                out = np.concatenate((out, tagged))
     return out
+
+
+@njit(cache=True, nogil=True)
+def _blob(
+    comp, j, bx0, by0, bw, bh, gx0, gy0, even, cls, c, ring_class, x0, y0,
+    rgb, resid, ring_body, surfaces, size, min_radius, markers,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Blob ``j`` of ``comp`` (labels over a window at ``gx0, gy0`` in the box) whose box
+    in the box is ``bx0, by0, bw, bh``: its circles, none if it is a marker's ring."""
+    h, w = cls.shape
+    wy0, wy1 = max(by0 - WINDOW_MARGIN, 0), min(by0 + bh + WINDOW_MARGIN, h)
+    wx0, wx1 = max(bx0 - WINDOW_MARGIN, 0), min(bx0 + bw + WINDOW_MARGIN, w)
+    blob = np.zeros((wy1 - wy0, wx1 - wx0), np.uint8)
+    for y in range(by0, by0 + bh):
+        for x in range(bx0, bx0 + bw):
+            blob[y - wy0, x - wx0] = comp[y - gy0, x - gx0] == j
+    ox, oy = x0 + wx0, y0 + wy0  # the window's origin in the frame
+    if c == ring_class and _is_ring(blob, ox, oy, markers):
+        return np.empty((0, len(CIRCLE_FIELDS)))
+    return _circles(
+        even[wy0:wy1, wx0:wx1], cls[wy0:wy1, wx0:wx1], c, blob, rgb, resid, ring_body,
+        surfaces, ox, oy, x0 + wx1, y0 + wy1, size, min_radius,
+    )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)

@@ -32,7 +32,7 @@ from vision.discs import whole_discs
 from vision.grid import Grid, nearest, squared_norms
 from vision.illumination import fit_gain
 from vision.noise import noise_level
-from vision.occluded import RING_REACH, blob_circles
+from vision.occluded import RING_REACH, region_circles
 from vision.palette import Palette
 from vision.scene import Scene, SceneObject
 
@@ -213,6 +213,7 @@ class _Classes:
         self.rgb = np.vstack([self.rgb, np.array(extra, np.float32)])
         self.rgb64 = self.rgb.astype(np.float64)
         self.surfaces = np.array([self.plate_class, self.ring_class], np.int64)
+        self.has_role = np.array([k in roles for k in range(len(self.rgb))], np.bool_)
         chroma = self.rgb.max(axis=1) - self.rgb.min(axis=1)
         achromatic = max(chroma[0], chroma[1])
         objects = self.rgb[2 : self.plate_class]
@@ -272,83 +273,29 @@ def _analyse(
     # background inside the chain's bend, and other regions' objects)
     near = cv2.dilate((labels == region).view(np.uint8), _SQUARE5)
     even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64, near, int(scale[0]))
-    out: list[_Disc] = []
     counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()[: len(classes.rgb)]
     ring = classes.ring_class
     # the ring's colour last: a dark blob wholly round a marker found here is its ring
-    order = sorted(range(len(counts)), key=lambda c: c == ring)
-    for c in order:
-        if c < 2 or c >= classes.plate_class or counts[c] < math.pi * _MIN_RADIUS**2:
-            continue
-        n, comp, stats = _blobs((cls == c).view(np.uint8))
-        markers = np.array([(d.x, d.y) for d in out if d.kind != "obstacle"]).reshape(-1, 2)
-        rows = blob_circles(
-            comp, stats, n, even, cls, c, ring, labels, region, x0, y0, scale[0],
-            classes.rgb64, resid, _RING_BODY, classes.surfaces, (w, h), _MIN_RADIUS, markers,
-        )  # fmt: skip
-        kind = classes.roles.get(c, "obstacle")
-        out += [
-            _Disc(x, y, r, kind if marker else "obstacle", classes.names[c], (red, green, blue))
-            for x, y, r, marker, red, green, blue in rows.tolist()
-        ]
-    return out
-
-
-def _blobs(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
-    """The blobs of one colour's ``mask``: closed over the 1-2 px seams where discs overlap,
-    opened to drop thin pieces (anti-aliased rims of other colours, the laser), labelled
-    (``cv2.connectedComponentsWithStats``' count, labels and stats; the stats counted here,
-    in one pass: OpenCV's own took three times its labelling). Worked on the box the mask
-    fills, with a margin that keeps every operation exact."""
-    bx, by, bw, bh = cv2.boundingRect(mask)
-    h, w = mask.shape
-    # even origins: OpenCV labels 2x2 blocks, so the labels' order follows the grid's parity
-    ox0, oy0 = max(bx - 10, 0) & ~1, max(by - 10, 0) & ~1
-    ox1, oy1 = min(bx + bw + 10, w), min(by + bh + 10, h)
-    sub = cv2.morphologyEx(mask[oy0:oy1, ox0:ox1], cv2.MORPH_CLOSE, _SQUARE3)
-    sub = cv2.morphologyEx(sub, cv2.MORPH_OPEN, _ELLIPSE5)
-    n, part = cv2.connectedComponents(sub, connectivity=8)
-    stats = _component_stats(part, n)
-    comp = np.zeros(mask.shape, np.int32)
-    comp[oy0:oy1, ox0:ox1] = part
-    stats[:, 0] += ox0
-    stats[:, 1] += oy0
-    return n, comp, stats
-
-
-@njit(cache=True, nogil=True)
-def _component_stats(labels, n):  # pragma: no cover - compiled
-    """Each label's box and area, as ``cv2.connectedComponentsWithStats`` gives them
-    (rows: left, top, width, height, area; an empty label's box is undefined). The
-    background (0, most pixels) in scalars."""
-    stats = np.zeros((n, 5), np.int32)
-    h, w = labels.shape
-    for k in range(n):
-        stats[k, 0], stats[k, 1], stats[k, 2], stats[k, 3] = w, h, -1, -1
-    bx0, by0, bx1, by1, area = w, h, -1, -1, 0
-    for y in range(h):
-        for x in range(w):
-            k = labels[y, x]
-            if k == 0:
-                area += 1
-                bx0, bx1 = min(bx0, x), max(bx1, x)
-                by0, by1 = min(by0, y), max(by1, y)
-                continue
-            stats[k, 0] = min(stats[k, 0], x)
-            stats[k, 1] = min(stats[k, 1], y)
-            stats[k, 2] = max(stats[k, 2], x)
-            stats[k, 3] = max(stats[k, 3], y)
-            stats[k, 4] += 1
-    if n > 0:
-        stats[0, 0], stats[0, 1], stats[0, 2], stats[0, 3], stats[0, 4] = bx0, by0, bx1, by1, area
-    for k in range(n):
-        stats[k, 2] -= stats[k, 0] - 1
-        stats[k, 3] -= stats[k, 1] - 1
-    return stats
-
-
-_ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
-_SQUARE3 = np.ones((3, 3), np.uint8)  # closes the 1-2 px seams where discs overlap
+    colours = [
+        c
+        for c in sorted(range(len(counts)), key=lambda c: c == ring)
+        if 2 <= c < classes.plate_class and counts[c] >= math.pi * _MIN_RADIUS**2
+    ]
+    rows = region_circles(
+        even, cls, np.array(colours, np.int64), ring, classes.has_role, labels, region, x0, y0,
+        scale[0], classes.rgb64, resid, _RING_BODY, classes.surfaces, (w, h), _MIN_RADIUS,
+    )  # fmt: skip
+    return [
+        _Disc(
+            x,
+            y,
+            r,
+            classes.roles.get(int(c), "obstacle") if marker else "obstacle",
+            classes.names[int(c)],
+            (red, green, blue),
+        )
+        for x, y, r, marker, red, green, blue, c in rows.tolist()
+    ]
 
 
 #: the class of a pixel :func:`_classify` did not look at (outside the region's cells)

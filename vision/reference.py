@@ -525,12 +525,44 @@ def distance(mask: np.ndarray) -> np.ndarray:
 # --- vision.occluded -----------------------------------------------------------------------
 
 
+def region_circles(
+    even, cls, colours, ring_class, roles, labels, region, x0, y0, scale,
+    rgb, resid, ring_body, surfaces, size, min_radius,
+) -> np.ndarray:  # fmt: skip
+    """:func:`vision.occluded.region_circles`, with each colour's blobs labelled over the
+    whole box by OpenCV and fitted blob by blob (the compiled coverage map and edge fit
+    have twins of their own above). Rows in the order of the colours, then OpenCV's."""
+    out = [np.empty((0, len(CIRCLE_FIELDS) + 1))]
+    for c in colours:
+        found = np.vstack(out)
+        markers = found[(found[:, 3] != 0) & roles[found[:, -1].astype(int)], :2]
+        n, comp, stats = blobs((cls == c).view(np.uint8))
+        rows = blob_circles(
+            comp, stats, n, even, cls, c, ring_class, labels, region, x0, y0, scale,
+            rgb, resid, ring_body, surfaces, size, min_radius, markers,
+        )  # fmt: skip
+        out.append(np.column_stack([rows, np.full(len(rows), float(c))]))
+    return np.vstack(out)
+
+
+def blobs(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """One colour's ``mask`` closed by a 3x3 square, opened by a 5x5 ellipse and labelled
+    (``cv2.connectedComponentsWithStats``' count, labels and stats)."""
+    closed = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    opened = cv2.morphologyEx(closed, cv2.MORPH_OPEN, ELLIPSE5)
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=8)
+    return n, comp, stats
+
+
+ELLIPSE5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+
+
 def blob_circles(
     comp, stats, n, even, cls, c, ring_class, labels, region, x0, y0, scale,
     rgb, resid, ring_body, surfaces, size, min_radius, markers,
 ) -> np.ndarray:  # fmt: skip
-    """:func:`vision.occluded.blob_circles`, blob by blob with OpenCV (the compiled
-    coverage map and edge fit have twins of their own above)."""
+    """The circles of blobs ``1..n-1`` of class ``c`` (``comp``, ``stats``: labelled over
+    the whole box), blob by blob, of :func:`region_circles`."""
     h, w = cls.shape
     out = [np.empty((0, len(CIRCLE_FIELDS)))]
     for j in range(1, n):

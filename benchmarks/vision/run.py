@@ -7,13 +7,15 @@ too) and phantoms (an object where there is none), own and enemy pose errors, ob
 centre and radius errors; then the
 median time of ``perceive`` on a 640x480 frame and of its stages (illumination fit,
 detection grid, whole-disc fits; the rest is the general path for occluded, cut or merged
-discs, and building the scene), with the share of regions that needed the general path.
+discs, and building the scene), with the share of regions that needed the general path;
+and the general path's compiled kernel against its OpenCV twin, as a ratio in one run.
 One core.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import cv2
@@ -23,7 +25,7 @@ import vision
 from arena import World, render
 from arena.compare.perception_eval import evaluate
 from arena.game.scenarios import families, generate
-from vision import perception
+from vision import occluded, perception, reference
 from vision.discs import whole_discs
 from vision.grid import Grid
 from vision.illumination import fit_gain
@@ -93,6 +95,40 @@ def stages(family: str, style: str, n: int = 200) -> dict:
     return out
 
 
+def general_path(family: str, style: str, n: int = 40) -> dict:
+    """The general path on ``n`` frames of ``family``: the compiled kernel
+    (:func:`vision.occluded.region_circles`) against its twin (OpenCV over each colour's
+    whole box, blob by blob), both on the regions ``perceive`` hands the kernel, each the
+    best of 3 runs a region, in one run; with the circles per frame (machine-independent)."""
+    calls: list[tuple] = []
+
+    def spy(*args):
+        calls.append(args)
+        return occluded.region_circles(*args)
+
+    perception.region_circles = spy
+    try:
+        for seed in range(n):
+            vision.perceive(render(World(generate(family, seed)), style=style, seed=seed), "A")
+    finally:
+        perception.region_circles = occluded.region_circles
+    if not calls:
+        return {"kernel": 0.0, "twin": 0.0, "circles": 0.0}
+
+    def best(fn, args) -> float:
+        out = math.inf
+        for _ in range(3):
+            t = time.perf_counter()
+            fn(*args)
+            out = min(out, time.perf_counter() - t)
+        return out
+
+    kernel = sum(best(occluded.region_circles, a) for a in calls)
+    twin = sum(best(reference.region_circles, a) for a in calls)
+    circles = sum(len(occluded.region_circles(*a)) for a in calls)
+    return {"kernel": kernel / n * 1e3, "twin": twin / n * 1e3, "circles": circles / n}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=500)
@@ -137,6 +173,17 @@ def main() -> None:
         print(
             f"| {family} | {s['total']:.0f} | {s['gain']:.0f} | {s['grid']:.0f} | "
             f"{s['discs']:.0f} | {rest:.0f} | {100 * s['general']:.1f}% |"
+        )
+    print(
+        "\n| family | general path, compiled (ms a frame) | its OpenCV twin | ratio "
+        "| circles a frame on it |"
+    )
+    print("|---|---|---|---|---|")
+    for family in families():
+        g = general_path(family, args.style)
+        ratio = g["twin"] / g["kernel"] if g["kernel"] else math.nan
+        print(
+            f"| {family} | {g['kernel']:.2f} | {g['twin']:.2f} | {ratio:.1f} | {g['circles']:.1f} |"
         )
 
 
