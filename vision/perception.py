@@ -267,6 +267,8 @@ def _analyse(
     scale: tuple[float, float],
     resid: float,
 ) -> list:
+    """The general path for detection-grid ``region`` (box ``roi``): its pixels classified
+    under even light, then every object colour's circles (:mod:`vision.occluded`)."""
     x0, y0, x1, y1 = roi
     h, w = frame.shape[:2]
     # only pixels of the region's cells and their neighbours (a chain's box is mostly the
