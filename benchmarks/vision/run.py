@@ -162,11 +162,10 @@ def main() -> None:
                 f"{a['time'] * 1e3:.2f} |",
                 flush=True,
             )
-    print(
-        "\n| family | perceive median (us) | illumination fit | detection grid | whole discs "
-        "| rest (general path, scene) | regions on the general path |"
-    )
-    print("|---|---|---|---|---|---|---|")
+    _header(
+        "family", "perceive median (us)", "illumination fit", "detection grid", "whole discs",
+        "rest (general path, scene)", "regions on the general path",
+    )  # fmt: skip
     for family in families():
         s = stages(family, args.style)
         rest = s["total"] - s["gain"] - s["grid"] - s["discs"]
@@ -174,17 +173,22 @@ def main() -> None:
             f"| {family} | {s['total']:.0f} | {s['gain']:.0f} | {s['grid']:.0f} | "
             f"{s['discs']:.0f} | {rest:.0f} | {100 * s['general']:.1f}% |"
         )
-    print(
-        "\n| family | general path, compiled (ms a frame) | its OpenCV twin | ratio "
-        "| circles a frame on it |"
-    )
-    print("|---|---|---|---|---|")
+    _header(
+        "family", "general path, compiled (ms a frame)", "its OpenCV twin", "ratio",
+        "circles a frame on it",
+    )  # fmt: skip
     for family in families():
         g = general_path(family, args.style)
         ratio = g["twin"] / g["kernel"] if g["kernel"] else math.nan
         print(
             f"| {family} | {g['kernel']:.2f} | {g['twin']:.2f} | {ratio:.1f} | {g['circles']:.1f} |"
         )
+
+
+def _header(*columns: str) -> None:
+    """A markdown table's header, after a blank line."""
+    print("\n| " + " | ".join(columns) + " |")
+    print("|" + "---|" * len(columns))
 
 
 if __name__ == "__main__":
