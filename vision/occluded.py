@@ -44,8 +44,11 @@ CIRCLE_FIELDS = ("x", "y", "r", "marker", "red", "green", "blue")
 WINDOW_MARGIN = 8
 #: px a side of the cells that split a colour's mask into groups no blob spans
 CELL = 4
-#: px round a group's cells: a pixel's closing and opening depend on the mask within 6 px
-GROUP_MARGIN = 8
+#: px round a group's (grown) cells. Two groups' colour pixels are at least 8 px apart
+#: (their grown cells do not touch), beyond the 6 px a closing and an opening reach, and
+#: a blob's pixels lie at least 3 px inside its grown cells; the margin puts the window's
+#: edge, where the outside is ignored, on background a few px further out
+GROUP_MARGIN = 4
 #: the edge fit's passes: edge points ever nearer the current rim (px)
 BANDS = np.array([6.0, 4.0, 2.5, 1.5, 1.5, 1.5])
 #: seeds nearer each other than this share of the larger one's depth are one disc's
@@ -218,16 +221,28 @@ def _circles(
 def _seeds(blob, min_radius):  # pragma: no cover - compiled
     """Initial circles ``(x, y, r)`` (window coordinates) at the distance transform's
     peaks: one per disc of a merged chain, greedily, deepest first (ties in raster
-    order)."""
-    dist = distance(blob)
-    top = dilate_max5(dist)
+    order).
+
+    Worked on the blob's box and 2 px round it where the window has them: a step of the
+    chamfer is at most 2 px, so no distance to a pixel beyond those 2 px is shorter than
+    to one within them, and a peak (at least ``min_radius`` >= 2 deep) sees only the box
+    in its 5x5 square."""
     h, w = blob.shape
-    px, py, depth = [], [], []
+    y0, y1, x0, x1 = h, -1, w, -1
     for y in range(h):
         for x in range(w):
+            if blob[y, x]:
+                y0, y1, x0, x1 = min(y0, y), max(y1, y), min(x0, x), max(x1, x)
+    y0, x0 = max(y0 - 2, 0), max(x0 - 2, 0)
+    y1, x1 = min(y1 + 3, h), min(x1 + 3, w)
+    dist = distance(blob[y0:y1, x0:x1])
+    top = dilate_max5(dist)
+    px, py, depth = [], [], []
+    for y in range(y1 - y0):
+        for x in range(x1 - x0):
             if dist[y, x] >= top[y, x] and dist[y, x] >= min_radius:
-                px.append(x)
-                py.append(y)
+                px.append(x + x0)
+                py.append(y + y0)
                 depth.append(-dist[y, x])
     order = np.argsort(np.array(depth, np.float32), kind="mergesort")
     chosen = np.empty((len(order), 3))
