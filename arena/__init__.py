@@ -4,11 +4,18 @@
 none of them imports it.
 """
 
+import sys
+
 from arena.game import course_frame, scenarios
 from arena.game.render import Camera, render
 from arena.game.robot import TEAMS, Command, RobotSpec
 from arena.game.scenario import Scenario, ScenarioError
 from arena.game.world import Event, Outcome, World
+from core import kernel_cache as _kernel_cache
+
+# numba's cache does not see a change in a kernel's callees in other files: drop this
+# package's cached kernels whenever any of its sources changed
+_kernel_cache.refresh(sys.modules[__name__])
 
 __all__ = [
     "TEAMS",

@@ -9,9 +9,16 @@
 A leaf package: it imports none of ``planners``, ``control`` or ``arena``.
 """
 
+import sys
+
+from core import kernel_cache as _kernel_cache
 from vision.palette import Palette
 from vision.perception import perceive
 from vision.scene import KINDS, Scene, SceneObject
 from vision.tracker import Tracker
+
+# numba's cache does not see a change in a kernel's callees in other files: drop this
+# package's cached kernels whenever any of its sources changed
+_kernel_cache.refresh(sys.modules[__name__])
 
 __all__ = ["KINDS", "Palette", "Scene", "SceneObject", "Tracker", "perceive"]

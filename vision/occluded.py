@@ -1,4 +1,4 @@
-"""The general path's circles, compiled: every blob of one colour in one region, at once.
+"""The general path's circles, compiled: every blob of every colour in one region, at once.
 
 A disc the whole-disc pass cannot vouch for (partly hidden by a neighbour, cut by the
 image edge, merged with a same-coloured one) is measured blob by blob: in a window round
@@ -38,7 +38,7 @@ from vision.discs import (
 from vision.grid import _label
 from vision.morphology import close3, dilate, dilate_max5, distance, erode, open_disc5
 
-#: columns of :func:`blob_circles`' rows
+#: columns of a blob's circles (:func:`region_circles` adds the class)
 CIRCLE_FIELDS = ("x", "y", "r", "marker", "red", "green", "blue")
 #: px round a blob's box: its support (5x5) and the ring round that (9x9) fit inside
 WINDOW_MARGIN = 8
