@@ -295,7 +295,10 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         tracker = vision.Tracker("A", marker_offsets=offsets, refresh=refresh)
     while world.outcome is None:
         t0 = time.perf_counter()
-        frame = camera.frame(spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick)
+        # fresh noise every frame; the room's light the same all match
+        frame = camera.frame(
+            spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick, lighting_seed=spec.seed
+        )
         t1 = time.perf_counter()
         timings["render"] += t1 - t0
         if record and tick % frame_every == 0:

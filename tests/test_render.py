@@ -149,3 +149,17 @@ def test_camera_with_noise_matches_render(scenario_factory):
     assert np.array_equal(camera.frame(), render(world, style=STYLE))  # the clean buffer survives
     with pytest.raises(ValueError, match="noise"):
         camera.frame(noise=-1)
+
+
+def test_a_lighting_seed_keeps_the_light_while_the_noise_changes(scenario_factory):
+    world = World(scenario_factory())
+    camera = Camera(world, style=STYLE)
+    lit = [camera.frame(lighting=0.3, seed=s, lighting_seed=7) for s in (1, 2)]
+    assert np.array_equal(lit[0], lit[1])  # the same light, whatever the frame's seed
+    assert not np.array_equal(lit[0], camera.frame(lighting=0.3, seed=1))  # (drawn from 1)
+    noisy = [camera.frame(noise=8.0, lighting=0.3, seed=s, lighting_seed=7) for s in (1, 2)]
+    assert not np.array_equal(noisy[0], noisy[1])  # fresh noise each frame
+    # render gives the same frame
+    assert np.array_equal(
+        noisy[1], render(world, noise=8.0, lighting=0.3, seed=2, lighting_seed=7, style=STYLE)
+    )

@@ -155,6 +155,7 @@ def render(
     style: str = "course",
     sprites: str | Path | Sprites | None = None,
     player: str = "A",
+    lighting_seed: int | None = None,
 ) -> np.ndarray:
     """The camera frame of ``world``: ``(H, W, 3)`` ``uint8`` RGB.
 
@@ -166,7 +167,8 @@ def render(
     Gaussian pixel noise (grey levels); ``lighting`` the relative amplitude of a smooth
     brightness gradient (0.3: +-15% across the image). Both are drawn from ``seed``;
     ``None`` derives it from the world's time, so successive frames of one match differ but
-    the match stays reproducible.
+    the match stays reproducible. ``lighting_seed``, if given, draws the gradient instead:
+    the room's light, the same in every frame of a match, where the noise is new each frame.
     """
     _check_effects(noise, lighting)
     palette = palette or Palette()
@@ -176,7 +178,7 @@ def render(
     else:
         img = _static_layer(world, palette).copy()
         _draw_moving(img, world, palette)
-    return _camera_effects(img, world, noise, lighting, seed)
+    return _camera_effects(img, world, noise, lighting, seed, lighting_seed)
 
 
 def _sprites(world: World, palette: Palette, style: str, sprites) -> Sprites | None:
@@ -268,14 +270,20 @@ def _box(xs, ys, w: int, h: int, margin: int) -> tuple[int, int, int, int]:
 
 
 def _camera_effects(
-    img: np.ndarray, world: World, noise: float, lighting: float, seed: int | None
+    img: np.ndarray,
+    world: World,
+    noise: float,
+    lighting: float,
+    seed: int | None,
+    lighting_seed: int | None = None,
 ) -> np.ndarray:
-    """Lighting gradient and pixel noise, drawn from ``seed``."""
+    """Lighting gradient and pixel noise, drawn from ``seed`` (the gradient from
+    ``lighting_seed`` where given)."""
     if noise > 0 or lighting > 0:
         seed = int(round(world.time * 1000)) if seed is None else int(seed)
         out = img.astype(np.float32)
         if lighting > 0:
-            rng = np.random.default_rng(seed)
+            rng = np.random.default_rng(seed if lighting_seed is None else int(lighting_seed))
             out *= cv2.merge([1.0 + lighting * _gradient(world.size, rng)] * 3)
         if noise > 0:
             # OpenCV's generator, seeded per frame: 4x faster than numpy's normal here
@@ -321,12 +329,17 @@ class Camera:
         self.changed: list[tuple] = []
 
     def frame(
-        self, noise: float = 0.0, lighting: float = 0.0, seed: int | None = None
+        self,
+        noise: float = 0.0,
+        lighting: float = 0.0,
+        seed: int | None = None,
+        lighting_seed: int | None = None,
     ) -> np.ndarray:
-        """The current frame (see :func:`render` for ``noise``, ``lighting``, ``seed``)."""
+        """The current frame (see :func:`render` for ``noise``, ``lighting``, ``seed``,
+        ``lighting_seed``)."""
         _check_effects(noise, lighting)
         if self.sprites is not None:
-            return self._composed(noise, lighting, seed)
+            return self._composed(noise, lighting, seed, lighting_seed)
         if self._static is None:  # a world's obstacles never move: looked up once
             self._static = _static_layer(self.world, self.palette)
         static = self._static
@@ -343,10 +356,13 @@ class Camera:
         if noise > 0 or lighting > 0:
             h, w = static.shape[:2]
             self.changed = [(0, 0, w, h)]
-            return _camera_effects(self._buffer.copy(), self.world, noise, lighting, seed)
+            effects = (noise, lighting, seed, lighting_seed)
+            return _camera_effects(self._buffer.copy(), self.world, *effects)
         return self._buffer
 
-    def _composed(self, noise: float, lighting: float, seed: int | None) -> np.ndarray:
+    def _composed(
+        self, noise: float, lighting: float, seed: int | None, lighting_seed: int | None
+    ) -> np.ndarray:
         """A frame composed from sprites: the robots' windows restored from the static
         layer, the robots drawn again, and only those windows copied into the top-down
         buffer."""
@@ -368,7 +384,8 @@ class Camera:
             self._buffer[y0:y1, x0:x1] = self._sim[h - y1 : h - y0, x0:x1][::-1]
         if noise > 0 or lighting > 0:
             self.changed = [(0, 0, self._sim.shape[1], h)]
-            return _camera_effects(self._buffer.copy(), self.world, noise, lighting, seed)
+            effects = (noise, lighting, seed, lighting_seed)
+            return _camera_effects(self._buffer.copy(), self.world, *effects)
         return self._buffer
 
 
