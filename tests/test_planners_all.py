@@ -48,7 +48,10 @@ def problems():
 
 @pytest.fixture(scope="module")
 def optimum():
-    return {(f, s): planners.make("tangent").plan(p) for f, s, p in problems()}
+    # the exact reference, untimed in effect: a loaded machine must not stop it short
+    return {
+        (f, s): planners.make("tangent").plan(p.replace(time_limit=60.0)) for f, s, p in problems()
+    }
 
 
 def make(name, best):

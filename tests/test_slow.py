@@ -71,7 +71,9 @@ def test_planners_valid_and_never_shorter_than_tangent_over_20_seeds(family):
         problem = planning_problem(
             generate(family, seed), robot_radius=35.0, seed=seed, time_limit=0.2
         )
-        best = planners.make("tangent").plan(problem)
+        # the exact reference with all the time it needs (at 0.2 s a loaded machine can
+        # stop it before it has built its graph on the trap's 30 discs)
+        best = planners.make("tangent").plan(problem.replace(time_limit=60.0))
         checker = CollisionChecker(problem.obstacles, problem.bounds, 35.0, backend="fcl")
         for name in names:
             plan = planners.make(name).plan(problem)

@@ -30,7 +30,7 @@ def test_valid_on_every_family(name):
             problem = planning_problem(
                 generate(family, seed), robot_radius=30.0, seed=seed, time_limit=0.25
             )
-            feasible += planners.make("tangent").plan(problem).solved
+            feasible += planners.make("tangent").plan(problem.replace(time_limit=60.0)).solved
             planner = planners.make(name)
             planner.prepare(problem)  # the NLP's build is not planning (the time limit counts)
             plan = planner.plan(problem)
@@ -51,7 +51,7 @@ def test_within_one_percent_of_the_optimum_on_course_maps():
         problem = planning_problem(
             generate("course", seed), robot_radius=45.0, seed=seed, time_limit=0.5
         )
-        best = planners.make("tangent").plan(problem)
+        best = planners.make("tangent").plan(problem.replace(time_limit=60.0))
         for name in ratios:
             plan = _plan(name, problem)
             if plan.solved:
