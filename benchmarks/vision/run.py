@@ -8,8 +8,8 @@ centre and radius errors; then the
 median time of ``perceive`` on a 640x480 frame and of its stages (illumination fit,
 detection grid, whole-disc fits; the rest is the general path for occluded, cut or merged
 discs, and building the scene), with the share of regions that needed the general path;
-and the general path's compiled kernel against its OpenCV twin, as a ratio in one run.
-One core.
+the general path's compiled kernel against its OpenCV twin, as a ratio in one run; and
+``vision.Tracker`` over match-like video. One core.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 import vision
-from arena import World, render
+from arena import Camera, Command, World, render
 from arena.compare.perception_eval import evaluate
 from arena.game.scenarios import families, generate
 from vision import occluded, perception, reference
@@ -129,6 +129,33 @@ def general_path(family: str, style: str, n: int = 40) -> dict:
     return {"kernel": kernel / n * 1e3, "twin": twin / n * 1e3, "circles": circles / n}
 
 
+def tracking(family: str, style: str, seeds: int = 5, ticks: int = 60) -> dict:
+    """``vision.Tracker`` over match-like video of ``family`` (both robots driving, camera
+    noise 8 fresh each frame, lighting 0.3 the same all along): the median time of a
+    tracked frame and of a full look, and how many frames were full looks."""
+    tracked, full, frames = [], [], 0
+    for seed in range(seeds):
+        world = World(generate(family, seed))
+        camera = Camera(world, style=style)
+        tracker = vision.Tracker("A", refresh=30)
+        for tick in range(ticks):
+            frame = camera.frame(noise=8.0, lighting=0.3, seed=tick, lighting_seed=seed)
+            looks = tracker.full_looks
+            t = time.perf_counter()
+            tracker.track(frame)
+            (full if tracker.full_looks > looks else tracked).append(time.perf_counter() - t)
+            frames += 1
+            world.step({"A": Command(20.0, 24.0), "B": Command(-15.0, -12.0)}, 1 / 30)
+            if world.outcome is not None:
+                break
+    return {
+        "tracked": float(np.median(tracked)) * 1e3 if tracked else math.nan,
+        "full": float(np.median(full)) * 1e3 if full else math.nan,
+        "looks": len(full),
+        "frames": frames,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=500)
@@ -183,6 +210,13 @@ def main() -> None:
         print(
             f"| {family} | {g['kernel']:.2f} | {g['twin']:.2f} | {ratio:.1f} | {g['circles']:.1f} |"
         )
+    _header(
+        "family", "Tracker, a followed frame (ms)", "a full look (ms)", "full looks",
+        "frames",
+    )  # fmt: skip
+    for family in families():
+        k = tracking(family, args.style)
+        print(f"| {family} | {k['tracked']:.2f} | {k['full']:.2f} | {k['looks']} | {k['frames']} |")
 
 
 def _header(*columns: str) -> None:
