@@ -381,6 +381,12 @@ def test_line_of_sight_walk():
         assert got == line_free_reference(free, ax, ay, bx, by, margin)
 
 
+def _by_rows(a: np.ndarray) -> np.ndarray:
+    """``a``'s rows in lexicographic order (the kernel and its twin list circles in
+    different orders)."""
+    return a[np.lexsort(a.T[::-1])]
+
+
 def test_blobs_grouped_by_cells_are_opencvs_over_the_whole_mask():
     # region_circles labels each colour's mask group by group (cells that no blob spans),
     # the twin over the whole box with OpenCV: the same circles, on random class maps
@@ -404,8 +410,7 @@ def test_blobs_grouped_by_cells_are_opencvs_over_the_whole_mask():
         )  # fmt: skip
         got, want = occluded.region_circles(*args), ref.region_circles(*args)
         assert got.shape == want.shape
-        order = lambda a: a[np.lexsort(a.T[::-1])]  # noqa: E731 (rows in any order)
-        assert np.array_equal(order(got), order(want))
+        assert np.array_equal(_by_rows(got), _by_rows(want))
         found += len(got)
     assert found > 50
 
@@ -471,4 +476,4 @@ def test_occluded_discs_match_their_twin_on_real_frames(k, monkeypatch):
     for args, out in calls:
         want = ref.region_circles(*args)
         assert out.shape == want.shape
-        assert np.array_equal(out[np.lexsort(out.T[::-1])], want[np.lexsort(want.T[::-1])])
+        assert np.array_equal(_by_rows(out), _by_rows(want))

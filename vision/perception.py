@@ -86,14 +86,7 @@ def perceive(
             frame, coef, classes, grid, discs, fallback, ring, resid
         )  # fmt: skip
     found = [
-        _Disc(
-            x,
-            y,
-            r,
-            classes.roles.get(int(c), "obstacle") if marker else "obstacle",
-            classes.names[int(c)],
-            (red, green, blue),
-        )  # fmt: skip
+        classes.disc(x, y, r, c, marker, (red, green, blue))
         for _, c, x, y, r, marker, red, green, blue in discs.tolist()
     ]
     general = np.flatnonzero(fallback).tolist()
@@ -226,6 +219,12 @@ class _Classes:
         dark = objects[~coloured].max(axis=1) if (~coloured).any() else np.array([0.0])
         self.dark_threshold = float((dark.max() + light) / 2)
 
+    def disc(self, x: float, y: float, r: float, c: float, marker: float, mean: tuple) -> _Disc:
+        """A circle of class ``c`` found at ``x, y, r``, identified: its marker role where
+        it lies on a robot (``marker``) and its colour is a marker's, else an obstacle."""
+        kind = self.roles.get(int(c), "obstacle") if marker else "obstacle"
+        return _Disc(x, y, r, kind, self.names[int(c)], mean)
+
 
 def _check(
     frame: np.ndarray, team: str, palette: Palette, marker_offsets: tuple[float, float]
@@ -288,14 +287,7 @@ def _analyse(
         scale[0], classes.rgb64, resid, _RING_BODY, classes.surfaces, (w, h), _MIN_RADIUS,
     )  # fmt: skip
     return [
-        _Disc(
-            x,
-            y,
-            r,
-            classes.roles.get(int(c), "obstacle") if marker else "obstacle",
-            classes.names[int(c)],
-            (red, green, blue),
-        )
+        classes.disc(x, y, r, c, marker, (red, green, blue))
         for x, y, r, marker, red, green, blue, c in rows.tolist()
     ]
 

@@ -189,34 +189,44 @@ def main() -> None:
                 f"{a['time'] * 1e3:.2f} |",
                 flush=True,
             )
-    _header(
-        "family", "perceive median (us)", "illumination fit", "detection grid", "whole discs",
-        "rest (general path, scene)", "regions on the general path",
-    )  # fmt: skip
-    for family in families():
+
+    def stage_cells(family: str) -> list[str]:
         s = stages(family, args.style)
         rest = s["total"] - s["gain"] - s["grid"] - s["discs"]
-        print(
-            f"| {family} | {s['total']:.0f} | {s['gain']:.0f} | {s['grid']:.0f} | "
-            f"{s['discs']:.0f} | {rest:.0f} | {100 * s['general']:.1f}% |"
-        )
-    _header(
-        "family", "general path, compiled (ms a frame)", "its OpenCV twin", "ratio",
-        "circles a frame on it",
-    )  # fmt: skip
-    for family in families():
+        times = (s["total"], s["gain"], s["grid"], s["discs"], rest)
+        return [*(f"{t:.0f}" for t in times), f"{100 * s['general']:.1f}%"]
+
+    def general_cells(family: str) -> list[str]:
         g = general_path(family, args.style)
         ratio = g["twin"] / g["kernel"] if g["kernel"] else math.nan
-        print(
-            f"| {family} | {g['kernel']:.2f} | {g['twin']:.2f} | {ratio:.1f} | {g['circles']:.1f} |"
-        )
-    _header(
-        "family", "Tracker, a followed frame (ms)", "a full look (ms)", "full looks",
-        "frames",
-    )  # fmt: skip
-    for family in families():
+        return [f"{g['kernel']:.2f}", f"{g['twin']:.2f}", f"{ratio:.1f}", f"{g['circles']:.1f}"]
+
+    def tracking_cells(family: str) -> list[str]:
         k = tracking(family, args.style)
-        print(f"| {family} | {k['tracked']:.2f} | {k['full']:.2f} | {k['looks']} | {k['frames']} |")
+        return [f"{k['tracked']:.2f}", f"{k['full']:.2f}", str(k["looks"]), str(k["frames"])]
+
+    _per_family(
+        ("perceive median (us)", "illumination fit", "detection grid", "whole discs",
+         "rest (general path, scene)", "regions on the general path"),
+        stage_cells,
+    )  # fmt: skip
+    _per_family(
+        ("general path, compiled (ms a frame)", "its OpenCV twin", "ratio",
+         "circles a frame on it"),
+        general_cells,
+    )  # fmt: skip
+    _per_family(
+        ("Tracker, a followed frame (ms)", "a full look (ms)", "full looks", "frames"),
+        tracking_cells,
+    )
+
+
+def _per_family(columns: tuple[str, ...], cells) -> None:
+    """A markdown table, after a blank line: a row per scenario family, its cells from
+    ``cells(family)``."""
+    _header("family", *columns)
+    for family in families():
+        print("| " + " | ".join([family, *cells(family)]) + " |", flush=True)
 
 
 def _header(*columns: str) -> None:
