@@ -83,66 +83,79 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
     beyond its centre along the radius; those sub-pixel edge points, each given to the
     circle whose rim is nearest, are fitted by least squares (Kasa's algebraic fit), in
     passes that take edge points ever nearer the current rim (``bands``, px): wide at
-    first, since a seed from a partly hidden disc can be several px off. Points covered by
-    another object or outside the image say nothing about the edge and are not given."""
+    first, since a seed from a partly hidden disc can be several px off. A pass that
+    repeats the band before it is skipped once that band has settled (no circle moved by
+    :data:`_SETTLED` px). Points covered by another object or outside the image say
+    nothing about the edge and are not given."""
     out = circles.copy()
     n = len(ex)
     owner = np.empty(n, np.int64)
     rim = np.empty(n)
     reach = np.empty(n)  # each point's distance from its circle's centre
-    for band in bands:
-        if len(out) == 0 or n < 8:
+    settled = False
+    for b in range(len(bands)):
+        band = bands[b]
+        if len(out) == 0 or n < 8 or (settled and band == bands[b - 1]):
             break
+        k_n = len(out)
         for i in range(n):  # each point goes to the circle whose rim is nearest
             best, arg, at = np.inf, 0, 0.0
-            for k in range(len(out)):
-                c = math.hypot(ex[i] - out[k, 0], ey[i] - out[k, 1])
+            for k in range(k_n):
+                dx, dy = ex[i] - out[k, 0], ey[i] - out[k, 1]
+                if abs(dx) > out[k, 2] + best or abs(dy) > out[k, 2] + best:
+                    continue  # its rim is farther than the best one's: |d| - r > best
+                c = math.sqrt(dx * dx + dy * dy)
                 d = abs(c - out[k, 2])
                 if d < best:
                     best, arg, at = d, k, c
             owner[i], rim[i], reach[i] = arg, best, at
-        new = out.copy()
-        for k in range(len(out)):
-            cx, cy = out[k, 0], out[k, 1]
-            # Kasa's fit, x^2 + y^2 + D x + E y + F = 0, about the points' mean
-            count = 0
-            mx = my = 0.0
-            for i in range(n):
-                if owner[i] == k and rim[i] < band:
-                    count += 1
-                    mx += ex[i]
-                    my += ey[i]
-            if count < 8:
+        # Kasa's fit, x^2 + y^2 + D x + E y + F = 0, each circle's sums in one pass over
+        # the points, about the circle's current centre (the fit does not depend on the
+        # origin; a near one keeps the sums well conditioned)
+        sums = np.zeros((k_n, 9))  # count, sxx, sxy, syy, sx, sy, sz, sxz, syz
+        for i in range(n):
+            if rim[i] >= band:
                 continue
-            mx, my = mx / count, my / count
-            sxx = sxy = syy = sx = sy = sz = sxz = syz = 0.0
-            for i in range(n):
-                if owner[i] == k and rim[i] < band:
-                    # the edge lies alpha - 1/2 px beyond the pixel centre, radially
-                    d = max(reach[i], 1e-9)
-                    shift = ea[i] - 0.5
-                    qx = ex[i] + shift * (ex[i] - cx) / d - mx
-                    qy = ey[i] + shift * (ey[i] - cy) / d - my
-                    z = qx * qx + qy * qy
-                    sxx += qx * qx
-                    sxy += qx * qy
-                    syy += qy * qy
-                    sx += qx
-                    sy += qy
-                    sz += z
-                    sxz += qx * z
-                    syz += qy * z
-            m = np.array([[sxx, sxy, sx], [sxy, syy, sy], [sx, sy, float(count)]])
-            v = np.array([-sxz, -syz, -sz])
-            sol, regular = solve3(m, v)
+            k = owner[i]
+            cx, cy = out[k, 0], out[k, 1]
+            # the edge lies alpha - 1/2 px beyond the pixel centre, radially
+            d = max(reach[i], 1e-9)
+            shift = ea[i] - 0.5
+            qx = (ex[i] - cx) * (1.0 + shift / d)
+            qy = (ey[i] - cy) * (1.0 + shift / d)
+            z = qx * qx + qy * qy
+            s = sums[k]
+            s[0] += 1.0
+            s[1] += qx * qx
+            s[2] += qx * qy
+            s[3] += qy * qy
+            s[4] += qx
+            s[5] += qy
+            s[6] += z
+            s[7] += qx * z
+            s[8] += qy * z
+        new = out.copy()
+        moved = 0.0
+        for k in range(k_n):
+            s = sums[k]
+            if s[0] < 8:
+                continue
+            m = np.array([[s[1], s[2], s[4]], [s[2], s[3], s[5]], [s[4], s[5], s[0]]])
+            sol, regular = solve3(m, np.array([-s[7], -s[8], -s[6]]))
             if not regular:
                 continue
             ncx, ncy = -sol[0] / 2, -sol[1] / 2
             rr = ncx * ncx + ncy * ncy - sol[2]
             if rr > 0:
-                new[k, 0], new[k, 1], new[k, 2] = ncx + mx, ncy + my, math.sqrt(rr)
+                new[k, 0], new[k, 1], new[k, 2] = ncx + out[k, 0], ncy + out[k, 1], math.sqrt(rr)
+                moved = max(moved, abs(ncx), abs(ncy), abs(new[k, 2] - out[k, 2]))
         out = _merge_close(new)
+        settled = len(out) == k_n and moved < _SETTLED
     return out
+
+
+#: px: a pass of the edge fit that moves no circle by more than this has settled
+_SETTLED = 1e-6
 
 
 #: two circles whose centres are nearer than this share of their radii's sum may be one disc
@@ -162,7 +175,10 @@ def _explained(ex, ey, ea, circles):  # pragma: no cover - compiled
     n = 0
     for i in range(len(ex)):
         for k in range(len(circles)):
-            d = math.hypot(ex[i] - circles[k, 0], ey[i] - circles[k, 1]) + ea[i] - 0.5
+            dx, dy = ex[i] - circles[k, 0], ey[i] - circles[k, 1]
+            if abs(dx) > circles[k, 2] + 1.5 or abs(dy) > circles[k, 2] + 1.5:
+                continue  # beyond the rim by more than 1 px however ``ea`` shifts it
+            d = math.sqrt(dx * dx + dy * dy) + ea[i] - 0.5
             if abs(d - circles[k, 2]) < 1.0:
                 n += 1
                 break

@@ -22,6 +22,7 @@ from vision.discs import (
     _JOIN_NEAR,
     _JOIN_SHARE,
     _MERGE,
+    _SETTLED,
     _RING_COS,
     _RING_SIN,
     _SATURATED,
@@ -251,10 +252,12 @@ def fit_points(ex, ey, ea, circles, bands) -> np.ndarray:
     """:func:`vision.discs._fit_points`: in each pass, every edge point goes to the circle
     whose rim is nearest; each circle with at least 8 points within ``band`` of its rim is
     refitted to them (moved ``alpha - 1/2`` px out along the radius) by Kasa's least
-    squares ``x^2 + y^2 + D x + E y + F = 0``; then near circles merge."""
+    squares ``x^2 + y^2 + D x + E y + F = 0``; then near circles merge. A pass repeating
+    the band before it is skipped once no circle moved by ``_SETTLED`` px in that one."""
     out = np.array(circles, dtype=float)
-    for band in bands:
-        if len(out) == 0 or len(ex) < 8:
+    settled = False
+    for b, band in enumerate(bands):
+        if len(out) == 0 or len(ex) < 8 or (settled and band == bands[b - 1]):
             break
         rims = np.abs(np.hypot(ex[:, None] - out[:, 0], ey[:, None] - out[:, 1]) - out[:, 2])
         owner_, rim = np.argmin(rims, axis=1), rims.min(axis=1)
@@ -277,7 +280,10 @@ def fit_points(ex, ey, ea, circles, bands) -> np.ndarray:
             rr = cx * cx + cy * cy - sol[2]
             if rr > 0:
                 new[k] = cx + mx, cy + my, math.sqrt(rr)
-        out = merge_close(new)
+        moved = np.abs(new - out).max() if len(out) else 0.0
+        merged = merge_close(new)
+        settled = len(merged) == len(out) and moved < _SETTLED
+        out = merged
     return out
 
 
