@@ -169,6 +169,30 @@ def test_classify_and_owner():
         assert occluded._owner(*args) == ref.owner(*args)
 
 
+def test_dark_fallback_matches_its_twin():
+    # random dark cells and markers over random regions: a region falls back exactly when
+    # one of its dark cells is beyond the wheel reach of all its markers
+    ring = CLASSES.ring_class
+    fell = kept = 0
+    for _ in range(40):
+        gh, gw = 60, 80
+        labels = RNG.integers(0, 5, (gh, gw)).astype(np.int32)
+        cell_class = np.where(RNG.random((gh, gw)) < 0.02, ring, 2).astype(np.int64)
+        cell_class[labels == 0] = -1
+        n = int(RNG.integers(0, 12))
+        discs_ = np.zeros((n, 9))
+        discs_[:, 0] = RNG.integers(1, 5, n)
+        discs_[:, 2], discs_[:, 3] = RNG.uniform(0, 320, n), RNG.uniform(0, 240, n)
+        discs_[:, 5] = RNG.random(n) < 0.7
+        fallback = RNG.random(5) < 0.2
+        got = perception._dark_fallback(cell_class, labels, ring, discs_, fallback, 4)
+        want = ref.dark_fallback(cell_class, labels, ring, discs_, fallback, 4)
+        assert np.array_equal(got, want)
+        assert np.all(got[fallback])  # a fallback stays one
+        fell, kept = fell + (got & ~fallback).sum(), kept + (~got).sum()
+    assert fell > 10 and kept > 10
+
+
 def test_merge_close():
     for _ in range(100):
         k = int(RNG.integers(1, 8))

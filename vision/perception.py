@@ -331,28 +331,38 @@ def _dark_cells_explained(grid: Grid, discs: np.ndarray, fallback: np.ndarray, r
     """The grid pass's discs and fallbacks once the dark samples are accounted for: a
     region's dark cells all within reach of its markers are their rings and wheels (a
     course robot); any other dark cell may be an obstacle, and sends its region to the
-    general path."""
-    fallback = fallback.copy()
-    half = SCALE // 2
-    markers: dict[int, list[tuple[float, float]]] = {}
-    for k, _, x, y, _, marker, *_ in discs.tolist():
-        if marker:
-            markers.setdefault(int(k), []).append((x, y))
-    # every dark cell once (not one pass over the grid per region): its region and centre
-    rows, cols = np.nonzero(grid.cell_class == ring)
-    region = grid.labels[rows, cols]
-    for k in np.flatnonzero(grid.count[:, ring]).tolist():
-        if fallback[k]:
-            continue
-        mine = region == k
-        xs, ys = cols[mine] * SCALE + half + 0.5, rows[mine] * SCALE + half + 0.5
-        near = np.full(len(xs), np.inf)
-        for mx, my in markers.get(k, ()):
-            near = np.minimum(near, np.hypot(xs - mx, ys - my))
-        if not np.all(near < _WHEEL_REACH):
-            fallback[k] = True
-    keep = ~fallback[discs[:, 0].astype(int)] if len(discs) else np.zeros(0, bool)
+    general path (twin: :func:`vision.reference.dark_cells_explained`)."""
+    fallback = _dark_fallback(grid.cell_class, grid.labels, ring, discs, fallback, SCALE)
+    keep = ~fallback[discs[:, 0].astype(np.int64)] if len(discs) else np.zeros(0, bool)
     return discs[keep], fallback
+
+
+@njit(cache=True, nogil=True)
+def _dark_fallback(cell_class, labels, ring, discs, fallback, step):  # pragma: no cover
+    """``fallback``, and every region that has a dark cell (class ``ring``) farther than
+    :data:`_WHEEL_REACH` from each of its markers (``discs`` rows whose marker flag is
+    set; cells at their centres, ``step`` px a cell)."""
+    out = fallback.copy()
+    half = step // 2
+    reach2 = _WHEEL_REACH * _WHEEL_REACH
+    for i in range(cell_class.shape[0]):
+        for j in range(cell_class.shape[1]):
+            if cell_class[i, j] != ring:
+                continue
+            k = labels[i, j]
+            if out[k]:
+                continue
+            x, y = j * step + half + 0.5, i * step + half + 0.5
+            near = False
+            for m in range(len(discs)):
+                if discs[m, 0] == k and discs[m, 5] != 0:
+                    dx, dy = x - discs[m, 2], y - discs[m, 3]
+                    if dx * dx + dy * dy < reach2:
+                        near = True
+                        break
+            if not near:
+                out[k] = True
+    return out
 
 
 def _lone_dark_discs(frame, coef, classes, grid: Grid, discs, fallback, ring: int, resid: float):

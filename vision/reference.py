@@ -190,6 +190,24 @@ def classify(frame, x0, y0, x1, y1, coef, rgb, cells, step) -> tuple[np.ndarray,
     return even.astype(np.float32), cls
 
 
+def dark_fallback(cell_class, labels, ring, discs, fallback, step) -> np.ndarray:
+    """:func:`vision.perception._dark_fallback`: a region falls back to the general path
+    when one of its dark cells is not within the wheel reach (56 px) of its markers."""
+    out = fallback.copy()
+    rows, cols = np.nonzero(cell_class == ring)
+    region = labels[rows, cols]
+    xs, ys = cols * step + step // 2 + 0.5, rows * step + step // 2 + 0.5
+    for k in np.unique(region).tolist():
+        if out[k]:
+            continue
+        mine = region == k
+        near = np.full(mine.sum(), np.inf)
+        for _, _, mx, my, *_ in discs[(discs[:, 0] == k) & (discs[:, 5] != 0)].tolist():
+            near = np.minimum(near, np.hypot(xs[mine] - mx, ys[mine] - my))
+        out[k] = not np.all(near < 56.0)
+    return out
+
+
 def owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) -> int:
     """:func:`vision.occluded._owner`: the grid region most of blob ``j`` falls in."""
     ys, xs = np.nonzero(comp[by0 : by0 + bh, bx0 : bx0 + bw] == j)
