@@ -163,10 +163,14 @@ def test_classify_and_owner():
     assert (cls[outside] == perception.UNSEEN).all() and (cls[~outside] < len(RGB)).all()
     assert np.allclose(even[outside], RGB[0])  # outside the cells: the background's colour
     comp = RNG.integers(0, 4, (30, 40)).astype(np.int32)
-    labels = RNG.integers(0, 6, (20, 25)).astype(np.int32)
-    for j in (1, 2, 3):
-        args = (comp, j, 3, 2, 30, 25, labels, 16, 12, 4.0)
-        assert occluded._owner(*args) == ref.owner(*args)
+    for regions in (2, 6, 20):  # a blob over one region, a few, more than the kernel's start
+        labels = RNG.integers(0, regions, (20, 25)).astype(np.int32)
+        for j in (1, 2, 3):
+            args = (comp, j, 3, 2, 30, 25, labels, 16, 12, 4.0)
+            assert occluded._owner(*args) == ref.owner(*args)
+    tie = np.zeros((20, 25), np.int32)
+    tie[:, :12], tie[:, 12:] = 5, 3  # as many pixels in each: the lower-numbered region
+    assert occluded._owner(np.ones((8, 96), np.int32), 1, 0, 0, 96, 8, tie, 0, 0, 4.0) == 3
 
 
 def test_dark_fallback_matches_its_twin():
@@ -191,6 +195,25 @@ def test_dark_fallback_matches_its_twin():
         assert np.all(got[fallback])  # a fallback stays one
         fell, kept = fell + (got & ~fallback).sum(), kept + (~got).sum()
     assert fell > 10 and kept > 10
+
+
+def test_dedupe_matches_its_twin():
+    # chains of circles in two groups, some split in two (near-concentric), some covered
+    # by their neighbours: the kernel keeps exactly the twin's circles, in its order
+    dropped = 0
+    for _ in range(60):
+        n = int(RNG.integers(1, 14))
+        x = RNG.uniform(0, 120, n)
+        circles = np.column_stack([x, RNG.normal(40, 6, n), RNG.uniform(6, 20, n)])
+        twins = RNG.random(n) < 0.3  # a copy nearly concentric, a little smaller
+        copies = circles[twins] + [1.0, -1.0, -2.0]
+        circles = np.vstack([circles, copies])
+        circles = np.column_stack([circles, RNG.integers(0, 2, len(circles))])
+        got = perception._kept(circles, perception._PROBE)
+        want = ref.dedupe(circles, perception._PROBE)
+        assert np.array_equal(got, want)
+        dropped += len(circles) - len(got)
+    assert dropped > 30
 
 
 def test_merge_close():

@@ -40,8 +40,9 @@ from vision.morphology import close3, dilate, dilate_max5, distance, erode, open
 
 #: columns of a blob's circles (:func:`region_circles` adds the class)
 CIRCLE_FIELDS = ("x", "y", "r", "marker", "red", "green", "blue")
-#: px round a blob's box: its support (5x5) and the ring round that (9x9) fit inside
-WINDOW_MARGIN = 8
+#: px round a blob's box: its support (5x5, 2 px) and the ring round that (9x9, 4 px
+#: more) fit inside
+WINDOW_MARGIN = 6
 #: px a side of the cells that split a colour's mask into groups no blob spans
 CELL = 4
 #: px round a group's (grown) cells. Two groups' colour pixels are at least 8 px apart

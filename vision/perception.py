@@ -429,38 +429,64 @@ def _dedupe(found: list[_Disc]) -> list[_Disc]:
     same disc seen twice: split by the beam or an occluder, or by two overlapping boxes),
     and one that larger ones of its kind and colour cover almost wholly (a chain of
     overlapping discs fitted with one circle too many, where two of them meet)."""
-    kept: list[_Disc] = []
-    for d in sorted(found, key=lambda d: -d.r):
-        same = [
-            k
-            for k in kept
-            if k.kind == d.kind
-            and k.colour == d.colour
-            and math.hypot(d.x - k.x, d.y - k.y) < d.r + k.r  # only overlapping ones count
-        ]
-        if any(math.hypot(d.x - k.x, d.y - k.y) < 0.6 * k.r for k in same):
+    groups: dict[tuple[str, str], int] = {}
+    circles = np.array(
+        [(d.x, d.y, d.r, groups.setdefault((d.kind, d.colour), len(groups))) for d in found],
+        dtype=float,
+    ).reshape(-1, 4)
+    return [found[i] for i in _kept(circles, _PROBE).tolist()]
+
+
+@njit(cache=True, nogil=True)
+def _kept(circles, probe):  # pragma: no cover - compiled
+    """The indices of the circles (rows ``x, y, r, group``) :func:`_dedupe` keeps, largest
+    first (ties in order): each against the larger ones of its group it overlaps (twin:
+    :func:`vision.reference.dedupe`)."""
+    order = np.argsort(-circles[:, 2], kind="mergesort")
+    kept = np.empty(len(order), np.int64)
+    m = 0
+    same = np.empty(len(order), np.int64)
+    for i in order:
+        x, y, r, g = circles[i, 0], circles[i, 1], circles[i, 2], circles[i, 3]
+        n = 0
+        concentric = False
+        for t in range(m):
+            k = kept[t]
+            if circles[k, 3] != g:
+                continue
+            gap = math.hypot(x - circles[k, 0], y - circles[k, 1])
+            if gap < r + circles[k, 2]:  # only overlapping ones count
+                same[n] = k
+                n += 1
+                concentric |= gap < 0.6 * circles[k, 2]
+        if concentric:
             continue
-        if same and _covered(d, same) > _COVERED:
-            continue
-        kept.append(d)
-    return kept
+        if n:
+            inside = 0
+            for p in range(len(probe)):
+                px, py = x + probe[p, 0] * r, y + probe[p, 1] * r
+                for t in range(n):
+                    k = same[t]
+                    if math.hypot(px - circles[k, 0], py - circles[k, 1]) < circles[k, 2]:
+                        inside += 1
+                        break
+            if inside / len(probe) > _COVERED:
+                continue
+        kept[m] = i
+        m += 1
+    return kept[:m]
 
 
 _COVERED = 0.9  # the share of a circle that others covering it make it a duplicate
-_PROBE = [
-    (f * math.cos(2 * math.pi * i / 16), f * math.sin(2 * math.pi * i / 16))
-    for f in (0.3, 0.6, 0.9)
-    for i in range(16)
-] + [(0.0, 0.0)]
-
-
-def _covered(d: _Disc, others: list[_Disc]) -> float:
-    """The share of ``d``'s disc (sampled at 49 points) inside any of ``others``."""
-    inside = 0
-    for u, v in _PROBE:
-        x, y = d.x + u * d.r, d.y + v * d.r
-        inside += any(math.hypot(x - k.x, y - k.y) < k.r for k in others)
-    return inside / len(_PROBE)
+#: where a circle is probed for cover: 16 points on each of 3 circles, and the centre
+_PROBE = np.array(
+    [
+        (f * math.cos(2 * math.pi * i / 16), f * math.sin(2 * math.pi * i / 16))
+        for f in (0.3, 0.6, 0.9)
+        for i in range(16)
+    ]
+    + [(0.0, 0.0)]
+)
 
 
 # --- stage 4: poses -----------------------------------------------------------------------

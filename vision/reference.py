@@ -22,10 +22,10 @@ from vision.discs import (
     _JOIN_NEAR,
     _JOIN_SHARE,
     _MERGE,
-    _SETTLED,
     _RING_COS,
     _RING_SIN,
     _SATURATED,
+    _SETTLED,
     COV_LEFT,
     COV_RED,
     COVERAGE_FIELDS,
@@ -206,6 +206,33 @@ def dark_fallback(cell_class, labels, ring, discs, fallback, step) -> np.ndarray
             near = np.minimum(near, np.hypot(xs[mine] - mx, ys[mine] - my))
         out[k] = not np.all(near < 56.0)
     return out
+
+
+def dedupe(circles: np.ndarray, probe: np.ndarray) -> np.ndarray:
+    """:func:`vision.perception._kept`: largest first, a circle is dropped when it is
+    within 0.6 of a kept one's radius of its centre, or when more than 90 % of ``probe``
+    (points in the unit disc, scaled to it) lies in the kept ones of its group (last
+    column) that overlap it."""
+    kept: list[int] = []
+    for i in np.argsort(-circles[:, 2], kind="stable").tolist():
+        x, y, r, g = circles[i]
+        same = [
+            k
+            for k in kept
+            if circles[k, 3] == g
+            and math.hypot(x - circles[k, 0], y - circles[k, 1]) < r + circles[k, 2]
+        ]
+        if any(
+            math.hypot(x - circles[k, 0], y - circles[k, 1]) < 0.6 * circles[k, 2] for k in same
+        ):
+            continue
+        if same:
+            pts = np.array([x, y]) + r * probe
+            gaps = np.hypot(pts[:, None, 0] - circles[same, 0], pts[:, None, 1] - circles[same, 1])
+            if (gaps < circles[same, 2]).any(axis=1).mean() > 0.9:
+                continue
+        kept.append(i)
+    return np.array(kept, dtype=np.int64)
 
 
 def owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale) -> int:
