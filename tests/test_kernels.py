@@ -8,6 +8,7 @@ a kernel that drifted from its meaning fails here.
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 
@@ -463,12 +464,24 @@ def test_blobs_grouped_by_cells_are_opencvs_over_the_whole_mask():
 
 
 def test_morphology_is_opencvs():
-    for _ in range(150):
-        h, w = RNG.integers(1, 60, 2)
+    ellipse = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+    square = np.ones((3, 3), np.uint8)
+    # widths within a packed word, at its edges and over several (the carries between words)
+    widths = [1, 2, 5, 31, 63, 64, 65, 127, 128, 129, 200]
+    for i in range(150):
+        h = int(RNG.integers(1, 60))
+        w = widths[i % len(widths)] if i < 2 * len(widths) else int(RNG.integers(1, 260))
         mask = (RNG.random((h, w)) < RNG.uniform(0.2, 0.95)).astype(np.uint8)
         for k in (3, 5, 9):
             assert np.array_equal(morphology.dilate(mask, k), ref.dilate(mask, k))
             assert np.array_equal(morphology.erode(mask, k), ref.erode(mask, k))
+        assert np.array_equal(
+            morphology.close3(mask), cv2.morphologyEx(mask, cv2.MORPH_CLOSE, square)
+        )
+        assert np.array_equal(
+            morphology.open_disc5(mask), cv2.morphologyEx(mask, cv2.MORPH_OPEN, ellipse)
+        )
+        assert np.array_equal(morphology.unpack(morphology.pack(mask), w), mask)
         dist = morphology.distance(mask)
         assert np.array_equal(dist, ref.distance(mask))  # bit for bit, float32
         assert np.array_equal(morphology.dilate_max5(dist), ref.dilate_max5(dist))

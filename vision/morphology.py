@@ -3,7 +3,9 @@
 The general path (:mod:`vision.occluded`) dilates, erodes and measures one blob's window
 after another; each window is a few thousand pixels, so OpenCV's per-call overhead, not
 its arithmetic, was most of their cost. These kernels compute exactly what the OpenCV
-calls they stand for compute (twins in :mod:`vision.reference`, compared in the tests):
+calls they stand for compute (twins in :mod:`vision.reference`, compared in the tests);
+the binary ones on masks packed 64 pixels to a word (:func:`pack`), where a shift moves a
+row's 64 pixels at once:
 
 - :func:`dilate` and :func:`erode` with a square, as ``cv2.dilate`` / ``cv2.erode`` with
   ``np.ones((k, k))`` and the default border (pixels outside the window are ignored);
@@ -28,69 +30,142 @@ _FAR = np.finfo(np.float32).max  # no unset pixel: a step beyond it rounds back 
 @njit(cache=True, nogil=True)
 def dilate(mask, k):  # pragma: no cover - compiled
     """``mask`` (0/1 ``uint8``) dilated by a ``k`` x ``k`` square (``k`` odd)."""
-    return _rect(mask, k, k, True)
+    w = mask.shape[1]
+    return unpack(rect(pack(mask), w, k // 2, k // 2, True), w)
 
 
 @njit(cache=True, nogil=True)
 def erode(mask, k):  # pragma: no cover - compiled
     """``mask`` (0/1 ``uint8``) eroded by a ``k`` x ``k`` square (``k`` odd)."""
-    return _rect(mask, k, k, False)
+    w = mask.shape[1]
+    return unpack(rect(pack(mask), w, k // 2, k // 2, False), w)
 
 
 @njit(cache=True, nogil=True)
 def open_disc5(mask):  # pragma: no cover - compiled
-    """``mask`` opened by OpenCV's 5x5 ellipse (a 5 x 3 bar and a 1 x 5 bar crossed):
-    eroded by both bars (by their union: where both erosions hold), then dilated by them."""
-    eroded = _rect(mask, 3, 5, False) & _rect(mask, 5, 1, False)
-    return _rect(eroded, 3, 5, True) | _rect(eroded, 5, 1, True)
+    """``mask`` opened by OpenCV's 5x5 ellipse (a 5 x 3 bar and a 1 x 5 bar crossed)."""
+    w = mask.shape[1]
+    return unpack(opened_disc5(pack(mask), w), w)
 
 
 @njit(cache=True, nogil=True)
 def close3(mask):  # pragma: no cover - compiled
     """``mask`` closed by a 3x3 square: dilated, then eroded."""
-    return _rect(_rect(mask, 3, 3, True), 3, 3, False)
+    w = mask.shape[1]
+    return unpack(closed3(pack(mask), w), w)
+
+
+# --- packed masks: 64 pixels a word ----------------------------------------------------------
+#
+# Bit ``x % 64`` of word ``x // 64`` of a row holds pixel ``x``; the bits past the width are
+# 0. A rectangle's max (or min) is a segment's along the rows, then one along the columns;
+# along a row a shift moves 64 pixels at once, carrying between words. Pixels outside the
+# window are ignored, as OpenCV's default border does: a dilation shifts in 0s, an erosion
+# 1s.
+
+_ONE = np.uint64(1)
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
 @njit(cache=True, nogil=True)
-def _rect(mask, kh, kw, grow):  # pragma: no cover - compiled
-    """The ``kh`` x ``kw`` rectangle's max (``grow``) or min over the pixels inside the
-    window: along rows, then along columns (a rectangle is the product of two segments),
-    each a few passes of whole rows shifted against each other (pairs that would reach
-    outside the window are not made, so the outside is ignored)."""
+def pack(mask):  # pragma: no cover - compiled
+    """``mask`` (``h`` x ``w``, nonzero: set) as ``h`` x ``ceil(w / 64)`` words."""
     h, w = mask.shape
-    src = np.empty((h, w), np.uint8)
+    nw = (w + 63) >> 6
+    out = np.zeros((h, nw), np.uint64)
     for y in range(h):
-        for x in range(w):
-            src[y, x] = mask[y, x] != 0
-    rows = src.copy()
-    for y in range(h):
-        _shifted(rows[y], src[y], kw // 2, grow)
-    out = rows.copy()
-    for y in range(h):
-        o = out[y]
-        for u in range(max(y - kh // 2, 0), min(y + kh // 2 + 1, h)):
-            _combine(o, rows[u], 0, len(o), 0, grow)
+        for j in range(nw):
+            v = np.uint64(0)
+            x0 = j << 6
+            for b in range(min(64, w - x0)):
+                v |= np.uint64(mask[y, x0 + b] != 0) << np.uint64(b)
+            out[y, j] = v
     return out
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _shifted(row, src, r, grow):  # pragma: no cover - compiled
-    """``row`` combined with ``src`` shifted by 1..``r`` either way."""
-    w = len(row)
-    for d in range(1, min(r, w - 1) + 1):
-        _combine(row, src, 0, w - d, d, grow)
-        _combine(row, src, d, w, -d, grow)
+@njit(cache=True, nogil=True)
+def unpack(bits, w):  # pragma: no cover - compiled
+    """Packed ``bits`` as a 0/1 ``uint8`` mask ``w`` pixels wide."""
+    h = bits.shape[0]
+    out = np.empty((h, w), np.uint8)
+    for y in range(h):
+        for x in range(w):
+            out[y, x] = np.uint8((bits[y, x >> 6] >> np.uint64(x & 63)) & _ONE)
+    return out
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _combine(row, src, lo, hi, shift, grow):  # pragma: no cover - compiled
-    """``row[x] |= src[x + shift]`` (``grow``; else ``&=``) for ``lo <= x < hi``."""
-    if grow:
-        for x in range(lo, hi):
-            row[x] |= src[x + shift]
-    else:
-        for x in range(lo, hi):
-            row[x] &= src[x + shift]
+@njit(cache=True, nogil=True)
+def rect(bits, w, rh, rw, grow):  # pragma: no cover - compiled
+    """Packed ``bits`` (``w`` pixels wide) dilated (``grow``) or eroded by the rectangle
+    ``2 rh + 1`` rows by ``2 rw + 1`` columns (radii under 64)."""
+    return _columns(_rows(bits, w, rw, grow), rh, grow)
+
+
+@njit(cache=True, nogil=True)
+def closed3(bits, w):  # pragma: no cover - compiled
+    """Packed ``bits`` closed by a 3x3 square."""
+    return rect(rect(bits, w, 1, 1, True), w, 1, 1, False)
+
+
+@njit(cache=True, nogil=True)
+def opened_disc5(bits, w):  # pragma: no cover - compiled
+    """Packed ``bits`` opened by OpenCV's 5x5 ellipse: eroded by its two bars (where both
+    erosions hold), then dilated by them (where either dilation does)."""
+    eroded = rect(bits, w, 1, 2, False) & _columns(bits, 2, False)
+    return rect(eroded, w, 1, 2, True) | _columns(eroded, 2, True)
+
+
+@njit(cache=True, nogil=True)
+def _rows(bits, w, r, grow):  # pragma: no cover - compiled
+    """Each row's max (``grow``) or min over the ``2 r + 1`` pixels round each pixel."""
+    h, nw = bits.shape
+    if r == 0:
+        return bits.copy()
+    tail = w - ((nw - 1) << 6)  # pixels in the last word
+    last = _ALL if tail == 64 else (_ONE << np.uint64(tail)) - _ONE
+    outside = np.uint64(0) if grow else _ALL
+    out = np.empty_like(bits)
+    for y in range(h):
+        for j in range(nw):
+            cur, prev, nxt = bits[y, j], outside, outside
+            if j > 0:
+                prev = bits[y, j - 1]
+            if j + 1 < nw:
+                nxt = bits[y, j + 1]
+                if not grow and j + 2 == nw:
+                    nxt |= ~last
+            elif not grow:
+                cur |= ~last
+            acc = cur
+            for d in range(1, r + 1):
+                ud, back = np.uint64(d), np.uint64(64 - d)
+                ahead = (cur >> ud) | (nxt << back)  # pixel x + d
+                behind = (cur << ud) | (prev >> back)  # pixel x - d
+                if grow:
+                    acc |= ahead | behind
+                else:
+                    acc &= ahead & behind
+            out[y, j] = acc & last if j + 1 == nw else acc
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _columns(bits, r, grow):  # pragma: no cover - compiled
+    """Each column's max (``grow``) or min over the ``2 r + 1`` rows round each row
+    (rows outside the window ignored)."""
+    h, nw = bits.shape
+    out = np.empty_like(bits)
+    for y in range(h):
+        lo, hi = max(y - r, 0), min(y + r + 1, h)
+        for j in range(nw):
+            acc = bits[lo, j]
+            for u in range(lo + 1, hi):
+                if grow:
+                    acc |= bits[u, j]
+                else:
+                    acc &= bits[u, j]
+            out[y, j] = acc
+    return out
 
 
 @njit(cache=True, nogil=True)

@@ -36,7 +36,16 @@ from vision.discs import (
     is_whole_disc,
 )
 from vision.grid import _label
-from vision.morphology import close3, dilate, dilate_max5, distance, erode, open_disc5
+from vision.morphology import (
+    closed3,
+    dilate,
+    dilate_max5,
+    distance,
+    opened_disc5,
+    pack,
+    rect,
+    unpack,
+)
 
 #: columns of a blob's circles (:func:`region_circles` adds the class)
 CIRCLE_FIELDS = ("x", "y", "r", "marker", "red", "green", "blue")
@@ -101,11 +110,9 @@ def region_circles(
             gx0 = max(boxes[g, 0] * CELL - GROUP_MARGIN, 0)
             gy1 = min((boxes[g, 1] + boxes[g, 3]) * CELL + GROUP_MARGIN, h)
             gx1 = min((boxes[g, 0] + boxes[g, 2]) * CELL + GROUP_MARGIN, w)
-            mask = np.zeros((gy1 - gy0, gx1 - gx0), np.uint8)
-            for y in range(gy0, gy1):
-                for x in range(gx0, gx1):
-                    mask[y - gy0, x - gx0] = cls[y, x] == c
-            m, comp, stats = _label(open_disc5(close3(mask)))
+            gw = gx1 - gx0
+            bits = opened_disc5(closed3(_packed_class(cls, c, gy0, gy1, gx0, gx1), gw), gw)
+            m, comp, stats = _label(unpack(bits, gw))
             for j in range(1, m):
                 bx0, by0, bw, bh = stats[j, 0], stats[j, 1], stats[j, 2], stats[j, 3]
                 if stats[j, 4] < smallest:
@@ -187,8 +194,9 @@ def _circles(
     even, cls, c, blob, rgb, resid, ring_body, surfaces, ox, oy, ox1, oy1, size, min_radius
 ):  # pragma: no cover - compiled
     """One blob's circles, in its window (frame box ``ox, oy .. ox1, oy1``)."""
-    support = dilate(blob, 5)
-    around = dilate(support, 9)
+    w = blob.shape[1]
+    grown = rect(pack(blob), w, 2, 2, True)
+    support, around = unpack(grown, w), unpack(rect(grown, w, 4, 4, True), w)
     marker, alpha, valid, st = coverage_map(
         even, cls, blob, support, around, c, rgb, resid, ring_body, surfaces, ox, oy
     )
@@ -273,24 +281,31 @@ def _edge_points(alpha, valid, ox, oy):  # pragma: no cover - compiled
     for y in range(h):
         for x in range(w):
             half[y, x] = alpha[y, x] > np.float32(0.5)
-    closed = erode(dilate(half, 3), 3)
-    for y in range(h):
-        for x in range(w):
-            if not valid[y, x] and closed[y, x]:
-                half[y, x] = 1
-    grown, shrunk = dilate(half, 3), erode(half, 3)
+    half_bits = pack(half)
+    hidden_bits = closed3(half_bits, w) & ~pack(valid)  # hidden, inside the closed mask
+    filled = half_bits | hidden_bits
+    band = unpack(rect(filled, w, 1, 1, True) & ~rect(filled, w, 1, 1, False), w)
     ex, ey, ea = [], [], []
     for y in range(h):
         for x in range(w):
             a = alpha[y, x]
-            if (
-                valid[y, x]
-                and grown[y, x]
-                and not shrunk[y, x]
-                and a > np.float32(0.02)
-                and a < np.float32(0.98)
-            ):
+            if valid[y, x] and band[y, x] and a > np.float32(0.02) and a < np.float32(0.98):
                 ex.append(float(ox + x) + 0.5)
                 ey.append(float(oy + y) + 0.5)
                 ea.append(float(a))
     return np.array(ex), np.array(ey), np.array(ea)
+
+
+@njit(cache=True, nogil=True)
+def _packed_class(cls, c, y0, y1, x0, x1):  # pragma: no cover - compiled
+    """Where ``cls[y0:y1, x0:x1]`` is class ``c``, packed (:func:`vision.morphology.pack`)."""
+    nw = (x1 - x0 + 63) >> 6
+    out = np.zeros((y1 - y0, nw), np.uint64)
+    for y in range(y0, y1):
+        for j in range(nw):
+            v = np.uint64(0)
+            xs = x0 + (j << 6)
+            for b in range(min(64, x1 - xs)):
+                v |= np.uint64(cls[y, xs + b] == c) << np.uint64(b)
+            out[y - y0, j] = v
+    return out
