@@ -272,6 +272,7 @@ def coverage_map(
     marker, u = what_is_under(body, plate, ground, dark, ring_body, surfaces, c)
     ar, ag, ab = rgb[c, 0] - rgb[u, 0], rgb[c, 1] - rgb[u, 1], rgb[c, 2] - rgb[u, 2]
     aa = ar * ar + ag * ag + ab * ab
+    inverse = 1.0 / aa
     alpha = np.zeros((h, w), np.float32)
     valid = np.zeros((h, w), np.bool_)
     s0 = sx = sy = sxx = 0.0
@@ -288,13 +289,9 @@ def coverage_map(
             if not support[y, x]:
                 continue
             count += 1
-            edges[0] |= x == 0
-            edges[1] |= y == 0
-            edges[2] |= x == w - 1
-            edges[3] |= y == h - 1
             qr, qg = even[y, x, 0] - rgb[u, 0], even[y, x, 1] - rgb[u, 1]
             qb = even[y, x, 2] - rgb[u, 2]
-            a = min(max((qr * ar + qg * ag + qb * ab) / aa, 0.0), 1.0)
+            a = min(max((qr * ar + qg * ag + qb * ab) * inverse, 0.0), 1.0)
             tr, tg, tb = qr - a * ar, qg - a * ag, qb - a * ab
             if tr * tr + tg * tg + tb * tb >= resid_max * resid_max:
                 hidden += 1
@@ -315,6 +312,12 @@ def coverage_map(
     else:
         stats[COV_AREA], stats[COV_ROUND] = 0.0, math.inf
     stats[COV_HIDDEN], stats[COV_SUPPORT] = hidden, count
+    for y in range(h):  # whether the support touches the window's left and right edges
+        edges[0] |= support[y, 0] != 0
+        edges[2] |= support[y, w - 1] != 0
+    for x in range(w):  # ... its top and bottom edges
+        edges[1] |= support[0, x] != 0
+        edges[3] |= support[h - 1, x] != 0
     for k in range(4):
         stats[COV_LEFT + k] = edges[k]
     n = max(blob_n, 1)

@@ -161,13 +161,21 @@ def _blob(
 @njit(cache=True, nogil=True)
 def _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale):  # pragma: no cover - compiled
     """The detection-grid region most of blob ``j``'s pixels fall in (0: none)."""
-    votes = np.zeros(labels.max() + 1, np.int64)
     gh, gw = labels.shape
+    column = np.empty(bw, np.int64)  # each column's cell, and the cells the box spans
+    for x in range(bx0, bx0 + bw):
+        column[x - bx0] = min(int((x + x0) / scale), gw - 1)
+    ly0, ly1 = min(int((by0 + y0) / scale), gh - 1), min(int((by0 + bh - 1 + y0) / scale), gh - 1)
+    most = 0
+    for ly in range(ly0, ly1 + 1):
+        for lx in range(column[0], column[bw - 1] + 1):
+            most = max(most, labels[ly, lx])
+    votes = np.zeros(most + 1, np.int64)
     for y in range(by0, by0 + bh):
-        ly = min(int((y + y0) / scale), gh - 1)
+        row = labels[min(int((y + y0) / scale), gh - 1)]
         for x in range(bx0, bx0 + bw):
             if comp[y, x] == j:
-                votes[labels[ly, min(int((x + x0) / scale), gw - 1)]] += 1
+                votes[row[column[x - bx0]]] += 1
     votes[0] = 0
     return int(np.argmax(votes)) if votes.max() > 0 else 0
 
