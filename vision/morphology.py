@@ -170,20 +170,24 @@ def _columns(bits, r, grow):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def dilate_max5(img):  # pragma: no cover - compiled
-    """The largest value of ``img`` (float32) in each pixel's 5x5 square (inside)."""
+    """The largest value of ``img`` (float32) in each pixel's 5x5 square (inside): along
+    the rows, then the columns, each as whole rows shifted against each other."""
     h, w = img.shape
-    rows = np.empty((h, w), np.float32)
+    rows = img.copy()
     for y in range(h):
-        for x in range(w):
-            v = img[y, x]
-            for u in range(max(x - 2, 0), min(x + 3, w)):
-                v = max(v, img[y, u])
-            rows[y, x] = v
+        src, row = img[y], rows[y]
+        for d in (1, 2):
+            for x in range(w - d):
+                row[x] = max(row[x], src[x + d])
+            for x in range(d, w):
+                row[x] = max(row[x], src[x - d])
     out = rows.copy()
     for y in range(h):
+        o = out[y]
         for u in range(max(y - 2, 0), min(y + 3, h)):
+            r = rows[u]
             for x in range(w):
-                out[y, x] = max(out[y, x], rows[u, x])
+                o[x] = max(o[x], r[x])
     return out
 
 
