@@ -76,14 +76,15 @@ def perceive(
     if ring >= 0 and count[:, ring].any():
         count = count.copy()
         count[:, ring] = 0  # dark samples: the rings' and wheels' first (below)
-    discs, fallback = whole_discs(
+    first, first_fallback = whole_discs(
         frame, coef, classes.rgb64, count, grid.mean, grid.box, SCALE,
         _MIN_RADIUS, _RING_BODY, classes.surfaces, resid,
     )  # fmt: skip
+    discs, fallback = first, first_fallback
     if count is not grid.count:
-        discs, fallback = _dark_cells_explained(grid, discs, fallback, ring)
+        discs, fallback = _dark_cells_explained(grid, first, first_fallback, ring)
         discs, fallback = _lone_dark_discs(
-            frame, coef, classes, grid, discs, fallback, ring, resid
+            frame, coef, classes, grid, (first, first_fallback), discs, fallback, ring, resid
         )  # fmt: skip
     found = [
         classes.disc(x, y, r, c, marker, (red, green, blue))
@@ -365,28 +366,37 @@ def _dark_fallback(cell_class, labels, ring, discs, fallback, step):  # pragma: 
     return out
 
 
-def _lone_dark_discs(frame, coef, classes, grid: Grid, discs, fallback, ring: int, resid: float):
+def _lone_dark_discs(
+    frame, coef, classes, grid: Grid, first, discs, fallback, ring: int, resid: float
+):
     """Regions with dark cells and no marker (a black obstacle on its own) fitted whole
-    after all, dark samples included, instead of on the general path."""
+    after all, dark samples included, instead of on the general path. ``first``: the
+    whole-disc pass without the dark samples (its rows and fallbacks), whose fits of the
+    other colours stand: only the dark colour is fitted here."""
     with_markers = {int(k) for k, *_, marker, _r, _g, _b in discs.tolist() if marker}
+    rows0, failed = first
     lone = [
         k
         for k in np.flatnonzero(grid.count[:, ring] > 0).tolist()
-        if fallback[k] and k not in with_markers
+        if fallback[k] and k not in with_markers and not failed[k]
     ]
     if not lone:
         return discs, fallback
     count = np.zeros_like(grid.count)
-    count[lone] = grid.count[lone]
-    more, again = whole_discs(
+    count[lone, ring] = grid.count[lone, ring]
+    dark, again = whole_discs(
         frame, coef, classes.rgb64, count, grid.mean, grid.box, SCALE,
         _MIN_RADIUS, _RING_BODY, classes.surfaces, resid,
     )  # fmt: skip
     fallback = fallback.copy()
     fallback[lone] = again[lone]
     keep = [k for k in lone if not again[k]]
-    rows = more[np.isin(more[:, 0].astype(int), keep)] if len(more) else more
-    return np.vstack([discs, rows]) if len(rows) else discs, fallback
+    if not keep:
+        return discs, fallback
+    rows = np.vstack([rows0, dark])
+    rows = rows[np.isin(rows[:, 0].astype(np.int64), keep)]
+    rows = rows[np.lexsort((rows[:, 1], rows[:, 0]))]  # by region, then colour
+    return np.vstack([discs, rows]), fallback
 
 
 #: a dark disc centred this near a marker is its ring, px; a small one (radius under
