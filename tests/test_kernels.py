@@ -354,6 +354,34 @@ def test_whole_discs_and_refits_on_real_frames(k):
         assert np.allclose(rows, rows_ref, rtol=1e-3, atol=0.05, equal_nan=True)
 
 
+def test_a_disc_in_its_own_light_is_whole():
+    # a blue disc on a background 5 % darker than the palette's, as the course's shaded
+    # background is, and a noisy camera: the light fitted to the background makes the disc
+    # 5 % too bright, and noise pushes a tenth of it past the mix test. Measured in its own
+    # light (its deep inside's colour) it is whole, and the right size.
+    h, w, (cx, cy, r) = 120, 160, (80.3, 60.7, 16.5)
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    alpha = np.clip(r + 0.5 - np.hypot(xs - cx, ys - cy), 0, 1)[..., None]
+    blue = RGB[CLASSES.names.index("blue")]
+    clean = 0.95 * RGB[0] * (1 - alpha) + blue * alpha
+    frame = np.clip(clean + np.random.default_rng(3).normal(0, 8, clean.shape), 0, 255)
+    frame = frame.round().astype(np.uint8)
+    coef = illumination.fit_gain(frame, PALETTE.background)
+    assert coef[0] + coef[1] * cx + coef[2] * cy == pytest.approx(0.95, abs=0.01)
+    c = CLASSES.names.index("blue")
+    seeds = np.array([[cx + 0.4, cy - 0.3, r + 0.5, c]])
+    row = discs.refit_discs(frame, coef, RGB, seeds, 30.0, 0.5, CLASSES.surfaces, 0)[0]
+    assert row[discs.FIT_HIDDEN] <= discs.WHOLE_HIDDEN * row[discs.FIT_SUPPORT]
+    assert math.hypot(row[0] - cx, row[1] - cy) < 0.05
+    assert math.sqrt(row[discs.FIT_AREA] / math.pi) == pytest.approx(r, abs=0.1)
+    # in the fitted light alone, the same fine pass leaves it partly unexplained
+    use, under = np.ones(3), RGB[0]
+    plain = discs._moments(frame, coef, row[0], row[1], r + 1.5, 1, under, blue - under, use, 30.0)
+    assert plain[3] - plain[4] > 2 * discs.WHOLE_HIDDEN * plain[3]
+    want = ref.refit_discs(frame, coef, RGB, seeds, 30.0, 0.5, CLASSES.surfaces, 0)[0]
+    assert np.allclose(row, want, rtol=1e-4, atol=1e-3)
+
+
 def test_vouching_for_refitted_markers():
     rows = np.zeros((4, len(discs.FIT_FIELDS)))
     seeds = np.column_stack([RNG.uniform(50, 500, 4), RNG.uniform(50, 400, 4), np.full(4, 16.0)])

@@ -464,8 +464,10 @@ def _whole_disc(
 ):  # pragma: no cover - compiled
     """One disc of class ``c`` seeded at ``(cx, cy, r0)``: what lies under it (a marker sits
     on a robot's grey body, an obstacle on the background: a ring of points just outside
-    tells), then the coverage moments, coarse (every other pixel, a wide support) and fine
-    (every pixel within 2.5 px of the rim). Returns a row of :data:`FIT_FIELDS`."""
+    tells), then the coverage moments, coarse (every third row, a wide support) and fine
+    (every pixel within 1.5 px of the rim), the fine ones again in the disc's own light
+    (:func:`_own_light`) where the fitted light leaves too much of it unexplained. Returns
+    a row of :data:`FIT_FIELDS`."""
     h, w = frame.shape[0], frame.shape[1]
     res = np.full(len(FIT_FIELDS), np.nan)
     body = plate = ground = dark = 0
@@ -483,9 +485,6 @@ def _whole_disc(
         marker, u = what_is_under(body, plate, ground, dark, ring_body, surfaces, c)
     else:
         marker, u = under_known != 0, under_known
-    cut = False
-    s0 = s2 = seen = core = mr = mg = mb = 0.0
-    support = 0
     under, axis = rgb[u], rgb[c] - rgb[u]
     # the channels the camera does not saturate anywhere on the disc, at either end of
     # the mix (an orange marker's red, the background's green under bright light)
@@ -498,46 +497,110 @@ def _whole_disc(
             weight += axis[k] * axis[k]
     if weight < 40.0**2:  # too little contrast left to unmix
         return res
-    for fine in range(2):
-        # coarse: every third row, a wide support; fine: every row, 2.5 px beyond the rim
-        stride, rs = (1, r0 + _FINE_MARGIN) if fine else (3, r0 + 6.0)
-        s0 = sx = sy = s2 = seen = core = mr = mg = mb = 0.0
-        support = 0
-        y0, y1 = int(math.floor(cy - rs)), int(math.ceil(cy + rs))
-        cut = y0 < 0 or y1 >= h or cx - rs < 0 or cx + rs >= w
-        for y in range(max(y0, 0), min(y1 + 1, h), stride):
-            dy = y + 0.5 - cy
-            half2 = rs * rs - dy * dy
-            if half2 <= 0:
-                continue
-            half = math.sqrt(half2)
-            x0 = max(int(math.ceil(cx - half - 0.5)), 0)
-            x1 = min(int(math.floor(cx + half - 0.5)) + 1, w)
-            if x1 <= x0:
-                continue
-            gain = max(coef[0] + coef[1] * cx + coef[2] * (y + 0.5), 0.05)
-            r = _row(frame[y], x0, x1, cx, gain, coef[1], under, axis, use, resid_max)
-            s0 += r[0]
-            sx += r[1]
-            sy += r[0] * dy
-            s2 += r[2] + r[0] * dy * dy
-            seen += r[3]
-            core += r[4]
-            mr += r[5]
-            mg += r[6]
-            mb += r[7]
-            support += x1 - x0
-        if s0 <= 0:
-            return res
-        mx, my = sx / s0, sy / s0
-        s2 -= s0 * (mx * mx + my * my)  # about the centroid
-        cx, cy = cx + mx, cy + my
-        s0, s2, seen, support = s0 * stride, s2 * stride, seen * stride, support * stride
-        r0 = math.sqrt(s0 / math.pi)
-    core = max(core, 1.0)
-    res[FIT_X], res[FIT_Y], res[FIT_AREA] = cx, cy, s0
+    # coarse: every third row, a wide support, to centre the fine pass
+    m = _moments(frame, coef, cx, cy, r0 + 6.0, 3, under, axis, use, resid_max)
+    if m[0] <= 0:
+        return res
+    cx, cy, r0 = m[10], m[11], math.sqrt(m[0] / math.pi)
+    # fine: every row, 1.5 px beyond the rim
+    m = _moments(frame, coef, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max)
+    if m[0] <= 0:
+        return res
+    if not m[9] and m[3] - m[4] > WHOLE_HIDDEN * m[3]:
+        # too much unexplained: perhaps the disc's own light, not the fitted one (the
+        # course's background is shaded, its discs are not): measured in that light, it
+        # may be whole
+        scale = _own_light(frame, coef, cx, cy, r0 - _DEEP, rgb[c], use)
+        if abs(scale - 1.0) > _RELIGHT_MIN:
+            relit = _moments(
+                frame, coef * scale, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max
+            )  # fmt: skip
+            if relit[0] > 0 and relit[3] - relit[4] <= WHOLE_HIDDEN * relit[3]:
+                m = relit
+    s0, s2, support, seen, core = m[0], m[1], m[3], m[4], max(m[5], 1.0)
+    res[FIT_X], res[FIT_Y], res[FIT_AREA] = m[10], m[11], s0
     res[FIT_ROUND] = 2.0 * math.pi * s2 / (s0 * s0)
     res[FIT_HIDDEN], res[FIT_SUPPORT] = support - seen, support
-    res[FIT_MARKER], res[FIT_CUT] = marker, cut
-    res[FIT_RED], res[FIT_GREEN], res[FIT_BLUE] = mr / core, mg / core, mb / core
+    res[FIT_MARKER], res[FIT_CUT] = marker, m[9]
+    res[FIT_RED], res[FIT_GREEN], res[FIT_BLUE] = m[6] / core, m[7] / core, m[8] / core
     return res
+
+
+@njit(cache=True, nogil=True)
+def _moments(frame, coef, cx, cy, rs, stride, under, axis, use, resid_max):  # pragma: no cover
+    """The coverage moments over the disc of radius ``rs`` round ``(cx, cy)``, every
+    ``stride``-th row (:func:`_row` a row): ``area, second moment about the centroid,
+    unused, support, seen, core, core red, green, blue, cut, centroid x, y`` (counts
+    scaled by ``stride``)."""
+    h, w = frame.shape[0], frame.shape[1]
+    s0 = sx = sy = s2 = seen = core = mr = mg = mb = 0.0
+    support = 0
+    y0, y1 = int(math.floor(cy - rs)), int(math.ceil(cy + rs))
+    cut = y0 < 0 or y1 >= h or cx - rs < 0 or cx + rs >= w
+    for y in range(max(y0, 0), min(y1 + 1, h), stride):
+        dy = y + 0.5 - cy
+        half2 = rs * rs - dy * dy
+        if half2 <= 0:
+            continue
+        half = math.sqrt(half2)
+        x0 = max(int(math.ceil(cx - half - 0.5)), 0)
+        x1 = min(int(math.floor(cx + half - 0.5)) + 1, w)
+        if x1 <= x0:
+            continue
+        gain = max(coef[0] + coef[1] * cx + coef[2] * (y + 0.5), 0.05)
+        r = _row(frame[y], x0, x1, cx, gain, coef[1], under, axis, use, resid_max)
+        s0 += r[0]
+        sx += r[1]
+        sy += r[0] * dy
+        s2 += r[2] + r[0] * dy * dy
+        seen += r[3]
+        core += r[4]
+        mr += r[5]
+        mg += r[6]
+        mb += r[7]
+        support += x1 - x0
+    out = np.zeros(12)
+    out[9] = cut
+    if s0 <= 0:
+        return out
+    mx, my = sx / s0, sy / s0
+    s2 -= s0 * (mx * mx + my * my)  # about the centroid
+    out[0], out[1], out[3], out[4] = s0 * stride, s2 * stride, support * stride, seen * stride
+    out[5], out[6], out[7], out[8] = core, mr, mg, mb
+    out[10], out[11] = cx + mx, cy + my
+    return out
+
+
+#: px inside the rim: a disc's deep inside, whose colour tells its own light
+_DEEP = 2.5
+#: its own light differs from the fitted one by more than this share: measure it again
+_RELIGHT_MIN = 0.005
+#: grey levels: a deep pixel this far from the disc's colour is something else (an occluder)
+_OWN_COLOUR = 60.0
+
+
+@njit(cache=True, nogil=True)
+def _own_light(frame, coef, cx, cy, rd, colour, use):  # pragma: no cover - compiled
+    """How much brighter the disc's deep inside (within ``rd`` of ``(cx, cy)``) is, under
+    the fitted light ``coef``, than its palette ``colour``: the least-squares scale over
+    the channels ``use`` of the pixels near that colour (1 when there are too few)."""
+    h, w = frame.shape[0], frame.shape[1]
+    num = den = 0.0
+    n = 0
+    for y in range(max(int(math.floor(cy - rd)), 0), min(int(math.ceil(cy + rd)) + 1, h)):
+        dy = y + 0.5 - cy
+        for x in range(max(int(math.floor(cx - rd)), 0), min(int(math.ceil(cx + rd)) + 1, w)):
+            dx = x + 0.5 - cx
+            if dx * dx + dy * dy >= rd * rd:
+                continue
+            g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
+            gap = 0.0
+            for k in range(3):
+                gap += (frame[y, x, k] / g - colour[k]) ** 2
+            if gap >= _OWN_COLOUR * _OWN_COLOUR:
+                continue
+            for k in range(3):
+                num += use[k] * (frame[y, x, k] / g) * colour[k]
+                den += use[k] * colour[k] * colour[k]
+            n += 1
+    return num / den if n >= 20 and den > 0 else 1.0

@@ -17,11 +17,14 @@ import numpy as np
 
 from core.geometry import disc_free_mask
 from vision.discs import (
+    _DEEP,
     _FINE_MARGIN,
     _GROUND_MAX,
     _JOIN_NEAR,
     _JOIN_SHARE,
     _MERGE,
+    _OWN_COLOUR,
+    _RELIGHT_MIN,
     _RING_COS,
     _RING_SIN,
     _SATURATED,
@@ -437,43 +440,85 @@ def whole_disc(frame, coef, rgb, c, cx, cy, r0, resid_max, ring_body, surfaces, 
     use = (top * np.maximum(rgb[c], rgb[u]) < _SATURATED).astype(float)
     if np.sum(use * axis * axis) < 40.0**2:
         return res
-    for fine in (False, True):
-        stride, rs = (1, r0 + _FINE_MARGIN) if fine else (3, r0 + 6.0)
-        sums = np.zeros(8)
-        s_y = s_y2 = 0.0
-        support = 0
-        y0, y1 = int(math.floor(cy - rs)), int(math.ceil(cy + rs))
-        cut = y0 < 0 or y1 >= h or cx - rs < 0 or cx + rs >= w
-        for y in range(max(y0, 0), min(y1 + 1, h), stride):
-            dy = y + 0.5 - cy
-            if rs * rs - dy * dy <= 0:
-                continue
-            half = math.sqrt(rs * rs - dy * dy)
-            x0 = max(math.ceil(cx - half - 0.5), 0)
-            x1 = min(math.floor(cx + half - 0.5) + 1, w)
-            if x1 <= x0:
-                continue
-            g = max(coef[0] + coef[1] * cx + coef[2] * (y + 0.5), 0.05)
-            r = np.array(row(frame[y], x0, x1, cx, g, coef[1], under, axis, use, resid_max))
-            sums += r
-            s_y += r[0] * dy
-            s_y2 += r[0] * dy * dy
-            support += x1 - x0
-        s0, sx, s2 = sums[0], sums[1], sums[2] + s_y2
-        if s0 <= 0:
-            return res
-        mx, my = sx / s0, s_y / s0
-        s2 -= s0 * (mx * mx + my * my)
-        cx, cy = cx + mx, cy + my
-        s0, s2 = s0 * stride, s2 * stride
-        seen, support = sums[3] * stride, support * stride
-        r0 = math.sqrt(s0 / math.pi)
-    core = max(sums[4], 1.0)
+    m = moments(frame, coef, cx, cy, r0 + 6.0, 3, under, axis, use, resid_max)
+    if m is None:
+        return res
+    cx, cy, r0 = m["x"], m["y"], math.sqrt(m["area"] / math.pi)
+    m = moments(frame, coef, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max)
+    if m is None:
+        return res
+    if not m["cut"] and m["support"] - m["seen"] > WHOLE_HIDDEN * m["support"]:
+        scale = own_light(frame, coef, cx, cy, r0 - _DEEP, rgb[c], use)
+        if abs(scale - 1.0) > _RELIGHT_MIN:
+            relit = moments(
+                frame, coef * scale, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max
+            )  # fmt: skip
+            if (
+                relit is not None
+                and relit["support"] - relit["seen"] <= WHOLE_HIDDEN * relit["support"]
+            ):
+                m = relit
     res[:] = (
-        cx, cy, s0, 2.0 * math.pi * s2 / (s0 * s0), support - seen, support, marker, cut,
-        *(sums[5:8] / core),
+        m["x"], m["y"], m["area"], 2.0 * math.pi * m["second"] / m["area"] ** 2,
+        m["support"] - m["seen"], m["support"], marker, m["cut"],
+        *(m["colour"] / max(m["core"], 1.0)),
     )  # fmt: skip
     return res
+
+
+def moments(frame, coef, cx, cy, rs, stride, under, axis, use, resid_max) -> dict | None:
+    """:func:`vision.discs._moments`: the coverage moments over the disc of radius ``rs``,
+    every ``stride``-th row; ``None`` when it shows no coverage."""
+    h, w = frame.shape[:2]
+    sums = np.zeros(8)
+    s_y = s_y2 = 0.0
+    support = 0
+    y0, y1 = int(math.floor(cy - rs)), int(math.ceil(cy + rs))
+    cut = y0 < 0 or y1 >= h or cx - rs < 0 or cx + rs >= w
+    for y in range(max(y0, 0), min(y1 + 1, h), stride):
+        dy = y + 0.5 - cy
+        if rs * rs - dy * dy <= 0:
+            continue
+        half = math.sqrt(rs * rs - dy * dy)
+        x0 = max(math.ceil(cx - half - 0.5), 0)
+        x1 = min(math.floor(cx + half - 0.5) + 1, w)
+        if x1 <= x0:
+            continue
+        g = max(coef[0] + coef[1] * cx + coef[2] * (y + 0.5), 0.05)
+        r = np.array(row(frame[y], x0, x1, cx, g, coef[1], under, axis, use, resid_max))
+        sums += r
+        s_y += r[0] * dy
+        s_y2 += r[0] * dy * dy
+        support += x1 - x0
+    s0, sx, s2 = sums[0], sums[1], sums[2] + s_y2
+    if s0 <= 0:
+        return None
+    mx, my = sx / s0, s_y / s0
+    return {
+        "x": cx + mx,
+        "y": cy + my,
+        "area": s0 * stride,
+        "second": (s2 - s0 * (mx * mx + my * my)) * stride,
+        "support": support * stride,
+        "seen": sums[3] * stride,
+        "core": sums[4],
+        "colour": sums[5:8],
+        "cut": cut,
+    }
+
+
+def own_light(frame, coef, cx, cy, rd, colour, use) -> float:
+    """:func:`vision.discs._own_light`: the least-squares scale of the deep inside's colours
+    (under the fitted light, those within 60 grey levels of ``colour``) over ``colour``, in
+    the channels ``use``; 1 with fewer than 20 such pixels."""
+    h, w = frame.shape[:2]
+    ys, xs = np.mgrid[0:h, 0:w]
+    deep = (xs + 0.5 - cx) ** 2 + (ys + 0.5 - cy) ** 2 < rd * rd
+    even = frame[deep] / gain(coef, xs[deep], ys[deep])[:, None]
+    near = ((even - colour) ** 2).sum(axis=1) < _OWN_COLOUR**2
+    if near.sum() < 20:
+        return 1.0
+    return float((even[near] * colour * use).sum() / (near.sum() * (colour * colour * use).sum()))
 
 
 def refit_discs(frame, coef, rgb, seeds, resid_max, ring_body, surfaces, under) -> np.ndarray:
