@@ -98,15 +98,18 @@ def test_markers_overtaking_in_the_object_order(scenario_factory):
     assert tracker.full_looks == 1
 
 
-def test_it_follows_under_a_match_s_noise_and_light():
+@pytest.mark.parametrize("seed", [2, 4])
+def test_it_follows_under_a_match_s_noise_and_light(seed):
     # a match's frames: fresh noise each frame, the same light all match (the light drawn
-    # anew each frame made the tracker look at the whole frame nearly every time)
-    world = World(generate("course", 2))
+    # anew each frame made the tracker look at the whole frame nearly every time; on seed 4
+    # the markers, too bright in the light fitted to the shaded background, failed the
+    # whole-disc test under noise, and it looked in full every frame)
+    world = World(generate("course", seed))
     camera = Camera(world)
     tracker = vision.Tracker("A", refresh=30)
     commands = {"A": Command(8.0, 9.0), "B": Command(-6.0, -5.0)}
     for tick in range(60):
-        frame = camera.frame(noise=8.0, lighting=0.3, seed=tick, lighting_seed=2)
+        frame = camera.frame(noise=8.0, lighting=0.3, seed=tick, lighting_seed=seed)
         scene = tracker.track(frame)
         assert scene.self_pose is not None and scene.enemy_pose is not None
         world.step(commands, 1 / 30)
