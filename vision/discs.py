@@ -7,7 +7,9 @@ A pixel a disc of colour ``c`` partly covers, over a surface of colour ``u``, is
 ``c - u`` (linear unmixing). Anti-aliasing makes coverage exact, so a whole disc's area,
 centre and second moment come from the coverage map's moments, to a small fraction of a
 pixel. :func:`whole_discs` does that for every region of the detection grid in one compiled
-pass; what it cannot vouch for (a disc occluded, cut by the image edge, merged with a
+pass (a disc the light fitted to the background leaves partly unexplained is measured again
+in its own light, :func:`_own_light`: the course's background is shaded, its discs are
+not); what it cannot vouch for (a disc occluded, cut by the image edge, merged with a
 neighbour) goes to :mod:`vision.occluded`, which seeds circles and refines them on their
 visible edges with :func:`_fit_points` and :func:`_join_split`.
 """

@@ -332,7 +332,7 @@ def _dark_cells_explained(grid: Grid, discs: np.ndarray, fallback: np.ndarray, r
     """The grid pass's discs and fallbacks once the dark samples are accounted for: a
     region's dark cells all within reach of its markers are their rings and wheels (a
     course robot); any other dark cell may be an obstacle, and sends its region to the
-    general path (twin: :func:`vision.reference.dark_cells_explained`)."""
+    general path (:func:`_dark_fallback`; twin :func:`vision.reference.dark_fallback`)."""
     fallback = _dark_fallback(grid.cell_class, grid.labels, ring, discs, fallback, SCALE)
     keep = ~fallback[discs[:, 0].astype(np.int64)] if len(discs) else np.zeros(0, bool)
     return discs[keep], fallback
