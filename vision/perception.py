@@ -394,7 +394,9 @@ def _lone_dark_discs(
     if not keep:
         return discs, fallback
     rows = np.vstack([rows0, dark])
-    rows = rows[np.isin(rows[:, 0].astype(np.int64), keep)]
+    kept = np.zeros(len(fallback), bool)
+    kept[keep] = True  # (a mask, not np.isin: a tenth of a millisecond on a few rows)
+    rows = rows[kept[rows[:, 0].astype(np.int64)]]
     rows = rows[np.lexsort((rows[:, 1], rows[:, 0]))]  # by region, then colour
     return np.vstack([discs, rows]), fallback
 
