@@ -501,14 +501,14 @@ def _whole_disc(
         return res
     # coarse: every third row, a wide support, to centre the fine pass
     m = _moments(frame, coef, cx, cy, r0 + 6.0, 3, under, axis, use, resid_max)
-    if m[0] <= 0:
+    if m[_M_AREA] <= 0:
         return res
-    cx, cy, r0 = m[10], m[11], math.sqrt(m[0] / math.pi)
+    cx, cy, r0 = m[_M_X], m[_M_Y], math.sqrt(m[_M_AREA] / math.pi)
     # fine: every row, 1.5 px beyond the rim
     m = _moments(frame, coef, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max)
-    if m[0] <= 0:
+    if m[_M_AREA] <= 0:
         return res
-    if not m[9] and m[3] - m[4] > WHOLE_HIDDEN * m[3]:
+    if not m[_M_CUT] and m[_M_SUPPORT] - m[_M_SEEN] > WHOLE_HIDDEN * m[_M_SUPPORT]:
         # too much unexplained: perhaps the disc's own light, not the fitted one (the
         # course's background is shaded, its discs are not): measured in that light, it
         # may be whole
@@ -517,23 +517,30 @@ def _whole_disc(
             relit = _moments(
                 frame, coef * scale, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max
             )  # fmt: skip
-            if relit[0] > 0 and relit[3] - relit[4] <= WHOLE_HIDDEN * relit[3]:
+            hidden = relit[_M_SUPPORT] - relit[_M_SEEN]
+            if relit[_M_AREA] > 0 and hidden <= WHOLE_HIDDEN * relit[_M_SUPPORT]:
                 m = relit
-    s0, s2, support, seen, core = m[0], m[1], m[3], m[4], max(m[5], 1.0)
-    res[FIT_X], res[FIT_Y], res[FIT_AREA] = m[10], m[11], s0
-    res[FIT_ROUND] = 2.0 * math.pi * s2 / (s0 * s0)
-    res[FIT_HIDDEN], res[FIT_SUPPORT] = support - seen, support
-    res[FIT_MARKER], res[FIT_CUT] = marker, m[9]
-    res[FIT_RED], res[FIT_GREEN], res[FIT_BLUE] = m[6] / core, m[7] / core, m[8] / core
+    s0, support, core = m[_M_AREA], m[_M_SUPPORT], max(m[_M_CORE], 1.0)
+    res[FIT_X], res[FIT_Y], res[FIT_AREA] = m[_M_X], m[_M_Y], s0
+    res[FIT_ROUND] = 2.0 * math.pi * m[_M_SECOND] / (s0 * s0)
+    res[FIT_HIDDEN], res[FIT_SUPPORT] = support - m[_M_SEEN], support
+    res[FIT_MARKER], res[FIT_CUT] = marker, m[_M_CUT]
+    res[FIT_RED], res[FIT_GREEN] = m[_M_COLOUR] / core, m[_M_COLOUR + 1] / core
+    res[FIT_BLUE] = m[_M_COLOUR + 2] / core
     return res
+
+
+#: fields of :func:`_moments`' result
+_M_AREA, _M_SECOND, _M_SUPPORT, _M_SEEN, _M_CORE, _M_COLOUR = 0, 1, 2, 3, 4, 5
+_M_CUT, _M_X, _M_Y = 8, 9, 10
 
 
 @njit(cache=True, nogil=True)
 def _moments(frame, coef, cx, cy, rs, stride, under, axis, use, resid_max):  # pragma: no cover
     """The coverage moments over the disc of radius ``rs`` round ``(cx, cy)``, every
     ``stride``-th row (:func:`_row` a row): ``area, second moment about the centroid,
-    unused, support, seen, core, core red, green, blue, cut, centroid x, y`` (counts
-    scaled by ``stride``)."""
+    support, seen, core, core red, green, blue, cut, centroid x, y`` (the ``_M_*`` fields;
+    area, second moment, support and seen scaled by ``stride``)."""
     h, w = frame.shape[0], frame.shape[1]
     s0 = sx = sy = s2 = seen = core = mr = mg = mb = 0.0
     support = 0
@@ -561,15 +568,16 @@ def _moments(frame, coef, cx, cy, rs, stride, under, axis, use, resid_max):  # p
         mg += r[6]
         mb += r[7]
         support += x1 - x0
-    out = np.zeros(12)
-    out[9] = cut
+    out = np.zeros(11)
+    out[_M_CUT] = cut
     if s0 <= 0:
         return out
     mx, my = sx / s0, sy / s0
     s2 -= s0 * (mx * mx + my * my)  # about the centroid
-    out[0], out[1], out[3], out[4] = s0 * stride, s2 * stride, support * stride, seen * stride
-    out[5], out[6], out[7], out[8] = core, mr, mg, mb
-    out[10], out[11] = cx + mx, cy + my
+    out[_M_AREA], out[_M_SECOND] = s0 * stride, s2 * stride
+    out[_M_SUPPORT], out[_M_SEEN], out[_M_CORE] = support * stride, seen * stride, core
+    out[_M_COLOUR], out[_M_COLOUR + 1], out[_M_COLOUR + 2] = mr, mg, mb
+    out[_M_X], out[_M_Y] = cx + mx, cy + my
     return out
 
 
@@ -587,7 +595,7 @@ def _own_light(frame, coef, cx, cy, rd, colour, use):  # pragma: no cover - comp
     the fitted light ``coef``, than its palette ``colour``: the least-squares scale over
     the channels ``use`` of the pixels near that colour (1 when there are too few)."""
     h, w = frame.shape[0], frame.shape[1]
-    num = den = 0.0
+    num = 0.0
     n = 0
     for y in range(max(int(math.floor(cy - rd)), 0), min(int(math.ceil(cy + rd)) + 1, h)):
         dy = y + 0.5 - cy
@@ -596,13 +604,11 @@ def _own_light(frame, coef, cx, cy, rd, colour, use):  # pragma: no cover - comp
             if dx * dx + dy * dy >= rd * rd:
                 continue
             g = max(coef[0] + coef[1] * (x + 0.5) + coef[2] * (y + 0.5), 0.05)
-            gap = 0.0
-            for k in range(3):
-                gap += (frame[y, x, k] / g - colour[k]) ** 2
+            er, eg, eb = frame[y, x, 0] / g, frame[y, x, 1] / g, frame[y, x, 2] / g
+            gap = (er - colour[0]) ** 2 + (eg - colour[1]) ** 2 + (eb - colour[2]) ** 2
             if gap >= _OWN_COLOUR * _OWN_COLOUR:
                 continue
-            for k in range(3):
-                num += use[k] * (frame[y, x, k] / g) * colour[k]
-                den += use[k] * colour[k] * colour[k]
+            num += use[0] * er * colour[0] + use[1] * eg * colour[1] + use[2] * eb * colour[2]
             n += 1
+    den = n * (use[0] * colour[0] ** 2 + use[1] * colour[1] ** 2 + use[2] * colour[2] ** 2)
     return num / den if n >= 20 and den > 0 else 1.0

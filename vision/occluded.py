@@ -111,7 +111,7 @@ def region_circles(
             gy1 = min((boxes[g, 1] + boxes[g, 3]) * CELL + GROUP_MARGIN, h)
             gx1 = min((boxes[g, 0] + boxes[g, 2]) * CELL + GROUP_MARGIN, w)
             gw = gx1 - gx0
-            bits = opened_disc5(closed3(_packed_class(cls, c, gy0, gy1, gx0, gx1), gw), gw)
+            bits = opened_disc5(closed3(pack(cls[gy0:gy1, gx0:gx1] == c), gw), gw)
             m, comp, stats = _label(unpack(bits, gw))
             for j in range(1, m):
                 bx0, by0, bw, bh = stats[j, 0], stats[j, 1], stats[j, 2], stats[j, 3]
@@ -302,18 +302,3 @@ def _edge_points(alpha, valid, ox, oy):  # pragma: no cover - compiled
                 ey.append(float(oy + y) + 0.5)
                 ea.append(float(a))
     return np.array(ex), np.array(ey), np.array(ea)
-
-
-@njit(cache=True, nogil=True)
-def _packed_class(cls, c, y0, y1, x0, x1):  # pragma: no cover - compiled
-    """Where ``cls[y0:y1, x0:x1]`` is class ``c``, packed (:func:`vision.morphology.pack`)."""
-    nw = (x1 - x0 + 63) >> 6
-    out = np.zeros((y1 - y0, nw), np.uint64)
-    for y in range(y0, y1):
-        for j in range(nw):
-            v = np.uint64(0)
-            xs = x0 + (j << 6)
-            for b in range(min(64, x1 - xs)):
-                v |= np.uint64(cls[y, xs + b] == c) << np.uint64(b)
-            out[y - y0, j] = v
-    return out

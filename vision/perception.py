@@ -373,12 +373,10 @@ def _lone_dark_discs(
     after all, dark samples included, instead of on the general path. ``first``: the
     whole-disc pass without the dark samples (its rows and fallbacks), whose fits of the
     other colours stand: only the dark colour is fitted here."""
-    with_markers = {int(k) for k, *_, marker, _r, _g, _b in discs.tolist() if marker}
     rows0, failed = first
+    # (a region sent on for its dark cells has no rows left in ``discs``, markers or not)
     lone = [
-        k
-        for k in np.flatnonzero(grid.count[:, ring] > 0).tolist()
-        if fallback[k] and k not in with_markers and not failed[k]
+        k for k in np.flatnonzero(grid.count[:, ring] > 0).tolist() if fallback[k] and not failed[k]
     ]
     if not lone:
         return discs, fallback

@@ -41,6 +41,7 @@ from vision.discs import (
 )
 from vision.discs import coverage_map as _coverage_map
 from vision.occluded import BANDS, CIRCLE_FIELDS, RING_REACH, SEED_APART, WINDOW_MARGIN
+from vision.perception import _WHEEL_REACH
 
 # --- vision.linalg -------------------------------------------------------------------------
 
@@ -207,7 +208,7 @@ def dark_fallback(cell_class, labels, ring, discs, fallback, step) -> np.ndarray
         near = np.full(mine.sum(), np.inf)
         for _, _, mx, my, *_ in discs[(discs[:, 0] == k) & (discs[:, 5] != 0)].tolist():
             near = np.minimum(near, np.hypot(xs[mine] - mx, ys[mine] - my))
-        out[k] = not np.all(near < 56.0)
+        out[k] = not np.all(near < _WHEEL_REACH)
     return out
 
 
