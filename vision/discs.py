@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from vision.grid import nearest, squared_norms
-from vision.linalg import solve3
+from vision.linalg import solve3s
 
 #: columns of a disc fitted from a seed (:func:`refit_discs`' rows)
 FIT_FIELDS = (
@@ -126,32 +126,32 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
             qx = (ex[i] - cx) * (1.0 + shift / d)
             qy = (ey[i] - cy) * (1.0 + shift / d)
             z = qx * qx + qy * qy
-            s = sums[k]
-            s[0] += 1.0
-            s[1] += qx * qx
-            s[2] += qx * qy
-            s[3] += qy * qy
-            s[4] += qx
-            s[5] += qy
-            s[6] += z
-            s[7] += qx * z
-            s[8] += qy * z
+            sums[k, 0] += 1.0  # (no view of the row here: its reference count costs more)
+            sums[k, 1] += qx * qx
+            sums[k, 2] += qx * qy
+            sums[k, 3] += qy * qy
+            sums[k, 4] += qx
+            sums[k, 5] += qy
+            sums[k, 6] += z
+            sums[k, 7] += qx * z
+            sums[k, 8] += qy * z
         new = out.copy()
         moved = 0.0
         for k in range(k_n):
             s = sums[k]
             if s[0] < 8:
                 continue
-            m = np.array([[s[1], s[2], s[4]], [s[2], s[3], s[5]], [s[4], s[5], s[0]]])
-            sol, regular = solve3(m, np.array([-s[7], -s[8], -s[6]]))
+            d, e, f, regular = solve3s(
+                s[1], s[2], s[4], s[2], s[3], s[5], s[4], s[5], s[0], -s[7], -s[8], -s[6]
+            )  # fmt: skip
             if not regular:
                 continue
-            ncx, ncy = -sol[0] / 2, -sol[1] / 2
-            rr = ncx * ncx + ncy * ncy - sol[2]
+            ncx, ncy = -d / 2, -e / 2
+            rr = ncx * ncx + ncy * ncy - f
             if rr > 0:
                 new[k, 0], new[k, 1], new[k, 2] = ncx + out[k, 0], ncy + out[k, 1], math.sqrt(rr)
                 moved = max(moved, abs(ncx), abs(ncy), abs(new[k, 2] - out[k, 2]))
-        out = _merge_close(new)
+        out = _merge_close(new) if k_n > 1 else new
         settled = len(out) == k_n and moved < _SETTLED
     return out
 

@@ -65,18 +65,26 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("base", help="the commit to compare with (e.g. HEAD~3, a hash)")
     parser.add_argument("--frames", type=int, default=100, help="frames a family and noise")
+    parser.add_argument(
+        "--family", action="append", choices=families(), help="only these (repeatable)"
+    )
+    parser.add_argument(
+        "--noise", action="append", type=float, help="only these noise levels (repeatable)"
+    )
     args = parser.parse_args()
+    chosen = args.family or families()
+    levels = args.noise or [0.0, 8.0, 16.0]
     with tempfile.TemporaryDirectory() as tmp:
         base = load_base(args.base, Path(tmp))
-        for family in families():  # compile both first (the base's kernels are not cached)
+        for family in chosen:  # compile both first (the base's kernels are not cached)
             frame = render(World(generate(family, 0)), noise=8.0, lighting=0.3, seed=0)
             base.perceive(frame, "A"), vision.perceive(frame, "A")
         print(f"perceive at {args.base} against the working tree, {args.frames} frames a cell")
         print()
         print("| family | noise, lighting | base (ms) | now (ms) | ratio | largest gap (px) |")
         print("|---|---|---|---|---|---|")
-        for family in families():
-            for noise in (0.0, 8.0, 16.0):
+        for family in chosen:
+            for noise in levels:
                 lighting = 0.3 if noise else 0.0
                 times: dict[str, list[float]] = {"base": [], "now": []}
                 worst = 0.0
