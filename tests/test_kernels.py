@@ -565,3 +565,10 @@ def test_occluded_discs_match_their_twin_on_real_frames(k, monkeypatch):
         want = ref.region_circles(*args)
         assert out.shape == want.shape
         assert np.array_equal(_by_rows(out), _by_rows(want))
+
+
+def test_class_counts_match_bincount():
+    cls = RNG.integers(0, len(RGB), (37, 53)).astype(np.uint8)
+    cls[RNG.random(cls.shape) < 0.2] = perception.UNSEEN  # not looked at: not counted
+    want = np.bincount(cls.ravel(), minlength=256)[: len(RGB)]
+    assert np.array_equal(perception._counts(cls, len(RGB)), want)

@@ -7,11 +7,10 @@ A pixel a disc of colour ``c`` partly covers, over a surface of colour ``u``, is
 ``c - u`` (linear unmixing). Anti-aliasing makes coverage exact, so a whole disc's area,
 centre and second moment come from the coverage map's moments, to a small fraction of a
 pixel. :func:`whole_discs` does that for every region of the detection grid in one compiled
-pass (a disc the light fitted to the background leaves partly unexplained is measured again
-in its own light, :func:`_own_light`: the course's background is shaded, its discs are
-not); what it cannot vouch for (a disc occluded, cut by the image edge, merged with a
-neighbour) goes to :mod:`vision.occluded`, which seeds circles and refines them on their
-visible edges with :func:`_fit_points` and :func:`_join_split`.
+pass, each disc measured in its own light (:func:`_own_light`: the course's background is
+shaded, its discs are not); what it cannot vouch for (a disc occluded, cut by the image
+edge, merged with a neighbour) goes to :mod:`vision.occluded`, which seeds circles and
+refines them on their visible edges with :func:`_fit_points` and :func:`_join_split`.
 """
 
 from __future__ import annotations
@@ -481,10 +480,10 @@ def _whole_disc(
 ):  # pragma: no cover - compiled
     """One disc of class ``c`` seeded at ``(cx, cy, r0)``: what lies under it (a marker sits
     on a robot's grey body, an obstacle on the background: a ring of points just outside
-    tells), then the coverage moments, coarse (every third row, a wide support) and fine
-    (every pixel within 1.5 px of the rim), the fine ones again in the disc's own light
-    (:func:`_own_light`) where the fitted light leaves too much of it unexplained. Returns
-    a row of :data:`FIT_FIELDS`."""
+    tells), then the coverage moments, coarse (every third row, a wide support, in the
+    fitted light) and fine (every pixel within 1.5 px of the rim, in the disc's own light,
+    :func:`_own_light`), the fine ones again where that light leaves too much of the disc
+    unexplained. Returns a row of :data:`FIT_FIELDS`."""
     h, w = frame.shape[0], frame.shape[1]
     res = np.full(len(FIT_FIELDS), np.nan)
     body = plate = ground = dark = 0
@@ -519,18 +518,22 @@ def _whole_disc(
     if m[_M_AREA] <= 0:
         return res
     cx, cy, r0 = m[_M_X], m[_M_Y], math.sqrt(m[_M_AREA] / math.pi)
-    # fine: every row, 1.5 px beyond the rim
-    m = _moments(frame, coef, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max)
+    # fine: every row, 1.5 px beyond the rim, in the disc's own light (the course's
+    # background is shaded, its discs are not: in the light fitted to the background, 3-5 %
+    # off at a disc, a whole disc read 0.24 px small), told by every third row of its
+    # deep inside
+    scale = _own_light(frame, coef, cx, cy, r0 - _DEEP, rgb[c], use, 3)
+    light = coef * scale if abs(scale - 1.0) > _RELIGHT_MIN else coef
+    m = _moments(frame, light, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max)
     if m[_M_AREA] <= 0:
         return res
     if not m[_M_CUT] and m[_M_SUPPORT] - m[_M_SEEN] > WHOLE_HIDDEN * m[_M_SUPPORT]:
-        # too much unexplained: perhaps the disc's own light, not the fitted one (the
-        # course's background is shaded, its discs are not): measured in that light, it
-        # may be whole
-        scale = _own_light(frame, coef, cx, cy, r0 - _DEEP, rgb[c], use)
+        # too much unexplained: the own light again, from every row about the fine centre
+        # (measured in that light, the disc may be whole)
+        scale = _own_light(frame, light, cx, cy, r0 - _DEEP, rgb[c], use, 1)
         if abs(scale - 1.0) > _RELIGHT_MIN:
             relit = _moments(
-                frame, coef * scale, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max
+                frame, light * scale, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max
             )  # fmt: skip
             hidden = relit[_M_SUPPORT] - relit[_M_SEEN]
             if relit[_M_AREA] > 0 and hidden <= WHOLE_HIDDEN * relit[_M_SUPPORT]:
@@ -605,14 +608,16 @@ _OWN_COLOUR = 60.0
 
 
 @njit(cache=True, nogil=True)
-def _own_light(frame, coef, cx, cy, rd, colour, use):  # pragma: no cover - compiled
+def _own_light(frame, coef, cx, cy, rd, colour, use, stride):  # pragma: no cover - compiled
     """How much brighter the disc's deep inside (within ``rd`` of ``(cx, cy)``) is, under
     the fitted light ``coef``, than its palette ``colour``: the least-squares scale over
-    the channels ``use`` of the pixels near that colour (1 when there are too few)."""
+    the channels ``use`` of the pixels near that colour (1 when there are too few), from
+    every ``stride``-th row."""
     h, w = frame.shape[0], frame.shape[1]
     num = 0.0
     n = 0
-    for y in range(max(int(math.floor(cy - rd)), 0), min(int(math.ceil(cy + rd)) + 1, h)):
+    y0, y1 = max(int(math.floor(cy - rd)), 0), min(int(math.ceil(cy + rd)) + 1, h)
+    for y in range(y0, y1, stride):
         dy = y + 0.5 - cy
         for x in range(max(int(math.floor(cx - rd)), 0), min(int(math.ceil(cx + rd)) + 1, w)):
             dx = x + 0.5 - cx
@@ -626,4 +631,4 @@ def _own_light(frame, coef, cx, cy, rd, colour, use):  # pragma: no cover - comp
             num += use[0] * er * colour[0] + use[1] * eg * colour[1] + use[2] * eb * colour[2]
             n += 1
     den = n * (use[0] * colour[0] ** 2 + use[1] * colour[1] ** 2 + use[2] * colour[2] ** 2)
-    return num / den if n >= 20 and den > 0 else 1.0
+    return num / den if n * stride >= 20 and den > 0 else 1.0

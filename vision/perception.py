@@ -275,7 +275,7 @@ def _analyse(
     # background inside the chain's bend, and other regions' objects)
     near = cv2.dilate((labels == region).view(np.uint8), _SQUARE5)
     even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64, near, int(scale[0]))
-    counts = np.bincount(cls.ravel(), minlength=len(classes.rgb)).tolist()[: len(classes.rgb)]
+    counts = _counts(cls, len(classes.rgb)).tolist()
     ring = classes.ring_class
     # the ring's colour last: a dark blob wholly round a marker found here is its ring
     colours = [
@@ -348,6 +348,18 @@ def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cove
                 out[start + i, 0], out[start + i, 1] = er[i], eg[i]
                 out[start + i, 2], got[start + i] = eb[i], arg[i]
     return even, cls
+
+
+@njit(cache=True, nogil=True)
+def _counts(cls, n):  # pragma: no cover - compiled
+    """How many pixels of ``cls`` have each class ``0..n - 1`` (np.bincount casts the
+    classes to int64 first, which cost a quarter of a millisecond on a trap's chain)."""
+    out = np.zeros(n, np.int64)
+    for y in range(cls.shape[0]):
+        for x in range(cls.shape[1]):
+            if cls[y, x] < n:
+                out[cls[y, x]] += 1
+    return out
 
 
 _SQUARE5 = np.ones((5, 5), np.uint8)

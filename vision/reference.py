@@ -445,14 +445,16 @@ def whole_disc(frame, coef, rgb, c, cx, cy, r0, resid_max, ring_body, surfaces, 
     if m is None:
         return res
     cx, cy, r0 = m["x"], m["y"], math.sqrt(m["area"] / math.pi)
-    m = moments(frame, coef, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max)
+    scale = own_light(frame, coef, cx, cy, r0 - _DEEP, rgb[c], use, 3)
+    light = coef * scale if abs(scale - 1.0) > _RELIGHT_MIN else coef
+    m = moments(frame, light, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max)
     if m is None:
         return res
     if not m["cut"] and m["support"] - m["seen"] > WHOLE_HIDDEN * m["support"]:
-        scale = own_light(frame, coef, cx, cy, r0 - _DEEP, rgb[c], use)
+        scale = own_light(frame, light, cx, cy, r0 - _DEEP, rgb[c], use)
         if abs(scale - 1.0) > _RELIGHT_MIN:
             relit = moments(
-                frame, coef * scale, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max
+                frame, light * scale, cx, cy, r0 + _FINE_MARGIN, 1, under, axis, use, resid_max
             )  # fmt: skip
             if (
                 relit is not None
@@ -508,16 +510,18 @@ def moments(frame, coef, cx, cy, rs, stride, under, axis, use, resid_max) -> dic
     }
 
 
-def own_light(frame, coef, cx, cy, rd, colour, use) -> float:
+def own_light(frame, coef, cx, cy, rd, colour, use, stride=1) -> float:
     """:func:`vision.discs._own_light`: the least-squares scale of the deep inside's colours
     (under the fitted light, those within 60 grey levels of ``colour``) over ``colour``, in
-    the channels ``use``; 1 with fewer than 20 such pixels."""
+    the channels ``use``, from every ``stride``-th row from the first the disc reaches; 1
+    with fewer than 20 such pixels (a stride's share of them)."""
     h, w = frame.shape[:2]
     ys, xs = np.mgrid[0:h, 0:w]
     deep = (xs + 0.5 - cx) ** 2 + (ys + 0.5 - cy) ** 2 < rd * rd
+    deep &= (ys - max(math.floor(cy - rd), 0)) % stride == 0
     even = frame[deep] / gain(coef, xs[deep], ys[deep])[:, None]
     near = ((even - colour) ** 2).sum(axis=1) < _OWN_COLOUR**2
-    if near.sum() < 20:
+    if near.sum() * stride < 20:
         return 1.0
     return float((even[near] * colour * use).sum() / (near.sum() * (colour * colour * use).sum()))
 
