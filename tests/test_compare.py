@@ -125,11 +125,16 @@ def test_a_killed_sweep_resumes_to_the_same_rows(tmp_path, small_config, key_row
     db = part / "results.sqlite"
     seeds = [r[0] for r in sqlite3.connect(db).execute("SELECT seed FROM planning")]
     # trials run seed-first, experiments by name: seed 0's 6 plans, then seed 1's match
+    # (its row stored unless the kill, from the next trial's child, came first: the worker
+    # thread moves on while this process stores it; then it runs again on resuming)
     assert sorted(seeds) == [0] * 6
-    assert sqlite3.connect(db).execute("SELECT COUNT(*) FROM match").fetchone()[0] == 1
+    matches = sqlite3.connect(db).execute("SELECT COUNT(*) FROM match").fetchone()[0]
+    assert matches in (0, 1)
     resumed = subprocess.run([sys.executable, "-m", "arena", *args, "--out", str(part)],
                              env=env, capture_output=True, text=True)  # fmt: skip
-    assert resumed.returncode == 0 and "(7 already stored, 6 run, 0 failed)" in resumed.stdout
+    stored = 6 + matches
+    assert resumed.returncode == 0
+    assert f"({stored} already stored, {13 - stored} run, 0 failed)" in resumed.stdout
     assert key_rows(db) == key_rows(tmp_path / "full" / "results.sqlite")
     ids = [r[0] for r in sqlite3.connect(db).execute("SELECT trial_id FROM planning")]
     assert len(ids) == len(set(ids)) == 12

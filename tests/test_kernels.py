@@ -296,6 +296,19 @@ def test_join_split_matches_its_twin():
         assert got.shape == want.shape and np.allclose(got, want, atol=1e-6)
 
 
+def test_regrown_edge_fit_matches_its_twin():
+    for _ in range(30):
+        k = int(RNG.integers(1, 4))
+        truth = np.column_stack(
+            [RNG.uniform(20, 60, k), RNG.uniform(20, 60, k), RNG.uniform(8, 18, k)]
+        )
+        ex, ey, ea = _edge_points(truth)
+        start = truth + RNG.normal(0, 3, truth.shape)  # some far enough off to need more runs
+        got = occluded._regrown(ex, ey, ea, start)
+        want = ref.regrown(ex, ey, ea, start)
+        assert got.shape == want.shape and np.allclose(got, want, atol=1e-6)
+
+
 def test_coverage_map():
     for _ in range(20):
         h, w = 24, 30

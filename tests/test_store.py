@@ -45,9 +45,9 @@ DAMAGE = {
     "random bytes": lambda d: random.Random(1).randbytes(len(d)),
     "truncated": lambda d: d[: len(d) // 2],
     # over the last stored row (the file's layout varies with the rows' timings, so a fixed
-    # offset near the end can land in a free page)
+    # offset near the end can land in a free page; that row may also end the file)
     "bytes scribbled near the end": lambda d: _scribble(
-        d, max(d.rindex(b"tangent") - 500, 0), 1000
+        d, max(min(d.rindex(b"tangent") - 500, len(d) - 1000), 0), 1000
     ),
     "bytes scribbled in the middle": lambda d: _scribble(d, len(d) // 2, 1000),
     "header's magic overwritten": lambda d: b"x" * 16 + d[16:],

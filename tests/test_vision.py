@@ -46,6 +46,16 @@ def test_noise_free_frames_meet_the_goals(family, style):
     assert np.median(radius) <= 0.5 and np.median(centre) <= 0.3
 
 
+@pytest.mark.parametrize("seed", [35, 40])
+def test_half_hidden_discs_in_a_corridor_wall_keep_their_size(seed):
+    # the corridor's walls are chains of discs each half under the next; the edge fit,
+    # seeded deep in a disc's visible crescent, settled on its near arcs (these seeds: 7-8
+    # discs a frame 1.1-4.6 px small and 2-8 px off) before it ran its bands again
+    ident, spurious, _, _, centre, radius = summary("corridor", [seed])
+    assert ident == 1.0 and spurious == 0
+    assert max(radius) < 0.5 and max(centre) < 1.0
+
+
 @pytest.mark.parametrize("style", STYLES)
 @pytest.mark.parametrize("family", families())
 def test_noise_and_lighting_meet_the_goals(family, style):

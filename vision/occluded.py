@@ -4,8 +4,9 @@ A disc the whole-disc pass cannot vouch for (partly hidden by a neighbour, cut b
 image edge, merged with a same-coloured one) is measured blob by blob: in a window round
 the blob, the coverage of its colour over what lies under it (:func:`coverage_map`); a
 whole disc from its moments; otherwise seeds at the distance transform's peaks, one per
-disc of a merged chain, refined on the visible sub-pixel edge (:func:`_fit_points`) and
-joined where one circle explains the edge as well as two (:func:`_join_split`).
+disc of a merged chain, refined on the visible sub-pixel edge (:func:`_fit_points`, run
+again from where it settled while that moves a circle: :func:`_regrown`) and joined where
+one circle explains the edge as well as two (:func:`_join_split`).
 
 The trap's and corridor's walls are chains of 20-30 discs, one blob each; done one Python
 call and a dozen OpenCV calls a blob, and each colour's mask labelled over the whole box of
@@ -225,7 +226,7 @@ def _circles(
         if len(circles) == 0:
             circles = moments
         ex, ey, ea = _edge_points(alpha, valid, ox, oy)
-        circles = _join_split(ex, ey, ea, _fit_points(ex, ey, ea, circles, BANDS), BANDS)
+        circles = _join_split(ex, ey, ea, _regrown(ex, ey, ea, circles), BANDS)
     rows = np.empty((len(circles), len(CIRCLE_FIELDS)))
     for i in range(len(circles)):
         rows[i, 0], rows[i, 1], rows[i, 2] = circles[i, 0], circles[i, 1], circles[i, 2]
@@ -302,3 +303,28 @@ def _edge_points(alpha, valid, ox, oy):  # pragma: no cover - compiled
                 ey.append(float(oy + y) + 0.5)
                 ea.append(float(a))
     return np.array(ex), np.array(ey), np.array(ea)
+
+
+#: px: the edge fit runs its bands again while that moves a circle by more than this
+REGROW = 0.05
+
+
+@njit(cache=True, nogil=True)
+def _regrown(ex, ey, ea, seeds):  # pragma: no cover - compiled
+    """The edge fit from ``seeds``, its bands run again from where it settled while that
+    moves a circle by more than :data:`REGROW` px (at most three times in all). A seed
+    deep in a disc's visible crescent is small and off centre, and the first, widest band
+    may miss the disc's far arcs: the fit then settles on the near ones (a corridor's
+    half-hidden discs came out up to 4.6 px small); from there, the far arcs lie within
+    the widest band."""
+    out = _fit_points(ex, ey, ea, seeds, BANDS)
+    for _ in range(2):
+        again = _fit_points(ex, ey, ea, out, BANDS)
+        moved = len(again) != len(out)
+        for k in range(min(len(again), len(out))):
+            for f in range(3):
+                moved |= abs(again[k, f] - out[k, f]) > REGROW
+        out = again
+        if not moved:
+            break
+    return out

@@ -40,7 +40,14 @@ from vision.discs import (
     _join_split,
 )
 from vision.discs import coverage_map as _coverage_map
-from vision.occluded import BANDS, CIRCLE_FIELDS, RING_REACH, SEED_APART, WINDOW_MARGIN
+from vision.occluded import (
+    BANDS,
+    CIRCLE_FIELDS,
+    REGROW,
+    RING_REACH,
+    SEED_APART,
+    WINDOW_MARGIN,
+)
 from vision.perception import _WHEEL_REACH
 
 # --- vision.linalg -------------------------------------------------------------------------
@@ -701,7 +708,7 @@ def blob_circles(
             found = seeds(blob, min_radius) + [ox, oy, 0.0]
             circles = found if len(found) else circles
             ex, ey, ea = edge_points(alpha, valid, ox, oy)
-            circles = _join_split(ex, ey, ea, _fit_points(ex, ey, ea, circles, BANDS), BANDS)
+            circles = _join_split(ex, ey, ea, regrown(ex, ey, ea, circles), BANDS)
         rows = np.empty((len(circles), len(CIRCLE_FIELDS)))
         rows[:, :3], rows[:, 3], rows[:, 4:] = circles, marker, st[COV_RED : COV_RED + 3]
         out.append(rows)
@@ -722,6 +729,19 @@ def seeds(mask: np.ndarray, min_radius: float) -> np.ndarray:
         if all(math.hypot(x - cx, y - cy) > SEED_APART * max(r, cr) for cx, cy, cr in chosen):
             chosen.append((x, y, r))
     return np.array(chosen).reshape(-1, 3)
+
+
+def regrown(ex, ey, ea, seeds) -> np.ndarray:
+    """:func:`vision.occluded._regrown`: the edge fit, run again from where it settled
+    while that moves a circle by more than ``REGROW`` px, three runs at most."""
+    out = _fit_points(ex, ey, ea, seeds, BANDS)
+    for _ in range(2):
+        again = _fit_points(ex, ey, ea, out, BANDS)
+        moved = again.shape != out.shape or np.abs(again - out).max(initial=0.0) > REGROW
+        out = again
+        if not moved:
+            break
+    return out
 
 
 def edge_points(alpha, valid, ox, oy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
