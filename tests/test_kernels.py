@@ -283,29 +283,29 @@ def test_two_overlapping_discs_stay_two():
     assert np.allclose(got[np.argsort(got[:, 0])], truth, atol=0.1)
 
 
-def test_join_split_matches_its_twin():
+@pytest.mark.parametrize(
+    "kernel, twin, least, spread",
+    [
+        (
+            lambda ex, ey, ea, start: discs._join_split(ex, ey, ea, start, BANDS),
+            lambda ex, ey, ea, start: ref.join_split(ex, ey, ea, start, BANDS),
+            2,
+            2.0,
+        ),
+        # seeds far enough off that the fit runs its bands again
+        (occluded._regrown, ref.regrown, 1, 3.0),
+    ],
+    ids=["join_split", "regrown"],
+)
+def test_edge_fits_match_their_twins(kernel, twin, least, spread):
     for _ in range(30):
-        k = int(RNG.integers(2, 5))
+        k = int(RNG.integers(least, 5))
         truth = np.column_stack(
             [RNG.uniform(20, 60, k), RNG.uniform(20, 60, k), RNG.uniform(8, 18, k)]
         )
         ex, ey, ea = _edge_points(truth)
-        start = truth + RNG.normal(0, 2, truth.shape)
-        got = discs._join_split(ex, ey, ea, start, BANDS)
-        want = ref.join_split(ex, ey, ea, start, BANDS)
-        assert got.shape == want.shape and np.allclose(got, want, atol=1e-6)
-
-
-def test_regrown_edge_fit_matches_its_twin():
-    for _ in range(30):
-        k = int(RNG.integers(1, 4))
-        truth = np.column_stack(
-            [RNG.uniform(20, 60, k), RNG.uniform(20, 60, k), RNG.uniform(8, 18, k)]
-        )
-        ex, ey, ea = _edge_points(truth)
-        start = truth + RNG.normal(0, 3, truth.shape)  # some far enough off to need more runs
-        got = occluded._regrown(ex, ey, ea, start)
-        want = ref.regrown(ex, ey, ea, start)
+        start = truth + RNG.normal(0, spread, truth.shape)
+        got, want = kernel(ex, ey, ea, start), twin(ex, ey, ea, start)
         assert got.shape == want.shape and np.allclose(got, want, atol=1e-6)
 
 
