@@ -99,17 +99,21 @@ def _fit_points(ex, ey, ea, circles, bands):  # pragma: no cover - compiled
         if len(out) == 0 or n < 8 or (settled and band == bands[b - 1]):
             break
         k_n = len(out)
-        for i in range(n):  # each point goes to the circle whose rim is nearest
-            best, arg, at = np.inf, 0, 0.0
-            for k in range(k_n):
-                dx, dy = ex[i] - out[k, 0], ey[i] - out[k, 1]
-                if abs(dx) > out[k, 2] + best or abs(dy) > out[k, 2] + best:
-                    continue  # its rim is farther than the best one's: |d| - r > best
+        # each point goes to the circle whose rim is nearest (the first of equals): circle
+        # by circle over all the points, which LLVM vectorizes
+        rim[:] = np.inf
+        owner[:] = 0
+        reach[:] = 0.0
+        for k in range(k_n):
+            cx, cy, r = out[k, 0], out[k, 1], out[k, 2]
+            for i in range(n):
+                dx, dy = ex[i] - cx, ey[i] - cy
                 c = math.sqrt(dx * dx + dy * dy)
-                d = abs(c - out[k, 2])
-                if d < best:
-                    best, arg, at = d, k, c
-            owner[i], rim[i], reach[i] = arg, best, at
+                d = abs(c - r)
+                nearer = d < rim[i]
+                rim[i] = d if nearer else rim[i]
+                owner[i] = k if nearer else owner[i]
+                reach[i] = c if nearer else reach[i]
         # Kasa's fit, x^2 + y^2 + D x + E y + F = 0, each circle's sums in one pass over
         # the points, about the circle's current centre (the fit does not depend on the
         # origin; a near one keeps the sums well conditioned)
