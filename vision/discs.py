@@ -441,6 +441,7 @@ def _row(row, x0, x1, cx, gain, slope, under, axis, use, resid_max):  # pragma: 
     ar, ag, ab = np.float32(axis[0]) * wr, np.float32(axis[1]) * wg, np.float32(axis[2]) * wb
     iaa = one / (ar * ar + ag * ag + ab * ab)
     rm = np.float32(resid_max * resid_max)
+    # (the coverage bounded, so that its fixed point fits: no real pixel comes near)
     cover, colour, bound = np.float32(_COVER_ONE), np.float32(_COLOUR_ONE), np.float32(1e4)
     s0 = s1 = s2 = seen = core = mr = mg = mb = np.int64(0)
     for i in range(x1 - x0):
@@ -532,7 +533,7 @@ def _whole_disc(
     if m[_M_AREA] <= 0:
         return res
     if not m[_M_CUT] and m[_M_SUPPORT] - m[_M_SEEN] > WHOLE_HIDDEN * m[_M_SUPPORT]:
-        # too much unexplained: the own light again, from every row about the fine centre
+        # too much unexplained: the own light again, from every row of the deep inside
         # (measured in that light, the disc may be whole)
         scale = _own_light(frame, light, cx, cy, r0 - _DEEP, rgb[c], use, 1)
         if abs(scale - 1.0) > _RELIGHT_MIN:
