@@ -83,6 +83,21 @@ def pack(mask):  # pragma: no cover - compiled
     return out
 
 
+#: de Bruijn's sequence for 64 bits: the top 6 bits of ``b * _DE_BRUIJN``, for ``b`` a
+#: single set bit, are distinct for each of the 64 (a table lookup gives the bit's index)
+_DE_BRUIJN = np.uint64(0x03F79D71B4CB0A89)
+_DE_BRUIJN_INDEX = np.zeros(64, np.int64)
+for _i in range(64):
+    _DE_BRUIJN_INDEX[((1 << _i) * 0x03F79D71B4CB0A89 & 0xFFFFFFFFFFFFFFFF) >> 58] = _i
+
+
+@njit(cache=True, nogil=True)
+def lowest_bit(v):  # pragma: no cover - compiled
+    """The index of the lowest set bit of the nonzero word ``v``."""
+    low = v & (~v + _ONE)
+    return _DE_BRUIJN_INDEX[(low * _DE_BRUIJN) >> np.uint64(58)]
+
+
 @njit(cache=True, nogil=True)
 def unpack(bits, w):  # pragma: no cover - compiled
     """Packed ``bits`` as a 0/1 ``uint8`` mask ``w`` pixels wide."""
