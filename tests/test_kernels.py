@@ -528,6 +528,14 @@ def test_morphology_is_opencvs():
         assert np.array_equal(morphology.dilate_max5(dist), ref.dilate_max5(dist))
 
 
+def test_lowest_set_bit():
+    for i in range(64):
+        above = [int(RNG.integers(0, 2**63)) << 1 for _ in range(3)]  # random higher bits
+        for high in [0, *above]:
+            assert morphology.lowest_bit(np.uint64((high | 1) << i & (2**64 - 1))) == i
+    assert morphology.lowest_bit(np.uint64(2**64 - 1)) == 0
+
+
 def test_chamfer_distance_closed_forms():
     mask = np.ones((41, 41), np.uint8)
     mask[20, 20] = 0
@@ -543,8 +551,8 @@ def test_chamfer_distance_closed_forms():
 
 
 def test_seeds_and_edge_points_match_their_twins():
-    for _ in range(60):
-        size = int(RNG.integers(30, 70))
+    for i in range(60):  # windows of one, two and three packed words
+        size = int(RNG.integers(30, 70)) if i % 4 else int(RNG.integers(120, 150))
         ys, xs = np.mgrid[0:size, 0:size] + 0.5
         alpha = np.zeros((size, size))
         for _ in range(int(RNG.integers(1, 4))):
