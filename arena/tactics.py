@@ -357,8 +357,8 @@ class Attack(Tactic):
     ``robot_radius``, the nearest from which a line to its footprint is open (where a line
     of fire opens soonest). With a clear line the servo can reach it stands and aims,
     however far (the laser sits ahead of the axle: driving on would swing it off a line
-    that may be open only from there); a clear line beyond the servo's reach it turns the
-    body for within ``standoff`` px, and drives to ``standoff`` px first from farther.
+    that may be open only from there); for a clear line beyond the servo's reach it turns
+    the body where it stands.
     """
 
     name = "attack"
@@ -457,15 +457,13 @@ class Attack(Tactic):
         step = self.slew_rate * self.control_period
         self._servo += min(max(angle - self._servo, -step), step)
         dx, dy = ex - x, ey - y
-        d = math.hypot(dx, dy)
-        if clear and (d <= self.standoff + 10 or abs(error) < 1e-9):
-            # a clear line the servo can reach: stand and aim, however far (driving on
-            # would swing the laser, which sits ahead of the axle, off the open line); in
-            # range, turn the body towards a target beyond the servo's reach
+        if clear:
+            # a clear line: stand and aim, however far (driving on would swing the laser,
+            # which sits ahead of the axle, off a line that may be open only from here);
+            # a target beyond the servo's reach: turn the body towards it where it stands
+            # (driving to a stand-off point first needed a turn as large, then a drive
+            # that could wedge the robot against an obstacle)
             goal = None if abs(error) < 1e-9 else np.array([x, y, math.atan2(dy, dx)])
-        elif clear:
-            back = self.standoff / max(d, 1e-9)
-            goal = np.array([ex - dx * back, ey - dy * back, math.atan2(dy, dx)])
         else:
             goal = self._vantage_point(obs, points)
         return Decision(goal, angle, fire, "fire" if fire else ("aiming" if clear else "chase"))

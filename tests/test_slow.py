@@ -9,7 +9,7 @@ from arena import World, render
 from arena.compare.perception_eval import evaluate
 from arena.compare.problems import planning_problem
 from arena.game.scenarios import families, generate
-from arena.match import MAX_NOISE
+from arena.match import MAX_NOISE, MatchSpec, Team, play
 from planners import CollisionChecker
 
 pytestmark = pytest.mark.slow
@@ -126,3 +126,17 @@ def test_a_match_is_the_same_cold_and_warm(tmp_path):
     warm = run(str(tmp_path / "empty-cache"))  # the cache the cold run filled
     assert cold == warm
     assert cold["events"] or cold["outcome"] == "timeout"
+
+
+@pytest.mark.slow
+def test_a_far_attacker_turning_for_a_clear_line_is_not_pinned():
+    # contested seed 58, rrtconnect with the MPC against an idle robot: the line opens at
+    # 1.1 s with the target 90 degrees beyond the servo's reach, 205 px away. Driving to a
+    # stand-off point first, the attacker wedged itself beside an obstacle and stood still
+    # until the 30 s limit; turning where it stands, it hits
+    spec = MatchSpec(
+        "contested", 58, Team("attack", "rrtconnect", "mpc", "truth"),
+        Team("idle", "rrtconnect", "pi", "truth"), time_limit=30.0, seed=58,
+    )  # fmt: skip
+    result = play(spec)
+    assert result.outcome == "hit" and result.counts.collisions == 0

@@ -198,6 +198,18 @@ def test_the_attacker_turns_its_body_to_a_target_beyond_the_servo():
     assert decision.goal is None
 
 
+def test_a_far_target_beyond_the_servo_is_turned_for_where_the_attacker_stands():
+    # the enemy 400 px straight behind, in the open: far beyond the 150 px stand-off, the
+    # body turns where it stands (driving to a stand-off point first pinned an attacker
+    # against an obstacle), and the laser is not fired while out of reach
+    attack = tactics.make("attack")
+    attack.reset(0)
+    decision = attack.decide(observation((560.0, 240.0, 0.0), (160.0, 240.0, 0.0), []))
+    assert not decision.fire and decision.goal is not None
+    assert decision.goal[:2] == pytest.approx([560.0, 240.0])
+    assert abs(math.remainder(decision.goal[2] - math.pi, 2 * math.pi)) < 1e-9
+
+
 def test_a_far_attacker_with_a_clear_line_stands_and_aims_instead_of_driving_on():
     # 400 px away (beyond the standoff), in the open, within the servo's reach: driving on
     # would turn the body and swing the laser (ahead of the axle) off a line that may be
