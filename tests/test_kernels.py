@@ -18,6 +18,7 @@ from arena.game.scenarios import generate
 from arena.tactics import _line_free, line_free_reference
 from core.geometry import disc_free_mask
 from vision import (
+    components,
     discs,
     grid,
     illumination,
@@ -106,6 +107,31 @@ def test_labelling_is_opencvs():
         assert firsts == sorted(firsts)
 
 
+def test_runs_and_their_components_are_the_labelling():
+    widths = [1, 63, 64, 65, 127, 128, 129, 200]  # runs across the packed words' edges
+    for i in range(60):
+        h, w = int(RNG.integers(1, 50)), widths[i % len(widths)]
+        mask = (RNG.random((h, w)) < RNG.uniform(0.2, 0.8)).astype(np.uint8)
+        if i % 5 == 0:
+            mask[:, :] = 1  # one run a row, ending at the width
+        row, start, end = components.runs(morphology.pack(mask))
+        back = np.zeros_like(mask)
+        for y, a, b in zip(row, start, end, strict=True):
+            assert b > a and (a == 0 or not mask[y, a - 1]) and (b == w or not mask[y, b])
+            back[y, a:b] = 1
+        assert np.array_equal(back, mask)
+        assert list(zip(row, start, strict=True)) == sorted(zip(row, start, strict=True))
+        count, label, stats, order, first = components.components(row, start, end)
+        want_count, want_labels, want_stats = grid._label(mask)  # raster order, as OpenCV's
+        assert count == want_count
+        assert np.array_equal(stats[1:], want_stats[1:])
+        assert np.array_equal(label, want_labels[row, start])
+        for j in range(1, count):  # each component's runs, in raster order
+            mine = order[first[j] : first[j + 1]]
+            assert (label[mine] == j).all() and (np.diff(mine) > 0).all()
+        assert first[count] == len(row)
+
+
 def test_union_find_roots():
     parent = np.arange(50, dtype=np.int32)
     for k in range(1, 50):  # a random forest, every node pointing at a smaller one or itself
@@ -164,14 +190,17 @@ def test_classify_and_owner():
     assert (cls[outside] == perception.UNSEEN).all() and (cls[~outside] < len(RGB)).all()
     assert np.allclose(even[outside], RGB[0])  # outside the cells: the background's colour
     comp = RNG.integers(0, 4, (30, 40)).astype(np.int32)
-    for regions in (2, 6, 20):  # a blob over one region, a few, more than the kernel's start
+    for regions in (2, 6, 20):  # a blob over one region, a few, many
         labels = RNG.integers(0, regions, (20, 25)).astype(np.int32)
         for j in (1, 2, 3):
-            args = (comp, j, 3, 2, 30, 25, labels, 16, 12, 4.0)
-            assert occluded._owner(*args) == ref.owner(*args)
+            row, start, end = components.runs(morphology.pack(comp == j))
+            mine = np.arange(len(row))
+            got = occluded._owner(row, start, end, mine, labels, regions, 16, 12, 4.0)
+            assert got == ref.owner(comp, j, 0, 0, 40, 30, labels, 16, 12, 4.0)
     tie = np.zeros((20, 25), np.int32)
     tie[:, :12], tie[:, 12:] = 5, 3  # as many pixels in each: the lower-numbered region
-    assert occluded._owner(np.ones((8, 96), np.int32), 1, 0, 0, 96, 8, tie, 0, 0, 4.0) == 3
+    row, start, end = components.runs(morphology.pack(np.ones((8, 96), np.uint8)))
+    assert occluded._owner(row, start, end, np.arange(8), tie, 6, 0, 0, 4.0) == 3
 
 
 def test_dark_fallback_matches_its_twin():
@@ -523,6 +552,8 @@ def test_morphology_is_opencvs():
             morphology.open_disc5(mask), cv2.morphologyEx(mask, cv2.MORPH_OPEN, ellipse)
         )
         assert np.array_equal(morphology.unpack(morphology.pack(mask), w), mask)
+        values = RNG.integers(0, 3, (h, w)).astype(np.uint8)
+        assert np.array_equal(morphology.pack_equal(values, 2), morphology.pack(values == 2))
         dist = morphology.distance(mask)
         assert np.array_equal(dist, ref.distance(mask))  # bit for bit, float32
         assert np.array_equal(morphology.dilate_max5(dist), ref.dilate_max5(dist))

@@ -83,6 +83,23 @@ def pack(mask):  # pragma: no cover - compiled
     return out
 
 
+@njit(cache=True, nogil=True)
+def pack_equal(values, v):  # pragma: no cover - compiled
+    """Where ``values`` (2-D) equal ``v``, packed as :func:`pack` packs a mask (no mask
+    in between)."""
+    h, w = values.shape
+    nw = (w + 63) >> 6
+    out = np.zeros((h, nw), np.uint64)
+    for y in range(h):
+        for j in range(nw):
+            word = np.uint64(0)
+            x0 = j << 6
+            for b in range(min(64, w - x0)):
+                word |= np.uint64(values[y, x0 + b] == v) << np.uint64(b)
+            out[y, j] = word
+    return out
+
+
 #: de Bruijn's sequence for 64 bits: the top 6 bits of ``b * _DE_BRUIJN``, for ``b`` a
 #: single set bit, are distinct for each of the 64 (a table lookup gives the bit's index)
 _DE_BRUIJN = np.uint64(0x03F79D71B4CB0A89)

@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from vision.components import components, runs
 from vision.discs import (
     COV_AREA,
     COV_HIDDEN,
@@ -45,6 +46,7 @@ from vision.morphology import (
     lowest_bit,
     opened_disc5,
     pack,
+    pack_equal,
     rect,
     unpack,
 )
@@ -99,6 +101,7 @@ def region_circles(
                 occupied[k, y // CELL, x // CELL] = 1
     out = np.empty((0, len(CIRCLE_FIELDS) + 1))
     smallest = math.pi * min_radius * min_radius
+    regions = labels.max() + 1
     for c in colours:
         markers = np.empty((0, 2))
         if c == ring_class:
@@ -113,22 +116,22 @@ def region_circles(
             gy1 = min((boxes[g, 1] + boxes[g, 3]) * CELL + GROUP_MARGIN, h)
             gx1 = min((boxes[g, 0] + boxes[g, 2]) * CELL + GROUP_MARGIN, w)
             gw = gx1 - gx0
-            bits = opened_disc5(closed3(pack(cls[gy0:gy1, gx0:gx1] == c), gw), gw)
-            m, comp, stats = _label(unpack(bits, gw))
+            bits = opened_disc5(closed3(pack_equal(cls[gy0:gy1, gx0:gx1], c), gw), gw)
+            row, start, end = runs(bits)
+            m, _, stats, order, first = components(row, start, end)
             for j in range(1, m):
-                bx0, by0, bw, bh = stats[j, 0], stats[j, 1], stats[j, 2], stats[j, 3]
                 if stats[j, 4] < smallest:
                     continue
+                mine = order[first[j] : first[j + 1]]  # its runs, in raster order
                 # another group's blob the window reaches into is that group's
-                first = bx0
-                while comp[by0, first] != j:
-                    first += 1
-                if groups[(by0 + gy0) // CELL, (first + gx0) // CELL] != g:
+                k = mine[0]
+                if groups[(row[k] + gy0) // CELL, (start[k] + gx0) // CELL] != g:
                     continue
-                if _owner(comp, j, bx0, by0, bw, bh, labels, x0 + gx0, y0 + gy0, scale) != region:
+                ox, oy = x0 + gx0, y0 + gy0
+                if _owner(row, start, end, mine, labels, regions, ox, oy, scale) != region:
                     continue
                 rows = _blob(
-                    comp, j, bx0 + gx0, by0 + gy0, bw, bh, gx0, gy0, even, cls, c, ring_class,
+                    row, start, end, mine, stats[j], gx0, gy0, even, cls, c, ring_class,
                     x0, y0, rgb, resid, ring_body, surfaces, size, min_radius, markers,
                 )  # fmt: skip
                 tagged = np.empty((len(rows), len(CIRCLE_FIELDS) + 1))
@@ -139,18 +142,18 @@ def region_circles(
 
 @njit(cache=True, nogil=True)
 def _blob(
-    comp, j, bx0, by0, bw, bh, gx0, gy0, even, cls, c, ring_class, x0, y0,
+    row, start, end, mine, box, gx0, gy0, even, cls, c, ring_class, x0, y0,
     rgb, resid, ring_body, surfaces, size, min_radius, markers,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """Blob ``j`` of ``comp`` (labels over a window at ``gx0, gy0`` in the box) whose box
-    in the box is ``bx0, by0, bw, bh``: its circles, none if it is a marker's ring."""
+    """The blob of runs ``mine`` (:mod:`vision.components`, over a window at ``gx0, gy0``
+    in the box; ``box``: its stats there): its circles, none if it is a marker's ring."""
     h, w = cls.shape
+    bx0, by0, bw, bh = box[0] + gx0, box[1] + gy0, box[2], box[3]
     wy0, wy1 = max(by0 - WINDOW_MARGIN, 0), min(by0 + bh + WINDOW_MARGIN, h)
     wx0, wx1 = max(bx0 - WINDOW_MARGIN, 0), min(bx0 + bw + WINDOW_MARGIN, w)
     blob = np.zeros((wy1 - wy0, wx1 - wx0), np.uint8)
-    for y in range(by0, by0 + bh):
-        for x in range(bx0, bx0 + bw):
-            blob[y - wy0, x - wx0] = comp[y - gy0, x - gx0] == j
+    for k in mine:
+        blob[row[k] + gy0 - wy0, start[k] + gx0 - wx0 : end[k] + gx0 - wx0] = 1
     ox, oy = x0 + wx0, y0 + wy0  # the window's origin in the frame
     if c == ring_class and _is_ring(blob, ox, oy, markers):
         return np.empty((0, len(CIRCLE_FIELDS)))
@@ -161,23 +164,16 @@ def _blob(
 
 
 @njit(cache=True, nogil=True)
-def _owner(comp, j, bx0, by0, bw, bh, labels, x0, y0, scale):  # pragma: no cover - compiled
-    """The detection-grid region most of blob ``j``'s pixels fall in (0: none)."""
+def _owner(row, start, end, mine, labels, regions, x0, y0, scale):  # pragma: no cover
+    """The detection-grid region (``labels``, ``regions`` of them) most of the pixels of
+    the runs ``mine`` fall in (0: none; ties to the lower-numbered); ``x0, y0``: the
+    runs' window's origin in the frame."""
     gh, gw = labels.shape
-    column = np.empty(bw, np.int64)  # each column's cell, and the cells the box spans
-    for x in range(bx0, bx0 + bw):
-        column[x - bx0] = min(int((x + x0) / scale), gw - 1)
-    ly0, ly1 = min(int((by0 + y0) / scale), gh - 1), min(int((by0 + bh - 1 + y0) / scale), gh - 1)
-    most = 0
-    for ly in range(ly0, ly1 + 1):
-        for lx in range(column[0], column[bw - 1] + 1):
-            most = max(most, labels[ly, lx])
-    votes = np.zeros(most + 1, np.int64)
-    for y in range(by0, by0 + bh):
-        row = labels[min(int((y + y0) / scale), gh - 1)]
-        for x in range(bx0, bx0 + bw):
-            if comp[y, x] == j:
-                votes[row[column[x - bx0]]] += 1
+    votes = np.zeros(regions, np.int64)
+    for k in mine:
+        cells = labels[min(int((row[k] + y0) / scale), gh - 1)]
+        for x in range(start[k], end[k]):
+            votes[cells[min(int((x + x0) / scale), gw - 1)]] += 1
     votes[0] = 0
     return int(np.argmax(votes)) if votes.max() > 0 else 0
 
