@@ -19,6 +19,7 @@ from arena.game.laser import cast
 from arena.game.robot import RobotSpec
 from arena.game.shadow import segment_blocked, viewpoints
 from arena.hiding import perpendicular_foot, report_hide_point
+from arena.recovery import clearance, edge_clearance
 from control import aim_laser
 from core.geometry import point_segment_distance, segment_closest, tangent_rays
 from core.registry import Registry
@@ -358,7 +359,8 @@ class Attack(Tactic):
     of fire opens soonest). With a clear line the servo can reach it stands and aims,
     however far (the laser sits ahead of the axle: driving on would swing it off a line
     that may be open only from there); for a clear line beyond the servo's reach it turns
-    the body where it stands.
+    the body where it stands within ``standoff`` px, and from farther where the turn
+    sweeps clear (else it drives to ``standoff`` px first).
     """
 
     name = "attack"
@@ -457,16 +459,40 @@ class Attack(Tactic):
         step = self.slew_rate * self.control_period
         self._servo += min(max(angle - self._servo, -step), step)
         dx, dy = ex - x, ey - y
-        if clear:
-            # a clear line: stand and aim, however far (driving on would swing the laser,
-            # which sits ahead of the axle, off a line that may be open only from here);
-            # a target beyond the servo's reach: turn the body towards it where it stands
-            # (driving to a stand-off point first needed a turn as large, then a drive
-            # that could wedge the robot against an obstacle)
-            goal = None if abs(error) < 1e-9 else np.array([x, y, math.atan2(dy, dx)])
+        d = math.hypot(dx, dy)
+        heading = math.atan2(dy, dx)
+        if clear and (
+            abs(error) < 1e-9 or d <= self.standoff + 10 or self._turn_free(obs, heading)
+        ):
+            # a clear line the servo can reach: stand and aim, however far (driving on
+            # would swing the laser, which sits ahead of the axle, off the open line); one
+            # beyond its reach: turn the body towards the target where it stands, when in
+            # range or when the turn sweeps clear of the obstacles and the image's edge
+            # (far off, driving to a stand-off point needed a turn as large first, and
+            # could wedge the robot beside an obstacle)
+            goal = None if abs(error) < 1e-9 else np.array([x, y, heading])
+        elif clear:
+            back = self.standoff / max(d, 1e-9)
+            goal = np.array([ex - dx * back, ey - dy * back, heading])
         else:
             goal = self._vantage_point(obs, points)
         return Decision(goal, angle, fire, "fire" if fire else ("aiming" if clear else "chase"))
+
+    def _turn_free(self, obs: Observation, heading: float) -> bool:
+        """Whether the footprint, turned in place (the shorter way) from its heading to
+        ``heading``, keeps :data:`_TURN_MARGIN` px from every obstacle and stays inside the
+        image all the way."""
+        x, y, theta = obs.own.tolist()
+        h, w = obs.free_mask.shape
+        turn = math.remainder(heading - theta, 2 * math.pi)
+        steps = max(int(math.ceil(abs(turn) / _TURN_STEP)), 1)
+        for k in range(steps + 1):
+            pose = (x, y, theta + turn * k / steps)
+            if clearance(self.spec, pose, obs.obstacles) < _TURN_MARGIN:
+                return False
+            if edge_clearance(self.spec, pose, (0.0, 0.0, float(w), float(h))) < _TURN_MARGIN:
+                return False
+        return True
 
     def _lands(self, obs: Observation, laser: tuple[float, float], angle: float) -> bool:
         h, w = obs.free_mask.shape
@@ -503,6 +529,9 @@ class Attack(Tactic):
 
 
 _NEAREST_AIM = 10.0  # px: a target nearer the laser than this gives no direction to aim
+#: a far attacker turns in place for a target beyond its servo only if the footprint keeps
+#: this far (px) from the obstacles and the image's edge at every ``_TURN_STEP`` rad
+_TURN_MARGIN, _TURN_STEP = 3.0, 0.05
 
 
 def line_free(free_mask: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> bool:

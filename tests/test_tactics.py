@@ -199,15 +199,26 @@ def test_the_attacker_turns_its_body_to_a_target_beyond_the_servo():
 
 
 def test_a_far_target_beyond_the_servo_is_turned_for_where_the_attacker_stands():
-    # the enemy 400 px straight behind, in the open: far beyond the 150 px stand-off, the
+    # the enemy 350 px straight behind, in the open: far beyond the 150 px stand-off, the
     # body turns where it stands (driving to a stand-off point first pinned an attacker
-    # against an obstacle), and the laser is not fired while out of reach
+    # beside an obstacle), and the laser is not fired while out of reach
     attack = tactics.make("attack")
     attack.reset(0)
-    decision = attack.decide(observation((560.0, 240.0, 0.0), (160.0, 240.0, 0.0), []))
+    decision = attack.decide(observation((450.0, 240.0, 0.0), (100.0, 240.0, 0.0), []))
     assert not decision.fire and decision.goal is not None
-    assert decision.goal[:2] == pytest.approx([560.0, 240.0])
+    assert decision.goal[:2] == pytest.approx([450.0, 240.0])
     assert abs(math.remainder(decision.goal[2] - math.pi, 2 * math.pi)) < 1e-9
+    # an obstacle 90 px beside the axle, off the line of fire: the tail (120 px round the
+    # axle) would sweep into it, so it drives to the stand-off point 150 px from the enemy
+    attack.reset(0)
+    obs = observation((450.0, 240.0, 0.0), (100.0, 240.0, 0.0), [(450.0, 130.0, 20.0)])
+    decision = attack.decide(obs)
+    assert not decision.fire and decision.goal is not None
+    assert decision.goal[:2] == pytest.approx([250.0, 240.0])
+    # at the image's edge, the same (the tail would swing out of the image)
+    attack.reset(0)
+    decision = attack.decide(observation((560.0, 240.0, 0.0), (160.0, 240.0, 0.0), []))
+    assert decision.goal[:2] == pytest.approx([310.0, 240.0])
 
 
 def test_a_far_attacker_with_a_clear_line_stands_and_aims_instead_of_driving_on():
