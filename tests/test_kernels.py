@@ -182,7 +182,9 @@ def test_classify_and_owner():
     frame = FRAMES[3]
     coef = random_coef()
     cells = (RNG.random((frame.shape[0] // 4, frame.shape[1] // 4)) < 0.5).astype(np.uint8)
-    even, cls = perception._classify(frame, 100, 50, 300, 200, coef, RGB, cells, 4)
+    even, cls, counts = perception._classify(frame, 100, 50, 300, 200, coef, RGB, cells, 4)
+    # the classes' counts, as np.bincount counts them (the unseen ones not)
+    assert np.array_equal(counts, np.bincount(cls.ravel(), minlength=256)[: len(RGB)])
     even_ref, cls_ref = ref.classify(frame, 100, 50, 300, 200, coef, RGB, cells, 4)
     assert np.allclose(even, even_ref) and np.array_equal(cls, cls_ref)
     ys, xs = np.mgrid[50:200, 100:300]
@@ -195,12 +197,15 @@ def test_classify_and_owner():
         for j in (1, 2, 3):
             row, start, end = components.runs(morphology.pack(comp == j))
             mine = np.arange(len(row))
-            got = occluded._owner(row, start, end, mine, labels, regions, 16, 12, 4.0)
+            # the window at 16, 12 in the frame, 4 px cells
+            columns, rows = np.minimum((np.arange(40) + 16) // 4, 24), (np.arange(30) + 12) // 4
+            got = occluded._owner(row, start, end, mine, labels, regions, columns, rows)
             assert got == ref.owner(comp, j, 0, 0, 40, 30, labels, 16, 12, 4.0)
     tie = np.zeros((20, 25), np.int32)
     tie[:, :12], tie[:, 12:] = 5, 3  # as many pixels in each: the lower-numbered region
     row, start, end = components.runs(morphology.pack(np.ones((8, 96), np.uint8)))
-    assert occluded._owner(row, start, end, np.arange(8), tie, 6, 0, 0, 4.0) == 3
+    columns, rows = np.arange(96) // 4, np.arange(8) // 4
+    assert occluded._owner(row, start, end, np.arange(8), tie, 6, columns, rows) == 3
 
 
 def test_dark_fallback_matches_its_twin():
@@ -617,10 +622,3 @@ def test_occluded_discs_match_their_twin_on_real_frames(k, monkeypatch):
         want = ref.region_circles(*args)
         assert out.shape == want.shape
         assert np.array_equal(_by_rows(out), _by_rows(want))
-
-
-def test_class_counts_match_bincount():
-    cls = RNG.integers(0, len(RGB), (37, 53)).astype(np.uint8)
-    cls[RNG.random(cls.shape) < 0.2] = perception.UNSEEN  # not looked at: not counted
-    want = np.bincount(cls.ravel(), minlength=256)[: len(RGB)]
-    assert np.array_equal(perception._counts(cls, len(RGB)), want)

@@ -119,6 +119,13 @@ def region_circles(
             bits = opened_disc5(closed3(pack_equal(cls[gy0:gy1, gx0:gx1], c), gw), gw)
             row, start, end = runs(bits)
             m, _, stats, order, first = components(row, start, end)
+            # each of the window's columns' and rows' detection-grid cell
+            cell_x = np.empty(gw, np.int64)
+            for x in range(gw):
+                cell_x[x] = min(int((x + x0 + gx0) / scale), labels.shape[1] - 1)
+            cell_y = np.empty(gy1 - gy0, np.int64)
+            for y in range(gy1 - gy0):
+                cell_y[y] = min(int((y + y0 + gy0) / scale), labels.shape[0] - 1)
             for j in range(1, m):
                 if stats[j, 4] < smallest:
                     continue
@@ -127,8 +134,7 @@ def region_circles(
                 k = mine[0]
                 if groups[(row[k] + gy0) // CELL, (start[k] + gx0) // CELL] != g:
                     continue
-                ox, oy = x0 + gx0, y0 + gy0
-                if _owner(row, start, end, mine, labels, regions, ox, oy, scale) != region:
+                if _owner(row, start, end, mine, labels, regions, cell_x, cell_y) != region:
                     continue
                 rows = _blob(
                     row, start, end, mine, stats[j], gx0, gy0, even, cls, c, ring_class,
@@ -164,16 +170,15 @@ def _blob(
 
 
 @njit(cache=True, nogil=True)
-def _owner(row, start, end, mine, labels, regions, x0, y0, scale):  # pragma: no cover
+def _owner(row, start, end, mine, labels, regions, columns, rows):  # pragma: no cover
     """The detection-grid region (``labels``, ``regions`` of them) most of the pixels of
-    the runs ``mine`` fall in (0: none; ties to the lower-numbered); ``x0, y0``: the
-    runs' window's origin in the frame."""
-    gh, gw = labels.shape
+    the runs ``mine`` fall in (0: none; ties to the lower-numbered); ``columns``,
+    ``rows``: the cell of each of the runs' window's columns and rows."""
     votes = np.zeros(regions, np.int64)
     for k in mine:
-        cells = labels[min(int((row[k] + y0) / scale), gh - 1)]
+        cells = labels[rows[row[k]]]
         for x in range(start[k], end[k]):
-            votes[cells[min(int((x + x0) / scale), gw - 1)]] += 1
+            votes[cells[columns[x]]] += 1
     votes[0] = 0
     return int(np.argmax(votes)) if votes.max() > 0 else 0
 

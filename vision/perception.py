@@ -274,8 +274,8 @@ def _analyse(
     # only pixels of the region's cells and their neighbours (a chain's box is mostly the
     # background inside the chain's bend, and other regions' objects)
     near = cv2.dilate((labels == region).view(np.uint8), _SQUARE5)
-    even, cls = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64, near, int(scale[0]))
-    counts = _counts(cls, len(classes.rgb)).tolist()
+    even, cls, counts = _classify(frame, x0, y0, x1, y1, coef, classes.rgb64, near, int(scale[0]))
+    counts = counts.tolist()
     ring = classes.ring_class
     # the ring's colour last: a dark blob wholly round a marker found here is its ring
     colours = [
@@ -302,7 +302,8 @@ def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cove
     """The box ``x0..x1, y0..y1`` as under even light (float32 RGB) and each pixel's
     nearest palette class, for the pixels whose detection-grid cell (``step`` px) is set in
     ``cells``; the others are :data:`UNSEEN` (and the background's colour): no class, so
-    that what lies round a disc is told only from pixels looked at.
+    that what lies round a disc is told only from pixels looked at. And how many pixels
+    have each class.
 
     A row's run of pixels to classify is worked class by class (the nearest so far kept
     per pixel, ties to the first class as :func:`vision.grid.nearest`), which LLVM
@@ -317,6 +318,7 @@ def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cove
         column[x - x0] = min(x // step, gw - 1)
     er, eg, eb, best = np.empty(w), np.empty(w), np.empty(w), np.empty(w)
     arg = np.empty(w, np.uint8)
+    counts = np.zeros(rgb.shape[0], np.int64)
     for y in range(y0, y1):
         row = cells[min(y // step, gh - 1)]
         gy = coef[0] + coef[2] * (y + 0.5)
@@ -347,19 +349,8 @@ def _classify(frame, x0, y0, x1, y1, coef, rgb, cells, step):  # pragma: no cove
             for i in range(n):
                 out[start + i, 0], out[start + i, 1] = er[i], eg[i]
                 out[start + i, 2], got[start + i] = eb[i], arg[i]
-    return even, cls
-
-
-@njit(cache=True, nogil=True)
-def _counts(cls, n):  # pragma: no cover - compiled
-    """How many pixels of ``cls`` have each class ``0..n - 1`` (np.bincount casts the
-    classes to int64 first, which cost a quarter of a millisecond on a trap's chain)."""
-    out = np.zeros(n, np.int64)
-    for y in range(cls.shape[0]):
-        for x in range(cls.shape[1]):
-            if cls[y, x] < n:
-                out[cls[y, x]] += 1
-    return out
+                counts[arg[i]] += 1
+    return even, cls, counts
 
 
 _SQUARE5 = np.ones((5, 5), np.uint8)
