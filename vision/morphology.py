@@ -70,23 +70,19 @@ _ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 @njit(cache=True, nogil=True)
 def pack(mask):  # pragma: no cover - compiled
     """``mask`` (``h`` x ``w``, nonzero: set) as ``h`` x ``ceil(w / 64)`` words."""
-    h, w = mask.shape
-    nw = (w + 63) >> 6
-    out = np.zeros((h, nw), np.uint64)
-    for y in range(h):
-        for j in range(nw):
-            v = np.uint64(0)
-            x0 = j << 6
-            for b in range(min(64, w - x0)):
-                v |= np.uint64(mask[y, x0 + b] != 0) << np.uint64(b)
-            out[y, j] = v
-    return out
+    return _packed(mask, 0, False)
 
 
 @njit(cache=True, nogil=True)
 def pack_equal(values, v):  # pragma: no cover - compiled
     """Where ``values`` (2-D) equal ``v``, packed as :func:`pack` packs a mask (no mask
     in between)."""
+    return _packed(values, v, True)
+
+
+@njit(cache=True, nogil=True)
+def _packed(values, v, equal):  # pragma: no cover - compiled
+    """Bits set where ``values`` equal ``v`` (``equal``) or differ from it."""
     h, w = values.shape
     nw = (w + 63) >> 6
     out = np.zeros((h, nw), np.uint64)
@@ -95,7 +91,7 @@ def pack_equal(values, v):  # pragma: no cover - compiled
             word = np.uint64(0)
             x0 = j << 6
             for b in range(min(64, w - x0)):
-                word |= np.uint64(values[y, x0 + b] == v) << np.uint64(b)
+                word |= np.uint64((values[y, x0 + b] == v) == equal) << np.uint64(b)
             out[y, j] = word
     return out
 
