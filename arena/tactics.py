@@ -21,7 +21,7 @@ from arena.game.shadow import segment_blocked, viewpoints
 from arena.hiding import perpendicular_foot, report_hide_point
 from arena.recovery import clearance, edge_clearance
 from control import aim_laser
-from core.geometry import point_segment_distance, segment_closest, tangent_rays
+from core.geometry import point_segment_distance, segment_closest, tangent_rays, wrap_angle
 from core.registry import Registry
 
 
@@ -484,7 +484,7 @@ class Attack(Tactic):
         image all the way."""
         x, y, theta = obs.own.tolist()
         h, w = obs.free_mask.shape
-        turn = math.remainder(heading - theta, 2 * math.pi)
+        turn = wrap_angle(heading - theta)
         steps = max(int(math.ceil(abs(turn) / _TURN_STEP)), 1)
         for k in range(steps + 1):
             pose = (x, y, theta + turn * k / steps)
