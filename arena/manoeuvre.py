@@ -25,11 +25,15 @@ import planners
 from arena.game.robot import RobotSpec
 from arena.recovery import clearance, turning_room
 from control import integrate
+from core.geometry import wrap_angle
 
 #: px of room the planned footprint keeps round the real one (the follower's tolerance)
 MARGIN = 4.0
 #: px a manoeuvre goes at least before room to turn in place ends it
 ROOM_AFTER = 20.0
+#: s a manoeuvre may be held where it is (within _STILL_MOVE px and _STILL_TURN rad)
+HELD = 1.0
+_STILL_MOVE, _STILL_TURN = 1.0, 0.02
 
 
 class Manoeuvre:
@@ -62,6 +66,7 @@ class Manoeuvre:
         self.planned = 0
         self._until = -math.inf
         self._scene: tuple = ()
+        self._still: tuple[float, float, float, float] | None = None  # pose, and since
 
     @property
     def active(self) -> bool:
@@ -115,6 +120,7 @@ class Manoeuvre:
                 self.follower = control.TwoWayFollower(result.path[:, :3], self.drive)
                 self._until = now + self.timeout
                 self._scene = (np.asarray(obstacles, float).reshape(-1, 3), image, start)
+                self._still = None
                 self.planned += 1
                 return True
         return False
@@ -124,16 +130,25 @@ class Manoeuvre:
     ) -> tuple[float, float] | None:
         """The wheel speeds that drive the manoeuvre; ``None`` once it is over: done, off
         its path by more than twice the margin, out of time, somewhere it has room to turn
-        in place, away from where it began (the path on is the planner's again), or about
-        to come nearer than 1 px to one of the ``moving`` discs (the other robot, which
-        was elsewhere when the manoeuvre was planned)."""
+        in place, away from where it began (the path on is the planner's again), held
+        where it is for :data:`HELD` s (the world refusing each move: a contact the plan's
+        margin did not foresee), or about to come nearer than 1 px to one of the
+        ``moving`` discs (the other robot, which was elsewhere when the manoeuvre was
+        planned)."""
         if self.follower is None:
             return None
         obstacles, image, start = self._scene
         moved = math.hypot(pose[0] - start[0], pose[1] - start[1]) > ROOM_AFTER
+        x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+        if self._still is None or (
+            math.hypot(x - self._still[0], y - self._still[1]) > _STILL_MOVE
+            or abs(wrap_angle(theta - self._still[2])) > _STILL_TURN
+        ):
+            self._still = (x, y, theta, now)
         if (
             self.follower.done
             or now > self._until
+            or now - self._still[3] >= HELD
             or self.follower.error(pose) > 2 * MARGIN + self.follower.tolerance
             or (moved and turning_room(self.spec, pose, obstacles, image) > MARGIN)
         ):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from arena import RobotSpec
-from arena.manoeuvre import Manoeuvre, Stall, left_to_go
+from arena.manoeuvre import HELD, Manoeuvre, Stall, left_to_go
 from arena.match import MatchSpec, Team, play
 from arena.recovery import clearance, edge_clearance, turning_room
 from control import DiffDrive, TwoWayFollower, integrate
@@ -113,6 +113,27 @@ def test_a_planned_manoeuvre_gets_a_boxed_in_robot_out_touching_nothing():
     assert turning_room(SPEC, pose, OBSTACLE, IMAGE) > 0 or (
         abs(math.remainder(pose[2], 2 * math.pi)) < 0.5 and pose[0] > 150
     )
+
+
+def test_a_manoeuvre_held_where_it_is_ends():
+    # the world refusing every move (a contact the plan's margin did not foresee): the
+    # manoeuvre ends after HELD s instead of pressing on until its 12 s timeout
+    manoeuvre = Manoeuvre(SPEC)
+    assert manoeuvre.plan(3.0, PINNED, WAY_ON, OBSTACLE, IMAGE)
+    t, held = 3.0, []
+    while manoeuvre.command(t, PINNED, DT) is not None:
+        held.append(t)
+        t += DT
+    assert held and 3.0 + HELD - 2 * DT <= t <= 3.0 + HELD + 2 * DT
+    # while it moves, it goes on
+    manoeuvre = Manoeuvre(SPEC)
+    assert manoeuvre.plan(3.0, PINNED, WAY_ON, OBSTACLE, IMAGE)
+    pose, t = PINNED.copy(), 3.0
+    for _ in range(int(2 * HELD / DT)):
+        command = manoeuvre.command(t, pose, DT)
+        assert command is not None
+        pose = integrate(pose, *command, SPEC.wheel_base, DT)
+        t += DT
 
 
 def test_the_same_plan_from_the_same_seed():
