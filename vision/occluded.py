@@ -86,7 +86,8 @@ def region_circles(
     Each colour's mask is closed over the 1-2 px seams where discs overlap, opened to drop
     thin pieces (anti-aliased rims of other colours, the laser) and labelled, piece by
     piece: the 4x4 cells holding the colour, grown by a cell, fall apart into groups that
-    no blob spans, each worked in its own window (a chain's box is mostly other colours).
+    no blob spans, each worked in its own window (a chain's box is mostly other colours),
+    packed, its blobs as runs (:mod:`vision.components`).
 
     Returns rows of :data:`CIRCLE_FIELDS` and a last column, the class.
     """
