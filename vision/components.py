@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from vision.grid import _find
+from vision.grid import _find, numbered
 from vision.morphology import lowest_bit
 
 _ONE = np.uint64(1)
@@ -86,15 +86,7 @@ def components(row, start, end):  # pragma: no cover - compiled
                 a, b = _find(parent, k), _find(parent, q)
                 if a != b:
                     parent[max(a, b)] = min(a, b)
-    label = np.zeros(n, np.int64)
-    count = 1
-    for k in range(n):  # a component's root is its first run in raster order
-        root = _find(parent, k)
-        if root == k:
-            label[k] = count
-            count += 1
-        else:
-            label[k] = label[root]
+    label, count = numbered(parent, 0, n)  # a root is its component's first run
     stats = np.zeros((count, 5), np.int64)
     box = np.empty((count, 4), np.int64)
     box[:, 0], box[:, 1], box[:, 2], box[:, 3] = 1 << 62, 1 << 62, -1, -1

@@ -85,15 +85,7 @@ def _label(mask):  # pragma: no cover - compiled
                         if a != b:
                             parent[max(a, b)] = min(a, b)
             labels[i, start:j] = n
-    final = np.zeros(n + 1, np.int32)
-    count = 1
-    for k in range(1, n + 1):
-        root = _find(parent, k)
-        if root == k:
-            final[k] = count
-            count += 1
-        else:
-            final[k] = final[root]
+    final, count = numbered(parent, 1, n + 1)
     stats = np.zeros((count, 5), np.int32)
     stats[:, 0], stats[:, 1] = gw, gh
     stats[:, 2], stats[:, 3] = -1, -1  # the right and bottom edges, for now
@@ -111,6 +103,22 @@ def _label(mask):  # pragma: no cover - compiled
         stats[k, 3] = stats[k, 3] - stats[k, 1] + 1
         stats[0, 4] -= stats[k, 4]
     return count, labels, stats
+
+
+@njit(cache=True, nogil=True)
+def numbered(parent, lo, hi):  # pragma: no cover - compiled
+    """Union-find items ``lo..hi-1`` (each root the smallest of its set) numbered by set,
+    1, 2, ... in the order of their roots; and one more than the last number."""
+    out = np.zeros(hi, np.int64)
+    count = 1
+    for k in range(lo, hi):
+        root = _find(parent, k)
+        if root == k:
+            out[k] = count
+            count += 1
+        else:
+            out[k] = out[root]
+    return out, count
 
 
 @njit(cache=True, nogil=True)
