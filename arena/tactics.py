@@ -484,13 +484,18 @@ class Attack(Tactic):
         image all the way."""
         x, y, theta = obs.own.tolist()
         h, w = obs.free_mask.shape
+        image = (0.0, 0.0, float(w), float(h))
         turn = wrap_angle(heading - theta)
         steps = max(int(math.ceil(abs(turn) / _TURN_STEP)), 1)
         for k in range(steps + 1):
             pose = (x, y, theta + turn * k / steps)
-            if clearance(self.spec, pose, obs.obstacles) < _TURN_MARGIN:
-                return False
-            if edge_clearance(self.spec, pose, (0.0, 0.0, float(w), float(h))) < _TURN_MARGIN:
+            if (
+                min(
+                    clearance(self.spec, pose, obs.obstacles),
+                    edge_clearance(self.spec, pose, image),
+                )
+                < _TURN_MARGIN
+            ):
                 return False
         return True
 

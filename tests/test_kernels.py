@@ -570,6 +570,11 @@ def test_lowest_set_bit():
         for high in [0, *above]:
             assert morphology.lowest_bit(np.uint64((high | 1) << i & (2**64 - 1))) == i
     assert morphology.lowest_bit(np.uint64(2**64 - 1)) == 0
+    for _ in range(50):
+        v = int(RNG.integers(0, 2**63)) << 1 | int(RNG.integers(0, 2))
+        assert morphology.popcount(np.uint64(v)) == bin(v).count("1")
+    assert morphology.popcount(np.uint64(0)) == 0
+    assert morphology.popcount(np.uint64(2**64 - 1)) == 64
 
 
 def test_chamfer_distance_closed_forms():

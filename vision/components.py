@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from vision.grid import _find, numbered
-from vision.morphology import lowest_bit
+from vision.morphology import lowest_bit, popcount
 
 _ONE = np.uint64(1)
 _TOP = np.uint64(63)
@@ -33,7 +33,7 @@ def runs(bits):  # pragma: no cover - compiled
         carry = np.uint64(0)
         for j in range(nw):
             v = bits[y, j]
-            n += _popcount(v & ~((v << _ONE) | carry))
+            n += popcount(v & ~((v << _ONE) | carry))
             carry = v >> _TOP
     row, start, end = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
     k = e = 0
@@ -54,15 +54,6 @@ def runs(bits):  # pragma: no cover - compiled
                 lasts &= lasts - _ONE
                 e += 1
     return row, start, end
-
-
-@njit(cache=True, nogil=True)
-def _popcount(v):  # pragma: no cover - compiled
-    c = 0
-    while v:
-        v &= v - _ONE
-        c += 1
-    return c
 
 
 @njit(cache=True, nogil=True)

@@ -112,6 +112,16 @@ def lowest_bit(v):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def popcount(v):  # pragma: no cover - compiled
+    """How many bits of the word ``v`` are set."""
+    n = 0
+    while v:
+        v &= v - _ONE
+        n += 1
+    return n
+
+
+@njit(cache=True, nogil=True)
 def unpack(bits, w):  # pragma: no cover - compiled
     """Packed ``bits`` as a 0/1 ``uint8`` mask ``w`` pixels wide."""
     h = bits.shape[0]

@@ -47,6 +47,7 @@ from vision.morphology import (
     opened_disc5,
     pack,
     pack_equal,
+    popcount,
     rect,
     unpack,
 )
@@ -312,10 +313,7 @@ def _edge_points(alpha, valid, ox, oy):  # pragma: no cover - compiled
     n = 0
     for y in range(h):
         for j in range(nw):
-            v = edge[y, j]
-            while v:
-                v &= v - np.uint64(1)
-                n += 1
+            n += popcount(edge[y, j])
     ex, ey, ea = np.empty(n), np.empty(n), np.empty(n)
     k = 0
     for y in range(h):
