@@ -489,13 +489,8 @@ class Attack(Tactic):
         steps = max(int(math.ceil(abs(turn) / _TURN_STEP)), 1)
         for k in range(steps + 1):
             pose = (x, y, theta + turn * k / steps)
-            if (
-                min(
-                    clearance(self.spec, pose, obs.obstacles),
-                    edge_clearance(self.spec, pose, image),
-                )
-                < _TURN_MARGIN
-            ):
+            room = clearance(self.spec, pose, obs.obstacles)
+            if min(room, edge_clearance(self.spec, pose, image)) < _TURN_MARGIN:
                 return False
         return True
 
