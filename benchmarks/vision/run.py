@@ -1,15 +1,18 @@
 """Perception accuracy against the renderer's ground truth, and its speed.
 
-Run: ``python benchmarks/vision/run.py [--frames 500] [--noise 16]``. For every scenario
-family, noise-free and with ``noise=8`` (or each ``--noise``) and ``lighting=0.3``:
-identification of every visible object's kind, spurious objects (duplicates and wrong kinds
-too) and phantoms (an object where there is none), own and enemy pose errors, obstacle
-centre and radius errors; then the
-median time of ``perceive`` on a 640x480 frame and of its stages (illumination fit,
-detection grid, whole-disc fits; the rest is the general path for occluded, cut or merged
-discs, and building the scene), with the share of regions that needed the general path;
-the general path's compiled kernel against its OpenCV twin, as a ratio in one run; and
-``vision.Tracker`` over match-like video. One core.
+Run: ``python benchmarks/vision/run.py [--frames 500] [--noise 16] [--parts stages ...]``.
+For every scenario family, noise-free and with ``noise=8`` (or each ``--noise``) and
+``lighting=0.3``: identification of every visible object's kind, spurious objects
+(duplicates and wrong kinds too) and phantoms (an object where there is none), own and
+enemy pose errors, obstacle centre and radius errors, and the median time of ``perceive``
+on a 640x480 frame (``accuracy``); the median time of each of its stages (illumination
+fit, detection grid, whole-disc fits, then the general path for occluded, cut or merged
+discs: classifying its regions' pixels and their circles; the rest is the passes over the
+dark cells of course robots' rings and wheels, and building the scene, mostly Python),
+with the share of regions that needed the general path (``stages``); the general path's
+compiled kernel against its OpenCV twin, as a ratio in one run (``general``); and
+``vision.Tracker`` over match-like video (``tracking``). ``--parts`` picks some of these
+tables (default: all). One core.
 """
 
 from __future__ import annotations
@@ -68,11 +71,27 @@ def accuracy(family: str, frames: int, noise: float, lighting: float, style: str
 
 def stages(family: str, style: str, n: int = 200) -> dict:
     """Median microseconds of each stage of ``perceive`` on one frame of ``family``, and the
-    share of regions that took the general path (over ``n`` seeds)."""
+    share of regions that took the general path (over ``n`` seeds). The general path's two
+    compiled steps (``classify``, ``circles``) are timed inside ``perceive``, by wrappers."""
     palette = vision.Palette()
     classes = perception._Classes(palette, "A")
-    times: dict[str, list[float]] = {"gain": [], "grid": [], "discs": [], "total": []}
+    times: dict[str, list[float]] = {k: [] for k in ("gain", "grid", "discs", "total")}
+    inside = {"classify": 0.0, "circles": 0.0}
+    for k in inside:
+        times[k] = []
     general = regions = 0
+    spies = {"_classify": "classify", "region_circles": "circles"}
+    real = {name: getattr(perception, name) for name in spies}
+
+    def timed(name: str):
+        def call(*args):
+            t = time.perf_counter()
+            out = real[name](*args)
+            inside[spies[name]] += time.perf_counter() - t
+            return out
+
+        return call
+
     for seed in range(n):
         frame = render(World(generate(family, seed)), style=style)
         t0 = time.perf_counter()
@@ -84,9 +103,17 @@ def stages(family: str, style: str, n: int = 200) -> dict:
             frame, coef, classes.rgb64, g.count, g.mean, g.box, 4, 4.0, 0.6, classes.surfaces, 30.0
         )
         t3 = time.perf_counter()
-        scene = vision.perceive(frame, "A")
-        t4 = time.perf_counter()
-        for k, v in zip(times, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+        inside.update(classify=0.0, circles=0.0)
+        for name in spies:
+            setattr(perception, name, timed(name))
+        try:
+            scene = vision.perceive(frame, "A")
+            t4 = time.perf_counter()
+        finally:
+            for name, fn in real.items():
+                setattr(perception, name, fn)
+        parts = (t1 - t0, t2 - t1, t3 - t2, t4 - t3, inside["classify"], inside["circles"])
+        for k, v in zip(times, parts, strict=True):
             times[k].append(v * 1e6)
         general += scene.stats["general_path"]
         regions += scene.stats["regions"]
@@ -166,35 +193,25 @@ def main() -> None:
         action="append",
         help="camera noise levels besides none (repeatable; default 8, with lighting 0.3)",
     )
+    parser.add_argument(
+        "--parts",
+        nargs="+",
+        choices=PARTS,
+        default=list(PARTS),
+        help="which tables to print (default: all)",
+    )
     args = parser.parse_args()
     levels = [(0.0, 0.0)] + [(n, 0.3) for n in (args.noise or [8.0])]
     cv2.setNumThreads(1)
-    print(
-        f"style {args.style}\n\n"
-        "| family | frames | noise, lighting | identified | spurious/frame | frames with none "
-        "| frames with no phantom | pose unseen "
-        "| pose error median (px) | p95 | heading median (rad) | obstacle centre median "
-        "(px) | radius median (px) | radius p95 | perceive median (ms) |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for family in families():
-        for noise, lighting in levels:
-            a = accuracy(family, args.frames, noise, lighting, args.style)
-            print(
-                f"| {family} | {args.frames} | {noise:g}, {lighting:g} | "
-                f"{100 * a['ident']:.2f}% of {a['objects']} | {a['spurious']:.3f} | "
-                f"{100 * a['clean']:.1f}% | {100 * a['no_phantom']:.1f}% | "
-                f"{a['unseen']} | {a['pos']:.3f} | {a['pos95']:.3f} | {a['head']:.4f} | "
-                f"{a['centre']:.3f} | {a['radius']:.3f} | {a['radius95']:.3f} | "
-                f"{a['time'] * 1e3:.2f} |",
-                flush=True,
-            )
+    print(f"style {args.style}")
+    if "accuracy" in args.parts:
+        _accuracy_table(args.frames, levels, args.style)
 
     def stage_cells(family: str) -> list[str]:
         s = stages(family, args.style)
-        rest = s["total"] - s["gain"] - s["grid"] - s["discs"]
-        times = (s["total"], s["gain"], s["grid"], s["discs"], rest)
-        return [*(f"{t:.0f}" for t in times), f"{100 * s['general']:.1f}%"]
+        rest = s["total"] - s["gain"] - s["grid"] - s["discs"] - s["classify"] - s["circles"]
+        times = (s["total"], s["gain"], s["grid"], s["discs"], s["classify"], s["circles"])
+        return [*(f"{t:.0f}" for t in (*times, rest)), f"{100 * s['general']:.1f}%"]
 
     def general_cells(family: str) -> list[str]:
         g = general_path(family, args.style)
@@ -205,20 +222,51 @@ def main() -> None:
         k = tracking(family, args.style)
         return [f"{k['tracked']:.2f}", f"{k['full']:.2f}", str(k["looks"]), str(k["frames"])]
 
-    _per_family(
-        ("perceive median (us)", "illumination fit", "detection grid", "whole discs",
-         "rest (general path, scene)", "regions on the general path"),
-        stage_cells,
-    )  # fmt: skip
-    _per_family(
-        ("general path, compiled (ms a frame)", "its OpenCV twin", "ratio",
-         "circles a frame on it"),
-        general_cells,
-    )  # fmt: skip
-    _per_family(
-        ("Tracker, a followed frame (ms)", "a full look (ms)", "full looks", "frames"),
-        tracking_cells,
+    if "stages" in args.parts:
+        _per_family(
+            ("perceive median (us)", "illumination fit", "detection grid", "whole discs",
+             "general path: classify", "general path: circles", "rest (dark cells, scene)",
+             "regions on the general path"),
+            stage_cells,
+        )  # fmt: skip
+    if "general" in args.parts:
+        _per_family(
+            ("general path, compiled (ms a frame)", "its OpenCV twin", "ratio",
+             "circles a frame on it"),
+            general_cells,
+        )  # fmt: skip
+    if "tracking" in args.parts:
+        _per_family(
+            ("Tracker, a followed frame (ms)", "a full look (ms)", "full looks", "frames"),
+            tracking_cells,
+        )
+
+
+#: the tables ``--parts`` may pick
+PARTS = ("accuracy", "stages", "general", "tracking")
+
+
+def _accuracy_table(frames: int, levels: list[tuple[float, float]], style: str) -> None:
+    """The accuracy table: a row per family and noise level."""
+    print(
+        "\n| family | frames | noise, lighting | identified | spurious/frame | frames with none "
+        "| frames with no phantom | pose unseen "
+        "| pose error median (px) | p95 | heading median (rad) | obstacle centre median "
+        "(px) | radius median (px) | radius p95 | perceive median (ms) |"
     )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for family in families():
+        for noise, lighting in levels:
+            a = accuracy(family, frames, noise, lighting, style)
+            print(
+                f"| {family} | {frames} | {noise:g}, {lighting:g} | "
+                f"{100 * a['ident']:.2f}% of {a['objects']} | {a['spurious']:.3f} | "
+                f"{100 * a['clean']:.1f}% | {100 * a['no_phantom']:.1f}% | "
+                f"{a['unseen']} | {a['pos']:.3f} | {a['pos95']:.3f} | {a['head']:.4f} | "
+                f"{a['centre']:.3f} | {a['radius']:.3f} | {a['radius95']:.3f} | "
+                f"{a['time'] * 1e3:.2f} |",
+                flush=True,
+            )
 
 
 def _per_family(columns: tuple[str, ...], cells) -> None:
