@@ -66,7 +66,9 @@ class PathFollower:
         if self.index == last and near and heading_ok:
             self.done = True
             return 0.0, 0.0
-        if getattr(self.controller, "accepts_path", False):
+        if getattr(self.controller, "accepts_path", False) and self.index == last and near:
+            target = goal  # there: the final heading to turn to, if it has one
+        elif getattr(self.controller, "accepts_path", False):
             # the rest of the path from the robot's projection onto the current segment:
             # never back to a corner it has already cut
             (ax, ay), (bx, by) = self._xy[self.index - 1], self._xy[self.index]

@@ -7,6 +7,7 @@ import pytest
 
 import control
 from control import DiffDrive, PathFollower, aim_laser
+from core.geometry import wrap_angle
 
 D, VMAX = 121.0, 100.0
 
@@ -238,6 +239,20 @@ def test_path_follower_follows_an_l_shaped_path(name):
         )
         d.append(np.min(np.hypot(*(seg_a + t[:, None] * (seg_b - seg_a) - p).T)))
     assert max(d) < 25.0
+
+
+@pytest.mark.parametrize("name", ["pi", "mpc"])
+def test_path_follower_turns_in_place_to_a_final_heading(name):
+    # the attacker's turn towards a target beyond its servo: a path to where the robot
+    # stands, with a heading. The MPC, handed the path's points without the heading, stood
+    # still (the recovery layer then shoved it about: a hit 5-9 s late in a match)
+    here = np.array([300.0, 240.0])
+    path = np.array([[*here, 2.0], [*here, 2.0]])
+    follower = PathFollower(control.make(name), path)
+    poses = simulate(follower.command, (*here, 0.0), seconds=5.0, stop=lambda: follower.done)
+    assert follower.done
+    assert abs(wrap_angle(poses[-1, 2] - 2.0)) < 0.05
+    assert np.hypot(*(poses[:, :2] - here).T).max() < 1e-6  # in place: its axle never moved
 
 
 def test_path_follower_rejects_bad_paths():
