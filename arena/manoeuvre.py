@@ -86,6 +86,25 @@ class Manoeuvre:
         ending facing ``end_heading`` if given): to the first pose along it, 80-230 px on
         or at its end, where the footprint fits (:func:`_goals`), trying at most three;
         whether one was found (then :meth:`command` drives it)."""
+        return self._plan(now, pose, _goals(path, self.reach, end_heading), obstacles, image)
+
+    def turn(
+        self,
+        now: float,
+        pose: np.ndarray,
+        heading: float,
+        obstacles: np.ndarray,
+        image: tuple[float, float, float, float],
+    ) -> bool:
+        """Plan a many-point turn from ``pose`` to face ``heading``, where the robot stands
+        or as near as the footprint fits (:func:`_turn_goals`): for a turn in place that
+        the obstacles or the image's edge forbid. Whether one was found."""
+        x, y = float(pose[0]), float(pose[1])
+        return self._plan(now, pose, _turn_goals(x, y, heading), obstacles, image)
+
+    def _plan(self, now: float, pose: np.ndarray, goals, obstacles: np.ndarray, image) -> bool:
+        """Plan to the first of ``goals`` the footprint fits at, trying at most
+        :data:`_ATTEMPTS` of them."""
         footprint = (
             self.spec.length + 2 * MARGIN,
             self.spec.width + 2 * MARGIN,
@@ -100,7 +119,7 @@ class Manoeuvre:
             if not checker.pose_free(start):
                 return False
         attempts = 0
-        for goal in _goals(path, self.reach, end_heading):
+        for goal in goals:
             if attempts >= _ATTEMPTS:
                 break
             if not checker.pose_free(goal):
@@ -200,6 +219,25 @@ def _goals(path: np.ndarray, reach: tuple[float, ...], end_heading: float | None
         seen.append((x, y))
         for turn in _TURNS:
             yield np.array([x, y, heading + turn])
+
+
+def _turn_goals(x: float, y: float, heading: float):
+    """Poses facing ``heading`` (or within :data:`_TURN_SLACK` of it, nearest first): at
+    ``x, y``, then round it (:data:`_TURN_AROUND` px, eight ways each), the nearest
+    first: a turn's goals are its heading, wherever it fits."""
+    for turn in _TURN_SLACK:
+        yield np.array([x, y, heading + turn])
+    for radius in _TURN_AROUND:
+        for k in range(8):
+            a = 2 * math.pi * k / 8
+            for turn in _TURN_SLACK:
+                yield np.array([x + radius * math.cos(a), y + radius * math.sin(a), heading + turn])
+
+
+#: rad a turn's goal may be off its heading (the tactic turns on from there)
+_TURN_SLACK = (0.0, math.pi / 8, -math.pi / 8)
+#: px from where the robot stands that :func:`_turn_goals` tries round it
+_TURN_AROUND = (30.0, 60.0, 90.0)
 
 
 #: the turns from facing along the path that :func:`_goals` tries, in order

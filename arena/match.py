@@ -9,6 +9,7 @@ follower and controller turn the path into wheel speeds; the world steps. The sa
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +29,7 @@ from arena.manoeuvre import Manoeuvre, Stall, left_to_go
 from arena.navigation import Navigator
 from arena.recovery import Clearance, Recovery, edge_escape, keep_inside
 from arena.tactics import Decision, Observation
-from core.geometry import disc_free_mask
+from core.geometry import disc_free_mask, wrap_angle
 
 PERCEPTIONS = ("vision", "truth")
 #: px the safety layers and the manoeuvres keep round the other robot's footprint (it
@@ -432,6 +433,25 @@ def _way_on(nav: Navigator, obs: Observation, decision: Decision):
     return None
 
 
+def _turn_left(spec: RobotSpec, obs: Observation, decision: Decision):
+    """A turn in place still to make (the goal where the robot stands, with a heading):
+    the heading, and how far the footprint's far corners have yet to swing, px (what
+    :class:`arena.manoeuvre.Stall` watches); ``None`` with no such turn."""
+    goal = decision.goal
+    if goal is None or len(goal) < 3:
+        return None
+    x, y, theta = (float(v) for v in obs.own[:3])
+    if math.hypot(float(goal[0]) - x, float(goal[1]) - y) > 1.0:
+        return None
+    heading = float(goal[2])
+    turn = abs(wrap_angle(heading - theta))
+    return (heading, turn * spec.circumscribed_radius) if turn >= TURN_DONE else None
+
+
+#: rad: a turn in place this near its heading is done
+TURN_DONE = 0.02
+
+
 def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Command:
     fire = decision.fire and not side.fire_held
     side.fire_held = decision.fire
@@ -467,12 +487,24 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
             nav.backed_off(obs.time)
         left, right = side.clearance.step(obs.time, obs.own, left, right, around, side.image)
         ahead = _way_on(nav, obs, decision)
-        if side.stall.update(obs.time, None if ahead is None else ahead[1]):
+        # nothing left to drive: a turn in place the robot does not get on with (its tail
+        # against an obstacle or the image's edge) is a stall too
+        turn = _turn_left(side.spec, obs, decision) if ahead is None or ahead[1] < 1.0 else None
+        left_on = turn[1] if turn is not None else None if ahead is None else ahead[1]
+        if side.stall.update(obs.time, left_on):
             # boxed in, or no way the planner's disc fits: plan the footprint's way on
             goal = decision.goal
             heading = float(goal[2]) if goal is not None and len(goal) == 3 else None
-            if side.manoeuvre.plan(obs.time, obs.own, ahead[0], around, side.image, heading):
-                side.manoeuvring = True
-                left, right = side.manoeuvre.command(obs.time, obs.own, dt, enemy)
+            if (
+                side.manoeuvre.turn(obs.time, obs.own, turn[0], around, side.image)
+                if turn is not None
+                else side.manoeuvre.plan(obs.time, obs.own, ahead[0], around, side.image, heading)
+            ):
+                # (a manoeuvre may be over at once: its first move would near the other
+                # robot)
+                way_out = side.manoeuvre.command(obs.time, obs.own, dt, enemy)
+                if way_out is not None:
+                    side.manoeuvring = True
+                    left, right = way_out
         left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
     return Command(left, right, decision.laser_angle, fire)

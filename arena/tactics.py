@@ -428,19 +428,38 @@ class Attack(Tactic):
             corridor = self.margin + self.aim_tolerance * math.dist((tx, ty), (lx, ly))
             return _line_free(obs.free_mask, lx, ly, tx, ty, corridor), angle, error
 
+        def pick(reachable: bool = False):
+            best, out = math.inf, None
+            for k in range(len(points)):
+                clear, angle, error = line(k)
+                if not clear or (reachable and abs(error) >= 1e-9):
+                    continue
+                # the servo's travel, and the body's turn beyond its reach (slower)
+                cost = abs(angle - self._servo) + 3.0 * abs(error)
+                if cost < best:
+                    best, out = cost, (k, angle, error)
+            return out
+
+        dx, dy = ex - x, ey - y
+        d = math.hypot(dx, dy)
+        heading = math.atan2(dy, dx)
         choice = None
         if self._target is not None and self._target < len(points):
             clear, angle, error = line(self._target)
             if clear:
                 choice = (self._target, angle, error)
         if choice is None:
-            best = math.inf
-            for k in range(len(points)):
-                clear, angle, error = line(k)
-                # the servo's travel, and the body's turn beyond its reach (slower)
-                cost = abs(angle - self._servo) + 3.0 * abs(error) if clear else math.inf
-                if cost < best:
-                    best, choice = cost, (k, angle, error)
+            choice = pick()
+        turn_to, free = heading, True
+        if choice is not None and abs(choice[2]) >= 1e-9:
+            found = self._free_turn(obs, heading, choice[2])
+            free = found is not None
+            if free:
+                turn_to = found
+            else:
+                # its body turn is blocked where the robot stands: a target the servo
+                # reaches from here, if there is one, else the turn (a manoeuvre's to make)
+                choice = pick(reachable=True) or choice
         clear = choice is not None
         if clear:
             self._target, angle, error = choice
@@ -458,25 +477,31 @@ class Attack(Tactic):
         # the servo moves towards the command at its slew rate (locked while firing)
         step = self.slew_rate * self.control_period
         self._servo += min(max(angle - self._servo, -step), step)
-        dx, dy = ex - x, ey - y
-        d = math.hypot(dx, dy)
-        heading = math.atan2(dy, dx)
-        if clear and (
-            abs(error) < 1e-9 or d <= self.standoff + 10 or self._turn_free(obs, heading)
-        ):
+        if clear and (abs(error) < 1e-9 or d <= self.standoff + 10 or free):
             # a clear line the servo can reach: stand and aim, however far (driving on
             # would swing the laser, which sits ahead of the axle, off the open line); one
-            # beyond its reach: turn the body towards the target where it stands, when in
-            # range or when the turn sweeps clear of the obstacles and the image's edge
-            # (far off, driving to a stand-off point needed a turn as large first, and
-            # could wedge the robot beside an obstacle)
-            goal = None if abs(error) < 1e-9 else np.array([x, y, heading])
+            # beyond its reach: turn the body where it stands (to face the target, or as
+            # far as the servo needs), when in range or when the turn sweeps clear of the
+            # obstacles and the image's edge (far off, driving to a stand-off point needed
+            # a turn as large first, and could wedge the robot beside an obstacle)
+            goal = None if abs(error) < 1e-9 else np.array([x, y, turn_to])
         elif clear:
             back = self.standoff / max(d, 1e-9)
             goal = np.array([ex - dx * back, ey - dy * back, heading])
         else:
             goal = self._vantage_point(obs, points)
         return Decision(goal, angle, fire, "fire" if fire else ("aiming" if clear else "chase"))
+
+    def _free_turn(self, obs: Observation, heading: float, error: float) -> float | None:
+        """The heading to turn to for a target ``error`` rad beyond the servo's reach: to
+        face the enemy (``heading``) if that turn is free (:meth:`_turn_free`), else only
+        as far as brings the target within reach (and :data:`_SERVO_SPARE`), towards it or
+        the other way round; ``None`` when no such turn is free."""
+        theta = float(obs.own[2])
+        spare = math.copysign(_SERVO_SPARE, error)
+        toward = theta + error + spare
+        away = theta - math.copysign(math.pi, error) + error - spare
+        return next((h for h in (heading, toward, away) if self._turn_free(obs, h)), None)
 
     def _turn_free(self, obs: Observation, heading: float) -> bool:
         """Whether the footprint, turned in place (the shorter way) from its heading to
@@ -532,6 +557,8 @@ _NEAREST_AIM = 10.0  # px: a target nearer the laser than this gives no directio
 #: a far attacker turns in place for a target beyond its servo only if the footprint keeps
 #: this far (px) from the obstacles and the image's edge at every ``_TURN_STEP`` rad
 _TURN_MARGIN, _TURN_STEP = 3.0, 0.05
+#: rad the least turn goes past the servo's reach, so that the target lies inside it
+_SERVO_SPARE = 0.15
 
 
 def line_free(free_mask: np.ndarray, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> bool:

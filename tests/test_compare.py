@@ -255,10 +255,12 @@ def test_the_hiders_scores():
 
 
 def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path, small_config):
+    # (a contested start: no line of fire at first, so the MPC drives to one; from the
+    # course's it turns where it stands and fires without a solve)
     text = small_config.replace(
         'planner = "asia"\nperception = "truth"',
         'planner = "asia"\nperception = "truth"\ncontroller = "mpc"',
-    )
+    ).replace('families = ["course"]\nseeds = [1]', 'families = ["contested"]\nseeds = [1]')
     config = cfg.parse(text, "mpc")
     store = Store(tmp_path / "results.sqlite")
     runner.run(config, store, workers=2, quiet=True)

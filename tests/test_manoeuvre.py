@@ -8,8 +8,9 @@ import pytest
 
 from arena import RobotSpec
 from arena.manoeuvre import HELD, Manoeuvre, Stall, left_to_go
-from arena.match import MatchSpec, Team, play
+from arena.match import MatchSpec, Team, _turn_left, play
 from arena.recovery import clearance, edge_clearance, turning_room
+from arena.tactics import Decision, Observation
 from control import DiffDrive, TwoWayFollower, integrate
 from control.two_way_follower import stretches
 
@@ -113,6 +114,44 @@ def test_a_planned_manoeuvre_gets_a_boxed_in_robot_out_touching_nothing():
     assert turning_room(SPEC, pose, OBSTACLE, IMAGE) > 0 or (
         abs(math.remainder(pose[2], 2 * math.pi)) < 0.5 and pose[0] > 150
     )
+
+
+def test_a_turn_the_image_edge_forbids_is_made_as_a_many_point_turn():
+    # along the bottom edge, facing right, asked to face up: turning in place would swing
+    # the tail (112 px behind the axle) out of the image
+    pose = np.array([320.0, 420.0, 0.0])
+    up = -math.pi / 2
+    swept = [edge_clearance(SPEC, (320.0, 420.0, up * k / 40), IMAGE) for k in range(41)]
+    assert min(swept) < 0
+    manoeuvre = Manoeuvre(SPEC)
+    assert manoeuvre.turn(3.0, pose, up, np.zeros((0, 3)), IMAGE)
+    t = 3.0
+    while (command := manoeuvre.command(t, pose, DT)) is not None:
+        pose = integrate(pose, *command, SPEC.wheel_base, DT)
+        t += DT
+        assert edge_clearance(SPEC, pose, IMAGE) > 0
+    # it ends facing up (or within the turn's slack of it), near where it began, or with
+    # room to turn in place the rest of the way
+    assert (
+        abs(math.remainder(pose[2] - up, 2 * math.pi)) <= math.pi / 8 + 0.1
+        or turning_room(SPEC, pose, np.zeros((0, 3)), IMAGE) > 0
+    )
+    assert math.hypot(pose[0] - 320.0, pose[1] - 420.0) < 100.0
+
+
+def test_turn_left_is_the_arc_the_far_corners_have_yet_to_swing():
+    spec = RobotSpec()
+    obs = Observation(np.array([300.0, 240.0, 0.0]), None, (), np.zeros((0, 3)), None, IMAGE, 0)
+    turn = _turn_left(spec, obs, Decision(np.array([300.0, 240.0, 1.0]), 0.0))
+    assert turn == (1.0, pytest.approx(spec.circumscribed_radius))
+    # the shorter way round: 2 pi - 4 rad
+    turn = _turn_left(spec, obs, Decision(np.array([300.0, 240.0, 4.0]), 0.0))
+    assert turn[1] == pytest.approx((2 * math.pi - 4.0) * spec.circumscribed_radius)
+    # a goal elsewhere, one without a heading, or a turn that is done: no turn to make
+    assert _turn_left(spec, obs, Decision(np.array([310.0, 240.0, 1.0]), 0.0)) is None
+    assert _turn_left(spec, obs, Decision(np.array([300.0, 240.0]), 0.0)) is None
+    assert _turn_left(spec, obs, Decision(np.array([300.0, 240.0, 0.01]), 0.0)) is None
+    assert _turn_left(spec, obs, Decision(None, 0.0)) is None
 
 
 def test_a_manoeuvre_held_where_it_is_ends():

@@ -140,3 +140,17 @@ def test_a_far_attacker_turning_for_a_clear_line_is_not_pinned():
     )  # fmt: skip
     result = play(spec)
     assert result.outcome == "hit" and result.counts.collisions == 0
+
+
+def test_a_boxed_in_mpc_attacker_aims_at_what_its_servo_reaches():
+    # contested seed 78, asia with the MPC against an idle robot: by the image's bottom
+    # edge, 154 px from the enemy, its target just beyond the servo's reach and the turn
+    # for it blocked both ways (the edge, an obstacle). Once the MPC turned in place at
+    # all, it asked for that turn until the 30 s limit; it aims at a target the servo
+    # reaches instead
+    spec = MatchSpec(
+        "contested", 78, Team("attack", "asia", "mpc", "truth"),
+        Team("idle", "rrtconnect", "pi", "truth"), time_limit=30.0, seed=78,
+    )  # fmt: skip
+    result = play(spec)
+    assert result.outcome == "hit" and result.counts.collisions == 0

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from arena import tactics
 from arena.game.laser import cast
 from arena.game.robot import RobotSpec
+from arena.recovery import clearance, edge_clearance
 from arena.tactics import Observation, hide_point, in_shadow, line_free, perpendicular_foot
 from core.geometry import rectangle_point_distance
 
@@ -198,27 +199,91 @@ def test_the_attacker_turns_its_body_to_a_target_beyond_the_servo():
     assert decision.goal is None
 
 
+def sweep_room(own, heading, obstacles):
+    """The least room (px) the footprint keeps from the obstacles and the image's edge as
+    it turns in place the shorter way from ``own`` to ``heading``, sampled every 0.01 rad."""
+    x, y, theta = own
+    turn = math.remainder(heading - theta, 2 * math.pi)
+    room = math.inf
+    for t in np.linspace(0.0, 1.0, max(int(abs(turn) / 0.01), 1) + 1):
+        pose = (x, y, theta + turn * t)
+        room = min(room, edge_clearance(SPEC, pose, BOUNDS))
+        if len(obstacles):
+            room = min(room, clearance(SPEC, pose, np.array(obstacles, float)))
+    return room
+
+
+def within_servo(own, heading, target):
+    """How far inside the servo's reach (rad) the target lies from the laser, once the body
+    faces ``heading`` where it stands (negative: beyond it)."""
+    lx = own[0] + SPEC.laser_offset * math.cos(heading)
+    ly = own[1] + SPEC.laser_offset * math.sin(heading)
+    bearing = math.atan2(target[1] - ly, target[0] - lx)
+    return SPEC.servo_limit - abs(math.remainder(bearing - heading, 2 * math.pi))
+
+
 def test_a_far_target_beyond_the_servo_is_turned_for_where_the_attacker_stands():
     # the enemy 350 px straight behind, in the open: far beyond the 150 px stand-off, the
     # body turns where it stands (driving to a stand-off point first pinned an attacker
-    # beside an obstacle), and the laser is not fired while out of reach
+    # beside an obstacle) to face it, and the laser is not fired while out of reach
     attack = tactics.make("attack")
     attack.reset(0)
     decision = attack.decide(observation((450.0, 240.0, 0.0), (100.0, 240.0, 0.0), []))
     assert not decision.fire and decision.goal is not None
     assert decision.goal[:2] == pytest.approx([450.0, 240.0])
     assert abs(math.remainder(decision.goal[2] - math.pi, 2 * math.pi)) < 1e-9
-    # an obstacle 90 px beside the axle, off the line of fire: the tail (120 px round the
-    # axle) would sweep into it, so it drives to the stand-off point 150 px from the enemy
+
+
+@pytest.mark.parametrize(
+    "own, enemy, obstacles",
+    [
+        # an obstacle 90 px beside the axle: the tail (120 px round it) would sweep into it
+        # turning to face the enemy, not turning the other way a quarter turn
+        ((450.0, 240.0, 0.0), (100.0, 240.0, 0.0), [(450.0, 130.0, 20.0)]),
+        # by the image's edge: a half turn swings the tail out, a quarter turn does not
+        ((560.0, 240.0, 0.0), (160.0, 240.0, 0.0), []),
+    ],
+)
+def test_a_blocked_turn_to_face_the_target_turns_only_as_far_as_the_servo_needs(
+    own, enemy, obstacles
+):
+    # where standing and aiming needs no half turn: the body turns where it stands the
+    # way that sweeps clear, until the target is within the servo's reach (it drove to a
+    # stand-off point 200 px away instead)
+    assert sweep_room(own, math.pi, obstacles) < 0  # facing the enemy is blocked
+    attack = tactics.make("attack")
     attack.reset(0)
-    obs = observation((450.0, 240.0, 0.0), (100.0, 240.0, 0.0), [(450.0, 130.0, 20.0)])
-    decision = attack.decide(obs)
+    decision = attack.decide(observation(own, enemy, obstacles))
     assert not decision.fire and decision.goal is not None
-    assert decision.goal[:2] == pytest.approx([250.0, 240.0])
-    # at the image's edge, the same (the tail would swing out of the image)
+    assert decision.goal[:2] == pytest.approx(own[:2])
+    assert sweep_room(own, decision.goal[2], obstacles) >= 3.0  # the turn sweeps clear
+    # only as far as brings one of its targets within the servo's reach (a quarter turn
+    # and a little, not the half turn to face the enemy)
+    obs = observation(own, enemy, obstacles)
+    inside = max(within_servo(own, decision.goal[2], t) for t in attack.targets(obs))
+    assert 0.0 < inside < 0.3
+    assert abs(math.remainder(decision.goal[2] - own[2], 2 * math.pi)) < math.pi / 2 + 0.3
+
+
+def test_a_boxed_in_attacker_aims_at_a_target_the_servo_reaches():
+    # contested seed 78, asia with the MPC against an idle robot, at 8 s: the attacker by
+    # the image's bottom edge, the enemy 154 px up and to the right. Its cheapest target
+    # lay just beyond the servo's reach, and the turn for it swings the tail out of the
+    # image one way and into an obstacle the other; it asked for that turn until the 30 s
+    # limit. Other targets on the enemy's footprint are within the servo's reach
+    own, enemy = (544.82, 395.85, -0.36), (592.86, 248.77, -0.47)
+    obstacles = [(296.7, 260.0, 35.5), (410.5, 309.1, 39.6), (349.8, 168.5, 39.6)]
+    facing = math.atan2(enemy[1] - own[1], enemy[0] - own[0])
+    assert sweep_room(own, facing, obstacles) < 0
+    assert sweep_room(own, own[2] - 0.1, obstacles) < 0  # towards it: the edge
+    assert sweep_room(own, own[2] + 1.0, obstacles) < 3.0  # the other way: an obstacle
+    attack = tactics.make("attack")
     attack.reset(0)
-    decision = attack.decide(observation((560.0, 240.0, 0.0), (160.0, 240.0, 0.0), []))
-    assert decision.goal[:2] == pytest.approx([310.0, 240.0])
+    attack._servo, attack._target = -math.pi / 2, 4  # as the match left them: that target
+    obs = observation(own, enemy, obstacles)
+    decisions = [attack.decide(obs) for _ in range(40)]
+    assert all(d.goal is None for d in decisions)  # it stands and aims
+    assert any(d.fire for d in decisions)
 
 
 def test_a_far_attacker_with_a_clear_line_stands_and_aims_instead_of_driving_on():

@@ -1,7 +1,8 @@
 """Match speed and a first hit-rate table.
 
 Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--seeds 100]
-[--family contested] [--workers 2] [--attackers asia rrtconnect] [--controllers pi mpc]``.
+[--family contested] [--workers 2] [--attackers asia rrtconnect] [--controllers pi mpc]
+[--perception vision] [--noise 8]``.
 
 - ``--speed``: simulated seconds per wall second, for planners ``asia`` and ``rrtconnect``
   (attack against hide, both teams alike) x perception (vision through the tracker, a full
@@ -12,8 +13,10 @@ Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--s
 - ``--hits``: attacker planners ``asia``, ``asia-segment``, ``rrtstar``, ``rrtconnect``
   against an ``idle``, a ``hide-report`` and a ``hide`` opponent, seeds 0..N-1 of the
   ``contested`` family (no line of fire at the start), 30 s matches, ground-truth
-  perception, PI control (or each of ``--controllers``): hit rate and the hider's survival
-  rate with 95 % Wilson intervals, collisions and planned manoeuvres per match.
+  perception (or, ``--perception vision``, both teams seeing through ``vision.Tracker`` on
+  course-style frames, with ``--noise`` and lighting 0.3 if noisy), PI control (or each of
+  ``--controllers``): hit rate and the hider's survival rate with 95 % Wilson intervals,
+  collisions and planned manoeuvres per match.
 """
 
 from __future__ import annotations
@@ -77,15 +80,17 @@ def speed(seeds: int = 20) -> None:
                 )
 
 
-def _one(args: tuple[str, str, str, str, int]) -> tuple[str, str, int, object]:
-    family, planner, controller, opponent, seed = args
+def _one(args: tuple) -> tuple[str, str, int, object]:
+    family, planner, controller, opponent, seed, perception, noise = args
     spec = MatchSpec(
         family,
         seed,
-        Team("attack", planner, controller, "truth"),
-        Team(opponent, "rrtconnect", "pi", "truth"),
+        Team("attack", planner, controller, perception),
+        Team(opponent, "rrtconnect", "pi", perception),
         time_limit=30.0,
         seed=seed,
+        noise=noise,
+        lighting=0.3 if noise else 0.0,
     )
     result = play(spec)
     attacker = planner if controller == "pi" else f"{planner} / {controller}"
@@ -96,9 +101,17 @@ ATTACKERS = ("asia", "asia-segment", "rrtstar", "rrtconnect")
 OPPONENTS = ("idle", "hide-report", "hide")
 
 
-def hits(seeds: int, workers: int, family: str, attackers=ATTACKERS, controllers=("pi",)) -> None:
+def hits(
+    seeds: int,
+    workers: int,
+    family: str,
+    attackers=ATTACKERS,
+    controllers=("pi",),
+    perception: str = "truth",
+    noise: float = 0.0,
+) -> None:
     jobs = [
-        (family, p, c, o, s)
+        (family, p, c, o, s, perception, noise)
         for o in OPPONENTS
         for p in attackers
         for c in controllers
@@ -107,7 +120,13 @@ def hits(seeds: int, workers: int, family: str, attackers=ATTACKERS, controllers
     names = [p if c == "pi" else f"{p} / {c}" for p in attackers for c in controllers]
     with get_context("fork").Pool(workers) as pool:
         rows = pool.map(_one, jobs, chunksize=4)
-    print(f"{family} seeds 0-{seeds - 1}, 30 s matches, ground truth, PI unless named")
+    seen = (
+        "ground truth"
+        if perception == "truth"
+        else f"vision (tracker) on course-style frames, noise {noise:g}"
+        + (", lighting 0.3" if noise else "")
+    )
+    print(f"{family} seeds 0-{seeds - 1}, 30 s matches, {seen}, PI unless named")
     print()
     print(
         "| attacker planner | opponent | matches | hits | hit rate | 95% Wilson interval "
@@ -149,13 +168,28 @@ def main() -> None:
     parser.add_argument(
         "--controllers", nargs="+", default=["pi"], help="attacker controllers, --hits"
     )
+    parser.add_argument(
+        "--perception",
+        choices=("truth", "vision"),
+        default="truth",
+        help="what both teams see, --hits (vision: the tracker on course-style frames)",
+    )
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=0.0,
+        help="camera noise, grey levels (with lighting 0.3 when above 0), --perception vision",
+    )
     args = parser.parse_args()
     if not (args.speed or args.hits):
         args.speed = args.hits = True
     if args.speed:
         speed(args.speed_seeds)
     if args.hits:
-        hits(args.seeds, args.workers, args.family, args.attackers, args.controllers)
+        hits(
+            args.seeds, args.workers, args.family, args.attackers, args.controllers,
+            args.perception, args.noise,
+        )  # fmt: skip
 
 
 if __name__ == "__main__":
