@@ -67,6 +67,7 @@ class Manoeuvre:
         self._until = -math.inf
         self._scene: tuple = ()
         self._still: tuple[float, float, float, float] | None = None  # pose, and since
+        self._no_turn: tuple | None = None  # pose, heading, obstacles of a turn not found
 
     @property
     def active(self) -> bool:
@@ -98,9 +99,23 @@ class Manoeuvre:
     ) -> bool:
         """Plan a many-point turn from ``pose`` to face ``heading``, where the robot stands
         or as near as the footprint fits (:func:`_turn_goals`): for a turn in place that
-        the obstacles or the image's edge forbid. Whether one was found."""
-        x, y = float(pose[0]), float(pose[1])
-        return self._plan(now, pose, _turn_goals(x, y, heading), obstacles, image)
+        the obstacles or the image's edge forbid. Whether one was found (not tried again
+        from where one was not: the plans would spend their budgets for nothing)."""
+        x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
+        around = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+        last = self._no_turn
+        if (
+            last is not None
+            and math.hypot(x - last[0], y - last[1]) < _STILL_MOVE
+            and abs(wrap_angle(theta - last[2])) < _STILL_TURN
+            and abs(wrap_angle(heading - last[3])) < _STILL_TURN
+            and last[4].shape == around.shape
+            and np.allclose(last[4], around, atol=_STILL_MOVE)
+        ):
+            return False  # the same turn from the same pose among the same obstacles
+        found = self._plan(now, pose, _turn_goals(x, y, heading), around, image)
+        self._no_turn = None if found else (x, y, theta, heading, around.copy())
+        return found
 
     def _plan(self, now: float, pose: np.ndarray, goals, obstacles: np.ndarray, image) -> bool:
         """Plan to the first of ``goals`` the footprint fits at, trying at most

@@ -139,6 +139,28 @@ def test_a_turn_the_image_edge_forbids_is_made_as_a_many_point_turn():
     assert math.hypot(pose[0] - 320.0, pose[1] - 420.0) < 100.0
 
 
+def test_a_turn_not_found_is_not_planned_again_from_the_same_spot():
+    # each try spends up to three plans' budgets: a wedged robot, asked again 2 s later
+    # from where it stands among the same obstacles, would spend them for nothing
+    manoeuvre = Manoeuvre(SPEC)
+    calls = []
+
+    class Unsolved:
+        def plan(self, problem):
+            calls.append(problem.goal)
+            return type("Plan", (), {"solved": False, "path": np.zeros((0, 3))})()
+
+    manoeuvre.planner = Unsolved()
+    pose, none = np.array([320.0, 240.0, 0.0]), np.zeros((0, 3))
+    assert not manoeuvre.turn(3.0, pose, 1.0, none, IMAGE) and len(calls) == 3
+    assert not manoeuvre.turn(5.0, pose + [0.2, 0.0, 0.0], 1.0, none, IMAGE)
+    assert len(calls) == 3  # the same turn, the same spot: not tried
+    assert not manoeuvre.turn(7.0, pose, 1.0, np.array([[320.0, 60.0, 20.0]]), IMAGE)
+    assert len(calls) == 6  # an obstacle moved (the other robot): tried again
+    assert not manoeuvre.turn(9.0, pose + [5.0, 0.0, 0.0], 1.0, none, IMAGE)
+    assert len(calls) == 9  # moved on: tried again
+
+
 def test_turn_left_is_the_arc_the_far_corners_have_yet_to_swing():
     spec = RobotSpec()
     obs = Observation(np.array([300.0, 240.0, 0.0]), None, (), np.zeros((0, 3)), None, IMAGE, 0)
