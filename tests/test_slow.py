@@ -129,28 +129,25 @@ def test_a_match_is_the_same_cold_and_warm(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_far_attacker_turning_for_a_clear_line_is_not_pinned():
-    # contested seed 58, rrtconnect with the MPC against an idle robot: the line opens at
-    # 1.1 s with the target 90 degrees beyond the servo's reach, 205 px away. Driving to a
-    # stand-off point first, the attacker wedged itself beside an obstacle and stood still
-    # until the 30 s limit; turning where it stands, it hits
+@pytest.mark.parametrize(
+    "planner, seed",
+    [
+        # contested seed 58, against an idle robot: the line opens at 1.1 s with the target
+        # 90 degrees beyond the servo's reach, 205 px away. Driving to a stand-off point
+        # first, the attacker wedged itself beside an obstacle and stood still until the
+        # 30 s limit; turning where it stands, it hits
+        ("rrtconnect", 58),
+        # seed 78: by the image's bottom edge, 154 px from the enemy, its target just
+        # beyond the servo's reach and the turn for it blocked both ways (the edge, an
+        # obstacle). Once the MPC turned in place at all, it asked for that turn until the
+        # 30 s limit; it aims at a target the servo reaches instead
+        ("asia", 78),
+    ],
+)
+def test_an_mpc_attacker_with_its_target_beyond_the_servo_is_not_pinned(planner, seed):
     spec = MatchSpec(
-        "contested", 58, Team("attack", "rrtconnect", "mpc", "truth"),
-        Team("idle", "rrtconnect", "pi", "truth"), time_limit=30.0, seed=58,
-    )  # fmt: skip
-    result = play(spec)
-    assert result.outcome == "hit" and result.counts.collisions == 0
-
-
-def test_a_boxed_in_mpc_attacker_aims_at_what_its_servo_reaches():
-    # contested seed 78, asia with the MPC against an idle robot: by the image's bottom
-    # edge, 154 px from the enemy, its target just beyond the servo's reach and the turn
-    # for it blocked both ways (the edge, an obstacle). Once the MPC turned in place at
-    # all, it asked for that turn until the 30 s limit; it aims at a target the servo
-    # reaches instead
-    spec = MatchSpec(
-        "contested", 78, Team("attack", "asia", "mpc", "truth"),
-        Team("idle", "rrtconnect", "pi", "truth"), time_limit=30.0, seed=78,
+        "contested", seed, Team("attack", planner, "mpc", "truth"),
+        Team("idle", "rrtconnect", "pi", "truth"), time_limit=30.0, seed=seed,
     )  # fmt: skip
     result = play(spec)
     assert result.outcome == "hit" and result.counts.collisions == 0
