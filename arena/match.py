@@ -487,24 +487,26 @@ def _command(side: _Side, obs: Observation, decision: Decision, dt: float) -> Co
             nav.backed_off(obs.time)
         left, right = side.clearance.step(obs.time, obs.own, left, right, around, side.image)
         ahead = _way_on(nav, obs, decision)
-        # nothing left to drive: a turn in place the robot does not get on with (its tail
-        # against an obstacle or the image's edge) is a stall too
-        turn = _turn_left(side.spec, obs, decision) if ahead is None or ahead[1] < 1.0 else None
-        left_on = turn[1] if turn is not None else None if ahead is None else ahead[1]
+        turn = None
+        if ahead is None or ahead[1] < 1.0:
+            # nothing left to drive: a turn in place the robot does not get on with (its
+            # tail against an obstacle or the image's edge) is a stall too
+            turn = _turn_left(side.spec, obs, decision)
+        left_on = turn[1] if turn is not None else (ahead[1] if ahead is not None else None)
         if side.stall.update(obs.time, left_on):
-            # boxed in, or no way the planner's disc fits: plan the footprint's way on
-            goal = decision.goal
-            heading = float(goal[2]) if goal is not None and len(goal) == 3 else None
-            if (
-                side.manoeuvre.turn(obs.time, obs.own, turn[0], around, side.image)
-                if turn is not None
-                else side.manoeuvre.plan(obs.time, obs.own, ahead[0], around, side.image, heading)
-            ):
-                # (a manoeuvre may be over at once: its first move would near the other
-                # robot)
-                way_out = side.manoeuvre.command(obs.time, obs.own, dt, enemy)
-                if way_out is not None:
-                    side.manoeuvring = True
-                    left, right = way_out
+            # wedged, boxed in, or no way the planner's disc fits: plan the footprint's way
+            if turn is not None:
+                planned = side.manoeuvre.turn(obs.time, obs.own, turn[0], around, side.image)
+            else:
+                goal = decision.goal
+                heading = float(goal[2]) if goal is not None and len(goal) == 3 else None
+                planned = side.manoeuvre.plan(
+                    obs.time, obs.own, ahead[0], around, side.image, heading
+                )
+            # (a manoeuvre may be over at once: its first move would near the other robot)
+            way_out = side.manoeuvre.command(obs.time, obs.own, dt, enemy) if planned else None
+            if way_out is not None:
+                side.manoeuvring = True
+                left, right = way_out
         left, right = keep_inside(side.spec, obs.own, left, right, dt, side.image)
     return Command(left, right, decision.laser_angle, fire)

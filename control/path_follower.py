@@ -66,9 +66,11 @@ class PathFollower:
         if self.index == last and near and heading_ok:
             self.done = True
             return 0.0, 0.0
-        if getattr(self.controller, "accepts_path", False) and self.index == last and near:
+        if not getattr(self.controller, "accepts_path", False):
+            target = self.path[self.index] if self.index < last or len(goal) == 3 else goal[:2]
+        elif self.index == last and near:
             target = goal  # there: the final heading to turn to, if it has one
-        elif getattr(self.controller, "accepts_path", False):
+        else:
             # the rest of the path from the robot's projection onto the current segment:
             # never back to a corner it has already cut
             (ax, ay), (bx, by) = self._xy[self.index - 1], self._xy[self.index]
@@ -76,6 +78,4 @@ class PathFollower:
             target = np.vstack([(qx, qy), self.path[self.index :, :2]])
             if len(target) == 2 and np.allclose(target[0], target[1]):
                 target = target[1:]
-        else:
-            target = self.path[self.index] if self.index < last or len(goal) == 3 else goal[:2]
         return self.controller.command(pose, target, dt)
