@@ -6,12 +6,12 @@ none of them imports it.
 
 import sys
 
-from arena.game import course_frame, scenarios
-from arena.game.render import Camera, render
-from arena.game.robot import TEAMS, Command, RobotSpec
-from arena.game.scenario import Scenario, ScenarioError
-from arena.game.world import Event, Outcome, World
-from core import kernel_cache as _kernel_cache
+from arena_planners.arena.game import course_frame, scenarios
+from arena_planners.arena.game.render import Camera, render
+from arena_planners.arena.game.robot import TEAMS, Command, RobotSpec
+from arena_planners.arena.game.scenario import Scenario, ScenarioError
+from arena_planners.arena.game.world import Event, Outcome, World
+from arena_planners.core import kernel_cache as _kernel_cache
 
 # numba's cache does not see a change in a kernel's callees in other files: drop this
 # package's cached kernels whenever any of its sources changed

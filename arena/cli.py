@@ -9,8 +9,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from arena.game import scenarios
-from arena.game.scenario import Scenario
+from arena_planners.arena.game import scenarios
+from arena_planners.arena.game.scenario import Scenario
 
 
 def load_scenario(name: str, seed: int) -> Scenario:
@@ -31,8 +31,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from arena.game.render import render, save_png
-    from arena.game.world import World
+    from arena_planners.arena.game.render import render, save_png
+    from arena_planners.arena.game.world import World
 
     world = World(load_scenario(args.scenario, args.seed))
     frame = render(
@@ -52,11 +52,11 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    import planners
-    from arena.compare.figures import draw_plans
-    from arena.compare.problems import planning_problem
-    from arena.game.render import render, save_png
-    from arena.game.world import World
+    from arena_planners import planners
+    from arena_planners.arena.compare.figures import draw_plans
+    from arena_planners.arena.compare.problems import planning_problem
+    from arena_planners.arena.game.render import render, save_png
+    from arena_planners.arena.game.world import World
 
     scenario = load_scenario(args.scenario, args.seed)
     problem = planning_problem(
@@ -88,15 +88,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_see(args: argparse.Namespace) -> int:
-    import vision
-    from arena.compare.figures import draw_scene
-    from arena.game.render import load_png, save_png
+    from arena_planners import vision
+    from arena_planners.arena.compare.figures import draw_scene
+    from arena_planners.arena.game.render import load_png, save_png
 
     frame = load_png(args.frame)
     scene = vision.perceive(frame, team=args.team)
     print(scene.report([tuple(q) for q in args.free or []]))
     if args.course_frame:
-        from arena.game.course_frame import to_course
+        from arena_planners.arena.game.course_frame import to_course
 
         h = frame.shape[0]
         print("in the course simulator's frame (y up, pixel centres at whole numbers):")
@@ -113,7 +113,7 @@ def _cmd_see(args: argparse.Namespace) -> int:
 
 
 def _team(args: argparse.Namespace, role: str, tactic: str):
-    from arena.match import Team
+    from arena_planners.arena.match import Team
 
     get = lambda key: getattr(args, f"{role}_{key}")  # noqa: E731
     return Team(
@@ -126,8 +126,8 @@ def _team(args: argparse.Namespace, role: str, tactic: str):
 
 
 def _cmd_play(args: argparse.Namespace) -> int:
-    from arena.compare.figures import match_frames, save_gif
-    from arena.match import MatchSpec, play
+    from arena_planners.arena.compare.figures import match_frames, save_gif
+    from arena_planners.arena.match import MatchSpec, play
 
     spec = MatchSpec(
         scenario=args.scenario,
@@ -152,9 +152,9 @@ def _cmd_play(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from arena.compare import config as config_mod
-    from arena.compare import report, runner
-    from arena.compare.store import Store
+    from arena_planners.arena.compare import config as config_mod
+    from arena_planners.arena.compare import report, runner
+    from arena_planners.arena.compare.store import Store
 
     if args.print_default_config:
         print(config_mod.default_text(), end="")
@@ -203,8 +203,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from arena.compare import report
-    from arena.compare.store import Store
+    from arena_planners.arena.compare import report
+    from arena_planners.arena.compare.store import Store
 
     db = Path(args.results)
     if not db.is_file():
@@ -218,7 +218,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_recover(args: argparse.Namespace) -> int:
-    from arena.compare.store import recover
+    from arena_planners.arena.compare.store import recover
 
     src = Path(args.results)
     dst = Path(args.out) if args.out else src.with_name(f"{src.stem}.recovered{src.suffix}")
@@ -260,7 +260,7 @@ def _cmd_cluster(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_ompl(args: argparse.Namespace) -> int:
-    from arena.compare.ompl_export import export
+    from arena_planners.arena.compare.ompl_export import export
 
     db = export(args.results, args.out, args.version)
     print(f"wrote OMPL benchmark logs and {db} (open it in Planner Arena)")

@@ -17,11 +17,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from arena.game.render import render
-from arena.game.robot import Command, RobotSpec
-from arena.game.scenario import Scenario
-from arena.game.scenarios import generate
-from arena.game.world import World
+from arena_planners.arena.game.render import render
+from arena_planners.arena.game.robot import Command, RobotSpec
+from arena_planners.arena.game.scenario import Scenario
+from arena_planners.arena.game.scenarios import generate
+from arena_planners.arena.game.world import World
 
 AGENTS = ("attacker", "hider")
 _ROBOT = {"attacker": "A", "hider": "B"}

@@ -20,8 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
-from arena.game.shadow import halfplanes
-from core.geometry import rectangle_corners, rectangle_point_distance
+from arena_planners.arena.game.shadow import halfplanes
+from arena_planners.core.geometry import rectangle_corners, rectangle_point_distance
 
 _corners = njit(cache=True, nogil=True)(rectangle_corners)
 _rect_distance = njit(cache=True, nogil=True)(rectangle_point_distance)

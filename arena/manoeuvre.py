@@ -20,12 +20,11 @@ import math
 
 import numpy as np
 
-import control
-import planners
-from arena.game.robot import RobotSpec
-from arena.recovery import clearance, turning_room
-from control import integrate
-from core.geometry import wrap_angle
+from arena_planners import control, planners
+from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.recovery import clearance, turning_room
+from arena_planners.control import integrate
+from arena_planners.core.geometry import wrap_angle
 
 #: px of room the planned footprint keeps round the real one (the follower's tolerance)
 MARGIN = 4.0

@@ -16,20 +16,18 @@ from pathlib import Path
 
 import numpy as np
 
-import control
-import planners
-import vision
-from arena import tactics as tactic_registry
-from arena.game.render import Camera, render
-from arena.game.robot import Command, RobotSpec
-from arena.game.scenario import Scenario
-from arena.game.scenarios import generate
-from arena.game.world import Event, World
-from arena.manoeuvre import Manoeuvre, Stall, left_to_go
-from arena.navigation import Navigator
-from arena.recovery import Clearance, Recovery, edge_escape, keep_inside
-from arena.tactics import Decision, Observation
-from core.geometry import disc_free_mask, wrap_angle
+from arena_planners import control, planners, vision
+from arena_planners.arena import tactics as tactic_registry
+from arena_planners.arena.game.render import Camera, render
+from arena_planners.arena.game.robot import Command, RobotSpec
+from arena_planners.arena.game.scenario import Scenario
+from arena_planners.arena.game.scenarios import generate
+from arena_planners.arena.game.world import Event, World
+from arena_planners.arena.manoeuvre import Manoeuvre, Stall, left_to_go
+from arena_planners.arena.navigation import Navigator
+from arena_planners.arena.recovery import Clearance, Recovery, edge_escape, keep_inside
+from arena_planners.arena.tactics import Decision, Observation
+from arena_planners.core.geometry import disc_free_mask, wrap_angle
 
 PERCEPTIONS = ("vision", "truth")
 #: px the safety layers and the manoeuvres keep round the other robot's footprint (it

@@ -15,11 +15,10 @@ import math
 
 import numpy as np
 
-import control
-import planners
-from arena.game.robot import RobotSpec
-from arena.tactics import Decision, Observation
-from core.geometry import wrap_angle
+from arena_planners import control, planners
+from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.tactics import Decision, Observation
+from arena_planners.core.geometry import wrap_angle
 
 WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
 RETRY_PERIOD = 0.25  # s between attempts while the last plan found no path

@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 
-from arena.game.robot import RobotSpec
-from control import body_twist, integrate, integrate_twist
-from core.geometry import rectangle_extents, rectangle_point_distance, wrap_angle
+from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.control import body_twist, integrate, integrate_twist
+from arena_planners.core.geometry import rectangle_extents, rectangle_point_distance, wrap_angle
 
 EDGE_SAFE = 1.0  # px a robot's own commands keep its footprint inside the image
 

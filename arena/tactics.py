@@ -14,15 +14,20 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from arena import hiding
-from arena.game.laser import cast
-from arena.game.robot import RobotSpec
-from arena.game.shadow import segment_blocked, viewpoints
-from arena.hiding import perpendicular_foot, report_hide_point
-from arena.recovery import clearance, edge_clearance
-from control import aim_laser
-from core.geometry import point_segment_distance, segment_closest, tangent_rays, wrap_angle
-from core.registry import Registry
+from arena_planners.arena import hiding
+from arena_planners.arena.game.laser import cast
+from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.game.shadow import segment_blocked, viewpoints
+from arena_planners.arena.hiding import perpendicular_foot, report_hide_point
+from arena_planners.arena.recovery import clearance, edge_clearance
+from arena_planners.control import aim_laser
+from arena_planners.core.geometry import (
+    point_segment_distance,
+    segment_closest,
+    tangent_rays,
+    wrap_angle,
+)
+from arena_planners.core.registry import Registry
 
 
 @dataclass(frozen=True)

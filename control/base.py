@@ -13,7 +13,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from core.registry import Registry
+from arena_planners.core.registry import Registry
 
 
 class Controller(ABC):

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from core.geometry import wrap_angle
+from arena_planners.core.geometry import wrap_angle
 
 
 def body_twist(left: float, right: float, wheel_base: float) -> tuple[float, float]:

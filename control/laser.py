@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from control.kinematics import wrap_angle
+from arena_planners.control.kinematics import wrap_angle
 
 
 def aim_laser(

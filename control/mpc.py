@@ -31,9 +31,9 @@ import time
 import casadi as ca
 import numpy as np
 
-from control.base import Controller, as_target
-from control.kinematics import DiffDrive, wrap_angle
-from core.geometry import segments_param, tangent_rays
+from arena_planners.control.base import Controller, as_target
+from arena_planners.control.kinematics import DiffDrive, wrap_angle
+from arena_planners.core.geometry import segments_param, tangent_rays
 
 SCALE = 100.0  # px per NLP unit
 SOLVERS = ("fatrop", "ipopt")

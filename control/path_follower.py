@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from control.base import Controller
-from core.geometry import point_segment_distance, segment_closest, wrap_angle
+from arena_planners.control.base import Controller
+from arena_planners.core.geometry import point_segment_distance, segment_closest, wrap_angle
 
 
 class PathFollower:

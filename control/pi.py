@@ -33,8 +33,8 @@ import math
 
 import numpy as np
 
-from control.base import Controller, as_target
-from control.kinematics import DiffDrive, wrap_angle
+from arena_planners.control.base import Controller, as_target
+from arena_planners.control.kinematics import DiffDrive, wrap_angle
 
 
 class PIController(Controller):

@@ -21,8 +21,8 @@ import math
 
 import numpy as np
 
-from control.kinematics import DiffDrive
-from core.geometry import wrap_angle
+from arena_planners.control.kinematics import DiffDrive
+from arena_planners.core.geometry import wrap_angle
 
 
 class TwoWayFollower:

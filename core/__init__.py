@@ -4,6 +4,6 @@ Every package may import ``core``; ``core`` imports nothing of the project (nump
 the dependency rule between ``planners``, ``vision``, ``control`` and ``arena`` stands.
 """
 
-from core.registry import Registry
+from arena_planners.core.registry import Registry
 
 __all__ = ["Registry"]

@@ -1,6 +1,6 @@
 """Path planners behind one interface, with collision checking on disc obstacles.
 
-    >>> import planners
+    >>> from arena_planners import planners
     >>> problem = planners.Problem(start=(60, 240), goal=(580, 240),
     ...                            obstacles=[(320, 240, 35.5)], robot_radius=40)
     >>> plan = planners.make("tangent").plan(problem)
@@ -12,13 +12,13 @@ A leaf package: it imports none of ``vision``, ``control`` or ``arena``.
 
 from functools import partial
 
-from planners.asia import ASIA
-from planners.asia_escape import ASIAEscape
-from planners.base import Planner
-from planners.collision import CollisionChecker
-from planners.ompl_planners import PLANNERS_R2, PLANNERS_SE2, OMPLPlanner
-from planners.problem import STATUSES, Plan, Problem, path_length
-from planners.registry import (
+from arena_planners.planners.asia import ASIA
+from arena_planners.planners.asia_escape import ASIAEscape
+from arena_planners.planners.base import Planner
+from arena_planners.planners.collision import CollisionChecker
+from arena_planners.planners.ompl_planners import PLANNERS_R2, PLANNERS_SE2, OMPLPlanner
+from arena_planners.planners.problem import STATUSES, Plan, Problem, path_length
+from arena_planners.planners.registry import (
     available,
     make,
     parameters,
@@ -26,10 +26,10 @@ from planners.registry import (
     register,
     register_postprocessor,
 )
-from planners.shortcut import Shortcut
-from planners.simplify import Simplify
-from planners.tangent_graph import TangentGraph
-from planners.trajopt import Refine, TrajOpt, UnicycleTrajOpt
+from arena_planners.planners.shortcut import Shortcut
+from arena_planners.planners.simplify import Simplify
+from arena_planners.planners.tangent_graph import TangentGraph
+from arena_planners.planners.trajopt import Refine, TrajOpt, UnicycleTrajOpt
 
 register("asia", ASIA)
 register("asia-segment", partial(ASIA, check="segment"))

@@ -28,9 +28,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from planners.base import Planner, failed_plan, solved_plan
-from planners.collision import CollisionChecker, segments_in_collision
-from planners.problem import Plan, Problem
+from arena_planners.planners.base import Planner, failed_plan, solved_plan
+from arena_planners.planners.collision import CollisionChecker, segments_in_collision
+from arena_planners.planners.problem import Plan, Problem
 
 CHECKS = ("point", "segment")
 

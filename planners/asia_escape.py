@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import math
 
-from planners.asia import ASIA
-from planners.base import solved_plan
-from planners.collision import CollisionChecker
-from planners.problem import Plan, Problem
-from planners.shortcut import greedy_shortcut
+from arena_planners.planners.asia import ASIA
+from arena_planners.planners.base import solved_plan
+from arena_planners.planners.collision import CollisionChecker
+from arena_planners.planners.problem import Plan, Problem
+from arena_planners.planners.shortcut import greedy_shortcut
 
 
 class ASIAEscape(ASIA):

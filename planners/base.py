@@ -8,9 +8,9 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from core.geometry import wrap_angle
-from planners.collision import BACKENDS, CollisionChecker
-from planners.problem import Plan, Problem, path_length
+from arena_planners.core.geometry import wrap_angle
+from arena_planners.planners.collision import BACKENDS, CollisionChecker
+from arena_planners.planners.problem import Plan, Problem, path_length
 
 
 class Planner(ABC):

@@ -18,7 +18,7 @@ from bisect import bisect_left, bisect_right
 import fcl
 import numpy as np
 
-from core.geometry import segments_param
+from arena_planners.core.geometry import segments_param
 
 TOL = 1e-7
 BACKENDS = ("fcl", "analytic")

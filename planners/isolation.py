@@ -95,7 +95,11 @@ class _Zygote:
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
         self.proc = subprocess.Popen(
-            [sys.executable, "-c", "import sys; from planners.isolation import serve; serve()"]
+            [
+                sys.executable,
+                "-c",
+                "import sys; from arena_planners.planners.isolation import serve; serve()",
+            ]
             + list(preload),
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,

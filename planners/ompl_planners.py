@@ -39,10 +39,10 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from planners import isolation
-from planners.base import Planner, failed_plan
-from planners.collision import CollisionChecker
-from planners.problem import Plan, Problem, path_length
+from arena_planners.planners import isolation
+from arena_planners.planners.base import Planner, failed_plan
+from arena_planners.planners.collision import CollisionChecker
+from arena_planners.planners.problem import Plan, Problem, path_length
 
 #: registry name -> OMPL geometric planner class name
 PLANNERS_R2 = {
@@ -235,7 +235,7 @@ def warm(isolate: str) -> None:
         isolation.warm(_PRELOAD)
 
 
-_PRELOAD = ("planners.ompl_planners",)
+_PRELOAD = ("arena_planners.planners.ompl_planners",)
 
 
 def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker):

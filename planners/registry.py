@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from core.registry import Registry
-from planners.base import Planner
+from arena_planners.core.registry import Registry
+from arena_planners.planners.base import Planner
 
 PLANNERS: Registry[Planner] = Registry("planner", reserved="+")
 POSTPROCESSORS: Registry[Planner] = Registry("post-processor", reserved="+")

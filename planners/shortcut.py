@@ -12,9 +12,9 @@ import dataclasses
 
 import numpy as np
 
-from planners.base import Planner
-from planners.collision import CollisionChecker, segments_in_collision
-from planners.problem import Plan, Problem, path_length
+from arena_planners.planners.base import Planner
+from arena_planners.planners.collision import CollisionChecker, segments_in_collision
+from arena_planners.planners.problem import Plan, Problem, path_length
 
 
 def greedy_shortcut(path: np.ndarray, checker: CollisionChecker) -> np.ndarray:

@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from planners.base import Planner
-from planners.problem import Plan, Problem
+from arena_planners.planners.base import Planner
+from arena_planners.planners.problem import Plan, Problem
 
 
 class Simplify(Planner):
@@ -40,7 +40,7 @@ class Simplify(Planner):
         self.name = f"{inner.name}+simplify"
 
     def prepare(self, problem: Problem) -> None:
-        from planners import ompl_planners
+        from arena_planners.planners import ompl_planners
 
         self.inner.prepare(problem)
         ompl_planners.warm(self._isolate)
@@ -53,7 +53,7 @@ class Simplify(Planner):
         plan = self.inner.plan(problem)
         if not plan.solved or len(plan.path) < 3 or plan.path.shape[1] != 2:
             return plan
-        from planners import ompl_planners
+        from arena_planners.planners import ompl_planners
 
         budget = min(self.share * problem.time_limit, problem.time_limit - plan.time)
         args = (plan.path, problem, self.backend, budget)

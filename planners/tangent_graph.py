@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.geometry import tangent_angles, wrap_angle
-from planners.base import Planner, failed_plan
-from planners.collision import TOL, CollisionChecker
-from planners.problem import Plan, Problem
+from arena_planners.core.geometry import tangent_angles, wrap_angle
+from arena_planners.planners.base import Planner, failed_plan
+from arena_planners.planners.collision import TOL, CollisionChecker
+from arena_planners.planners.problem import Plan, Problem
 
 TWO_PI = 2 * math.pi
 

@@ -37,10 +37,10 @@ import time
 import casadi as ca
 import numpy as np
 
-from core.geometry import convex_hull, disc_meets_polygon, wrap_angle, wrap_angles
-from planners.base import Planner, failed_plan, solved_plan
-from planners.collision import CollisionChecker
-from planners.problem import Plan, Problem, path_length
+from arena_planners.core.geometry import convex_hull, disc_meets_polygon, wrap_angle, wrap_angles
+from arena_planners.planners.base import Planner, failed_plan, solved_plan
+from arena_planners.planners.collision import CollisionChecker
+from arena_planners.planners.problem import Plan, Problem, path_length
 
 SCALE = 100.0
 

@@ -3,8 +3,8 @@ import sqlite3
 import numpy as np
 import pytest
 
-from arena import Scenario
-from arena.match import STAGES
+from arena_planners.arena import Scenario
+from arena_planners.arena.match import STAGES
 
 
 def make_scenario(a=(150.0, 240.0, 0.0), b=(490.0, 240.0, np.pi), obstacles=(), colours=None):

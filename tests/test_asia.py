@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-import planners
-from arena.compare.problems import planning_problem
-from arena.game.scenarios import generate
-from planners import CollisionChecker, Problem
-from planners.asia import get_angle_rotation, rotation_array, sampling_array
+from arena_planners import planners
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.game.scenarios import generate
+from arena_planners.planners import CollisionChecker, Problem
+from arena_planners.planners.asia import get_angle_rotation, rotation_array, sampling_array
 
 EMPTY = np.zeros((0, 3))
 
@@ -39,7 +39,7 @@ def test_the_body_frame_points_at_the_goal():
 def test_asia_steps_are_the_named_steps(monkeypatch):
     # the planner's walk goes through rotation_array: a rotation that returned the samples
     # unrotated (all ahead along +x) would lead it the wrong way when the goal is behind
-    import planners.asia as asia
+    import arena_planners.planners.asia as asia
 
     calls = []
     real = asia.rotation_array

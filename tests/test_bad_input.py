@@ -11,11 +11,11 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import planners
-from arena.compare import config as cfg
-from arena.game.scenario import Scenario, ScenarioError
-from planners import Problem
-from planners.ompl_planners import OMPLPlanner
+from arena_planners import planners
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.game.scenario import Scenario, ScenarioError
+from arena_planners.planners import Problem
+from arena_planners.planners.ompl_planners import OMPLPlanner
 
 FUZZ = settings(
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
@@ -255,7 +255,7 @@ def test_a_different_heading_is_not_the_goal_for_an_se2_planner():
 
 
 def test_anything_ompl_raises_is_a_failed_plan_with_its_reason(monkeypatch):
-    from planners import ompl_planners
+    from arena_planners.planners import ompl_planners
 
     def broken(planner, problem):
         raise RuntimeError("Start and goal are the same state")

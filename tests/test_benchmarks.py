@@ -3,7 +3,7 @@
 import importlib.util
 from pathlib import Path
 
-from vision import occluded, perception
+from arena_planners.vision import occluded, perception
 
 ROOT = Path(__file__).resolve().parents[1]
 

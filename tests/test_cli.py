@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from arena.cli import main
-from arena.game.render import load_png
-from arena.game.scenarios import generate
+from arena_planners.arena.cli import main
+from arena_planners.arena.game.render import load_png
+from arena_planners.arena.game.scenarios import generate
 
 
 def test_render_writes_the_scenarios_frame(tmp_path, capsys):
@@ -17,7 +17,7 @@ def test_render_writes_the_scenarios_frame(tmp_path, capsys):
     assert main(["render", "--scenario", "course", "--seed", "3", "--out", str(out)]) == 0
     frame = load_png(out)
     assert frame.shape == (480, 640, 3)
-    from arena import World, render
+    from arena_planners.arena import World, render
 
     assert np.array_equal(frame, render(World(generate("course", 3)), seed=3))
     assert "wrote" in capsys.readouterr().out

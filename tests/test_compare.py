@@ -12,13 +12,13 @@ import time
 import numpy as np
 import pytest
 
-import planners
-from arena.cli import main
-from arena.compare import config as cfg
-from arena.compare import report, runner
-from arena.compare.rows import MatchRow
-from arena.compare.store import Store
-from planners import Plan, Planner
+from arena_planners import planners
+from arena_planners.arena.cli import main
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.compare import report, runner
+from arena_planners.arena.compare.rows import MatchRow
+from arena_planners.arena.compare.store import Store
+from arena_planners.planners import Plan, Planner
 
 
 @pytest.mark.parametrize(
@@ -84,8 +84,8 @@ KILLER = """
 import os
 import signal
 
-import planners
-from planners.asia import ASIA
+from arena_planners import planners
+from arena_planners.planners.asia import ASIA
 
 ARMED = {armed!r}
 
@@ -234,9 +234,9 @@ def test_the_report_names_every_planner_and_experiment(tmp_path, small_config):
 
 
 def test_the_hiders_scores():
-    from arena.compare import metrics
-    from arena.compare.report import match_summary
-    from arena.match import STAGES
+    from arena_planners.arena.compare import metrics
+    from arena_planners.arena.compare.report import match_summary
+    from arena_planners.arena.match import STAGES
 
     def row(winner, time, hit, ok=True):
         r = dict(experiment="m", attacker="a", hider="h", ok=ok, winner=winner, time=time)
@@ -273,8 +273,8 @@ def test_rows_carry_the_config_hash_versions_and_mpc_statistics(tmp_path, small_
 def test_run_imports_register_a_users_planner(tmp_path, monkeypatch, small_config):
     (tmp_path / "my_planners.py").write_text(
         "import numpy as np\n"
-        "import planners\n"
-        "from planners import Plan, Planner\n\n"
+        "from arena_planners import planners\n"
+        "from arena_planners.planners import Plan, Planner\n\n"
         "class Line(Planner):\n"
         "    def _plan(self, problem):\n"
         "        path = np.array([problem.start[:2], problem.goal[:2]])\n"
@@ -339,8 +339,8 @@ def test_run_out_is_relative_to_the_config_and_imports_load_from_beside_it(tmp_p
     project = tmp_path / "project"
     project.mkdir()
     (project / "beside_planners.py").write_text(
-        "import planners\n"
-        "from planners.tangent_graph import TangentGraph\n"
+        "from arena_planners import planners\n"
+        "from arena_planners.planners.tangent_graph import TangentGraph\n"
         "class Mine(TangentGraph):\n    pass\n"
         "planners.register('beside', Mine)\n"
     )
@@ -379,7 +379,7 @@ def test_a_report_from_an_old_database_writes_only_inside_its_folder(tmp_path):
 
 
 def test_ompl_logs_from_an_old_database_stay_inside_their_folder(tmp_path):
-    from arena.compare.ompl_export import write_logs
+    from arena_planners.arena.compare.ompl_export import write_logs
 
     store = Store(tmp_path / "db" / "results.sqlite")
     runner.run(cfg.parse(TINY.format(run="", planners='"asia"')), store, quiet=True)
@@ -433,7 +433,7 @@ def test_a_bad_budget_is_named(budget):
 
 
 def test_the_median_interval_is_the_textbooks_and_covers():
-    from arena.compare.metrics import median_interval
+    from arena_planners.arena.compare.metrics import median_interval
 
     # n = 100: the 40th and 61st values (the binomial table's 95 % ranks)
     assert median_interval(range(1, 101)) == (40.0, 61.0)
@@ -449,7 +449,7 @@ def test_the_median_interval_is_the_textbooks_and_covers():
 
 
 def test_teams_are_ranked_with_intervals():
-    from arena.compare.report import match_ranking
+    from arena_planners.arena.compare.report import match_ranking
 
     def row(attacker, hider, hit, time):
         return dict(experiment="m", attacker=attacker, hider=hider, ok=True, hit=hit,

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-import control
-from control import DiffDrive, PathFollower, aim_laser
-from core.geometry import wrap_angle
+from arena_planners import control
+from arena_planners.control import DiffDrive, PathFollower, aim_laser
+from arena_planners.core.geometry import wrap_angle
 
 D, VMAX = 121.0, 100.0
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arena import course_frame
+from arena_planners.arena import course_frame
 
 
 def test_known_points():

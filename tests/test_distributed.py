@@ -2,9 +2,9 @@
 
 from distributed import LocalCluster
 
-from arena.compare import config as cfg
-from arena.compare import runner
-from arena.compare.store import Store
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.compare import runner
+from arena_planners.arena.compare.store import Store
 
 
 def test_dask_cluster_rows_equal_a_local_runs(tmp_path, small_config, key_rows):

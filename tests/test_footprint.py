@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arena.game.footprint import FootprintCollider, footprint_inside
+from arena_planners.arena.game.footprint import FootprintCollider, footprint_inside
 
 L, W = 138.0, 82.0
 

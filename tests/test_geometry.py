@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from core import geometry as g
+from arena_planners.core import geometry as g
 
 RNG = np.random.default_rng(0)
 

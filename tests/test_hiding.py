@@ -5,13 +5,18 @@ import math
 import numpy as np
 import pytest
 
-from arena import tactics
-from arena.game.robot import RobotSpec
-from arena.game.scenarios import generate
-from arena.game.shadow import footprint_hidden, segment_blocked, shadow_halfplanes, viewpoints
-from arena.hiding import hide_pose, perpendicular_foot, report_hide_point
-from arena.tactics import Observation
-from core.geometry import rectangle_point_distance
+from arena_planners.arena import tactics
+from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.game.scenarios import generate
+from arena_planners.arena.game.shadow import (
+    footprint_hidden,
+    segment_blocked,
+    shadow_halfplanes,
+    viewpoints,
+)
+from arena_planners.arena.hiding import hide_pose, perpendicular_foot, report_hide_point
+from arena_planners.arena.tactics import Observation
+from arena_planners.core.geometry import rectangle_point_distance
 
 SPEC = RobotSpec()
 IMAGE = (0.0, 0.0, 640.0, 480.0)

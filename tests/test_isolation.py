@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from planners import isolation
+from arena_planners.planners import isolation
 
 
 def crash():

@@ -5,14 +5,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 def _write(pkg: Path, value: int) -> None:
     pkg.mkdir(exist_ok=True)
     (pkg / "__init__.py").write_text(
         "import sys\n"
-        "from core import kernel_cache\n"
+        "from arena_planners.core import kernel_cache\n"
         "from kpkg import caller\n"
         "REMOVED = kernel_cache.refresh(sys.modules[__name__])\n"
     )
@@ -26,7 +24,7 @@ def _write(pkg: Path, value: int) -> None:
 
 
 def _run(tmp: Path) -> tuple[int, int]:
-    env = {**os.environ, "PYTHONPATH": f"{tmp}{os.pathsep}{ROOT}"}
+    env = {**os.environ, "PYTHONPATH": str(tmp)}
     env.pop("NUMBA_CACHE_DIR", None)
     code = "import kpkg; from kpkg import caller; print(caller.f(), kpkg.REMOVED)"
     out = subprocess.run(

@@ -12,12 +12,12 @@ import cv2
 import numpy as np
 import pytest
 
-from arena import World, render
-from arena.game import render as render_mod
-from arena.game.scenarios import generate
-from arena.tactics import _line_free, line_free_reference
-from core.geometry import disc_free_mask
-from vision import (
+from arena_planners.arena import World, render
+from arena_planners.arena.game import render as render_mod
+from arena_planners.arena.game.scenarios import generate
+from arena_planners.arena.tactics import _line_free, line_free_reference
+from arena_planners.core.geometry import disc_free_mask
+from arena_planners.vision import (
     components,
     discs,
     grid,
@@ -30,8 +30,8 @@ from vision import (
     scene,
     tracker,
 )
-from vision import reference as ref
-from vision.palette import Palette
+from arena_planners.vision import reference as ref
+from arena_planners.vision.palette import Palette
 
 RNG = np.random.default_rng(11)
 PALETTE = Palette()

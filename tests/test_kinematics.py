@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from arena import Command, World
-from control.kinematics import integrate, integrate_twist, wrap_angle
+from arena_planners.arena import Command, World
+from arena_planners.control.kinematics import integrate, integrate_twist, wrap_angle
 
 D = 121.0
 

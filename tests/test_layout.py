@@ -32,8 +32,16 @@ def modules(package: str) -> dict[str, Path]:
     return out
 
 
+NAMESPACE = "arena_planners"
+
+
 def imports(path: Path, name: str) -> set[str]:
-    """Absolute names of every module ``path`` imports (relative imports resolved)."""
+    """Names of every module ``path`` imports (relative imports resolved), the project's
+    own without their prefix: ``arena_planners.planners.asia`` -> ``planners.asia``."""
+    return {m.removeprefix(NAMESPACE + ".") for m in _raw_imports(path, name)} - {NAMESPACE}
+
+
+def _raw_imports(path: Path, name: str) -> set[str]:
     found = set()
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     for node in ast.walk(ast.parse(path.read_text())):
@@ -43,6 +51,7 @@ def imports(path: Path, name: str) -> set[str]:
             base = node.module or ""
             if node.level:
                 base = ".".join(package[: len(package) - node.level + 1] + ([base] if base else []))
+                base = f"{NAMESPACE}.{base}"
             found.add(base)
             found |= {f"{base}.{a.name}" for a in node.names}
     return found
@@ -64,6 +73,14 @@ def test_packages_import_only_what_the_layers_allow(package):
     for name, path in modules(package).items():
         ours = {top(m) for m in imports(path, name)} & set(PACKAGES)
         assert ours <= allowed, f"{name} imports {sorted(ours - allowed)}"
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_the_project_is_imported_through_its_namespace_only(package):
+    # a bare `import control` finds python-control when it is installed, not ours
+    for name, path in modules(package).items():
+        bare = {top(m) for m in _raw_imports(path, name)} & set(PACKAGES)
+        assert not bare, f"{name} imports {sorted(bare)} outside the arena_planners namespace"
 
 
 def _layer(name: str) -> str:

@@ -6,13 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from arena import RobotSpec
-from arena.manoeuvre import HELD, Manoeuvre, Stall, left_to_go
-from arena.match import MatchSpec, Team, _turn_left, play
-from arena.recovery import clearance, edge_clearance, turning_room
-from arena.tactics import Decision, Observation
-from control import DiffDrive, TwoWayFollower, integrate
-from control.two_way_follower import stretches
+from arena_planners.arena import RobotSpec
+from arena_planners.arena.manoeuvre import HELD, Manoeuvre, Stall, left_to_go
+from arena_planners.arena.match import MatchSpec, Team, _turn_left, play
+from arena_planners.arena.recovery import clearance, edge_clearance, turning_room
+from arena_planners.arena.tactics import Decision, Observation
+from arena_planners.control import DiffDrive, TwoWayFollower, integrate
+from arena_planners.control.two_way_follower import stretches
 
 SPEC = RobotSpec()
 IMAGE = (0.0, 0.0, 640.0, 480.0)

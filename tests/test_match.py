@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from arena import Scenario
-from arena.cli import main
-from arena.game.world import OUTCOMES
-from arena.match import MatchSpec, Team, play
+from arena_planners.arena import Scenario
+from arena_planners.arena.cli import main
+from arena_planners.arena.game.world import OUTCOMES
+from arena_planners.arena.match import MatchSpec, Team, play
 
 
 def test_attacker_hits_an_idle_opponent_in_the_open():
@@ -144,13 +144,13 @@ def test_cli_play_writes_an_animation(tmp_path, capsys):
 def test_pettingzoo_parallel_api():
     from pettingzoo.test import parallel_api_test
 
-    from arena.env import parallel_env
+    from arena_planners.arena.env import parallel_env
 
     parallel_api_test(parallel_env(), num_cycles=200)
 
 
 def test_env_rewards_are_zero_sum_on_a_hit():
-    from arena.env import parallel_env
+    from arena_planners.arena.env import parallel_env
 
     field = Scenario(np.zeros((0, 3)), (), {"A": [150, 240, 0.0], "B": [480, 300, 2.0]})
     env = parallel_env(scenario=field)
@@ -172,7 +172,7 @@ def test_env_rewards_are_zero_sum_on_a_hit():
 
 
 def test_nearest_free_point_leaves_overlapping_discs():
-    from arena.navigation import nearest_free
+    from arena_planners.arena.navigation import nearest_free
 
     discs = np.array([[300.0, 240.0, 35.5], [360.0, 240.0, 35.5]])  # inflated, they overlap
     q = nearest_free(np.array([330.0, 240.0]), discs, 45.0, (0, 0, 640, 480))
@@ -182,11 +182,11 @@ def test_nearest_free_point_leaves_overlapping_discs():
 
 def test_a_near_goal_in_plain_view_is_driven_to_straight():
     # by the image's edge, outside the bounds the planners keep for turning anywhere
-    import control
-    from arena.game.robot import RobotSpec
-    from arena.match import MatchCounts
-    from arena.navigation import Navigator
-    from arena.tactics import Decision, Observation
+    from arena_planners import control
+    from arena_planners.arena.game.robot import RobotSpec
+    from arena_planners.arena.match import MatchCounts
+    from arena_planners.arena.navigation import Navigator
+    from arena_planners.arena.tactics import Decision, Observation
 
     team = Team("hide", "asia", perception="truth")
     nav = Navigator(team, RobotSpec(), control.make("pi"))
@@ -209,7 +209,7 @@ def test_a_near_goal_in_plain_view_is_driven_to_straight():
 
 
 def test_camera_noise_beyond_what_vision_holds_is_refused_with_the_limit():
-    from arena.match import MAX_NOISE
+    from arena_planners.arena.match import MAX_NOISE
 
     with pytest.raises(ValueError, match=r"noise must be in \[0, 16\] grey levels"):
         MatchSpec("course", 0, noise=MAX_NOISE + 1)

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from arena.compare import config as cfg
-from arena.compare import metrics, runner
-from arena.compare.results import find_results, load_results
-from arena.compare.store import Store
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.compare import metrics, runner
+from arena_planners.arena.compare.results import find_results, load_results
+from arena_planners.arena.compare.store import Store
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "analysis.ipynb"
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-import planners
-from planners import CollisionChecker, Problem
+from arena_planners import planners
+from arena_planners.planners import CollisionChecker, Problem
 
 OBS = [(320.0, 240.0, 35.5), (200.0, 150.0, 30.0), (450.0, 330.0, 30.0)]
 PROBLEM = Problem((60, 240), (580, 240), OBS, robot_radius=40, time_limit=5.0, seed=7)
@@ -111,7 +111,7 @@ def test_a_crash_inside_ompl_is_a_failed_plan_and_the_next_plan_works(isolate):
 def test_a_hang_inside_ompl_is_a_timeout_and_the_next_plan_works(isolate, monkeypatch):
     # a stop condition written in Python deadlocks PRM (so the adapter refuses max_checks
     # for it): set behind its back, OMPL hangs for ever
-    from planners import ompl_planners
+    from arena_planners.planners import ompl_planners
 
     monkeypatch.setattr(ompl_planners, "HANG_GRACE", 1.0)
     hanging = planners.make("prm", isolate=isolate)
@@ -137,9 +137,9 @@ def test_se2_with_the_rectangle_passes_where_the_disc_cannot():
 def test_the_tight_smoothing_shortens_rrtstar_paths_round_obstacles(monkeypatch):
     # the B-spline rounds after OMPL's simplification pull corners onto the arcs; budgeted
     # runs are deterministic, so the same plan with and without them can be compared
-    from arena.compare.problems import planning_problem
-    from arena.game.scenarios import generate
-    from planners import ompl_planners
+    from arena_planners.arena.compare.problems import planning_problem
+    from arena_planners.arena.game.scenarios import generate
+    from arena_planners.planners import ompl_planners
 
     problems = [
         planning_problem(generate("contested", s), robot_radius=40, seed=s, time_limit=30.0)
@@ -162,7 +162,7 @@ def test_the_tight_smoothing_shortens_rrtstar_paths_round_obstacles(monkeypatch)
 def test_a_child_forked_while_another_thread_plans_can_plan():
     # the in-process planning lock, held by one thread at the fork, is a fresh one in the
     # child (else its first plan would wait for ever)
-    from planners import ompl_planners
+    from arena_planners.planners import ompl_planners
     from tests.forking import child_runs_while_lock_held
 
     def plans() -> bool:

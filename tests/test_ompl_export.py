@@ -2,11 +2,11 @@
 
 import sqlite3
 
-from arena.cli import main
-from arena.compare import config as cfg
-from arena.compare import runner
-from arena.compare.ompl_export import STATUS_ENUM
-from arena.compare.store import Store
+from arena_planners.arena.cli import main
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.compare import runner
+from arena_planners.arena.compare.ompl_export import STATUS_ENUM
+from arena_planners.arena.compare.store import Store
 
 
 def test_export_builds_the_database_planner_arena_reads(tmp_path, small_config):

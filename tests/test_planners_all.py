@@ -9,10 +9,10 @@ shorter than ``tangent``'s exact optimum.
 import numpy as np
 import pytest
 
-import planners
-from arena.compare.problems import planning_problem
-from arena.game.scenarios import families, generate
-from planners import CollisionChecker
+from arena_planners import planners
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.game.scenarios import families, generate
+from arena_planners.planners import CollisionChecker
 
 R2_PLANNERS = [
     "asia",

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-import planners
-from planners import Plan, Planner, Problem
+from arena_planners import planners
+from arena_planners.planners import Plan, Planner, Problem
 
 OBS = [(320.0, 240.0, 35.5)]
 

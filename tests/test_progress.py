@@ -7,14 +7,14 @@ import sqlite3
 import numpy as np
 import pytest
 
-import planners
-from arena.cli import main
-from arena.compare import config as cfg
-from arena.compare import runner
-from arena.compare.plots import best_so_far
-from arena.compare.problems import planning_problem
-from arena.compare.store import Store
-from arena.game.scenarios import generate
+from arena_planners import planners
+from arena_planners.arena.cli import main
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.compare import runner
+from arena_planners.arena.compare.plots import best_so_far
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.compare.store import Store
+from arena_planners.arena.game.scenarios import generate
 
 
 @pytest.mark.parametrize("name", ["rrtstar", "informedrrtstar", "bitstar"])
@@ -83,7 +83,7 @@ def test_progress_is_stored_exported_and_plotted(tmp_path):
 
 
 def test_the_path_map_has_a_labelled_problem_per_family_with_the_optimum(tmp_path):
-    from arena.compare.figures import path_map
+    from arena_planners.arena.compare.figures import path_map
 
     text = ANYTIME.replace('families = ["course"]', 'families = ["course", "cluttered"]')
     store = Store(tmp_path / "results.sqlite")

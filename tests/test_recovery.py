@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from arena import RobotSpec
-from arena.game.footprint import FootprintCollider
-from arena.match import MatchSpec, Team, play
-from arena.recovery import (
+from arena_planners.arena import RobotSpec
+from arena_planners.arena.game.footprint import FootprintCollider
+from arena_planners.arena.match import MatchSpec, Team, play
+from arena_planners.arena.recovery import (
     Recovery,
     best_move,
     clearance,
@@ -18,7 +18,7 @@ from arena.recovery import (
     keep_inside,
     turning_room,
 )
-from control import integrate
+from arena_planners.control import integrate
 
 SPEC = RobotSpec()
 IMAGE = (0.0, 0.0, 640.0, 480.0)
@@ -128,7 +128,7 @@ def test_a_robot_that_would_be_pinned_turns_round_clear_of_the_obstacles():
 
 
 def test_clearance_keeps_a_turn_off_an_obstacle():
-    from arena.recovery import Clearance, clearance
+    from arena_planners.arena.recovery import Clearance, clearance
 
     # an obstacle below the tail: turning in place (the tail swinging down) would hit it
     pose = np.array([300.0, 240.0, 0.0])
@@ -181,7 +181,7 @@ def test_no_command_takes_the_footprint_out_of_the_image(scenario_factory):
     # random poses near the edges and random wheel speeds: one tick in the world with the
     # filtered command never ends out of bounds
     rng = np.random.default_rng(11)
-    from arena import Command, World
+    from arena_planners.arena import Command, World
 
     tried = 0
     while tried < 150:

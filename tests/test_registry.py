@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-import control
-from arena import Scenario, tactics
-from arena.match import MatchSpec, Team, play
-from core import Registry
+from arena_planners import control
+from arena_planners.arena import Scenario, tactics
+from arena_planners.arena.match import MatchSpec, Team, play
+from arena_planners.core import Registry
 
 
 class Thing:

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from arena import Camera, Command, RobotSpec, World, render
-from vision import Palette
+from arena_planners.arena import Camera, Command, RobotSpec, World, render
+from arena_planners.vision import Palette
 
 #: these tests check the flat drawing pixel by pixel (the course look: test_sprites.py)
 STYLE = "flat"

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arena import Command, RobotSpec, World
+from arena_planners.arena import Command, RobotSpec, World
 
 
 @pytest.mark.parametrize(

@@ -7,9 +7,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from arena import RobotSpec, Scenario, ScenarioError, World
-from arena.game.footprint import FootprintCollider, footprint_inside
-from arena.game.scenarios import COURSE_BLACK_RADIUS, COURSE_RADIUS, families, generate
+from arena_planners.arena import RobotSpec, Scenario, ScenarioError, World
+from arena_planners.arena.game.footprint import FootprintCollider, footprint_inside
+from arena_planners.arena.game.scenarios import (
+    COURSE_BLACK_RADIUS,
+    COURSE_RADIUS,
+    families,
+    generate,
+)
 
 SPEC = RobotSpec()
 

@@ -5,10 +5,10 @@ the raw one is kept beside it."""
 import numpy as np
 import pytest
 
-import planners
-from arena.compare.problems import planning_problem
-from arena.game.scenarios import families, generate
-from planners import CollisionChecker, path_length
+from arena_planners import planners
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.game.scenarios import families, generate
+from arena_planners.planners import CollisionChecker, path_length
 
 
 def _problems(n=3, time_limit=0.1):

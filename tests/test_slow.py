@@ -3,14 +3,13 @@
 import numpy as np
 import pytest
 
-import planners
-import vision
-from arena import World, render
-from arena.compare.perception_eval import evaluate
-from arena.compare.problems import planning_problem
-from arena.game.scenarios import families, generate
-from arena.match import MAX_NOISE, MatchSpec, Team, play
-from planners import CollisionChecker
+from arena_planners import planners, vision
+from arena_planners.arena import World, render
+from arena_planners.arena.compare.perception_eval import evaluate
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.game.scenarios import families, generate
+from arena_planners.arena.match import MAX_NOISE, MatchSpec, Team, play
+from arena_planners.planners import CollisionChecker
 
 pytestmark = pytest.mark.slow
 
@@ -91,7 +90,7 @@ def test_planners_valid_and_never_shorter_than_tangent_over_20_seeds(family):
 
 _MATCH = """
 import json
-from arena.match import MatchSpec, Team, play
+from arena_planners.arena.match import MatchSpec, Team, play
 spec = MatchSpec(
     "contested", 0, Team("attack", "rrtconnect", perception="vision"),
     Team("hide", "asia", perception="vision"), time_limit=6.0, seed=0,

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from arena import Camera, Command, RobotSpec, World, course_frame, render
-from arena.game import sprites as sp
-from arena.game.course_style import course_sprites
-from arena.game.scenarios import generate
+from arena_planners.arena import Camera, Command, RobotSpec, World, course_frame, render
+from arena_planners.arena.game import sprites as sp
+from arena_planners.arena.game.course_style import course_sprites
+from arena_planners.arena.game.scenarios import generate
 
 RNG = np.random.default_rng(5)
 

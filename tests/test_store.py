@@ -6,10 +6,10 @@ import sqlite3
 
 import pytest
 
-from arena.cli import main
-from arena.compare import config as cfg
-from arena.compare import runner
-from arena.compare.store import Store, StoreError, recover
+from arena_planners.arena.cli import main
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.compare import runner
+from arena_planners.arena.compare.store import Store, StoreError, recover
 
 CONFIG = """
 [[experiment]]
@@ -190,7 +190,7 @@ def test_failed_trials_are_retried_on_resume_with_a_larger_budget(tmp_path, caps
 
 
 def test_a_stored_finished_row_is_never_replaced(tmp_path):
-    from arena.compare.rows import MatchRow
+    from arena_planners.arena.compare.rows import MatchRow
 
     store = Store(tmp_path / "r.sqlite")
     store.add(MatchRow("t", "m", "course", outcome="hit"))

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-import planners
-from planners import CollisionChecker, Problem, path_length
+from arena_planners import planners
+from arena_planners.planners import CollisionChecker, Problem, path_length
 
 TANGENT = planners.make("tangent")
 

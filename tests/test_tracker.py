@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-import vision
-from arena import Camera, Command, RobotSpec, World
-from arena.game.scenarios import generate
+from arena_planners import vision
+from arena_planners.arena import Camera, Command, RobotSpec, World
+from arena_planners.arena.game.scenarios import generate
 
 
 def video(world, commands, ticks, fire_at=()):

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-import planners
-from arena.compare.problems import planning_problem
-from arena.game.scenarios import families, generate
-from planners import CollisionChecker, Problem
+from arena_planners import planners
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.game.scenarios import families, generate
+from arena_planners.planners import CollisionChecker, Problem
 
 OPT = ["trajopt", "rrtconnect+trajopt", "asia+trajopt", "trajopt-unicycle"]
 
@@ -152,7 +152,7 @@ def test_without_a_pressing_limit_nothing_is_cut():
 
 def test_the_sag_margin_covers_a_chord_between_constrained_points():
     problem = Problem((60, 240), (580, 240), [(320, 240, 35.5), (200, 100, 20.0)], robot_radius=40)
-    from planners.trajopt import sag_margin
+    from arena_planners.planners.trajopt import sag_margin
 
     length, n = 700.0, 30
     margin = sag_margin(problem, length, n)

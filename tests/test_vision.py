@@ -5,13 +5,12 @@ import math
 import numpy as np
 import pytest
 
-import arena
-import vision
-from arena import Command, RobotSpec, Scenario, World, render
-from arena.compare.perception_eval import evaluate
-from arena.game.scenarios import families, generate
-from vision import perception
-from vision.noise import noise_level
+from arena_planners import arena, vision
+from arena_planners.arena import Command, RobotSpec, Scenario, World, render
+from arena_planners.arena.compare.perception_eval import evaluate
+from arena_planners.arena.game.scenarios import families, generate
+from arena_planners.vision import perception
+from arena_planners.vision.noise import noise_level
 
 STYLES = ("course", "flat")
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arena import Command, RobotSpec, World
+from arena_planners.arena import Command, RobotSpec, World
 
 SPEC = RobotSpec()
 HALF_L, HALF_W = SPEC.length / 2, SPEC.width / 2
@@ -180,7 +180,7 @@ def test_invalid_step_arguments(scenario_factory):
 
 
 def test_same_commands_same_match(scenario_factory):
-    from arena.game.scenarios import generate
+    from arena_planners.arena.game.scenarios import generate
 
     def run():
         world = World(generate("cluttered", 5))
@@ -199,8 +199,8 @@ def test_same_commands_same_match(scenario_factory):
 
 def test_broad_phase_grid_agrees_with_a_full_scan():
     # the same random drive with the grid and with every step scanning all discs
-    from arena.game import world as world_mod
-    from arena.game.scenarios import generate
+    from arena_planners.arena.game import world as world_mod
+    from arena_planners.arena.game.scenarios import generate
 
     def drive(world):
         rng = np.random.default_rng(7)

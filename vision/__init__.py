@@ -1,6 +1,6 @@
 """Camera frame -> objects, poses, obstacle circles and free-space queries.
 
-    >>> import vision
+    >>> from arena_planners import vision
     >>> scene = vision.perceive(frame, team="A")        # frame: (H, W, 3) uint8 RGB
     >>> scene.self_pose, scene.enemy_pose, scene.obstacles, scene.is_free(100, 100)
     >>> tracker = vision.Tracker(team="A")                # over a video: faster
@@ -11,11 +11,11 @@ A leaf package: it imports none of ``planners``, ``control`` or ``arena``.
 
 import sys
 
-from core import kernel_cache as _kernel_cache
-from vision.palette import Palette
-from vision.perception import perceive
-from vision.scene import KINDS, Scene, SceneObject
-from vision.tracker import Tracker
+from arena_planners.core import kernel_cache as _kernel_cache
+from arena_planners.vision.palette import Palette
+from arena_planners.vision.perception import perceive
+from arena_planners.vision.scene import KINDS, Scene, SceneObject
+from arena_planners.vision.tracker import Tracker
 
 # numba's cache does not see a change in a kernel's callees in other files: drop this
 # package's cached kernels whenever any of its sources changed

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from vision.grid import _find, numbered
-from vision.morphology import lowest_bit, popcount
+from arena_planners.vision.grid import _find, numbered
+from arena_planners.vision.morphology import lowest_bit, popcount
 
 _ONE = np.uint64(1)
 _TOP = np.uint64(63)

@@ -20,8 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
-from vision.grid import nearest, squared_norms
-from vision.linalg import solve3s
+from arena_planners.vision.grid import nearest, squared_norms
+from arena_planners.vision.linalg import solve3s
 
 #: columns of a disc fitted from a seed (:func:`refit_discs`' rows)
 FIT_FIELDS = (

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from vision.linalg import solve3
+from arena_planners.vision.linalg import solve3
 
 
 def fit_gain(

@@ -22,8 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
-from vision.components import components, runs
-from vision.discs import (
+from arena_planners.vision.components import components, runs
+from arena_planners.vision.discs import (
     COV_AREA,
     COV_HIDDEN,
     COV_LEFT,
@@ -37,8 +37,8 @@ from vision.discs import (
     coverage_map,
     is_whole_disc,
 )
-from vision.grid import _label
-from vision.morphology import (
+from arena_planners.vision.grid import _label
+from arena_planners.vision.morphology import (
     closed3,
     dilate,
     dilate_max5,

@@ -28,13 +28,13 @@ import cv2
 import numpy as np
 from numba import njit
 
-from vision.discs import whole_discs
-from vision.grid import Grid, squared_norms
-from vision.illumination import fit_gain
-from vision.noise import noise_level
-from vision.occluded import RING_REACH, region_circles
-from vision.palette import Palette
-from vision.scene import Scene, SceneObject
+from arena_planners.vision.discs import whole_discs
+from arena_planners.vision.grid import Grid, squared_norms
+from arena_planners.vision.illumination import fit_gain
+from arena_planners.vision.noise import noise_level
+from arena_planners.vision.occluded import RING_REACH, region_circles
+from arena_planners.vision.palette import Palette
+from arena_planners.vision.scene import Scene, SceneObject
 
 SCALE = 4  # px per cell of the detection grid
 _MIN_RADIUS = 4.0  # px: smaller regions are noise

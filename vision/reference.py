@@ -15,8 +15,8 @@ import math
 import cv2
 import numpy as np
 
-from core.geometry import disc_free_mask
-from vision.discs import (
+from arena_planners.core.geometry import disc_free_mask
+from arena_planners.vision.discs import (
     _DEEP,
     _FINE_MARGIN,
     _GROUND_MAX,
@@ -39,8 +39,8 @@ from vision.discs import (
     _fit_points,
     _join_split,
 )
-from vision.discs import coverage_map as _coverage_map
-from vision.occluded import (
+from arena_planners.vision.discs import coverage_map as _coverage_map
+from arena_planners.vision.occluded import (
     BANDS,
     CIRCLE_FIELDS,
     REGROW,
@@ -48,7 +48,7 @@ from vision.occluded import (
     SEED_APART,
     WINDOW_MARGIN,
 )
-from vision.perception import _WHEEL_REACH
+from arena_planners.vision.perception import _WHEEL_REACH
 
 # --- vision.linalg -------------------------------------------------------------------------
 

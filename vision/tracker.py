@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from vision.discs import (
+from arena_planners.vision.discs import (
     FIT_AREA,
     FIT_BLUE,
     FIT_CUT,
@@ -33,8 +33,8 @@ from vision.discs import (
     is_whole_disc,
     refit_discs,
 )
-from vision.palette import Palette
-from vision.perception import (
+from arena_planners.vision.palette import Palette
+from arena_planners.vision.perception import (
     _DEFAULT_PALETTE,
     _RING_BODY,
     _axle_pose,
@@ -44,7 +44,7 @@ from vision.perception import (
     mix_residual,
     perceive,
 )
-from vision.scene import KINDS, Scene, SceneObject
+from arena_planners.vision.scene import KINDS, Scene, SceneObject
 
 #: px a marker may move between frames and still be followed
 _REACH = 8.0

@@ -19,11 +19,10 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-import control
-import planners
-from arena import tactics
-from arena.game import scenarios
-from arena.match import MAX_NOISE, PERCEPTIONS, Team
+from arena_planners import control, planners
+from arena_planners.arena import tactics
+from arena_planners.arena.game import scenarios
+from arena_planners.arena.match import MAX_NOISE, PERCEPTIONS, Team
 
 KINDS = ("planning", "match")
 _RUN_KEYS = {"trial_timeout", "workers", "out", "imports"}

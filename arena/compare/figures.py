@@ -6,8 +6,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from planners import Plan, Problem
-from vision import Scene
+from arena_planners.planners import Plan, Problem
+from arena_planners.vision import Scene
 
 #: distinct RGB colours for overlaid paths
 PATH_COLOURS = [
@@ -68,10 +68,10 @@ def path_map(rows: list[dict], experiment: str) -> np.ndarray | None:
     the obstacles inflated by the robot radius, the exact optimum (a wide white band edged
     in black, under the paths) and every planner's path, and a legend beside the frame; the
     families stacked. ``None`` when no trial of ``experiment`` finished."""
-    from arena.game.render import render
-    from arena.game.scenarios import generate
-    from arena.game.world import World
-    from planners import make
+    from arena_planners.arena.game.render import render
+    from arena_planners.arena.game.scenarios import generate
+    from arena_planners.arena.game.world import World
+    from arena_planners.planners import make
 
     groups: dict = {}
     for r in rows:

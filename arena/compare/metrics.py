@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from core.geometry import segments_distance, wrap_angles
-from planners import CollisionChecker
+from arena_planners.core.geometry import segments_distance, wrap_angles
+from arena_planners.planners import CollisionChecker
 
 
 def length_ratio(length: float, optimum: float) -> float:

@@ -21,9 +21,9 @@ from collections import defaultdict
 from importlib import metadata
 from pathlib import Path
 
-from arena.compare.paths import output_path
-from arena.compare.rows import ompl_properties
-from arena.compare.store import Store
+from arena_planners.arena.compare.paths import output_path
+from arena_planners.arena.compare.rows import ompl_properties
+from arena_planners.arena.compare.store import Store
 
 #: the enum of run statuses, in the order of their values
 STATUS_ENUM = ("exact", "approximate", "failed", "timeout", "crash")

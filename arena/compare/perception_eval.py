@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arena.game.world import World
-from core.geometry import wrap_angle
-from vision.scene import Scene
+from arena_planners.arena.game.world import World
+from arena_planners.core.geometry import wrap_angle
+from arena_planners.vision.scene import Scene
 
 
 @dataclass(frozen=True)

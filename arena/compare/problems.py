@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from arena.game.scenario import Scenario
-from planners import Problem
+from arena_planners.arena.game.scenario import Scenario
+from arena_planners.planners import Problem
 
 #: the disc the planners inflate obstacles by when nothing else is said: half the robot's
 #: width plus a little (the circumscribed disc, ~80 px, leaves little room in 640 x 480)

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from arena.compare import metrics
-from arena.compare.paths import output_path
-from arena.compare.plots import anytime_figure, time_quality_figure
-from arena.compare.rows import STAGES
-from arena.compare.store import Store
+from arena_planners.arena.compare import metrics
+from arena_planners.arena.compare.paths import output_path
+from arena_planners.arena.compare.plots import anytime_figure, time_quality_figure
+from arena_planners.arena.compare.rows import STAGES
+from arena_planners.arena.compare.store import Store
 
 
 def _median(values) -> float:
@@ -272,8 +272,8 @@ def _save(fig, path: Path) -> Path:
 
 def _map(rows: list[dict], exp: str, folder: Path) -> Path | None:
     """The path map (:func:`arena.compare.figures.path_map`) as a PNG in ``folder``."""
-    from arena.compare.figures import path_map
-    from arena.game.render import save_png
+    from arena_planners.arena.compare.figures import path_map
+    from arena_planners.arena.game.render import save_png
 
     img = path_map(rows, exp)
     if img is None:  # every trial of the experiment failed: nothing to draw

@@ -3,7 +3,7 @@ DataFrames, read-only, whatever it holds (planning trials, matches, both or neit
 
 The analysis notebook uses this; so can any script::
 
-    from arena.compare.results import find_results, load_results
+    from arena_planners.arena.compare.results import find_results, load_results
     planning, matches = load_results(find_results())
 """
 
@@ -13,7 +13,7 @@ import os
 import sqlite3
 from pathlib import Path
 
-from arena.compare.store import TABLES, StoreError
+from arena_planners.arena.compare.store import TABLES, StoreError
 
 #: where ``arena compare`` writes by default, and the variable that overrides it
 DEFAULT = Path("arena-results") / "results.sqlite"

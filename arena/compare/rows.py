@@ -17,7 +17,9 @@ from dataclasses import asdict, dataclass, field, fields
 from importlib import metadata
 from typing import Any, ClassVar
 
-from arena.match import STAGES as STAGES  # each timed per tick into an ``ms_<stage>`` field
+from arena_planners.arena.match import (
+    STAGES as STAGES,  # each timed per tick into an ``ms_<stage>`` field
+)
 
 _SQL = {str: "TEXT", int: "INTEGER", float: "REAL", dict: "TEXT", list: "TEXT"}
 

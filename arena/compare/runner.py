@@ -22,12 +22,12 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 
-from arena.compare import metrics
-from arena.compare.config import Config, add_import_path, budgeted
-from arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRow, Row, versions
-from arena.compare.store import Store
-from arena.compare.trials import label, trials
-from planners import isolation
+from arena_planners.arena.compare import metrics
+from arena_planners.arena.compare.config import Config, add_import_path, budgeted
+from arena_planners.arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRow, Row, versions
+from arena_planners.arena.compare.store import Store
+from arena_planners.arena.compare.trials import label, trials
+from arena_planners.planners import isolation
 
 
 def run_trial(trial: dict) -> Row:
@@ -40,8 +40,8 @@ def run_trial(trial: dict) -> Row:
 
 
 def _problem(t: dict):
-    from arena.compare.problems import planning_problem
-    from arena.game.scenarios import generate
+    from arena_planners.arena.compare.problems import planning_problem
+    from arena_planners.arena.game.scenarios import generate
 
     return planning_problem(
         generate(t["family"], t["seed"]),
@@ -54,7 +54,7 @@ def _problem(t: dict):
 def prepare(trial: dict) -> None:
     """One-time setup a planner would time as planning (NLP builds), done in the parent
     process before the trial's child is forked, so every child inherits it."""
-    import planners
+    from arena_planners import planners
 
     global _warm_reference
     if trial["kind"] == "planning":
@@ -86,11 +86,11 @@ def _warm_kernels() -> None:
     global _warm
     if _warm:
         return
-    import vision
-    from arena import tactics
-    from arena.game.render import Camera
-    from arena.game.scenarios import generate
-    from arena.game.world import World
+    from arena_planners import vision
+    from arena_planners.arena import tactics
+    from arena_planners.arena.game.render import Camera
+    from arena_planners.arena.game.scenarios import generate
+    from arena_planners.arena.game.world import World
 
     world = World(generate("course", 0))
     frame = Camera(world).frame()
@@ -115,13 +115,13 @@ def _reference(problem):
 
 def _planner(t: dict):
     """The trial's planner, with the experiment's check budget where it takes one."""
-    import planners
+    from arena_planners import planners
 
     return planners.make(t["planner"], **budgeted(t["planner"], t["params"], t.get("budget", {})))
 
 
 def _run_planning(t: dict) -> PlanningRow:
-    import planners
+    from arena_planners import planners
 
     problem = _problem(t)
     best = planners.make("tangent").plan(_reference(problem))
@@ -164,7 +164,7 @@ def _run_planning(t: dict) -> PlanningRow:
 
 
 def _run_match(t: dict) -> MatchRow:
-    from arena.match import MatchSpec, Team, play
+    from arena_planners.arena.match import MatchSpec, Team, play
 
     spec = MatchSpec(
         t["family"],

@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from arena.compare.rows import ROWS, Row
+from arena_planners.arena.compare.rows import ROWS, Row
 
 TABLES = {kind: row.columns() for kind, row in ROWS.items()}
 #: a stored row counts as done unless it records a failure (rows from before the ``ok``

@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import asdict
 
-from arena.compare.config import Config, canonical
+from arena_planners.arena.compare.config import Config, canonical
 
 
 def trials(config: Config) -> list[dict]:

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from core.geometry import wrap_angle
+from arena_planners.core.geometry import wrap_angle
 
 #: the course's image height, px
 HEIGHT = 480

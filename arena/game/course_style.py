@@ -24,9 +24,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from arena.game.robot import RobotSpec
-from arena.game.sprites import SPRITE_BEHIND, Sprites
-from vision.palette import Palette
+from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.game.sprites import SPRITE_BEHIND, Sprites
+from arena_planners.vision.palette import Palette
 
 #: the course's figures, px and RGB (measured on its sprites)
 PLATE_RGB, RING_RGB, WHEEL_RGB = (186, 196, 197), (46, 46, 48), (24, 22, 21)

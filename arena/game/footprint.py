@@ -17,7 +17,11 @@ import math
 import fcl
 import numpy as np
 
-from core.geometry import point_segment_distance, rectangle_corners, rectangle_extents
+from arena_planners.core.geometry import (
+    point_segment_distance,
+    rectangle_corners,
+    rectangle_extents,
+)
 
 _HEIGHT = 1.0
 

@@ -19,11 +19,11 @@ import cv2
 import numpy as np
 from numba import njit
 
-from arena.game.course_style import course_sprites
-from arena.game.sprites import Sprites, compose, draw_robots, static_layer
-from arena.game.world import World
-from core.geometry import rectangle_corners
-from vision.palette import Palette
+from arena_planners.arena.game.course_style import course_sprites
+from arena_planners.arena.game.sprites import Sprites, compose, draw_robots, static_layer
+from arena_planners.arena.game.world import World
+from arena_planners.core.geometry import rectangle_corners
+from arena_planners.vision.palette import Palette
 
 _SHIFT = 4
 _SCALE = 1 << _SHIFT

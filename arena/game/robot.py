@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.geometry import rectangle_corners
+from arena_planners.core.geometry import rectangle_corners
 
 TEAMS = ("A", "B")
 

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from arena.game.footprint import FootprintCollider, footprint_inside
-from arena.game.robot import TEAMS, RobotSpec
-from vision.palette import Palette
+from arena_planners.arena.game.footprint import FootprintCollider, footprint_inside
+from arena_planners.arena.game.robot import TEAMS, RobotSpec
+from arena_planners.vision.palette import Palette
 
 IMAGE_SIZE = (640, 480)
 #: px: the largest image side a scenario may ask for (a frame is drawn at that size)

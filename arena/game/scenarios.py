@@ -12,12 +12,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from arena.game.footprint import FootprintCollider, footprint_inside
-from arena.game.robot import TEAMS, RobotSpec
-from arena.game.scenario import IMAGE_SIZE, Scenario
-from arena.game.shadow import footprint_hidden, viewpoints
-from core.geometry import rectangle_point_distance, wrap_angle
-from vision.palette import Palette
+from arena_planners.arena.game.footprint import FootprintCollider, footprint_inside
+from arena_planners.arena.game.robot import TEAMS, RobotSpec
+from arena_planners.arena.game.scenario import IMAGE_SIZE, Scenario
+from arena_planners.arena.game.shadow import footprint_hidden, viewpoints
+from arena_planners.core.geometry import rectangle_point_distance, wrap_angle
+from arena_planners.vision.palette import Palette
 
 COURSE_RADIUS = 35.5
 COURSE_BLACK_RADIUS = 39.6  # placed 10 px apart at 35.5, still clear of each other and the robots

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arena.game.footprint import FootprintCollider, footprint_inside
-from arena.game.laser import BeamStop, cast
-from arena.game.robot import TEAMS, Command, RobotSpec
-from arena.game.scenario import Scenario
-from control.kinematics import body_twist, integrate_twist
+from arena_planners.arena.game.footprint import FootprintCollider, footprint_inside
+from arena_planners.arena.game.laser import BeamStop, cast
+from arena_planners.arena.game.robot import TEAMS, Command, RobotSpec
+from arena_planners.arena.game.scenario import Scenario
+from arena_planners.control.kinematics import body_twist, integrate_twist
 
 CONTACT_TOL = 0.05  # px: motion stops this close to a collision
 _MAX_ADVANCE = 200  # conservative-advancement iterations per motion (grazing contact)

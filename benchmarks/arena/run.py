@@ -13,8 +13,8 @@ import time
 import cv2
 import numpy as np
 
-from arena import Command, World, render
-from arena.game.scenarios import families, generate
+from arena_planners.arena import Command, World, render
+from arena_planners.arena.game.scenarios import families, generate
 
 
 def _steps(family: str, n: int, seed: int = 0) -> tuple[np.ndarray, int, int]:

@@ -21,9 +21,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from arena.compare import config as cfg
-from arena.compare import runner
-from arena.compare.store import Store
+from arena_planners.arena.compare import config as cfg
+from arena_planners.arena.compare import runner
+from arena_planners.arena.compare.store import Store
 
 
 def timed(config, workers=None, scheduler=None) -> tuple[float, Path, tempfile.TemporaryDirectory]:

@@ -24,7 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-import control  # noqa: E402
+from arena_planners import control  # noqa: E402
 
 D, DT = 121.0, 0.05
 

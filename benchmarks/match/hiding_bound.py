@@ -27,15 +27,15 @@ from multiprocessing import get_context
 
 import numpy as np
 
-import arena.match as match
-from arena import hiding
-from arena.compare.metrics import wilson
-from arena.game.robot import RobotSpec
-from arena.game.scenario import Scenario
-from arena.game.scenarios import generate
-from arena.game.shadow import viewpoints
-from arena.game.world import World
-from arena.match import MatchSpec, Team, play
+import arena_planners.arena.match as match
+from arena_planners.arena import hiding
+from arena_planners.arena.compare.metrics import wilson
+from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.game.scenario import Scenario
+from arena_planners.arena.game.scenarios import generate
+from arena_planners.arena.game.shadow import viewpoints
+from arena_planners.arena.game.world import World
+from arena_planners.arena.match import MatchSpec, Team, play
 
 #: px: the ghost hides from anywhere the attacker's laser can be within this much (0.3 s at
 #: top speed), where it can, as ``hide`` does; its other variant hides from the laser now
@@ -80,7 +80,7 @@ class GhostWorld(World):
     def _fits(self, pose) -> bool:
         """Whether B's footprint at ``pose`` is inside the image and off the obstacles and
         the attacker."""
-        from arena.recovery import clearance, edge_clearance
+        from arena_planners.arena.recovery import clearance, edge_clearance
 
         spec = self.specs["B"]
         w, h = self.size

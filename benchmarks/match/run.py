@@ -28,8 +28,8 @@ from multiprocessing import get_context
 
 import numpy as np
 
-from arena.compare.metrics import wilson
-from arena.match import MatchSpec, Team, play
+from arena_planners.arena.compare.metrics import wilson
+from arena_planners.arena.match import MatchSpec, Team, play
 
 
 def speed(seeds: int = 20) -> None:

@@ -22,10 +22,10 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-import planners
-from arena.compare.problems import planning_problem
-from arena.game.scenarios import families, generate
-from planners import CollisionChecker, path_length
+from arena_planners import planners
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.game.scenarios import families, generate
+from arena_planners.planners import CollisionChecker, path_length
 
 #: (our name, OMPL's class to run by hand beside it or None, time limit s)
 PLANNERS = [

@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-import planners
-from arena.compare.problems import planning_problem
-from arena.game.scenarios import families, generate
+from arena_planners import planners
+from arena_planners.arena.compare.problems import planning_problem
+from arena_planners.arena.game.scenarios import families, generate
 
 DEFAULT = [
     "asia",

@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-import vision
-from arena import World, render
-from arena.game.scenarios import families, generate
+from arena_planners import vision
+from arena_planners.arena import World, render
+from arena_planners.arena.game.scenarios import families, generate
 
 ROOT = Path(__file__).resolve().parents[2]
 NAME = "vision_base"
@@ -43,7 +43,9 @@ def load_base(commit: str, into: Path):
     package = into / NAME
     (into / "vision").rename(package)
     for path in package.glob("*.py"):
-        text = re.sub(r"\b(from|import) vision\b", rf"\1 {NAME}", path.read_text())
+        text = re.sub(
+            r"\b(from|import) (?:arena_planners\.)?vision\b", rf"\1 {NAME}", path.read_text()
+        )
         path.write_text(text)
     sys.path.insert(0, str(into))
     return importlib.import_module(NAME)

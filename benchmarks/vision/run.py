@@ -24,14 +24,14 @@ import time
 import cv2
 import numpy as np
 
-import vision
-from arena import Camera, Command, World, render
-from arena.compare.perception_eval import evaluate
-from arena.game.scenarios import families, generate
-from vision import occluded, perception, reference
-from vision.discs import whole_discs
-from vision.grid import Grid
-from vision.illumination import fit_gain
+from arena_planners import vision
+from arena_planners.arena import Camera, Command, World, render
+from arena_planners.arena.compare.perception_eval import evaluate
+from arena_planners.arena.game.scenarios import families, generate
+from arena_planners.vision import occluded, perception, reference
+from arena_planners.vision.discs import whole_discs
+from arena_planners.vision.grid import Grid
+from arena_planners.vision.illumination import fit_gain
 
 
 def accuracy(family: str, frames: int, noise: float, lighting: float, style: str) -> dict:
