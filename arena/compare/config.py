@@ -15,7 +15,9 @@ import math
 import re
 import sys
 import tomllib
-from dataclasses import dataclass, field
+import types
+import typing
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
@@ -25,44 +27,12 @@ from arena_planners.arena.game import scenarios
 from arena_planners.arena.match import MAX_NOISE, PERCEPTIONS, Team
 
 KINDS = ("planning", "match")
-_RUN_KEYS = {"trial_timeout", "workers", "out", "imports"}
-_PLANNING_KEYS = {
-    "name",
-    "kind",
-    "families",
-    "seeds",
-    "robot_radius",
-    "time_limit",
-    "planners",
-    "budget",
-}
-_MATCH_KEYS = {
-    "name",
-    "kind",
-    "families",
-    "seeds",
-    "time_limit",
-    "attackers",
-    "hiders",
-    "control_period",
-    "noise",
-    "lighting",
-}
-_TEAM_KEYS = {
-    "name",
-    "tactic",
-    "planner",
-    "controller",
-    "perception",
-    "robot_radius",
-    "replan_period",
-    "replan_shift",
-    "planning_time",
-    "planning_checks",
-    "tactic_params",
-    "planner_params",
-    "controller_params",
-}
+PLANNING, MATCH = KINDS
+
+
+def _in(*kinds: str) -> dict:
+    """A field's metadata: the experiment kinds whose tables may set it."""
+    return {"kinds": kinds}
 
 
 class ConfigError(ValueError):
@@ -83,32 +53,71 @@ class PlannerEntry:
 
 @dataclass(frozen=True)
 class Experiment:
-    name: str
-    kind: str
-    families: tuple[str, ...]
-    seeds: tuple[int, ...]
-    time_limit: float
-    robot_radius: float = 45.0
-    planners: tuple[PlannerEntry, ...] = ()
-    attackers: tuple[tuple[str, Team], ...] = ()
-    hiders: tuple[tuple[str, Team], ...] = ()
-    control_period: float = 1 / 30
-    noise: float = 0.0
-    lighting: float = 0.0
+    """One ``[[experiment]]`` table. Its fields are the table's keys: a field's metadata
+    names the kinds whose tables may set it, and :func:`experiment_keys` reads them."""
+
+    #: names the experiment's report sections and files
+    name: str = field(metadata=_in(PLANNING, MATCH))
+    #: ``planning`` (planners x families x seeds) or ``match`` (attackers x hiders x ...)
+    kind: str = field(metadata=_in(PLANNING, MATCH))
+    #: scenario family names (``arena scenarios`` lists them)
+    families: tuple[str, ...] = field(metadata=_in(PLANNING, MATCH))
+    #: a count (seeds 0..n-1) or a list of seeds
+    seeds: tuple[int, ...] = field(metadata=_in(PLANNING, MATCH))
+    #: s: a plan's limit (planning, default 0.5) or a match's simulated length (30)
+    time_limit: float = field(metadata=_in(PLANNING, MATCH))
+    #: px: the disc the planners inflate the obstacles by
+    robot_radius: float = field(default=45.0, metadata=_in(PLANNING))
+    #: planner names, each optionally ``{ name = ..., params = {...} }``
+    planners: tuple[PlannerEntry, ...] = field(default=(), metadata=_in(PLANNING))
+    #: ``[[experiment.attackers]]`` teams (see :class:`Team`)
+    attackers: tuple[tuple[str, Team], ...] = field(default=(), metadata=_in(MATCH))
+    #: ``[[experiment.hiders]]`` teams (see :class:`Team`)
+    hiders: tuple[tuple[str, Team], ...] = field(default=(), metadata=_in(MATCH))
+    #: s between two control ticks
+    control_period: float = field(default=1 / 30, metadata=_in(MATCH))
+    #: grey levels of camera noise, fresh in every frame
+    noise: float = field(default=0.0, metadata=_in(MATCH))
+    #: the strength of the uneven lighting, the same all match
+    lighting: float = field(default=0.0, metadata=_in(MATCH))
     #: planning by a deterministic budget instead of seconds: ``{"checks": n}`` gives
     #: every planner that can count its collision checks ``max_checks = n``
-    budget: dict = field(default_factory=dict)
+    budget: dict = field(default_factory=dict, metadata=_in(PLANNING))
+
+
+def experiment_keys(kind: str) -> set[str]:
+    """The keys an ``[[experiment]]`` table of ``kind`` may hold, from :class:`Experiment`."""
+    return {f.name for f in fields(Experiment) if kind in f.metadata["kinds"]}
+
+
+def team_keys() -> set[str]:
+    """The keys a team table may hold: every field of :class:`Team`, and its ``name``."""
+    return {"name"} | {f.name for f in fields(Team)}
+
+
+def run_keys() -> set[str]:
+    """The keys of the ``[run]`` table: the fields of :class:`Config` marked ``run``."""
+    return {f.name for f in fields(Config) if f.metadata.get("run")}
+
+
+_RUN = {"run": True}
 
 
 @dataclass(frozen=True)
 class Config:
+    """A whole config: its experiments and the ``[run]`` table's settings."""
+
     experiments: tuple[Experiment, ...]
-    trial_timeout: float = 60.0
-    workers: int | None = None
-    out: str | None = None
+    #: s: a trial still running after this is stopped and stored as failed
+    trial_timeout: float = field(default=60.0, metadata=_RUN)
+    #: local worker processes (default: one per core)
+    workers: int | None = field(default=None, metadata=_RUN)
+    #: the results folder, relative to the config's own folder
+    out: str | None = field(default=None, metadata=_RUN)
     source: str = "<default>"
     text: str = ""
-    imports: tuple[str, ...] = ()
+    #: modules imported before the run, to register a user's own planners, tactics...
+    imports: tuple[str, ...] = field(default=(), metadata=_RUN)
     #: the config file's folder: ``[run] out`` is relative to it, and its modules import
     folder: str | None = None
 
@@ -157,7 +166,7 @@ def parse(text: str, source: str = "<config>", folder: str | Path | None = None)
             f"{source}: unknown top-level keys {sorted(unknown)}; allowed: ['experiment', 'run']"
         )
     run = data.get("run", {})
-    _keys(run, _RUN_KEYS, f"{source}: [run]")
+    _keys(run, run_keys(), f"{source}: [run]")
     timeout = _number(run.get("trial_timeout", 60.0), f"{source}: run.trial_timeout", lo=0.0)
     imports = run.get("imports", [])
     if not (isinstance(imports, list) and all(isinstance(m, str) for m in imports)):
@@ -212,7 +221,7 @@ def _experiment(t: dict, where: str) -> Experiment:
     kind = t.get("kind")
     if kind not in KINDS:
         raise ConfigError(f"{where}.kind must be one of {list(KINDS)}, got {kind!r}")
-    _keys(t, _PLANNING_KEYS if kind == "planning" else _MATCH_KEYS, where)
+    _keys(t, experiment_keys(kind), where)
     name = _name(t.get("name"), f"{where}.name")
     families = t.get("families", ["course"])
     if not isinstance(families, list) or not families:
@@ -330,7 +339,10 @@ def _teams(entries, where: str, default_tactic: str) -> tuple[tuple[str, Team], 
         w = f"{where}[{j}]"
         if not isinstance(e, dict):
             raise ConfigError(f"{w} must be a table")
-        _keys(e, _TEAM_KEYS, w)
+        _keys(e, team_keys(), w)
+        for key, value in e.items():
+            if key != "name":
+                _typed(value, _TEAM_TYPES[key], f"{w}.{key}")
         tactic = e.get("tactic", default_tactic)
         if tactic not in tactics.available():
             raise ConfigError(f"{w}.tactic: unknown {tactic!r}; allowed: {tactics.available()}")
@@ -365,6 +377,29 @@ def _keys(t: dict, allowed: set[str], where: str) -> None:
     unknown = set(t) - allowed
     if unknown:
         raise ConfigError(f"{where}: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
+
+
+#: each team field's type, from the dataclass's annotations
+_TEAM_TYPES = typing.get_type_hints(Team)
+
+
+def _typed(v, hint, where: str) -> None:
+    """Refuse a team value whose TOML type does not fit the field's annotation (an int
+    is a float; ``int | None`` takes an integer, 0 standing for None)."""
+    options = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
+    for option in options:
+        if option is type(None) and v in (0, False) and not isinstance(v, float):
+            return
+        if option is float and isinstance(v, int | float) and not isinstance(v, bool):
+            return
+        if option in (int, str, dict) and isinstance(v, option) and not isinstance(v, bool):
+            return
+        if option is bool and isinstance(v, bool):
+            return
+    words = {float: "a number", int: "an integer", str: "a string", dict: "a table",
+             bool: "true or false", type(None): "0 (none)"}  # fmt: skip
+    allowed = " or ".join(words.get(o, getattr(o, "__name__", str(o))) for o in options)
+    raise ConfigError(f"{where} must be {allowed}, got {v!r}")
 
 
 def _number(v, where: str, lo: float, strict: bool = True, hi: float = math.inf) -> float:
