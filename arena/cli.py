@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -183,18 +184,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    retried = f"; {counts['retried']} of those run had failed before" if counts["retried"] else ""
-    print(
-        f"trials: {counts['trials']} ({counts['skipped']} already stored, {counts['ok']} "
-        f"run, {counts['failed']} failed{retried})"
-    )
+    print(summary(counts))
     if not args.no_report:
         md, page = report.build(store, out, config.text)
         print(f"report: {page} and {md}")
     store.close()
     if counts["failed"] and not counts["ok"]:
         print(
-            f"every trial run failed ({counts['failed']}): their errors are in the results "
+            f"every trial attempted failed ({counts['failed']}): their errors are in the results "
             "and the report's failed trials",
             file=sys.stderr,
         )
@@ -217,17 +214,30 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def summary(counts: dict[str, int]) -> str:
+    """The sweep's closing line: what was stored before, attempted, succeeded and failed."""
+    attempted = counts["ok"] + counts["failed"]
+    retried = (
+        f"; {counts['retried']} of those attempted had failed before" if counts["retried"] else ""
+    )
+    return (
+        f"trials: {counts['trials']} ({counts['skipped']} already stored; {attempted} "
+        f"attempted: {counts['ok']} succeeded, {counts['failed']} failed{retried})"
+    )
+
+
 def _cmd_recover(args: argparse.Namespace) -> int:
-    from arena_planners.arena.compare.store import recover
+    from arena_planners.arena.compare.store import NothingRecovered, recover
 
     src = Path(args.results)
     dst = Path(args.out) if args.out else src.with_name(f"{src.stem}.recovered{src.suffix}")
-    kept = recover(src, dst)
+    try:
+        kept = recover(src, dst)
+    except NothingRecovered as e:
+        print(f"arena recover: {e}", file=sys.stderr)
+        return 1
     rows = ", ".join(f"{n} {kind}" for kind, n in kept.items())
     print(f"{dst}: {rows} rows read from {src} (which is left as it is)")
-    if not any(kept.values()):
-        print(f"nothing in {src} could be read", file=sys.stderr)
-        return 1
     return 0
 
 
@@ -268,9 +278,13 @@ def _cmd_export_ompl(args: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
+    width = max(len(f) for f in scenarios.families()) + 2
     for family in scenarios.families():
-        doc = (scenarios._FAMILIES[family].__doc__ or "").strip().splitlines()[0]
-        print(f"{family:10s} {doc}")
+        text = textwrap.fill(
+            scenarios.describe(family), 96, initial_indent=family.ljust(width),
+            subsequent_indent=" " * width,
+        )  # fmt: skip
+        print(text)
     return 0
 
 

@@ -22,9 +22,9 @@ def test_the_vision_stage_table_splits_perceive_and_puts_perception_back():
     # the spies are gone afterwards: perceive runs its own steps again
     assert perception._classify is classify and perception.region_circles is circles
     assert circles is occluded.region_circles
-    # a trap's walls take the general path, and its two steps are parts of perceive
-    assert trap["general"] > 0 and trap["classify"] > 0 and trap["circles"] > 0
-    assert trap["classify"] + trap["circles"] < trap["total"]
+    # a trap's walls take the general path, and perceive calls its two steps (counted,
+    # not timed: a timing can come out any way on a loaded machine)
+    assert trap["general"] > 0 and trap["calls_classify"] >= 3 and trap["calls_circles"] >= 3
 
 
 def test_the_vision_benchmark_refuses_an_unknown_table(capsys, monkeypatch):

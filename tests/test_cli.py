@@ -31,10 +31,21 @@ def test_render_from_toml(tmp_path):
     assert out.exists()
 
 
+def test_scenarios_describes_each_family_in_whole_sentences(capsys):
+    from arena_planners.arena.game import scenarios
+
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    for family in scenarios.families():
+        text = scenarios.describe(family)
+        assert text.endswith(".") and len(text) > 20, family
+        assert " ".join(text.split()) in " ".join(out.split())  # printed whole, wrapped
+
+
 def test_scenarios_lists_families(capsys):
     assert main(["scenarios"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [ln.split()[0] for ln in lines] == [
+    assert [ln.split()[0] for ln in lines if not ln.startswith(" ")] == [
         "course",
         "cluttered",
         "trap",

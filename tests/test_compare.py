@@ -134,7 +134,10 @@ def test_a_killed_sweep_resumes_to_the_same_rows(tmp_path, small_config, key_row
                              env=env, capture_output=True, text=True)  # fmt: skip
     stored = 6 + matches
     assert resumed.returncode == 0
-    assert f"({stored} already stored, {13 - stored} run, 0 failed)" in resumed.stdout
+    assert (
+        f"({stored} already stored; {13 - stored} attempted: {13 - stored} succeeded, 0 failed)"
+        in resumed.stdout
+    )
     assert key_rows(db) == key_rows(tmp_path / "full" / "results.sqlite")
     ids = [r[0] for r in sqlite3.connect(db).execute("SELECT trial_id FROM planning")]
     assert len(ids) == len(set(ids)) == 12
@@ -180,7 +183,7 @@ def test_a_sweep_whose_every_trial_failed_exits_non_zero(
     code = main(["compare", "--config", str(conf), "--out", str(tmp_path / "o"), "--quiet"])
     out, err = capsys.readouterr()
     assert code == 1, err
-    assert "0 run, 2 failed" in out and "every trial run failed (2)" in err
+    assert "2 attempted: 0 succeeded, 2 failed" in out and "every trial attempted failed (2)" in err
     assert (tmp_path / "o" / "report.md").is_file()  # the report still says what failed
 
 
@@ -355,7 +358,7 @@ def test_run_out_is_relative_to_the_config_and_imports_load_from_beside_it(tmp_p
         cwd=elsewhere, env=env, capture_output=True, text=True,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "(0 already stored, 1 run, 0 failed)" in done.stdout
+    assert "(0 already stored; 1 attempted: 1 succeeded, 0 failed)" in done.stdout
     rows = Store(project / "results" / "results.sqlite").rows("planning")
     assert [(r["planner"], r["ok"], r["solved"]) for r in rows] == [("beside", 1, 1)]
     assert (project / "results" / "report.html").is_file() and not list(elsewhere.iterdir())

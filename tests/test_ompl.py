@@ -185,7 +185,8 @@ def test_an_se2_goal_the_footprint_cannot_take_fails_at_once():
         footprint=footprint,
     )
     plan = planners.make("rrtconnect-reedsshepp", max_checks=1000).plan(problem)
-    assert plan.status == "failed" and "goal pose" in plan.reason and plan.time < 1.0
+    assert plan.status == "failed" and "goal pose" in plan.reason
+    assert plan.collision_checks <= 2  # the start and the goal: it never began to search
     # facing back, the tail of a robot at x = 300 reaches over the disc (from x = 360)
     start_bad = problem.replace(
         start=np.array([300.0, 300.0, math.pi]), goal=np.array([150.0, 300.0, 0.0])

@@ -2,6 +2,7 @@
 they are, readable rows recovered, failed trials retried on resume."""
 
 import random
+import re
 import sqlite3
 
 import pytest
@@ -9,7 +10,7 @@ import pytest
 from arena_planners.arena.cli import main
 from arena_planners.arena.compare import config as cfg
 from arena_planners.arena.compare import runner
-from arena_planners.arena.compare.store import Store, StoreError, recover
+from arena_planners.arena.compare.store import NothingRecovered, Store, StoreError, recover
 
 CONFIG = """
 [[experiment]]
@@ -33,6 +34,12 @@ def stored(tmp_path_factory):
     return path.read_bytes()
 
 
+def _middle_row(data: bytes) -> int:
+    """The offset of the middle one of the stored rows' planner names."""
+    found = [m.start() for m in re.finditer(rb"tangent|asia", data)]
+    return found[len(found) // 2]
+
+
 def _scribble(data: bytes, start: int, n: int, seed: int = 0) -> bytes:
     rng = random.Random(seed)
     out = bytearray(data)
@@ -49,7 +56,8 @@ DAMAGE = {
     "bytes scribbled near the end": lambda d: _scribble(
         d, max(min(d.rindex(b"tangent") - 500, len(d) - 1000), 0), 1000
     ),
-    "bytes scribbled in the middle": lambda d: _scribble(d, len(d) // 2, 1000),
+    # over the middle stored row (likewise: a fixed offset can land in a free page)
+    "bytes scribbled in the middle": lambda d: _scribble(d, _middle_row(d) - 500, 1000),
     "header's magic overwritten": lambda d: b"x" * 16 + d[16:],
 }
 
@@ -109,6 +117,11 @@ def test_recover_keeps_every_readable_row(tmp_path, stored, kind, least):
     src = tmp_path / "results.sqlite"
     src.write_bytes(DAMAGE[kind](stored))
     before = src.read_bytes()
+    if least == 0:  # nothing readable: an error, and no new file
+        with pytest.raises(NothingRecovered, match="could be read"):
+            recover(src, tmp_path / "new.sqlite")
+        assert src.read_bytes() == before and not (tmp_path / "new.sqlite").exists()
+        return
     kept = recover(src, tmp_path / "new.sqlite")
     assert src.read_bytes() == before
     good = {r["trial_id"]: r for r in _rows(stored, tmp_path)}
@@ -133,18 +146,22 @@ def test_recover_then_resume_reruns_only_what_was_lost(tmp_path, stored, capsys)
     (tmp_path / "c.toml").write_text(CONFIG)
     argv = ["compare", "--config", str(tmp_path / "c.toml"), "--out", str(out), "--quiet"]
     assert main([*argv, "--no-report"]) == 0
-    assert f"({kept} already stored, {48 - kept} run, 0 failed)" in capsys.readouterr().out
+    assert (
+        f"({kept} already stored; {48 - kept} attempted: {48 - kept} succeeded, 0 failed)"
+        in capsys.readouterr().out
+    )
     assert main(["recover", str(src), "--out", str(out / "results.sqlite")]) == 2  # no clobber
 
 
-def test_recover_of_nothing_readable_says_so(tmp_path, capsys):
+def test_recover_of_nothing_readable_says_so_and_leaves_nothing(tmp_path, capsys):
     src = tmp_path / "junk.sqlite"
     src.write_bytes(random.Random(0).randbytes(5000))
     assert main(["recover", str(src)]) == 1
-    captured = capsys.readouterr()
-    assert "0 planning, 0 match rows" in captured.out
-    assert "nothing in" in captured.err
-    assert (tmp_path / "junk.recovered.sqlite").is_file()
+    assert "nothing in" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.sqlite"]
+    # nor the folders it would have made for the new database
+    assert main(["recover", str(src), "--out", str(tmp_path / "a" / "b" / "r.sqlite")]) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.sqlite"]
 
 
 SLOW = """
@@ -167,7 +184,7 @@ def test_failed_trials_are_retried_on_resume_with_a_larger_budget(tmp_path, caps
     argv = ["compare", "--config", str(conf), "--out", str(out), "--quiet", "--no-report"]
     conf.write_text(SLOW.format(timeout=0.2))  # rrtstar plans for 0.4 s: it overruns
     assert main(argv) == 0
-    assert "(0 already stored, 2 run, 2 failed)" in capsys.readouterr().out
+    assert "(0 already stored; 4 attempted: 2 succeeded, 2 failed)" in capsys.readouterr().out
     store = Store(out / "results.sqlite")
     failed = store.failed()
     assert len(failed) == 2 and {r["planner"] for r in store.rows("planning") if not r["ok"]} == {
@@ -176,12 +193,11 @@ def test_failed_trials_are_retried_on_resume_with_a_larger_budget(tmp_path, caps
     store.close()
     conf.write_text(SLOW.format(timeout=0.2))
     assert main([*argv, "--keep-failed"]) == 0  # asked to keep them: nothing runs
-    assert "(4 already stored, 0 run, 0 failed)" in capsys.readouterr().out
+    assert "(4 already stored; 0 attempted: 0 succeeded, 0 failed)" in capsys.readouterr().out
     conf.write_text(SLOW.format(timeout=30))  # the budget is not the trial: same ids
     assert main(argv) == 0
-    assert "(2 already stored, 2 run, 0 failed; 2 of those run had failed before)" in (
-        capsys.readouterr().out
-    )
+    line = "(2 already stored; 2 attempted: 2 succeeded, 0 failed; 2 of those attempted had"
+    assert line + " failed before)" in capsys.readouterr().out
     store = Store(out / "results.sqlite")
     rows = store.rows("planning")
     assert len(rows) == 4 and all(r["ok"] for r in rows)
@@ -200,3 +216,14 @@ def test_a_stored_finished_row_is_never_replaced(tmp_path):
     rows = {r["trial_id"]: (r["ok"], r["outcome"]) for r in store.rows("match")}
     assert rows == {"t": (1, "hit"), "u": (1, "timeout")}
     assert store.done() == {"t", "u"} and store.failed() == set()
+
+
+def test_every_row_records_when_it_was_stored_in_utc(tmp_path, stored):
+    from datetime import UTC, datetime, timedelta
+
+    rows = _rows(stored, tmp_path)
+    assert len(rows) == 48
+    for row in rows:
+        created = datetime.fromisoformat(row["created"])
+        assert created.utcoffset() == timedelta(0)
+        assert abs(datetime.now(UTC) - created) < timedelta(days=1)  # stored by this test run

@@ -67,7 +67,8 @@ class Row:
     error: str | None = None
     config_hash: str | None = None
     versions: str | None = None
-    created: float | None = None
+    #: when the row was stored: UTC, ISO 8601 (``2026-01-31T12:00:00.000+00:00``)
+    created: str | None = None
     wall: float | None = None
 
     @classmethod

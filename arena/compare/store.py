@@ -12,7 +12,7 @@ import json
 import shutil
 import sqlite3
 import tempfile
-import time
+from datetime import UTC, datetime
 from pathlib import Path
 
 from arena_planners.arena.compare.rows import ROWS, Row
@@ -102,7 +102,8 @@ class Store:
         """Store one trial's row and commit it. A stored failure of the same trial is
         replaced; a stored finished row is kept (a duplicate is ignored)."""
         data = row.as_dict()
-        data.setdefault("created", time.time())
+        if data.get("created") is None:
+            data["created"] = datetime.now(UTC).isoformat(timespec="milliseconds")
         self._insert(row.kind, data)
 
     def _insert(self, kind: str, data: dict) -> None:
@@ -147,30 +148,56 @@ def _advice(path: Path) -> str:
 _PROBE = 1000
 
 
+class NothingRecovered(StoreError):
+    """:func:`recover` found no readable row (and wrote nothing)."""
+
+
 def recover(src: str | Path, dst: str | Path) -> dict[str, int]:
     """Copy every row of a (damaged) results database ``src`` that can still be read into
     a fresh database ``dst``, row by row so one bad page loses only its own rows; returns
-    the rows kept per table. ``src`` is opened read-only and left as it is."""
+    the rows kept per table. ``src`` is opened read-only and left as it is. When nothing
+    can be read, or the copy fails, ``dst`` is not written (nor its folder made)."""
     src, dst = Path(src), Path(dst)
     if not src.is_file():
         raise StoreError(f"{src}: no such file")
     if dst.exists():
         raise StoreError(f"{dst}: already exists; give another --out")
-    out = Store(dst)
+    made = [p for p in reversed(dst.parents) if not p.exists()]  # the folders we create
+    partial = dst.with_name(f".{dst.name}.recovering")
     kept = dict.fromkeys(TABLES, 0)
-    with tempfile.TemporaryDirectory() as tmp:
-        readable = _with_magic(src, Path(tmp) / src.name)
-        old = sqlite3.connect(f"file:{readable.resolve()}?mode=ro", uri=True)
+    try:
+        out = Store(partial)
         try:
-            for table in TABLES:
-                for data in _readable_rows(old, table):
-                    if data.get("trial_id"):
-                        out._insert(table, data)
-                        kept[table] += 1
+            with tempfile.TemporaryDirectory() as tmp:
+                readable = _with_magic(src, Path(tmp) / src.name)
+                old = sqlite3.connect(f"file:{readable.resolve()}?mode=ro", uri=True)
+                try:
+                    for table in TABLES:
+                        for data in _readable_rows(old, table):
+                            if data.get("trial_id"):
+                                out._insert(table, data)
+                                kept[table] += 1
+                finally:
+                    old.close()
         finally:
-            old.close()
             out.close()
+        if not any(kept.values()):
+            raise NothingRecovered(f"nothing in {src} could be read; {dst} was not written")
+        partial.replace(dst)
+    except BaseException:
+        for leftover in (partial, *(partial.with_name(partial.name + x) for x in _SIDECARS)):
+            leftover.unlink(missing_ok=True)
+        for folder in reversed(made):
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+        raise
     return kept
+
+
+#: the files SQLite may keep beside a database
+_SIDECARS = ("-journal", "-wal", "-shm")
 
 
 #: the first 16 bytes of every SQLite database file

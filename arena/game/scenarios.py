@@ -6,6 +6,7 @@ give the same scenario on every machine.
 
 from __future__ import annotations
 
+import inspect
 import math
 import zlib
 from collections.abc import Callable
@@ -28,6 +29,14 @@ _MAX_TRIES = 10_000
 def families() -> list[str]:
     """Names of the scenario families, for :func:`generate`."""
     return list(_FAMILIES)
+
+
+def describe(family: str) -> str:
+    """What ``family`` draws, in whole sentences: its generator's first paragraph."""
+    if family not in _FAMILIES:
+        raise ValueError(f"unknown scenario family {family!r}; known: {families()}")
+    doc = inspect.getdoc(_FAMILIES[family]) or ""
+    return " ".join(doc.split("\n\n")[0].split())
 
 
 def generate(family: str, seed: int) -> Scenario:

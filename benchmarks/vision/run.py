@@ -77,6 +77,7 @@ def stages(family: str, style: str, n: int = 200) -> dict:
     classes = perception._Classes(palette, "A")
     times: dict[str, list[float]] = {k: [] for k in ("gain", "grid", "discs", "total")}
     inside = {"classify": 0.0, "circles": 0.0}
+    calls = dict.fromkeys(inside, 0)  # how often perceive called each step: a count
     for k in inside:
         times[k] = []
     general = regions = 0
@@ -88,6 +89,7 @@ def stages(family: str, style: str, n: int = 200) -> dict:
             t = time.perf_counter()
             out = real[name](*args)
             inside[spies[name]] += time.perf_counter() - t
+            calls[spies[name]] += 1
             return out
 
         return call
@@ -119,6 +121,7 @@ def stages(family: str, style: str, n: int = 200) -> dict:
         regions += scene.stats["regions"]
     out = {k: float(np.median(v)) for k, v in times.items()}
     out["general"] = general / max(regions, 1)
+    out |= {f"calls_{k}": v for k, v in calls.items()}
     return out
 
 
