@@ -83,12 +83,12 @@ def test_the_readme_command_runs_the_notebook_from_another_folder(databases, kin
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-3000:]
     page = (home / "arena-results" / "analysis.html").read_text()
-    assert str(databases[kind]) in page  # it read this database, not another
+    assert f"reading {databases[kind]}" in page  # it read this database, and says so
     assert "Traceback" not in page and "jp-RenderedText" in page  # printed, no error
     assert len(re.findall(r'<img[^>]+src="data:image/png', page)) == PLOTS[kind]
 
 
-def test_find_results_looks_in_the_shells_folder_and_above(tmp_path, monkeypatch):
+def test_find_results_looks_here_and_in_the_shells_folder_only(tmp_path, monkeypatch):
     db = tmp_path / "arena-results" / "results.sqlite"
     db.parent.mkdir()
     Store(db).close()
@@ -97,12 +97,42 @@ def test_find_results_looks_in_the_shells_folder_and_above(tmp_path, monkeypatch
     monkeypatch.delenv("ARENA_RESULTS", raising=False)
     monkeypatch.chdir(below)
     monkeypatch.setenv("PWD", "/nonexistent")
-    assert find_results() == db  # two folders up
+    # another folder's database two folders up is not taken for this one's
+    with pytest.raises(FileNotFoundError, match=r"no results database .* in .*deeper or /nonexi"):
+        find_results()
+    monkeypatch.setenv("PWD", str(tmp_path))  # a shell in that folder
+    assert find_results() == db
     monkeypatch.setenv("ARENA_RESULTS", "elsewhere.sqlite")
     with pytest.raises(FileNotFoundError, match="no results database 'elsewhere.sqlite'"):
         find_results()
     (tmp_path / "elsewhere.sqlite").write_bytes(db.read_bytes())
     assert find_results() == tmp_path / "elsewhere.sqlite"
+    assert find_results(db) == db  # a path given wins
+
+
+def test_the_notebook_stops_with_a_message_when_its_database_is_missing(tmp_path, databases):
+    # the parent folder holds a database; the notebook must not read it for this one's
+    home = databases["both"].parent.parent / "empty"
+    home.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "ARENA_RESULTS"}
+    env["PWD"] = str(home)
+    done = subprocess.run(
+        [_jupyter(), "nbconvert", "--to", "html", "--execute", str(NOTEBOOK),
+         "--output-dir", str(tmp_path)],
+        cwd=home, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode != 0
+    assert "stopped: no results database 'arena-results/results.sqlite'" in done.stderr
+
+
+def test_the_notebook_names_its_database_in_a_parameters_cell():
+    import json
+
+    cells = json.loads(NOTEBOOK.read_text())["cells"]
+    tagged = [c for c in cells if "parameters" in c["metadata"].get("tags", [])]
+    assert len(tagged) == 1 and "RESULTS = None" in "".join(tagged[0]["source"])
+    later = "".join("".join(c["source"]) for c in cells[cells.index(tagged[0]) + 1 :])
+    assert "find_results(RESULTS)" in later and 'print(f"reading {DB}' in later
 
 
 def test_load_results_gives_every_column_for_an_empty_or_older_database(tmp_path):

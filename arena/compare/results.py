@@ -22,24 +22,25 @@ ENV = "ARENA_RESULTS"
 
 def find_results(path: str | Path | None = None) -> Path:
     """The results database to analyse: ``path``, else ``$ARENA_RESULTS``, else
-    ``arena-results/results.sqlite``. A relative path is looked up from the working
-    directory, then from each folder above it, then from ``$PWD`` (the shell's folder: a
-    notebook's kernel runs in the notebook's folder, not where it was started)."""
+    ``arena-results/results.sqlite``. A relative path is looked up in the working directory,
+    then in ``$PWD`` (the shell's folder: a notebook's kernel runs in the notebook's folder,
+    not where Jupyter was started), and nowhere else: a missing database is an error, not
+    another folder's."""
     given = Path(path or os.environ.get(ENV) or DEFAULT).expanduser()
     if given.is_absolute():
-        candidates = [given]
+        folders = [given.parent]
     else:
-        here = Path.cwd()
-        folders = [here, *here.parents]
-        if os.environ.get("PWD"):
-            folders.insert(1, Path(os.environ["PWD"]))
-        candidates = [folder / given for folder in folders]
-    for candidate in candidates:
+        folders = [Path.cwd()]
+        if os.environ.get("PWD") and Path(os.environ["PWD"]) != folders[0]:
+            folders.append(Path(os.environ["PWD"]))
+    for folder in folders:
+        candidate = folder / given.name if given.is_absolute() else folder / given
         if candidate.is_file():
             return candidate
+    where = " or ".join(str(f) for f in folders)
     raise FileNotFoundError(
-        f"no results database {str(given)!r} in {candidates[0].parent} or above it; run "
-        f"`arena compare` first, or set {ENV} to a results.sqlite"
+        f"no results database {str(given)!r} in {where}; run `arena compare` there first, "
+        f"or give the path (the notebook's RESULTS, or ${ENV})"
     )
 
 
