@@ -1,10 +1,39 @@
+import importlib.abc
+import importlib.machinery
 import sqlite3
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from arena_planners.arena import Scenario
 from arena_planners.arena.match import STAGES
+
+ROOT = Path(__file__).resolve().parents[1]
+FOLDERS = ("core", "planners", "vision", "control", "arena")
+
+
+class _NamespaceOnly(importlib.abc.MetaPathFinder):
+    """Refuse to import the repository's folders by their bare names. pytest puts the
+    checkout on ``sys.path``, where ``import arena`` would find the source folder; a user
+    has only the installed ``arena_planners``, so a bare name (or a string such as
+    ``resources.files("arena")``) must fail here as it fails for them."""
+
+    def find_spec(self, name, path=None, target=None):
+        if path is not None or name not in FOLDERS:
+            return None
+        spec = importlib.machinery.PathFinder.find_spec(name)
+        origin = Path(spec.origin) if spec is not None and spec.origin else None
+        if origin is not None and origin.is_relative_to(ROOT):
+            raise ImportError(
+                f"{name!r} is a folder of the repository, not an import name: use "
+                f"arena_planners.{name}"
+            )
+        return None  # another package of that name (python-control's `control`) is fine
+
+
+sys.meta_path.insert(0, _NamespaceOnly())
 
 
 def make_scenario(a=(150.0, 240.0, 0.0), b=(490.0, 240.0, np.pi), obstacles=(), colours=None):

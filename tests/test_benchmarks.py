@@ -1,4 +1,4 @@
-"""The benchmark scripts' own bookkeeping (their figures go into the README)."""
+"""The benchmark scripts' own bookkeeping (their figures go into docs/benchmarks/)."""
 
 import importlib.util
 from pathlib import Path

@@ -3,6 +3,7 @@
 import dataclasses
 import re
 import tomllib
+from pathlib import Path
 
 import pytest
 import tomli_w
@@ -125,3 +126,18 @@ def test_every_run_key_is_read():
     config = cfg.parse(text)
     assert cfg.run_keys() == {"trial_timeout", "workers", "out", "imports"}
     assert (config.trial_timeout, config.workers, config.out, config.imports) == (12.0, 3, "r", ())
+
+
+def _documented(section: str) -> set[str]:
+    """The keys in the first column of the config reference's table under ``section``."""
+    page = (Path(__file__).resolve().parents[1] / "docs" / "guide" / "config.md").read_text()
+    body = page.split(f"## {section}", 1)[1].split("\n## ", 1)[0]
+    return set(re.findall(r"^\| `(\w+)` \|", body, re.M))
+
+
+def test_the_config_reference_names_every_key_and_no_other():
+    assert _documented("`[run]`") == cfg.run_keys()
+    assert _documented("`[[experiment]]`") == cfg.experiment_keys("planning") | (
+        cfg.experiment_keys("match")
+    )
+    assert _documented("Teams") == cfg.team_keys()

@@ -1,4 +1,4 @@
-"""The layers, as the README's Architecture section draws them, checked on the import graph.
+"""The layers, as docs/architecture.md draws them, checked on the import graph.
 
 - ``core`` (geometry, the registry) imports nothing of the project;
 - ``planners``, ``vision`` and ``control`` are leaves: none imports another, or ``arena``;

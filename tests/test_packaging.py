@@ -5,6 +5,8 @@ import sysconfig
 import tomllib
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("core", "planners", "vision", "control", "arena")
 
@@ -42,3 +44,13 @@ def test_the_installed_distribution_has_one_top_level_import_name():
     assert tops <= {"arena_planners"}, tops
     entry = {e.name: e.value for e in dist.entry_points}["arena"]
     assert entry == "arena_planners.arena.cli:main"
+
+
+def test_a_bare_folder_name_does_not_import_in_the_tests():
+    # pytest puts the checkout on sys.path; the conftest's guard makes a bare name fail here
+    # as it fails for a user (a string such as resources.files("arena") included)
+    import importlib
+
+    for name in FOLDERS:
+        with pytest.raises(ImportError, match=f"use arena_planners.{name}"):
+            importlib.import_module(name)

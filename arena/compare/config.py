@@ -136,7 +136,7 @@ class Config:
 
 def default_text() -> str:
     """The embedded default config's TOML text."""
-    return resources.files("arena").joinpath("data/default.toml").read_text()
+    return resources.files("arena_planners.arena").joinpath("data/default.toml").read_text()
 
 
 def load(path: str | Path | None = None) -> Config:
