@@ -9,36 +9,11 @@ from arena_planners.arena.compare import config as cfg
 from arena_planners.arena.compare import runner
 from arena_planners.arena.compare.store import Store
 
+from .conftest import SMALL_CONFIG
+
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 BLOCKS = re.findall(r"```(\w+)\n(.*?)```", README, re.S)
-
-TINY = """
-[[experiment]]
-name = "plan"
-kind = "planning"
-families = ["course"]
-seeds = 2
-time_limit = 0.2
-planners = ["asia", { name = "rrtconnect", params = { max_checks = 400 } }]
-
-[[experiment]]
-name = "duel"
-kind = "match"
-families = ["course"]
-seeds = [1]
-time_limit = 3.0
-
-[[experiment.attackers]]
-name = "asia"
-planner = "asia"
-perception = "truth"
-
-[[experiment.hiders]]
-name = "idle"
-tactic = "idle"
-perception = "truth"
-"""
 
 
 def test_the_readme_is_a_guide_of_at_most_15000_characters():
@@ -69,7 +44,7 @@ def a_users_folder(tmp_path, monkeypatch):
     (body,) = [b for lang, b in BLOCKS if lang == "toml" and 'name = "my-map"' in b]
     (tmp_path / "my-map.toml").write_text(body)
     store = Store(tmp_path / "arena-results" / "results.sqlite")
-    runner.run(cfg.parse(TINY), store, workers=1, quiet=True)
+    runner.run(cfg.parse(SMALL_CONFIG), store, workers=2, quiet=True)
     store.close()
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("PWD", str(tmp_path))
