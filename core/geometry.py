@@ -170,6 +170,14 @@ def tangent_angles(px: float, py: float, cx: float, cy: float, r: float) -> tupl
     return phi, (math.acos(r / d) if d > r else 0.0)
 
 
+def disc_free(p, discs: np.ndarray, radius: float = 0.0, slack: float = 1e-6) -> bool:
+    """Whether a disc of ``radius`` at point ``p`` keeps clear of every disc of ``discs``
+    (``(N, 3)``: x, y, r), touching allowed to within ``slack`` px."""
+    discs = np.asarray(discs, dtype=float).reshape(-1, 3)
+    gaps = np.hypot(discs[:, 0] - float(p[0]), discs[:, 1] - float(p[1]))
+    return bool(np.all(gaps >= discs[:, 2] + radius - slack))
+
+
 def disc_free_mask(width: int, height: int, discs: np.ndarray) -> np.ndarray:
     """``(height, width)`` bool: True where a pixel's centre lies outside every disc
     ``x, y, r`` of ``discs`` ``(N, 3)`` (pixel ``(i, j)`` has its centre at

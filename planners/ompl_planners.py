@@ -17,7 +17,7 @@ Facts about OMPL 2.0.1's Python bindings that shape it:
   caller: ``plan()`` costs about 0.02 ms above the planning itself. A crash inside OMPL
   would then take the caller down, which is why isolation is there to be asked for:
   ``"worker"`` plans in a warm helper process that outlives one plan
-  (:mod:`planners.isolation`; 0.4-1.2 ms a plan on 2 cores, the two wake-ups across
+  (:mod:`core.isolation`; 0.4-1.2 ms a plan on 2 cores, the two wake-ups across
   processes; a crash or a hang is then a failed plan and a new helper answers the next),
   ``"fork"`` in a fresh child of that helper for every plan (about 5 ms). The comparison
   harness needs neither: each of its trials runs in a process of its own, so a crash there
@@ -39,7 +39,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from arena_planners.planners import isolation
+from arena_planners.core import isolation
 from arena_planners.planners.base import Planner, failed_plan
 from arena_planners.planners.collision import CollisionChecker
 from arena_planners.planners.problem import Plan, Problem, path_length
@@ -218,7 +218,7 @@ def _isolation_mode(isolate: bool | str) -> str:
 def run(fn, args: tuple, problem: Problem, isolate: str):
     """``fn(*args)``, OMPL work for ``problem``, where ``isolate`` says: in this process
     (one at a time, OMPL's log level left as it was) or in the helper process
-    (:func:`planners.isolation.call`, which raises ``IsolationError`` for a crash or hang)."""
+    (:func:`core.isolation.call`, which raises ``IsolationError`` for a crash or hang)."""
     if isolate != "none":
         return isolation.call(fn, args, helper_timeout(problem), _PRELOAD, isolate == "fork")
     level = ou.getLogLevel()

@@ -4,7 +4,7 @@ The same step the OMPL planners take by default (vertex reduction, shortcuts, B-
 smoothing where the path stays valid), for paths from ASIA, the tangent graph, CasADi or
 a user's planner, so that every planner can be compared simplified. Seeded by the problem,
 it runs where the inner planner's OMPL plans would (its ``isolate``: this process unless
-it asks for the helper process of :mod:`planners.isolation`); the result is kept only if
+it asks for the helper process of :mod:`core.isolation`); the result is kept only if
 it passes the exact check and is no longer.
 """
 

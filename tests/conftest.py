@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from arena_planners.arena import Scenario
-from arena_planners.arena.match import STAGES
+from arena_planners.arena.match_spec import STAGES
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("core", "planners", "vision", "control", "arena")

@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 def child_runs_while_lock_held(guard, in_child: Callable[[], bool], seconds: float) -> bool:
     """Whether a child forked while another thread holds ``guard.lock`` (a
-    :class:`planners.isolation.ForkSafeLock`) runs ``in_child`` to a true answer within
+    :class:`core.isolation.ForkSafeLock`) runs ``in_child`` to a true answer within
     ``seconds``; a child still waiting then is killed (and the answer is ``False``)."""
     held, release = threading.Event(), threading.Event()
 

@@ -5,7 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from arena_planners.arena import tactics
+from arena_planners.arena.agents import tactics
+from arena_planners.arena.agents.hiding import hide_pose, perpendicular_foot, report_hide_point
+from arena_planners.arena.agents.tactic import Observation
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.arena.game.scenarios import generate
 from arena_planners.arena.game.shadow import (
@@ -14,8 +16,6 @@ from arena_planners.arena.game.shadow import (
     shadow_halfplanes,
     viewpoints,
 )
-from arena_planners.arena.hiding import hide_pose, perpendicular_foot, report_hide_point
-from arena_planners.arena.tactics import Observation
 from arena_planners.core.geometry import rectangle_point_distance
 
 SPEC = RobotSpec()

@@ -1,4 +1,4 @@
-"""Calls through the planning helper (planners.isolation): fresh children and the warm
+"""Calls through the planning helper (core.isolation): fresh children and the warm
 worker."""
 
 import operator
@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from arena_planners.planners import isolation
+from arena_planners.core import isolation
 
 
 def crash():
@@ -99,7 +99,7 @@ def test_a_warm_crash_or_overrun_is_an_error_and_a_new_helper_answers_next():
 
 
 def test_the_fallback_fork_gives_the_same_answers(monkeypatch):
-    monkeypatch.setattr(isolation, "_zygote", lambda preload: None)
+    monkeypatch.setattr(isolation, "_helper", lambda preload: None)
     assert isolation.call(operator.add, (2, 3), 10.0) == 5
     with pytest.raises(KeyError):
         isolation.call(fails, (), 10.0)
@@ -118,4 +118,4 @@ def test_a_child_forked_while_another_thread_holds_the_lock_can_adopt():
         isolation.adopt()
         return True
 
-    assert child_runs_while_lock_held(isolation._zygotes_guard, adopts, 10.0)
+    assert child_runs_while_lock_held(isolation._helpers_guard, adopts, 10.0)

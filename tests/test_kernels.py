@@ -2,7 +2,7 @@
 a kernel reads one).
 
 The twins (``vision.reference``, ``arena.game.render.*_reference``,
-``arena.tactics.line_free_reference``) say what each kernel computes in array operations;
+``arena.agents.tactics.line_free_reference``) say what each kernel computes in array operations;
 a kernel that drifted from its meaning fails here.
 """
 
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from arena_planners.arena import World, render
+from arena_planners.arena.agents.sight import _line_free, line_free_reference
 from arena_planners.arena.game import render as render_mod
 from arena_planners.arena.game.scenarios import generate
-from arena_planners.arena.tactics import _line_free, line_free_reference
 from arena_planners.core.geometry import disc_free_mask
 from arena_planners.vision import (
     components,

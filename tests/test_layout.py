@@ -18,7 +18,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("core", "planners", "vision", "control", "arena")
-AGENTS = {"tactics", "hiding", "recovery", "manoeuvre", "navigation", "match", "env"}
+AGENTS = {"agents", "match", "match_spec", "env"}
 
 
 def modules(package: str) -> dict[str, Path]:
@@ -119,7 +119,7 @@ def test_arena_layers_point_one_way():
 def test_the_layout_test_sees_the_layers():
     # a guard on the guard: the graph it walks has the edges it is about
     match = imports(ROOT / "arena" / "match.py", "arena.match")
-    assert "arena.game.world" in match and "arena.navigation" in match
+    assert "arena.game.world" in match and "arena.agents.agent" in match
     runner = imports(ROOT / "arena" / "compare" / "runner.py", "arena.compare.runner")
     assert "arena.compare.rows" in runner
 
@@ -132,3 +132,55 @@ def test_angles_are_wrapped_in_one_place(package):
     for name, path in modules(package).items():
         for n, line in enumerate(path.read_text().splitlines(), 1):
             assert not _WRAP.search(line), f"{name}:{n} wraps an angle: use core.geometry"
+
+
+#: what the results layer may not load: the planners, the controllers, vision, the solvers
+#: and the compiler
+HEAVY = ("ompl", "casadi", "numba", "fcl", "cv2")
+
+
+def test_opening_results_loads_no_planner_solver_or_compiler(tmp_path):
+    # in a fresh process: open a results database, read its rows into pandas, build the
+    # summary line of a sweep
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from arena_planners.arena.compare.store import Store\n"
+        "from arena_planners.arena.compare.results import load_results\n"
+        f"store = Store({str(tmp_path / 'r.sqlite')!r})\n"
+        "store.rows('planning'), store.rows('match')\n"
+        "store.close()\n"
+        f"load_results({str(tmp_path / 'r.sqlite')!r})\n"
+        f"print(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r}))\n"
+        "print(sorted(m for m in sys.modules if m.startswith('arena_planners.') and m.split('.')[1]"
+        " in ('planners', 'control', 'vision')))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.splitlines()
+    assert out == ["[]", "[]"]
+
+
+def _module_level_imports(path: Path) -> set[str]:
+    """What importing ``path`` imports itself: its top-level import statements (not those
+    inside functions, nor under ``if TYPE_CHECKING:``)."""
+    found = set()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            found.add(node.module or "")
+            found |= {f"{node.module}.{a.name}" for a in node.names}
+    return found
+
+
+def test_value_modules_import_nothing_heavy():
+    # the team, the match's spec and the rows are values: no planner, solver or kernel
+    for rel in ("arena/agents/team.py", "arena/match_spec.py", "arena/compare/rows.py",
+                "arena/compare/store.py", "arena/compare/results.py"):  # fmt: skip
+        found = _module_level_imports(ROOT / rel)
+        ours = {m.split(".")[1] for m in found if m.startswith(NAMESPACE + ".")}
+        assert not {top(m) for m in found} & set(HEAVY), rel
+        assert not ours & {"planners", "control", "vision"}, rel

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from arena_planners.arena import RobotSpec
-from arena_planners.arena.manoeuvre import HELD, Manoeuvre, Stall, left_to_go
-from arena_planners.arena.match import MatchSpec, Team, _turn_left, play
-from arena_planners.arena.recovery import clearance, edge_clearance, turning_room
-from arena_planners.arena.tactics import Decision, Observation
+from arena_planners.arena.agents.manoeuvre import HELD, Manoeuvre, Stall, left_to_go
+from arena_planners.arena.agents.recovery import clearance, edge_clearance, turning_room
+from arena_planners.arena.agents.safety import turn_to_make
+from arena_planners.arena.agents.tactic import Decision, Observation
+from arena_planners.arena.match import MatchSpec, Team, play
 from arena_planners.control import DiffDrive, TwoWayFollower, integrate
 from arena_planners.control.two_way_follower import stretches
 
@@ -164,16 +165,16 @@ def test_a_turn_not_found_is_not_planned_again_from_the_same_spot():
 def test_turn_left_is_the_arc_the_far_corners_have_yet_to_swing():
     spec = RobotSpec()
     obs = Observation(np.array([300.0, 240.0, 0.0]), None, (), np.zeros((0, 3)), None, IMAGE, 0)
-    turn = _turn_left(spec, obs, Decision(np.array([300.0, 240.0, 1.0]), 0.0))
+    turn = turn_to_make(spec, obs, Decision(np.array([300.0, 240.0, 1.0]), 0.0))
     assert turn == (1.0, pytest.approx(spec.circumscribed_radius))
     # the shorter way round: 2 pi - 4 rad
-    turn = _turn_left(spec, obs, Decision(np.array([300.0, 240.0, 4.0]), 0.0))
+    turn = turn_to_make(spec, obs, Decision(np.array([300.0, 240.0, 4.0]), 0.0))
     assert turn[1] == pytest.approx((2 * math.pi - 4.0) * spec.circumscribed_radius)
     # a goal elsewhere, one without a heading, or a turn that is done: no turn to make
-    assert _turn_left(spec, obs, Decision(np.array([310.0, 240.0, 1.0]), 0.0)) is None
-    assert _turn_left(spec, obs, Decision(np.array([300.0, 240.0]), 0.0)) is None
-    assert _turn_left(spec, obs, Decision(np.array([300.0, 240.0, 0.01]), 0.0)) is None
-    assert _turn_left(spec, obs, Decision(None, 0.0)) is None
+    assert turn_to_make(spec, obs, Decision(np.array([310.0, 240.0, 1.0]), 0.0)) is None
+    assert turn_to_make(spec, obs, Decision(np.array([300.0, 240.0]), 0.0)) is None
+    assert turn_to_make(spec, obs, Decision(np.array([300.0, 240.0, 0.01]), 0.0)) is None
+    assert turn_to_make(spec, obs, Decision(None, 0.0)) is None
 
 
 def test_a_manoeuvre_held_where_it_is_ends():

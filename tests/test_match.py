@@ -172,7 +172,7 @@ def test_env_rewards_are_zero_sum_on_a_hit():
 
 
 def test_nearest_free_point_leaves_overlapping_discs():
-    from arena_planners.arena.navigation import nearest_free
+    from arena_planners.arena.agents.navigation import nearest_free
 
     discs = np.array([[300.0, 240.0, 35.5], [360.0, 240.0, 35.5]])  # inflated, they overlap
     q = nearest_free(np.array([330.0, 240.0]), discs, 45.0, (0, 0, 640, 480))
@@ -183,10 +183,10 @@ def test_nearest_free_point_leaves_overlapping_discs():
 def test_a_near_goal_in_plain_view_is_driven_to_straight():
     # by the image's edge, outside the bounds the planners keep for turning anywhere
     from arena_planners import control
+    from arena_planners.arena.agents.navigation import Navigator
+    from arena_planners.arena.agents.tactic import Decision, Observation
     from arena_planners.arena.game.robot import RobotSpec
     from arena_planners.arena.match import MatchCounts
-    from arena_planners.arena.navigation import Navigator
-    from arena_planners.arena.tactics import Decision, Observation
 
     team = Team("hide", "asia", perception="truth")
     nav = Navigator(team, RobotSpec(), control.make("pi"))

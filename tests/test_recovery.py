@@ -7,9 +7,7 @@ import numpy as np
 import pytest
 
 from arena_planners.arena import RobotSpec
-from arena_planners.arena.game.footprint import FootprintCollider
-from arena_planners.arena.match import MatchSpec, Team, play
-from arena_planners.arena.recovery import (
+from arena_planners.arena.agents.recovery import (
     Recovery,
     best_move,
     clearance,
@@ -18,6 +16,8 @@ from arena_planners.arena.recovery import (
     keep_inside,
     turning_room,
 )
+from arena_planners.arena.game.footprint import FootprintCollider
+from arena_planners.arena.match import MatchSpec, Team, play
 from arena_planners.control import integrate
 
 SPEC = RobotSpec()
@@ -128,7 +128,7 @@ def test_a_robot_that_would_be_pinned_turns_round_clear_of_the_obstacles():
 
 
 def test_clearance_keeps_a_turn_off_an_obstacle():
-    from arena_planners.arena.recovery import Clearance, clearance
+    from arena_planners.arena.agents.recovery import Clearance, clearance
 
     # an obstacle below the tail: turning in place (the tail swinging down) would hit it
     pose = np.array([300.0, 240.0, 0.0])

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from arena_planners import control
-from arena_planners.arena import Scenario, tactics
+from arena_planners.arena import Scenario
+from arena_planners.arena.agents import tactics
 from arena_planners.arena.match import MatchSpec, Team, play
 from arena_planners.core import Registry
 

@@ -7,17 +7,17 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from arena_planners.arena import tactics
-from arena_planners.arena.game.laser import cast
-from arena_planners.arena.game.robot import RobotSpec
-from arena_planners.arena.recovery import clearance, edge_clearance
-from arena_planners.arena.tactics import (
+from arena_planners.arena.agents import tactics
+from arena_planners.arena.agents.recovery import clearance, edge_clearance
+from arena_planners.arena.agents.tactics import (
     Observation,
     hide_point,
     in_shadow,
     line_free,
     perpendicular_foot,
 )
+from arena_planners.arena.game.laser import cast
+from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.core.geometry import rectangle_point_distance
 
 BOUNDS = (0.0, 0.0, 640.0, 480.0)

@@ -22,9 +22,9 @@ from importlib import resources
 from pathlib import Path
 
 from arena_planners import control, planners
-from arena_planners.arena import tactics
+from arena_planners.arena.agents import tactics
 from arena_planners.arena.game import scenarios
-from arena_planners.arena.match import MAX_NOISE, PERCEPTIONS, Team
+from arena_planners.arena.match_spec import MAX_NOISE, PERCEPTIONS, Team
 
 KINDS = ("planning", "match")
 PLANNING, MATCH = KINDS

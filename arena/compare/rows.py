@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, field, fields
 from importlib import metadata
 from typing import Any, ClassVar
 
-from arena_planners.arena.match import (
+from arena_planners.arena.match_spec import (
     STAGES as STAGES,  # each timed per tick into an ``ms_<stage>`` field
 )
 

@@ -27,7 +27,7 @@ from arena_planners.arena.compare.config import Config, add_import_path, budgete
 from arena_planners.arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRow, Row, versions
 from arena_planners.arena.compare.store import Store
 from arena_planners.arena.compare.trials import label, trials
-from arena_planners.planners import isolation
+from arena_planners.core import isolation
 
 
 def run_trial(trial: dict) -> Row:
@@ -87,7 +87,7 @@ def _warm_kernels() -> None:
     if _warm:
         return
     from arena_planners import vision
-    from arena_planners.arena import tactics
+    from arena_planners.arena.agents import tactics
     from arena_planners.arena.game.render import Camera
     from arena_planners.arena.game.scenarios import generate
     from arena_planners.arena.game.world import World

@@ -9,7 +9,7 @@ sideways to follow a shadow that swings as the attacker moves. This measures wha
 tactic for that robot can beat: a hider that moves in any direction at the robot's top
 speed (100 px/s) and turns at its top turning rate (1.65 rad/s) at once, every tick
 straight for the nearest pose whose whole footprint is hidden from the attacker's laser
-(:func:`arena.hiding.hide_pose`, 4 px inside the shadow, any heading; hidden from the
+(:func:`arena.agents.hiding.hide_pose`, 4 px inside the shadow, any heading; hidden from the
 laser where it is, or, the second ghost, from anywhere it can be within 30 px where there
 is such a pose), never planning,
 never stopping to turn; the attacker is the real one (rrtconnect, PI, ground truth). Each
@@ -28,7 +28,7 @@ from multiprocessing import get_context
 import numpy as np
 
 import arena_planners.arena.match as match
-from arena_planners.arena import hiding
+from arena_planners.arena.agents import hiding
 from arena_planners.arena.compare.metrics import wilson
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.arena.game.scenario import Scenario
@@ -80,7 +80,7 @@ class GhostWorld(World):
     def _fits(self, pose) -> bool:
         """Whether B's footprint at ``pose`` is inside the image and off the obstacles and
         the attacker."""
-        from arena_planners.arena.recovery import clearance, edge_clearance
+        from arena_planners.arena.agents.recovery import clearance, edge_clearance
 
         spec = self.specs["B"]
         w, h = self.size

@@ -16,8 +16,8 @@ import math
 import numpy as np
 
 from arena_planners import control, planners
+from arena_planners.arena.agents.tactic import Decision, Observation
 from arena_planners.arena.game.robot import RobotSpec
-from arena_planners.arena.tactics import Decision, Observation
 from arena_planners.core.geometry import wrap_angle
 
 WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc

@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from arena_planners import control, planners
+from arena_planners.arena.agents.recovery import clearance, turning_room
 from arena_planners.arena.game.robot import RobotSpec
-from arena_planners.arena.recovery import clearance, turning_room
 from arena_planners.control import integrate
 from arena_planners.core.geometry import wrap_angle
 

@@ -71,13 +71,13 @@ def call(
     ``fn`` is raised again here; a crash or an overrun raises :class:`IsolationError`.
     """
     try:
-        zygote = _zygote(preload)
+        helper = _helper(preload)
     except OSError:
-        zygote = None
-    if zygote is None:
+        helper = None
+    if helper is None:
         tag, value = fork_call(fn, args, timeout)
     else:
-        tag, value = zygote.call(fn, args, timeout, fresh)
+        tag, value = helper.call(fn, args, timeout, fresh)
     if tag == "ok":
         return value
     if tag == "raised":
@@ -85,11 +85,12 @@ def call(
     raise IsolationError(value)
 
 
-# --- the zygote ---------------------------------------------------------------------------
+# --- the helper ---------------------------------------------------------------------------
 
 
-class _Zygote:
-    """The caller's side of one zygote process."""
+class _Helper:
+    """The caller's side of one helper process (a warm worker, or a zygote that forks a
+    child per call)."""
 
     def __init__(self, preload: tuple[str, ...]):
         env = dict(os.environ)
@@ -98,7 +99,7 @@ class _Zygote:
             [
                 sys.executable,
                 "-c",
-                "import sys; from arena_planners.planners.isolation import serve; serve()",
+                "import sys; from arena_planners.core.isolation import serve; serve()",
             ]
             + list(preload),
             stdin=subprocess.PIPE,
@@ -165,7 +166,7 @@ class _Zygote:
                 return None
             chunk = os.read(fd, left)
             if not chunk:
-                raise EOFError("the zygote exited")
+                raise EOFError("the helper exited")
             chunks.append(chunk)
             left -= len(chunk)
         return b"".join(chunks)
@@ -205,62 +206,62 @@ def _renew(ref: weakref.ref) -> None:
         guard.lock = threading.Lock()
 
 
-#: one zygote per (process, thread, preload): a thread has its own, used by it alone
-_zygotes: dict[tuple[int, int, tuple[str, ...]], _Zygote] = {}
-_zygotes_guard = ForkSafeLock()
+#: one helper per (process, thread, preload): a thread has its own, used by it alone
+_helpers: dict[tuple[int, int, tuple[str, ...]], _Helper] = {}
+_helpers_guard = ForkSafeLock()
 
 
-def _zygote(preload: tuple[str, ...]) -> _Zygote | None:
+def _helper(preload: tuple[str, ...]) -> _Helper | None:
     if not hasattr(os, "fork"):
         return None
     key = (os.getpid(), threading.get_ident(), tuple(preload))
-    with _zygotes_guard.lock:
-        z = _zygotes.get(key)
+    with _helpers_guard.lock:
+        z = _helpers.get(key)
     if z is None or not z.alive():
-        z = _Zygote(tuple(preload))
-        with _zygotes_guard.lock:
-            _zygotes[key] = z
+        z = _Helper(tuple(preload))
+        with _helpers_guard.lock:
+            _helpers[key] = z
     return z
 
 
 def warm(preload: tuple[str, ...] = ()) -> None:
-    """Start this thread's zygote now (it takes a few tenths of a second), not on the
+    """Start this thread's helper now (it takes a few tenths of a second), not on the
     first :func:`call`."""
     try:
-        _zygote(tuple(preload))
+        _helper(tuple(preload))
     except OSError:
         pass
 
 
 def adopt() -> None:
     """In a child just forked (by one thread of a process that waits for it): take over
-    that thread's zygotes, so that the child's calls need not start their own."""
+    that thread's helpers, so that the child's calls need not start their own."""
     me, tid = os.getpid(), threading.get_ident()
-    with _zygotes_guard.lock:
-        mine = {k: z for k, z in _zygotes.items() if k[1] == tid and k[0] != me}
-        _zygotes.clear()
+    with _helpers_guard.lock:
+        mine = {k: z for k, z in _helpers.items() if k[1] == tid and k[0] != me}
+        _helpers.clear()
         for (_, _, preload), z in mine.items():
             z.pid, z.adopted = me, True
-            _zygotes[(me, tid, preload)] = z
+            _helpers[(me, tid, preload)] = z
 
 
 def discard() -> None:
-    """Close this thread's zygotes (after killing a child that had adopted them: its
+    """Close this thread's helpers (after killing a child that had adopted them: its
     pipes may hold half an answer)."""
     me, tid = os.getpid(), threading.get_ident()
-    with _zygotes_guard.lock:
-        gone = [k for k in _zygotes if k[0] == me and k[1] == tid]
-        zs = [_zygotes.pop(k) for k in gone]
+    with _helpers_guard.lock:
+        gone = [k for k in _helpers if k[0] == me and k[1] == tid]
+        zs = [_helpers.pop(k) for k in gone]
     for z in zs:
         z.close()
 
 
 @atexit.register
 def _close_all() -> None:
-    for z in list(_zygotes.values()):
+    for z in list(_helpers.values()):
         if z.pid == os.getpid():
             z.close()
-    _zygotes.clear()
+    _helpers.clear()
 
 
 def serve() -> None:
@@ -361,7 +362,7 @@ def fork_call(
     ``lock`` is held while forking, so that a caller can keep other threads from holding
     the import or compiler locks at that instant (a child would wait for them for ever).
     With ``where_stuck`` an overrun's reason ends with the innermost frames the child was
-    in shortly before its deadline. The child takes over this thread's zygotes
+    in shortly before its deadline. The child takes over this thread's helpers
     (:func:`adopt`), so its own OMPL plans need not start one; after an overrun they are
     closed, as the killed child may have left half an answer in their pipes.
     """
@@ -387,8 +388,8 @@ def fork_call(
     try:
         # framed, not read to end-of-file: a sibling forked meanwhile by another thread
         # may hold this pipe's write end too
-        head = _Zygote._read(read_fd, _HEADER.size, deadline)
-        body = None if head is None else _Zygote._read(read_fd, _HEADER.unpack(head)[1], deadline)
+        head = _Helper._read(read_fd, _HEADER.size, deadline)
+        body = None if head is None else _Helper._read(read_fd, _HEADER.unpack(head)[1], deadline)
     except EOFError:
         head = body = b""
     finally:
