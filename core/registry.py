@@ -7,6 +7,11 @@ parameters with the list of valid ones. ``make(name, params, offered=...)`` also
 values a caller can offer (the robot's wheel base, the control period) to every factory whose
 signature asks for them by name, and to no other: a user's own component gets what it
 declares, and a built-in one is not special.
+
+A registry given ``wrappers`` (another registry) also builds chains: ``"base+w1+w2"`` is the
+component ``base`` wrapped by ``w1`` and then ``w2`` (each wrapper's factory takes the inner
+component first, as ``inner``), each parameter going to the outermost stage that declares it.
+The planners' post-processors (``rrtconnect+trajopt``) are such a chain.
 """
 
 from __future__ import annotations
@@ -18,13 +23,19 @@ from typing import Generic, TypeVar
 
 T = TypeVar("T")
 
+#: what separates the stages of a chain
+CHAIN = "+"
+
 
 class Registry(Generic[T]):
-    """Factories of one kind of component (``kind`` names it in errors), by name."""
+    """Factories of one kind of component (``kind`` names it in errors), by name; with
+    ``wrappers``, chains of a base component and wrappers by ``+``."""
 
-    def __init__(self, kind: str, reserved: str = ""):
+    def __init__(self, kind: str, reserved: str = "", wrappers: Registry | None = None):
         self.kind = kind
-        self.reserved = reserved  # characters a name may not contain
+        self.wrappers = wrappers
+        # characters a name may not contain (a chain's separator, where there are chains)
+        self.reserved = reserved + (CHAIN if wrappers is not None and CHAIN not in reserved else "")
         self._factories: dict[str, Callable[..., T]] = {}
 
     def register(self, name: str, factory: Callable[..., T], overwrite: bool = False) -> None:
@@ -58,10 +69,20 @@ class Registry(Generic[T]):
                 f"unknown {self.kind} {name!r}; available: {self.available()}"
             ) from None
 
+    def stages(self, name: str) -> list[str]:
+        """``name``'s stages: the base component's name, then each wrapper's."""
+        if not isinstance(name, str):
+            raise TypeError(f"{self.kind} name must be a string, got {type(name).__name__}")
+        return name.split(CHAIN) if self.wrappers is not None else [name]
+
     def parameters(self, name: str) -> dict[str, object]:
         """The keyword parameters ``make(name)`` accepts, with their defaults (``None``
-        where there is none)."""
-        return dict(signature(self.factory(name)))
+        where there is none); a chain's are its stages' together."""
+        base, *wraps = self.stages(name)
+        out = dict(signature(self.factory(base)))
+        for wrap in wraps:
+            out.update({k: v for k, v in signature(self.wrappers.factory(wrap)) if k != "inner"})
+        return out
 
     def make(
         self,
@@ -71,25 +92,38 @@ class Registry(Generic[T]):
         **kwargs: object,
     ) -> T:
         """Build ``name`` with ``params`` (and ``kwargs``), each of which it must accept,
-        plus every ``offered`` value its signature names and ``params`` does not set."""
-        if not isinstance(name, str):
-            raise TypeError(f"{self.kind} name must be a string, got {type(name).__name__}")
+        plus every ``offered`` value its base component's signature names and ``params``
+        does not set. Neither mapping is changed. The component built is given its name
+        (``.name``), where it takes one: the chain's whole name, and its base the base's."""
+        base, *wraps = self.stages(name)
         chosen = {**(params or {}), **kwargs}
-        valid = self.parameters(name)
+        # each parameter goes to the outermost stage that declares it
+        per_stage: list[dict[str, object]] = []
+        for stage in reversed(wraps):
+            accepted = {k for k, _ in signature(self.wrappers.factory(stage))} - {"inner"}
+            per_stage.insert(0, {k: chosen.pop(k) for k in list(chosen) if k in accepted})
+        valid = dict(signature(self.factory(base)))
         unknown = sorted(set(chosen) - set(valid))
         if unknown:
             raise ValueError(
-                f"unknown parameters {unknown} for {self.kind} {name!r}; valid: {sorted(valid)}"
+                f"unknown parameters {unknown} for {self.kind} {name!r}; "
+                f"valid: {sorted(self.parameters(name))}"
             )
         for key, value in (offered or {}).items():
             if key in valid and key not in chosen:
                 chosen[key] = value
-        built = self.factory(name)(**chosen)
-        try:
-            built.name = name
-        except AttributeError:  # a frozen or slotted component keeps its own name
-            pass
-        return built
+        built = _named(self.factory(base)(**chosen), base)
+        for stage, stage_params in zip(wraps, per_stage, strict=True):
+            built = self.wrappers.factory(stage)(built, **stage_params)
+        return _named(built, name) if wraps else built
+
+
+def _named(component, name: str):
+    try:
+        component.name = name
+    except AttributeError:  # a frozen or slotted component keeps its own name
+        pass
+    return component
 
 
 @lru_cache(maxsize=256)

@@ -12,8 +12,9 @@ from collections.abc import Callable
 from arena_planners.core.registry import Registry
 from arena_planners.planners.base import Planner
 
-PLANNERS: Registry[Planner] = Registry("planner", reserved="+")
 POSTPROCESSORS: Registry[Planner] = Registry("post-processor", reserved="+")
+#: the planners, and their chains with post-processors (``asia+shortcut``)
+PLANNERS: Registry[Planner] = Registry("planner", wrappers=POSTPROCESSORS)
 
 
 def register(name: str, factory: Callable[..., Planner], overwrite: bool = False) -> None:
@@ -39,38 +40,11 @@ def postprocessors() -> list[str]:
 
 
 def parameters(name: str) -> dict[str, object]:
-    """The parameters ``make(name)`` accepts, with their defaults."""
-    base, *posts = _split(name)
-    out = PLANNERS.parameters(base)
-    for post in posts:
-        out.update({k: v for k, v in POSTPROCESSORS.parameters(post).items() if k != "inner"})
-    return out
+    """The parameters ``make(name)`` accepts, with their defaults (a chain's together)."""
+    return PLANNERS.parameters(name)
 
 
 def make(name: str, **params) -> Planner:
-    """Build the planner registered as ``name`` with ``params``."""
-    base, *posts = _split(name)
-    stages = [(PLANNERS, base)] + [(POSTPROCESSORS, p) for p in posts]
-    # each parameter goes to the outermost stage that declares it
-    remaining = dict(params)
-    stage_params: list[dict] = []
-    for registry, stage in reversed(stages):
-        accepted = set(registry.parameters(stage)) - {"inner"}
-        stage_params.insert(0, {k: remaining.pop(k) for k in list(remaining) if k in accepted})
-    if remaining:
-        raise ValueError(
-            f"unknown parameters {sorted(remaining)} for planner {name!r}; "
-            f"valid: {sorted(parameters(name))}"
-        )
-    planner = PLANNERS.factory(base)(**stage_params[0])
-    planner.name = base  # what a post-processor's messages call it
-    for (_, post), kwargs in zip(stages[1:], stage_params[1:], strict=True):
-        planner = POSTPROCESSORS.factory(post)(planner, **kwargs)
-    planner.name = name
-    return planner
-
-
-def _split(name: str) -> list[str]:
-    if not isinstance(name, str):
-        raise TypeError(f"planner name must be a string, got {type(name).__name__}")
-    return name.split("+")
+    """Build the planner registered as ``name`` with ``params`` (a chain: each parameter
+    goes to the outermost stage that declares it)."""
+    return PLANNERS.make(name, params)

@@ -95,3 +95,46 @@ def test_a_users_controller_and_tactic_get_what_they_ask_for(users_parts):
     assert ("obstacles", 1) in Steady.seen  # told what the team sees, as the MPC is
     assert result.notes[0][1:] == ("attacker", "laser 31.0")  # the robot's laser offset
     assert result.trajectories["A"][-1, 0] > 150.0  # and it drove
+
+
+class _Base:
+    def __init__(self, size: int = 1, speed: float = 2.0):
+        self.size, self.speed = size, speed
+
+
+class _Wrap:
+    def __init__(self, inner, size: int = 10, gain: float = 0.5):
+        self.inner, self.size, self.gain = inner, size, gain
+
+
+def _chained():
+    from arena_planners.core.registry import Registry
+
+    wrappers = Registry("wrapper")
+    wrappers.register("wrap", _Wrap)
+    things = Registry("thing", wrappers=wrappers)
+    things.register("base", _Base)
+    return things
+
+
+def test_a_chain_wraps_its_base_and_each_parameter_goes_to_the_outermost_stage():
+    things = _chained()
+    params = {"size": 7, "speed": 3.0, "gain": 0.1}
+    built = things.make("base+wrap+wrap", params)
+    assert params == {"size": 7, "speed": 3.0, "gain": 0.1}  # the caller's mapping unchanged
+    assert isinstance(built, _Wrap) and isinstance(built.inner, _Wrap)
+    assert (built.size, built.gain) == (7, 0.1)  # the outermost stage that declares them
+    assert (built.inner.size, built.inner.gain) == (10, 0.5)  # the inner wrapper's defaults
+    assert (built.inner.inner.size, built.inner.inner.speed) == (1, 3.0)  # speed: only base's
+    assert built.name == "base+wrap+wrap" and built.inner.inner.name == "base"
+    assert things.parameters("base+wrap") == {"size": 10, "speed": 2.0, "gain": 0.5}
+
+
+def test_a_chain_names_what_is_unknown():
+    things = _chained()
+    with pytest.raises(ValueError, match=r"unknown wrapper 'warp'; available: \['wrap'\]"):
+        things.make("base+warp")
+    with pytest.raises(ValueError, match=r"unknown parameters \['colour'\] for thing 'base\+wrap'"):
+        things.make("base+wrap", colour=1)
+    with pytest.raises(ValueError, match=r"without '\+'"):
+        things.register("a+b", _Base)
