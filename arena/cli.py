@@ -12,6 +12,7 @@ from pathlib import Path
 
 from arena_planners.arena.game import scenarios
 from arena_planners.arena.game.scenario import Scenario
+from arena_planners.core.defaults import ROBOT_RADIUS
 
 
 def load_scenario(name: str, seed: int) -> Scenario:
@@ -360,8 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--radius",
         type=float,
-        default=45.0,
-        help="robot radius the obstacles are inflated by, px (default 45)",
+        default=ROBOT_RADIUS,
+        help=f"robot radius the obstacles are inflated by, px (default {ROBOT_RADIUS:g})",
     )
     p.add_argument("--time-limit", type=float, default=1.0, help="seconds per planner")
     p.add_argument("--out", default="plan.png", help="output PNG (default: plan.png)")
@@ -407,7 +408,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument(f"--{role}-planner", default="rrtconnect", help="a planner name")
         p.add_argument(f"--{role}-controller", default="pi", help="pi or mpc")
         p.add_argument(f"--{role}-perception", default="vision", choices=["vision", "truth"])
-    p.add_argument("--radius", type=float, default=45.0, help="robot radius for planning, px")
+    p.add_argument(
+        "--radius", type=float, default=ROBOT_RADIUS, help="robot radius for planning, px"
+    )
     p.add_argument("--time-limit", type=float, default=60.0, help="simulated seconds")
     p.add_argument("--noise", type=float, default=0.0, help="camera noise (grey levels)")
     p.add_argument("--lighting", type=float, default=0.0, help="lighting gradient amplitude")

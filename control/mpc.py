@@ -33,6 +33,7 @@ import numpy as np
 
 from arena_planners.control.base import Controller, as_target
 from arena_planners.control.kinematics import DiffDrive, wrap_angle
+from arena_planners.core.defaults import ROBOT_RADIUS
 from arena_planners.core.geometry import segments_param, tangent_rays
 
 SCALE = 100.0  # px per NLP unit
@@ -66,7 +67,7 @@ class MPC(Controller):
     def __init__(
         self,
         obstacles: np.ndarray | None = None,
-        robot_radius: float = 45.0,
+        robot_radius: float = ROBOT_RADIUS,
         margin: float = 2.0,
         horizon: int = 20,
         step: float = 0.05,

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from arena_planners.core.defaults import IMAGE_RECT
+
 STATUSES = ("exact", "approximate", "failed", "timeout")
 #: the largest seed: OMPL's generator is seeded with ``seed + 1`` as a 32-bit integer
 MAX_SEED = 2**32 - 2
@@ -29,7 +31,7 @@ class Problem:
     start: np.ndarray
     goal: np.ndarray
     obstacles: np.ndarray
-    bounds: tuple[float, float, float, float] = (0.0, 0.0, 640.0, 480.0)
+    bounds: tuple[float, float, float, float] = IMAGE_RECT
     robot_radius: float = 0.0
     time_limit: float = 1.0
     seed: int = 0

@@ -184,3 +184,19 @@ def test_value_modules_import_nothing_heavy():
         ours = {m.split(".")[1] for m in found if m.startswith(NAMESPACE + ".")}
         assert not {top(m) for m in found} & set(HEAVY), rel
         assert not ours & {"planners", "control", "vision"}, rel
+
+
+#: the robot radius's default written out, or the image's size or rectangle
+_DEFAULTS = re.compile(
+    r"(robot_radius|RADIUS)\b[^=\n]*=\s*45(\.0)?\b|\(0(\.0)?, 0(\.0)?, 640(\.0)?, 480(\.0)?\)"
+    r"|=\s*\(640, 480\)"
+)
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_the_default_radius_and_image_are_named_once(package):
+    for name, path in modules(package).items():
+        if name == "core.defaults":
+            continue
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            assert not _DEFAULTS.search(line), f"{name}:{n}: use core.defaults"

@@ -14,6 +14,7 @@ from arena_planners.arena.game.laser import cast
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.arena.game.shadow import segment_blocked
 from arena_planners.control import aim_laser
+from arena_planners.core.defaults import ROBOT_RADIUS
 from arena_planners.core.geometry import disc_free, wrap_angle
 
 _NEAREST_AIM = 10.0  # px: a target nearer the laser than this gives no direction to aim
@@ -62,7 +63,7 @@ class Attack(Tactic):
         robot_spec: RobotSpec | None = None,
         aim_at: str = "footprint",
         inset: float = 6.0,
-        robot_radius: float = 45.0,
+        robot_radius: float = ROBOT_RADIUS,
     ):
         if aim_at not in ("footprint", "markers"):
             raise ValueError(f"aim_at must be 'footprint' or 'markers', got {aim_at!r}")

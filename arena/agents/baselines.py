@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from arena_planners.arena.agents.tactic import Decision, Observation, Tactic
+from arena_planners.core.defaults import ROBOT_RADIUS
 from arena_planners.core.geometry import disc_free
 
 
@@ -33,7 +34,7 @@ class Wander(_Roaming):
 
     name = "wander"
 
-    def __init__(self, robot_radius: float = 45.0, period: float = 8.0):
+    def __init__(self, robot_radius: float = ROBOT_RADIUS, period: float = 8.0):
         self.robot_radius, self.period = robot_radius, period
         self.reset()
 
@@ -52,7 +53,7 @@ class Flee(_Roaming):
 
     name = "flee"
 
-    def __init__(self, robot_radius: float = 45.0, samples: int = 64, period: float = 2.0):
+    def __init__(self, robot_radius: float = ROBOT_RADIUS, samples: int = 64, period: float = 2.0):
         self.robot_radius, self.samples, self.period = robot_radius, samples, period
         self.reset()
 

@@ -12,6 +12,7 @@ from arena_planners.arena.agents.hiding import report_hide_point
 from arena_planners.arena.agents.tactic import Decision, Observation, Tactic
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.arena.game.shadow import viewpoints
+from arena_planners.core.defaults import ROBOT_RADIUS
 
 
 class Hide(Tactic):
@@ -118,7 +119,7 @@ class HideReport(Tactic):
 
     name = "hide-report"
 
-    def __init__(self, robot_radius: float = 45.0):
+    def __init__(self, robot_radius: float = ROBOT_RADIUS):
         self.robot_radius = robot_radius
         self.reset()
 

@@ -8,6 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
+from arena_planners.core.defaults import IMAGE_RECT
 from arena_planners.core.geometry import point_segment_distance, segment_closest, tangent_rays
 
 
@@ -118,7 +119,7 @@ def hide_point(
     enemy,
     obstacles,
     robot_radius: float,
-    bounds: tuple[float, float, float, float] = (0, 0, 640, 480),
+    bounds: tuple[float, float, float, float] = IMAGE_RECT,
 ) -> np.ndarray | None:
     """The nearest point hidden from ``enemy`` behind one of ``obstacles``, as
     ``[x, y, theta]`` with theta facing away from the enemy (the report's figure 5.5 b);
@@ -140,7 +141,7 @@ def hide_points(
     enemy,
     obstacles,
     robot_radius: float,
-    bounds: tuple[float, float, float, float] = (0, 0, 640, 480),
+    bounds: tuple[float, float, float, float] = IMAGE_RECT,
 ) -> dict[int, np.ndarray]:
     """For each obstacle that can hide the robot, its nearest hidden point (as
     :func:`hide_point` returns it), keyed by the obstacle's index."""

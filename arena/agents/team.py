@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.core.defaults import ROBOT_RADIUS
 
 PERCEPTIONS = ("vision", "truth")
 
@@ -38,7 +39,7 @@ class Team:
     planner: str = "rrtconnect"
     controller: str = "pi"
     perception: str = "vision"
-    robot_radius: float = 45.0
+    robot_radius: float = ROBOT_RADIUS
     replan_period: float = 1.0
     replan_shift: float = 0.2
     tactic_params: dict = field(default_factory=dict)

@@ -25,6 +25,7 @@ from arena_planners import control, planners
 from arena_planners.arena.agents import tactics
 from arena_planners.arena.game import scenarios
 from arena_planners.arena.match_spec import MAX_NOISE, PERCEPTIONS, Team
+from arena_planners.core.defaults import ROBOT_RADIUS
 
 KINDS = ("planning", "match")
 PLANNING, MATCH = KINDS
@@ -67,7 +68,7 @@ class Experiment:
     #: s: a plan's limit (planning, default 0.5) or a match's simulated length (30)
     time_limit: float = field(metadata=_in(PLANNING, MATCH))
     #: px: the disc the planners inflate the obstacles by
-    robot_radius: float = field(default=45.0, metadata=_in(PLANNING))
+    robot_radius: float = field(default=ROBOT_RADIUS, metadata=_in(PLANNING))
     #: planner names, each optionally ``{ name = ..., params = {...} }``
     planners: tuple[PlannerEntry, ...] = field(default=(), metadata=_in(PLANNING))
     #: ``[[experiment.attackers]]`` teams (see :class:`Team`)
@@ -247,7 +248,7 @@ def _experiment(t: dict, where: str) -> Experiment:
     if kind == "planning":
         time_limit = _number(t.get("time_limit", 0.5), f"{where}.time_limit", lo=0.0)
         radius = _number(
-            t.get("robot_radius", 45.0), f"{where}.robot_radius", lo=0.0, strict=False,
+            t.get("robot_radius", ROBOT_RADIUS), f"{where}.robot_radius", lo=0.0, strict=False,
             hi=MAX_ROBOT_RADIUS,
         )  # fmt: skip
         entries = t.get("planners")

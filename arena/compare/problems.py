@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from arena_planners.arena.game.scenario import Scenario
+from arena_planners.core.defaults import ROBOT_RADIUS
 from arena_planners.planners import Problem
 
 #: the disc the planners inflate obstacles by when nothing else is said: half the robot's
 #: width plus a little (the circumscribed disc, ~80 px, leaves little room in 640 x 480)
-DEFAULT_RADIUS = 45.0
+DEFAULT_RADIUS = ROBOT_RADIUS
 
 
 def planning_problem(

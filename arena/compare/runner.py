@@ -28,6 +28,7 @@ from arena_planners.arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRo
 from arena_planners.arena.compare.store import Store
 from arena_planners.arena.compare.trials import label, trials
 from arena_planners.core import isolation
+from arena_planners.core.defaults import IMAGE_RECT, ROBOT_RADIUS
 
 
 def run_trial(trial: dict) -> Row:
@@ -98,7 +99,7 @@ def _warm_kernels() -> None:
     tracker.track(frame)
     scene = tracker.track(frame)
     own, enemy = world.pose("A"), world.pose("B")
-    tactics.hide_points(own, enemy, world.obstacles, 45.0, (0.0, 0.0, 640.0, 480.0))
+    tactics.hide_points(own, enemy, world.obstacles, ROBOT_RADIUS, IMAGE_RECT)
     tactics.line_free(scene.free_mask, own[:2], enemy[:2], 4.0)
     _warm = True
 

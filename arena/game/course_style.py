@@ -26,6 +26,7 @@ import numpy as np
 
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.arena.game.sprites import SPRITE_BEHIND, Sprites
+from arena_planners.core.defaults import IMAGE_SIZE
 from arena_planners.vision.palette import Palette
 
 #: the course's figures, px and RGB (measured on its sprites)
@@ -39,7 +40,7 @@ def course_sprites(
     specs: dict[str, RobotSpec] | None = None,
     palette: Palette | None = None,
     obstacle_radii: dict[str, float] | None = None,
-    size: tuple[int, int] = (640, 480),
+    size: tuple[int, int] = IMAGE_SIZE,
 ) -> Sprites:
     """The course-style images for robots of ``specs`` (default: the course's robot) in
     ``palette``'s colours, an obstacle image per colour (of ``obstacle_radii``, default

@@ -12,9 +12,9 @@ import tomli_w
 
 from arena_planners.arena.game.footprint import FootprintCollider, footprint_inside
 from arena_planners.arena.game.robot import TEAMS, RobotSpec
+from arena_planners.core.defaults import IMAGE_SIZE
 from arena_planners.vision.palette import Palette
 
-IMAGE_SIZE = (640, 480)
 #: px: the largest image side a scenario may ask for (a frame is drawn at that size)
 MAX_SIZE = 4096
 
