@@ -46,11 +46,6 @@ class PathFollower:
         (ax, ay), (bx, by) = self._xy[i - 1], self._xy[i]
         return point_segment_distance(px, py, ax, ay, bx, by)
 
-    @property
-    def waypoint(self) -> np.ndarray:
-        """The waypoint being steered to."""
-        return self.path[self.index]
-
     def command(self, pose: np.ndarray, dt: float) -> tuple[float, float]:
         """Wheel speeds ``(left, right)`` for this tick."""
         last = len(self.path) - 1

@@ -84,12 +84,12 @@ class TwoWayFollower:
             np.argmin(np.hypot(points[self._index :, 0] - x, points[self._index :, 1] - y))
         )
         self._index = near
-        left_to_go = s[-1] - s[near]
+        remaining = s[-1] - s[near]
         target = min(s[near] + self.lookahead, s[-1])
         k = min(int(np.searchsorted(s, target)), len(s) - 1)
         rx, ry, rtheta = points[k]
         # slow to a crawl towards the cusp (or the end): stop there, then change direction
-        v_r = sign * self.speed * min(1.0, 0.15 + left_to_go / 40.0)
+        v_r = sign * self.speed * min(1.0, 0.15 + remaining / 40.0)
         kappa = _curvature(points, s, k)
         w_r = abs(v_r) * kappa
         dx, dy = rx - x, ry - y

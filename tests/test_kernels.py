@@ -429,7 +429,7 @@ def test_a_disc_in_its_own_light_is_whole():
     assert np.allclose(row, want, rtol=1e-4, atol=1e-3)
 
 
-def test_vouching_for_refitted_markers():
+def test_refitted_markers_are_checked_whole_again():
     rows = np.zeros((4, len(discs.FIT_FIELDS)))
     seeds = np.column_stack([RNG.uniform(50, 500, 4), RNG.uniform(50, 400, 4), np.full(4, 16.0)])
     rows[:, :2] = seeds[:, :2] + 0.5
@@ -450,9 +450,9 @@ def test_vouching_for_refitted_markers():
         elif change == "not a marker":
             r[0, discs.FIT_MARKER] = 0
         s = seeds.copy()
-        want = ref.vouch(r, s, 12.0)
-        assert tracker._vouch(r, s, 12.0) == want == (change is None)
-        assert np.allclose(s[:, :2], r[:, :2]) == want  # vouched: the seeds move
+        want = ref.markers_whole_again(r, s, 12.0)
+        assert tracker._markers_whole_again(r, s, 12.0) == want == (change is None)
+        assert np.allclose(s[:, :2], r[:, :2]) == want  # whole again: the seeds move
 
 
 def test_what_lies_under_a_disc():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from arena_planners.arena import RobotSpec
-from arena_planners.arena.agents.manoeuvre import HELD, Manoeuvre, Stall, left_to_go
+from arena_planners.arena.agents.manoeuvre import HELD, Manoeuvre, Stall, path_remaining
 from arena_planners.arena.agents.recovery import clearance, edge_clearance, turning_room
 from arena_planners.arena.agents.safety import turn_to_make
 from arena_planners.arena.agents.tactic import Decision, Observation
@@ -86,7 +86,7 @@ def test_stall_fires_only_without_progress():
         t += 1 / 30
     assert t - t0 == pytest.approx(2.0, abs=0.05)
     assert not stall.update(t, None)
-    rest, k = left_to_go(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 20.0]]), (9.0, 1.0))
+    rest, k = path_remaining(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 20.0]]), (9.0, 1.0))
     assert (rest, k) == (pytest.approx(20.0), 1)
 
 

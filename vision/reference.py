@@ -593,8 +593,9 @@ def whole_discs(
 # --- vision.tracker ------------------------------------------------------------------------
 
 
-def vouch(rows, seeds, reach) -> bool:
-    """:func:`vision.tracker._vouch` (on a copy of ``seeds``: returns the moved seeds too)."""
+def markers_whole_again(rows, seeds, reach) -> bool:
+    """:func:`vision.tracker._markers_whole_again` (on a copy of ``seeds``: returns the
+    moved seeds too)."""
     for f, s in zip(rows.tolist(), seeds.tolist(), strict=True):
         r = math.sqrt(f[2] / math.pi) if f[2] > 0 else 0.0
         if not (

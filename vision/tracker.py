@@ -130,7 +130,7 @@ class Tracker:
             frame, self._coef, rgb, self._seeds, self._resid, _RING_BODY,
             self._classes.surfaces, -1,
         )  # fmt: skip
-        if not _vouch(rows, self._seeds, _REACH):
+        if not _markers_whole_again(rows, self._seeds, _REACH):
             return None
         objects = list(last.objects)
         found = []
@@ -193,7 +193,7 @@ def _pairs(kinds: list[str]) -> dict[str, tuple[int, int]]:
 
 
 @njit(cache=True, nogil=True)
-def _vouch(rows, seeds, reach):  # pragma: no cover - compiled
+def _markers_whole_again(rows, seeds, reach):  # pragma: no cover - compiled
     """Whether every refitted disc is its marker again, whole (not cut by the image edge,
     not partly hidden, round), of the same size and no farther than ``reach`` px; if so the
     seeds move to where the discs are now."""

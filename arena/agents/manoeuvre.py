@@ -68,11 +68,6 @@ class Manoeuvre:
         self._still: tuple[float, float, float, float] | None = None  # pose, and since
         self._no_turn: tuple | None = None  # pose, heading, obstacles of a turn not found
 
-    @property
-    def active(self) -> bool:
-        """Whether a manoeuvre is being driven."""
-        return self.follower is not None
-
     def plan(
         self,
         now: float,
@@ -265,7 +260,7 @@ _AROUND = (30.0, 60.0)
 class Stall:
     """Watches whether a robot following a path gets on along it.
 
-    ``update`` answers ``True`` when the path left to go (:func:`left_to_go`) has not
+    ``update`` answers ``True`` when the path left to go (:func:`path_remaining`) has not
     shrunk by ``min_progress`` px for ``stall_time`` s (then it starts watching afresh).
     """
 
@@ -290,7 +285,7 @@ class Stall:
         return False
 
 
-def left_to_go(path: np.ndarray, pose) -> tuple[float, int]:
+def path_remaining(path: np.ndarray, pose) -> tuple[float, int]:
     """The length of ``path`` (``(K, 2+)``) from its point nearest ``pose`` to its end, px,
     and that point's index."""
     pts = np.asarray(path, dtype=float)[:, :2]

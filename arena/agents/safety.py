@@ -18,7 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
-from arena_planners.arena.agents.manoeuvre import Manoeuvre, Stall, left_to_go
+from arena_planners.arena.agents.manoeuvre import Manoeuvre, Stall, path_remaining
 from arena_planners.arena.agents.navigation import Navigator
 from arena_planners.arena.agents.recovery import Clearance, Recovery, edge_escape, keep_inside
 from arena_planners.arena.agents.tactic import Decision, Observation
@@ -186,7 +186,7 @@ def way_on(nav: Navigator, obs: Observation, decision: Decision):
     if nav.path is not None and nav.follower is not None and not nav.follower.done:
         short = goal is not None and float(np.hypot(*(nav.path[-1, :2] - goal))) > FAR_GOAL
         if not short:
-            rest, k = left_to_go(nav.path, obs.own)
+            rest, k = path_remaining(nav.path, obs.own)
             return np.vstack([obs.own[None, :2], nav.path[k + 1 :, :2]]), rest
     if goal is not None:
         far = float(np.hypot(*(goal - obs.own[:2])))
