@@ -1,5 +1,6 @@
 import importlib.abc
 import importlib.machinery
+import json
 import sqlite3
 import sys
 from pathlib import Path
@@ -44,9 +45,73 @@ def make_scenario(a=(150.0, 240.0, 0.0), b=(490.0, 240.0, np.pi), obstacles=(), 
     return Scenario(obstacles, colours, {"A": np.array(a), "B": np.array(b)})
 
 
+def random_discs(rng: np.random.Generator, box, most: int = 3, radius: float = 35.5):
+    """1 to ``most`` discs of ``radius`` with centres uniform in ``box`` (x0, y0, x1, y1)."""
+    k = int(rng.integers(1, most + 1))
+    x0, y0, x1, y1 = box
+    return np.column_stack([rng.uniform(x0, x1, k), rng.uniform(y0, y1, k), np.full(k, radius)])
+
+
+def within(point, discs, gap: float) -> bool:
+    """Whether ``point`` lies within ``gap`` px of any of ``discs``' rims (or inside one)."""
+    return bool(np.any(np.hypot(*(discs[:, :2] - point[:2]).T) < discs[:, 2] + gap))
+
+
+def clear_cases(draw, seed: int, n: int, gap: float = 5.0):
+    """Of ``n`` cases ``(own, viewer, obstacles) = draw(rng)``, seeded, those whose viewer
+    (the enemy, or its laser) stands more than ``gap`` px clear of every obstacle."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        own, viewer, obstacles = draw(rng)
+        if not within(viewer, obstacles, gap):
+            yield own, viewer, obstacles
+
+
 @pytest.fixture
 def scenario_factory():
     return make_scenario
+
+
+def _toml(value) -> str:
+    """A value as inline TOML: strings, numbers, lists and (inline) tables."""
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    return json.dumps(value)
+
+
+def planning_toml(
+    name: str = "plan",
+    families=("course",),
+    seeds=2,
+    time_limit: float = 0.1,
+    planners=("asia",),
+    budget=None,
+    run: dict | None = None,
+) -> str:
+    """A config of one planning experiment (and a ``[run]`` table), for the tests that sweep
+    a few planning trials. ``budget`` is written as given (a table, or any text for the
+    tests of a bad one)."""
+    lines = ["[run]", *(f"{k} = {_toml(v)}" for k, v in run.items()), ""] if run else []
+    lines += ["[[experiment]]", f"name = {_toml(name)}", 'kind = "planning"']
+    lines += [f"families = {_toml(families)}", f"seeds = {_toml(seeds)}"]
+    lines += [f"time_limit = {_toml(time_limit)}"]
+    if budget is not None:
+        lines.append(f"budget = {budget if isinstance(budget, str) else _toml(budget)}")
+    lines.append(f"planners = {_toml(planners)}")
+    return "\n".join(lines) + "\n"
+
+
+def match_toml(name: str, attackers, hiders, families=("course",), seeds=(1,), **fields) -> str:
+    """A config's match experiment: its teams (tables of team keys) and any other keys."""
+    lines = ["", "[[experiment]]", f"name = {_toml(name)}", 'kind = "match"']
+    lines += [f"families = {_toml(families)}", f"seeds = {_toml(seeds)}"]
+    lines += [f"{k} = {_toml(v)}" for k, v in fields.items()]
+    for side, teams in (("attackers", attackers), ("hiders", hiders)):
+        for team in teams:
+            lines += ["", f"[[experiment.{side}]]", *(f"{k} = {_toml(v)}" for k, v in team.items())]
+    return "\n".join(lines) + "\n"
 
 
 #: a small config of both kinds: 12 planning trials and 1 match

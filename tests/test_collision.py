@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from arena_planners.core.defaults import IMAGE_RECT
 from arena_planners.planners import CollisionChecker
 
 OBS = np.array([[320.0, 240.0, 35.5], [150.0, 120.0, 20.0], [500.0, 380.0, 30.0]])
-BOUNDS = (0.0, 0.0, 640.0, 480.0)
+BOUNDS = IMAGE_RECT
 
 
 @pytest.fixture(params=["fcl", "analytic"])

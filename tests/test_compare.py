@@ -20,6 +20,8 @@ from arena_planners.arena.compare.rows import MatchRow
 from arena_planners.arena.compare.store import Store
 from arena_planners.planners import Plan, Planner
 
+from .conftest import planning_toml
+
 
 @pytest.mark.parametrize(
     ("edit", "message"),
@@ -393,20 +395,16 @@ def test_ompl_logs_from_an_old_database_stay_inside_their_folder(tmp_path):
     assert path.parent == out and path.is_file() and not (tmp_path / "escaped-course.log").exists()
 
 
-BUDGETED = """
-[[experiment]]
-name = "by-checks"
-kind = "planning"
-families = ["course", "cluttered"]
-seeds = 2
-time_limit = 5.0
-budget = { checks = 3000 }
-planners = ["rrtconnect", "rrtstar", "informedrrtstar", "bitstar", "asia", "fmt"]
-"""
+def budgeted(budget="{ checks = 3000 }") -> str:
+    """Six planners on a check budget (written as given) with a time limit that never bites."""
+    return planning_toml(
+        "by-checks", ["course", "cluttered"], 2, 5.0,
+        ["rrtconnect", "rrtstar", "informedrrtstar", "bitstar", "asia", "fmt"], budget,
+    )  # fmt: skip
 
 
 def test_a_check_budgeted_sweep_repeats_exactly(tmp_path, key_rows):
-    config = cfg.parse(BUDGETED, "budgeted")
+    config = cfg.parse(budgeted(), "budgeted")
     for run in ("a", "b"):
         store = Store(tmp_path / run / "results.sqlite")
         runner.run(config, store, workers=2, quiet=True)
@@ -432,7 +430,7 @@ def test_a_bad_budget_is_named(budget):
     assert cfg.budgeted("rrtstar", {}, {"checks": 10}) == {"max_checks": 10}
     assert cfg.budgeted("rrtstar", {"max_checks": 5}, {"checks": 10}) == {"max_checks": 5}
     with pytest.raises(cfg.ConfigError, match=r"experiment\[0\]\.budget"):
-        cfg.parse(BUDGETED.replace("{ checks = 3000 }", budget), "c.toml")
+        cfg.parse(budgeted(budget), "c.toml")
 
 
 def test_the_median_interval_is_the_textbooks_and_covers():

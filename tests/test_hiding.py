@@ -16,10 +16,13 @@ from arena_planners.arena.game.shadow import (
     shadow_halfplanes,
     viewpoints,
 )
+from arena_planners.core.defaults import IMAGE_RECT
 from arena_planners.core.geometry import rectangle_point_distance
 
+from .conftest import clear_cases, random_discs, within
+
 SPEC = RobotSpec()
-IMAGE = (0.0, 0.0, 640.0, 480.0)
+IMAGE = IMAGE_RECT
 
 
 def outline(corners, per_edge=40):
@@ -78,22 +81,15 @@ def test_viewpoints_hold_the_disc_of_reach():
 
 
 def random_case(rng):
-    k = int(rng.integers(1, 4))
-    obstacles = np.column_stack(
-        [rng.uniform(200, 440, k), rng.uniform(150, 330, k), np.full(k, 35.5)]
-    )
+    obstacles = random_discs(rng, (200, 150, 440, 330))
     own = np.array([rng.uniform(130, 510), rng.uniform(100, 380), rng.uniform(-math.pi, math.pi)])
     laser = np.array([rng.uniform(40, 600), rng.uniform(40, 440)])
     return own, laser, obstacles
 
 
 def test_the_hiding_pose_hides_the_whole_footprint():
-    rng = np.random.default_rng(1)
     found = 0
-    for _ in range(80):
-        own, laser, obstacles = random_case(rng)
-        if np.any(np.hypot(*(obstacles[:, :2] - laser).T) < obstacles[:, 2] + 5):
-            continue
+    for own, laser, obstacles in clear_cases(random_case, seed=1, n=80):
         for reach in (0.0, 10.0):
             views = viewpoints(laser, reach)
             pose, i = hide_pose(own, views, obstacles, SPEC.footprint_dims, IMAGE)
@@ -163,7 +159,7 @@ def test_the_hiding_pose_is_the_nearest():
     compared = hidden_already = 0
     for k in range(40):
         own, laser, obstacles = (near_cover_case if k % 2 else random_case)(rng)
-        if np.any(np.hypot(*(obstacles[:, :2] - laser).T) < obstacles[:, 2] + 5):
+        if within(laser, obstacles, 5.0):
             continue
         views = viewpoints(laser, 0.0)
         pose, _ = hide_pose(own, views, obstacles, SPEC.footprint_dims, IMAGE, headings=4)

@@ -14,9 +14,10 @@ from arena_planners.arena.agents.tactic import Decision, Observation
 from arena_planners.arena.match import MatchSpec, Team, play
 from arena_planners.control import DiffDrive, TwoWayFollower, integrate
 from arena_planners.control.two_way_follower import stretches
+from arena_planners.core.defaults import IMAGE_RECT
 
 SPEC = RobotSpec()
-IMAGE = (0.0, 0.0, 640.0, 480.0)
+IMAGE = IMAGE_RECT
 DT = 1 / 30
 
 

@@ -15,35 +15,23 @@ from arena_planners.arena.compare import metrics, runner
 from arena_planners.arena.compare.results import find_results, load_results
 from arena_planners.arena.compare.store import Store
 
+from .conftest import match_toml, planning_toml
+
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "analysis.ipynb"
 
-PLANNING = """
-[[experiment]]
-name = "plan"
-kind = "planning"
-families = ["course", "cluttered"]
-seeds = 2
-time_limit = 0.1
-planners = ["asia", "asia-escape", { name = "rrtconnect", params = { max_checks = 400 } }]
-"""
+PLANNING = planning_toml(
+    families=["course", "cluttered"],
+    planners=["asia", "asia-escape", {"name": "rrtconnect", "params": {"max_checks": 400}}],
+)
 MATCHES = "".join(
-    f"""
-[[experiment]]
-name = "noise-{n}"
-kind = "match"
-families = ["course"]
-seeds = [3]
-time_limit = 3.0
-noise = {n}.0
-
-[[experiment.attackers]]
-name = "asia"
-planner = "asia"
-
-[[experiment.hiders]]
-name = "idle"
-tactic = "idle"
-"""
+    match_toml(
+        f"noise-{n}",
+        [{"name": "asia", "planner": "asia"}],
+        [{"name": "idle", "tactic": "idle"}],
+        seeds=[3],
+        time_limit=3.0,
+        noise=float(n),
+    )  # fmt: skip
     for n in (0, 6)
 )
 KINDS = {"both": PLANNING + MATCHES, "planning only": PLANNING, "matches only": MATCHES}

@@ -20,13 +20,7 @@ R2_PLANNERS = [
     "asia-escape",
     "asia+shortcut",
     "rrtconnect+shortcut",
-    "rrtstar",
-    "prm",
-    "prmstar",
-    "rrtconnect",
-    "informedrrtstar",
-    "bitstar",
-    "fmt",
+    *planners.PLANNERS_R2,  # every OMPL planner in the plane (the registry test names them)
 ]
 SE2_PLANNERS = [
     "rrtstar-dubins",

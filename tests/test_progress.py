@@ -16,6 +16,8 @@ from arena_planners.arena.compare.problems import planning_problem
 from arena_planners.arena.compare.store import Store
 from arena_planners.arena.game.scenarios import generate
 
+from .conftest import planning_toml
+
 
 @pytest.mark.parametrize("name", ["rrtstar", "informedrrtstar", "bitstar"])
 def test_the_progress_series_is_monotone_and_ends_at_the_final_cost(name):
@@ -43,20 +45,14 @@ def test_best_so_far_on_a_grid():
     assert np.isnan(got[:2]).all() and got[2:].tolist() == [10.0, 10.0, 8.0, 8.0]
 
 
-ANYTIME = """
-[[experiment]]
-name = "any"
-kind = "planning"
-families = ["course"]
-seeds = 2
-time_limit = 0.05
-planners = ["rrtstar", "rrtconnect"]
-"""
+def anytime(families=("course",)) -> str:
+    """rrtstar and rrtconnect at 0.05 s on two seeds of each family."""
+    return planning_toml("any", families, 2, 0.05, ["rrtstar", "rrtconnect"])
 
 
 def test_progress_is_stored_exported_and_plotted(tmp_path):
     store = Store(tmp_path / "results.sqlite")
-    runner.run(cfg.parse(ANYTIME), store, workers=2, quiet=True)
+    runner.run(cfg.parse(anytime()), store, workers=2, quiet=True)
     rows = {(r["planner"], r["seed"]): r for r in store.rows("planning")}
     store.close()
     assert rows[("rrtconnect", 0)]["progress"] is None
@@ -85,7 +81,7 @@ def test_progress_is_stored_exported_and_plotted(tmp_path):
 def test_the_path_map_has_a_labelled_problem_per_family_with_the_optimum(tmp_path):
     from arena_planners.arena.compare.figures import path_map
 
-    text = ANYTIME.replace('families = ["course"]', 'families = ["course", "cluttered"]')
+    text = anytime(["course", "cluttered"])
     store = Store(tmp_path / "results.sqlite")
     runner.run(cfg.parse(text), store, workers=2, quiet=True)
     img = path_map(store.rows("planning"), "any")

@@ -19,9 +19,10 @@ from arena_planners.arena.agents.recovery import (
 from arena_planners.arena.game.footprint import FootprintCollider
 from arena_planners.arena.match import MatchSpec, Team, play
 from arena_planners.control import integrate
+from arena_planners.core.defaults import IMAGE_RECT
 
 SPEC = RobotSpec()
-IMAGE = (0.0, 0.0, 640.0, 480.0)
+IMAGE = IMAGE_RECT
 
 
 def test_clearance_against_sampled_outlines_and_fcl():

@@ -12,15 +12,9 @@ from arena_planners.arena.compare import config as cfg
 from arena_planners.arena.compare import runner
 from arena_planners.arena.compare.store import NothingRecovered, Store, StoreError, recover
 
-CONFIG = """
-[[experiment]]
-name = "plan"
-kind = "planning"
-families = ["course", "cluttered"]
-seeds = 12
-time_limit = 0.1
-planners = ["asia", "tangent"]
-"""
+from .conftest import planning_toml
+
+CONFIG = planning_toml(families=["course", "cluttered"], seeds=12, planners=["asia", "tangent"])
 
 
 @pytest.fixture(scope="module")
@@ -164,25 +158,18 @@ def test_recover_of_nothing_readable_says_so_and_leaves_nothing(tmp_path, capsys
     assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.sqlite"]
 
 
-SLOW = """
-[run]
-trial_timeout = {timeout}
-
-[[experiment]]
-name = "plan"
-kind = "planning"
-families = ["course"]
-seeds = 2
-time_limit = 0.4
-planners = ["rrtstar", "asia"]
-"""
+def slow(timeout: float) -> str:
+    """Two seeds of rrtstar (0.4 s a plan) and asia, each trial under ``timeout`` s."""
+    return planning_toml(
+        time_limit=0.4, planners=["rrtstar", "asia"], run={"trial_timeout": timeout}
+    )
 
 
 def test_failed_trials_are_retried_on_resume_with_a_larger_budget(tmp_path, capsys):
     out = tmp_path / "out"
     conf = tmp_path / "c.toml"
     argv = ["compare", "--config", str(conf), "--out", str(out), "--quiet", "--no-report"]
-    conf.write_text(SLOW.format(timeout=0.2))  # rrtstar plans for 0.4 s: it overruns
+    conf.write_text(slow(0.2))  # rrtstar plans for 0.4 s: it overruns
     assert main(argv) == 0
     assert "(0 already stored; 4 attempted: 2 succeeded, 2 failed)" in capsys.readouterr().out
     store = Store(out / "results.sqlite")
@@ -191,10 +178,10 @@ def test_failed_trials_are_retried_on_resume_with_a_larger_budget(tmp_path, caps
         "rrtstar"
     }
     store.close()
-    conf.write_text(SLOW.format(timeout=0.2))
+    conf.write_text(slow(0.2))
     assert main([*argv, "--keep-failed"]) == 0  # asked to keep them: nothing runs
     assert "(4 already stored; 0 attempted: 0 succeeded, 0 failed)" in capsys.readouterr().out
-    conf.write_text(SLOW.format(timeout=30))  # the budget is not the trial: same ids
+    conf.write_text(slow(30))  # the budget is not the trial: same ids
     assert main(argv) == 0
     line = "(2 already stored; 2 attempted: 2 succeeded, 0 failed; 2 of those attempted had"
     assert line + " failed before)" in capsys.readouterr().out

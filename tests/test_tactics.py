@@ -18,9 +18,12 @@ from arena_planners.arena.agents.tactics import (
 )
 from arena_planners.arena.game.laser import cast
 from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.core.defaults import IMAGE_RECT
 from arena_planners.core.geometry import rectangle_point_distance
 
-BOUNDS = (0.0, 0.0, 640.0, 480.0)
+from .conftest import clear_cases, random_discs
+
+BOUNDS = IMAGE_RECT
 SPEC = RobotSpec()
 
 
@@ -50,22 +53,15 @@ def brute_force(own, enemy, obstacles, radius, step=1.0):
 
 
 def random_case(rng):
-    k = int(rng.integers(1, 4))
-    obstacles = np.column_stack(
-        [rng.uniform(160, 480, k), rng.uniform(120, 360, k), np.full(k, 35.5)]
-    )
+    obstacles = random_discs(rng, (160, 120, 480, 360))
     own = np.array([rng.uniform(50, 590), rng.uniform(50, 430)])
     enemy = np.array([rng.uniform(50, 590), rng.uniform(50, 430)])
     return own, enemy, obstacles
 
 
 def test_hiding_points_are_hidden_clear_and_the_nearest():
-    rng = np.random.default_rng(5)
     checked = 0
-    for _ in range(60):
-        own, enemy, obstacles = random_case(rng)
-        if np.any(np.hypot(*(obstacles[:, :2] - enemy).T) < obstacles[:, 2] + 5):
-            continue
+    for own, enemy, obstacles in clear_cases(random_case, seed=5, n=60):
         point = hide_point(own, enemy, obstacles, 40.0, BOUNDS)
         best = brute_force(own, enemy, obstacles, 40.0, step=2.0)
         if best is None:

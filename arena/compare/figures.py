@@ -9,21 +9,9 @@ import numpy as np
 from arena_planners.planners import Plan, Problem
 from arena_planners.vision import Scene
 
+_HEX = "d62728 1f77b4 2ca02c 9467bd ff7f0e 17becf e377c2 8c564b bcbd22 000080 800040 006e50"
 #: distinct RGB colours for overlaid paths
-PATH_COLOURS = [
-    (214, 39, 40),
-    (31, 119, 180),
-    (44, 160, 44),
-    (148, 103, 189),
-    (255, 127, 14),
-    (23, 190, 207),
-    (227, 119, 194),
-    (140, 86, 75),
-    (188, 189, 34),
-    (0, 0, 128),
-    (128, 0, 64),
-    (0, 110, 80),
-]
+PATH_COLOURS = [tuple(int(h[i : i + 2], 16) for i in (0, 2, 4)) for h in _HEX.split()]
 _LEGEND_WIDTH = 300  # px of white beside a map for its legend
 _SHIFT = 4
 
