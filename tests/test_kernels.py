@@ -532,8 +532,8 @@ def test_blobs_grouped_by_cells_are_opencvs_over_the_whole_mask():
             perception._RING_BODY, CLASSES.surfaces, (w + 8, h + 4), 4.0,
         )  # fmt: skip
         got, want = occluded.region_circles(*args), ref.region_circles(*args)
-        assert got.shape == want.shape
-        assert np.array_equal(_by_rows(got), _by_rows(want))
+        assert got.shape == want.shape  # (the twin fits in numpy: equal to rounding)
+        assert np.allclose(_by_rows(got), _by_rows(want), rtol=0, atol=1e-9)
         found += len(got)
     assert found > 50
 
@@ -612,7 +612,8 @@ def test_seeds_and_edge_points_match_their_twins():
 @pytest.mark.parametrize("k", [6, 7, 8, 9, 10, 11])  # trap and corridor, every style
 def test_occluded_discs_match_their_twin_on_real_frames(k, monkeypatch):
     # the general path's compiled kernel, on the regions perception hands it, against the
-    # plain twin that labels with OpenCV over the whole box and fits blob by blob
+    # plain twin that labels with OpenCV over the whole box and fits blob by blob in numpy
+    # (the same sums in another order: equal to rounding)
     calls = []
 
     def spy(*args):
@@ -626,4 +627,22 @@ def test_occluded_discs_match_their_twin_on_real_frames(k, monkeypatch):
     for args, out in calls:
         want = ref.region_circles(*args)
         assert out.shape == want.shape
-        assert np.array_equal(_by_rows(out), _by_rows(want))
+        assert np.allclose(_by_rows(out), _by_rows(want), rtol=0, atol=1e-9)
+
+
+def test_the_reference_keeps_its_own_copy_of_the_methods_figures():
+    # independent of the module it checks: no import of it, the same figures
+    import ast
+    import importlib
+
+    tree = ast.parse(open(ref.__file__).read())
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module} | {
+        a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names
+    }
+    assert not {m for m in imported if m.startswith("arena_planners.vision")}, imported
+    assert "numba" not in imported
+    for module, names in ref.COPIED.items():
+        theirs = importlib.import_module(f"arena_planners.vision.{module}")
+        for name in names:
+            want, got = getattr(theirs, name), getattr(ref, name)
+            assert np.array_equal(np.asarray(got), np.asarray(want)), f"{module}.{name}"

@@ -16,39 +16,58 @@ import cv2
 import numpy as np
 
 from arena_planners.core.geometry import disc_free_mask
-from arena_planners.vision.discs import (
-    _DEEP,
-    _FINE_MARGIN,
-    _GROUND_MAX,
-    _JOIN_NEAR,
-    _JOIN_SHARE,
-    _MERGE,
-    _OWN_COLOUR,
-    _RELIGHT_MIN,
-    _RING_COS,
-    _RING_SIN,
-    _SATURATED,
-    _SETTLED,
-    COV_LEFT,
-    COV_RED,
-    COVERAGE_FIELDS,
-    DISC_FIELDS,
-    FIT_FIELDS,
-    WHOLE_HIDDEN,
-    WHOLE_ROUNDNESS,
-    _fit_points,
-    _join_split,
-)
-from arena_planners.vision.discs import coverage_map as _coverage_map
-from arena_planners.vision.occluded import (
-    BANDS,
-    CIRCLE_FIELDS,
-    REGROW,
-    RING_REACH,
-    SEED_APART,
-    WINDOW_MARGIN,
-)
-from arena_planners.vision.perception import _WHEEL_REACH
+
+# The method's figures, the reference's own copy (tests/test_kernels.py holds each equal to
+# the compiled module's, so that the two describe one method without sharing code).
+
+# vision.discs
+_DEEP = 2.5
+_FINE_MARGIN = 1.5
+_GROUND_MAX = 0.1
+_JOIN_NEAR = 0.75
+_JOIN_SHARE = 0.97
+_MERGE = 0.8
+_OWN_COLOUR = 60.0
+_RELIGHT_MIN = 0.005
+_RING_POINTS = 64
+_RING_COS = np.cos(2.0 * np.pi * np.arange(_RING_POINTS) / _RING_POINTS)
+_RING_SIN = np.sin(2.0 * np.pi * np.arange(_RING_POINTS) / _RING_POINTS)
+_SATURATED = 250.0
+_SETTLED = 1e-6
+WHOLE_HIDDEN, WHOLE_ROUNDNESS = 0.02, 1.06
+# the layouts of the kernels' result rows, which the twins return alike
+FIT_FIELDS = (
+    "x", "y", "area", "roundness", "hidden", "support", "marker", "cut", "red", "green", "blue",
+)  # fmt: skip
+COVERAGE_FIELDS = (
+    "x", "y", "area", "roundness", "hidden", "support",
+    "left", "top", "right", "bottom", "red", "green", "blue",
+)  # fmt: skip
+COV_LEFT, COV_RED = 6, 10
+DISC_FIELDS = ("region", "colour", "x", "y", "r", "marker", "red", "green", "blue")
+
+# vision.occluded
+BANDS = np.array([6.0, 4.0, 2.5, 1.5, 1.5, 1.5])
+CIRCLE_FIELDS = ("x", "y", "r", "marker", "red", "green", "blue")
+REGROW = 0.05
+RING_REACH = 34.0
+SEED_APART = 0.7
+WINDOW_MARGIN = 6
+
+# vision.perception
+_WHEEL_REACH = 56.0
+
+#: each copied figure and the module that holds it there
+COPIED = {
+    "discs": (
+        "_DEEP", "_FINE_MARGIN", "_GROUND_MAX", "_JOIN_NEAR", "_JOIN_SHARE", "_MERGE",
+        "_OWN_COLOUR", "_RELIGHT_MIN", "_RING_COS", "_RING_SIN", "_SATURATED", "_SETTLED",
+        "WHOLE_HIDDEN", "WHOLE_ROUNDNESS", "FIT_FIELDS", "COVERAGE_FIELDS", "COV_LEFT",
+        "COV_RED", "DISC_FIELDS",
+    ),
+    "occluded": ("BANDS", "CIRCLE_FIELDS", "REGROW", "RING_REACH", "SEED_APART", "WINDOW_MARGIN"),
+    "perception": ("_WHEEL_REACH",),
+}  # fmt: skip
 
 # --- vision.linalg -------------------------------------------------------------------------
 
@@ -692,7 +711,7 @@ def blob_circles(
         ):
             continue
         support = dilate(blob, 5)
-        marker, alpha, valid, st = _coverage_map(
+        marker, alpha, valid, st = coverage_map(
             even[win], cls[win], blob, support, dilate(support, 9), c, rgb, resid,
             ring_body, surfaces, ox, oy,
         )  # fmt: skip
@@ -709,7 +728,7 @@ def blob_circles(
             found = seeds(blob, min_radius) + [ox, oy, 0.0]
             circles = found if len(found) else circles
             ex, ey, ea = edge_points(alpha, valid, ox, oy)
-            circles = _join_split(ex, ey, ea, regrown(ex, ey, ea, circles), BANDS)
+            circles = join_split(ex, ey, ea, regrown(ex, ey, ea, circles), BANDS)
         rows = np.empty((len(circles), len(CIRCLE_FIELDS)))
         rows[:, :3], rows[:, 3], rows[:, 4:] = circles, marker, st[COV_RED : COV_RED + 3]
         out.append(rows)
@@ -735,9 +754,9 @@ def seeds(mask: np.ndarray, min_radius: float) -> np.ndarray:
 def regrown(ex, ey, ea, seeds) -> np.ndarray:
     """:func:`vision.occluded._regrown`: the edge fit, run again from where it settled
     while that moves a circle by more than ``REGROW`` px, three runs at most."""
-    out = _fit_points(ex, ey, ea, seeds, BANDS)
+    out = fit_points(ex, ey, ea, seeds, BANDS)
     for _ in range(2):
-        again = _fit_points(ex, ey, ea, out, BANDS)
+        again = fit_points(ex, ey, ea, out, BANDS)
         moved = again.shape != out.shape or np.abs(again - out).max(initial=0.0) > REGROW
         out = again
         if not moved:
