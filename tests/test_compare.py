@@ -1,6 +1,5 @@
 """The comparison harness: configs, resumable sweeps, failure recording, reports."""
 
-import json
 import math
 import os
 import signal
@@ -416,7 +415,7 @@ def test_a_check_budgeted_sweep_repeats_exactly(tmp_path, key_rows):
     assert a["planning"] == b["planning"]
     rows = Store(tmp_path / "a" / "results.sqlite").rows("planning")
     for r in rows:
-        assert json.loads(r["budget"]) == {"checks": 3000}
+        assert r["budget"] == {"checks": 3000}  # read back as a table, not JSON text
         if r["planner"] in ("rrtstar", "informedrrtstar"):  # anytime: they spend it all
             # the budget, then the simplifier's own (at most as many again)
             assert 3000 <= r["collision_checks"] <= 2 * 3000

@@ -1,7 +1,6 @@
 """Anytime curves: an anytime planner's best cost over time, in the plan, the results, the
 Planner Arena export (read by OMPL's own ompl_benchmark_statistics) and the report."""
 
-import json
 import sqlite3
 
 import numpy as np
@@ -56,7 +55,7 @@ def test_progress_is_stored_exported_and_plotted(tmp_path):
     rows = {(r["planner"], r["seed"]): r for r in store.rows("planning")}
     store.close()
     assert rows[("rrtconnect", 0)]["progress"] is None
-    stored = json.loads(rows[("rrtstar", 0)]["progress"])
+    stored = rows[("rrtstar", 0)]["progress"]
     assert len(stored) >= 2
     out = tmp_path / "export"
     assert main(["export-ompl", str(tmp_path / "results.sqlite"), "--out", str(out)]) == 0
@@ -71,7 +70,7 @@ def test_progress_is_stored_exported_and_plotted(tmp_path):
     ).fetchall()
     assert len(per_run) == 2 and all(n >= 2 for _, n, _ in per_run)
     assert sorted(c for *_, c in per_run) == pytest.approx(
-        sorted(min(c for _, c in json.loads(rows[("rrtstar", s)]["progress"]) if c) for s in (0, 1))
+        sorted(min(c for _, c in rows[("rrtstar", s)]["progress"] if c) for s in (0, 1))
     )
     assert main(["report", str(tmp_path / "results.sqlite")]) == 0
     md = (tmp_path / "report.md").read_text()

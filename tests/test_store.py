@@ -214,3 +214,33 @@ def test_every_row_records_when_it_was_stored_in_utc(tmp_path, stored):
         created = datetime.fromisoformat(row["created"])
         assert created.utcoffset() == timedelta(0)
         assert abs(datetime.now(UTC) - created) < timedelta(days=1)  # stored by this test run
+
+
+def test_rows_come_back_as_frozen_row_objects_with_their_tables_decoded(tmp_path, stored):
+    import dataclasses
+
+    from arena_planners.arena.compare.rows import PlanningRow
+
+    rows = _rows(stored, tmp_path)
+    row = next(r for r in rows if r.planner == "tangent" and r.solved)
+    assert isinstance(row, PlanningRow) and row["planner"] == row.planner  # by name too
+    assert isinstance(row.path, list) and isinstance(row.params, dict)  # not JSON text
+    assert len(row.start_goal) == 2 and all(len(o) == 3 for o in row.obstacles)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        row.length = 0.0
+    with pytest.raises(KeyError):
+        row["no_such_column"]
+
+
+def test_an_older_or_newer_databases_columns_read_into_the_rows_fields(tmp_path):
+    from arena_planners.arena.compare.rows import MatchRow
+
+    db = tmp_path / "results.sqlite"
+    store = Store(db)
+    store.add(MatchRow("t", "m", "course", outcome="hit", attacker_spec={"tactic": "attack"}))
+    store.db.execute("ALTER TABLE match ADD COLUMN from_the_future TEXT")
+    store.db.commit()
+    (row,) = store.rows("match")
+    assert row.attacker_spec == {"tactic": "attack"} and row.outcome == "hit"
+    assert not hasattr(row, "from_the_future")  # a column this version does not know
+    assert row.recoveries is None  # (a field stored empty keeps None)

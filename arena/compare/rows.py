@@ -10,6 +10,7 @@ adding a field.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import types
 import typing
@@ -48,7 +49,7 @@ def versions() -> str:
     return json.dumps(out, sort_keys=True)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Row:
     """What every trial's row holds: its identity, whether it ran (``ok``, else ``error``),
     and its bookkeeping."""
@@ -99,10 +100,48 @@ class Row:
         return {}
 
     def as_dict(self) -> dict:
+        """The row's fields by name (dicts and lists as they are, not JSON)."""
         return asdict(self)
 
+    def __getitem__(self, key: str):
+        """Read a field by name, as from the mapping a row was before it was typed."""
+        if key not in self.__dataclass_fields__:
+            raise KeyError(key)
+        return getattr(self, key)
 
-@dataclass
+    def get(self, key: str, default=None):
+        """A field by name, or ``default`` where the row has no such field."""
+        return getattr(self, key) if key in self.__dataclass_fields__ else default
+
+    @classmethod
+    def from_stored(cls, data: dict) -> Row:
+        """The row of ``data`` as the store keeps it: JSON text decoded where a field
+        holds a dict or a list, columns this version does not know left out, and fields
+        an older database lacks at their defaults."""
+        hints = typing.get_type_hints(cls)
+        known = {}
+        for f in fields(cls):
+            if f.name not in data:
+                continue
+            value = data[f.name]
+            if (
+                isinstance(value, str)
+                and _sql_type(hints[f.name]) == "TEXT"
+                and (_is_json(hints[f.name]))
+            ):
+                try:
+                    value = json.loads(value)
+                except json.JSONDecodeError:
+                    pass  # (an edited or damaged cell: kept as the text it is)
+            known[f.name] = value
+        return cls(**known)
+
+    def replace(self, **changes) -> Row:
+        """A copy with ``changes``."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
 class PlanningRow(Row):
     """One planner on one problem, measured against the exact optimum."""
 
@@ -147,7 +186,7 @@ class PlanningRow(Row):
         }
 
 
-@dataclass
+@dataclass(frozen=True)
 class MatchRow(Row):
     """One match: its outcome, its counts, and its wall-clock cost per tick and stage."""
 
@@ -203,6 +242,13 @@ def ompl_properties() -> list[tuple[str, str, str]]:
         for f in fields(PlanningRow)
         if "ompl" in f.metadata
     ]
+
+
+def _is_json(hint: Any) -> bool:
+    """Whether a field of this type is stored as JSON text (a dict or a list)."""
+    if typing.get_origin(hint) in (types.UnionType, typing.Union):
+        hint = next(a for a in typing.get_args(hint) if a is not type(None))
+    return (typing.get_origin(hint) or hint) in (dict, list)
 
 
 def _sql_type(hint: Any) -> str:

@@ -35,9 +35,7 @@ def run_trial(trial: dict) -> Row:
     """Run one trial in this process; returns its row."""
     t0 = time.perf_counter()
     row = _run_planning(trial) if trial["kind"] == "planning" else _run_match(trial)
-    row.wall = time.perf_counter() - t0
-    row.versions = versions()
-    return row
+    return row.replace(wall=time.perf_counter() - t0, versions=versions())
 
 
 def _problem(t: dict):
@@ -279,7 +277,7 @@ def run(
                 row = future.result()
             except Exception as e:  # noqa: BLE001 - e.g. a cluster worker lost
                 row = failed_row(trial, f"{type(e).__name__}: {e}")
-            row.config_hash = config.hash
+            row = row.replace(config_hash=config.hash)
             store.add(row)
             counts["ok" if row.ok else "failed"] += 1
             progress.update(label(trial))

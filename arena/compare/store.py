@@ -120,14 +120,16 @@ class Store:
                 values,
             )
 
-    def rows(self, kind: str) -> list[dict]:
-        """Every stored row of ``kind`` (``planning`` or ``match``), as plain dicts."""
+    def rows(self, kind: str) -> list[Row]:
+        """Every stored row of ``kind`` (``planning`` or ``match``), as row objects
+        (:class:`~arena.compare.rows.PlanningRow`, :class:`~arena.compare.rows.MatchRow`)."""
         if kind not in TABLES:
             raise ValueError(f"unknown kind {kind!r}; allowed: {sorted(TABLES)}")
         try:
             cur = self.db.execute(f"SELECT * FROM {kind}")
             names = [d[0] for d in cur.description]
-            return [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
+            rows = [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
+            return [ROWS[kind].from_stored(r) for r in rows]
         except sqlite3.DatabaseError as e:
             raise StoreError(
                 f"{self.path}: cannot read its {kind} rows ({e}); {_advice(self.path)}"
