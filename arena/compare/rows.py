@@ -83,10 +83,10 @@ class Row:
         return out
 
     @classmethod
-    def failed(cls, trial: dict, error: str) -> Row:
+    def failed(cls, trial, error: str) -> Row:
         """The row of ``trial`` when it raised, crashed or ran out of time."""
         names = {f.name for f in fields(cls)}
-        known = {k: trial[k] for k in (*cls.IDENTITY, *cls.from_trial)}
+        known = {k: getattr(trial, k) for k in (*cls.IDENTITY, *cls.from_trial)}
         return cls(
             **{k: v for k, v in known.items() if k in names},
             **cls._failed_extras(trial),
@@ -96,7 +96,7 @@ class Row:
         )
 
     @classmethod
-    def _failed_extras(cls, trial: dict) -> dict:
+    def _failed_extras(cls, trial) -> dict:
         return {}
 
     def as_dict(self) -> dict:
@@ -178,12 +178,8 @@ class PlanningRow(Row):
     start_goal: list | None = None
 
     @classmethod
-    def _failed_extras(cls, trial: dict) -> dict:
-        return {
-            "planner": trial["label"],
-            "planner_name": trial["planner"],
-            "budget": trial.get("budget", {}),
-        }
+    def _failed_extras(cls, trial) -> dict:
+        return {"planner": trial.label, "planner_name": trial.planner, "budget": trial.budget}
 
 
 @dataclass(frozen=True)

@@ -26,37 +26,37 @@ from arena_planners.arena.compare import metrics
 from arena_planners.arena.compare.config import Config, add_import_path, budgeted
 from arena_planners.arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRow, Row, versions
 from arena_planners.arena.compare.store import Store
-from arena_planners.arena.compare.trials import label, trials
+from arena_planners.arena.compare.trials import MatchTrial, PlanningTrial, Trial, label, trials
 from arena_planners.core import isolation
 from arena_planners.core.defaults import IMAGE_RECT, ROBOT_RADIUS
 
 
-def run_trial(trial: dict) -> Row:
+def run_trial(trial: Trial) -> Row:
     """Run one trial in this process; returns its row."""
     t0 = time.perf_counter()
-    row = _run_planning(trial) if trial["kind"] == "planning" else _run_match(trial)
+    row = _run_planning(trial) if trial.kind == "planning" else _run_match(trial)
     return row.replace(wall=time.perf_counter() - t0, versions=versions())
 
 
-def _problem(t: dict):
+def _problem(t: PlanningTrial):
     from arena_planners.arena.compare.problems import planning_problem
     from arena_planners.arena.game.scenarios import generate
 
     return planning_problem(
-        generate(t["family"], t["seed"]),
-        robot_radius=t["robot_radius"],
-        seed=t["seed"],
-        time_limit=t["time_limit"],
+        generate(t.family, t.seed),
+        robot_radius=t.robot_radius,
+        seed=t.seed,
+        time_limit=t.time_limit,
     )
 
 
-def prepare(trial: dict) -> None:
+def prepare(trial: Trial) -> None:
     """One-time setup a planner would time as planning (NLP builds), done in the parent
     process before the trial's child is forked, so every child inherits it."""
     from arena_planners import planners
 
     global _warm_reference
-    if trial["kind"] == "planning":
+    if trial.kind == "planning":
         problem = _problem(trial)
         _planner(trial).prepare(problem)
         if not _warm_reference:  # the exact reference every planning trial runs
@@ -65,7 +65,7 @@ def prepare(trial: dict) -> None:
     else:  # a match: compiled kernels loaded, planning helpers started, once
         _warm_kernels()
         for side in ("attacker_spec", "hider_spec"):
-            spec = trial[side]
+            spec = getattr(trial, side)
             planner = planners.make(
                 spec.get("planner", "rrtconnect"), **spec.get("planner_params", {})
             )
@@ -112,14 +112,14 @@ def _reference(problem):
     return problem.replace(time_limit=max(problem.time_limit, REFERENCE_TIME))
 
 
-def _planner(t: dict):
+def _planner(t: PlanningTrial):
     """The trial's planner, with the experiment's check budget where it takes one."""
     from arena_planners import planners
 
-    return planners.make(t["planner"], **budgeted(t["planner"], t["params"], t.get("budget", {})))
+    return planners.make(t.planner, **budgeted(t.planner, t.params, t.budget))
 
 
-def _run_planning(t: dict) -> PlanningRow:
+def _run_planning(t: PlanningTrial) -> PlanningRow:
     from arena_planners import planners
 
     problem = _problem(t)
@@ -129,13 +129,13 @@ def _run_planning(t: dict) -> PlanningRow:
     r, b = problem.robot_radius, problem.bounds
     solved = plan.solved
     return PlanningRow(
-        **{k: t[k] for k in Row.IDENTITY},
-        planner=t["label"],
-        planner_name=t["planner"],
-        params=t["params"],
+        **{k: getattr(t, k) for k in Row.IDENTITY},
+        planner=t.label,
+        planner_name=t.planner,
+        params=t.params,
         robot_radius=r,
-        time_limit=t["time_limit"],
-        budget=t.get("budget", {}),
+        time_limit=t.time_limit,
+        budget=t.budget,
         progress=plan.stats.get("progress"),
         solved=int(solved),
         status=plan.status,
@@ -162,25 +162,25 @@ def _run_planning(t: dict) -> PlanningRow:
     )
 
 
-def _run_match(t: dict) -> MatchRow:
+def _run_match(t: MatchTrial) -> MatchRow:
     from arena_planners.arena.match import MatchSpec, Team, play
 
     spec = MatchSpec(
-        t["family"],
-        t["seed"],
-        Team(**t["attacker_spec"]),
-        Team(**t["hider_spec"]),
-        control_period=t["control_period"],
-        time_limit=t["time_limit"],
-        seed=t["seed"],
-        noise=t["noise"],
-        lighting=t["lighting"],
+        t.family,
+        t.seed,
+        Team(**t.attacker_spec),
+        Team(**t.hider_spec),
+        control_period=t.control_period,
+        time_limit=t.time_limit,
+        seed=t.seed,
+        noise=t.noise,
+        lighting=t.lighting,
     )
     result = play(spec)
     ticks = max(result.ticks, 1)
     c = result.counts
     return MatchRow(
-        **{k: t[k] for k in (*Row.IDENTITY, *MatchRow.from_trial)},
+        **{k: getattr(t, k) for k in (*Row.IDENTITY, *MatchRow.from_trial)},
         outcome=result.outcome,
         winner=result.winner,
         time=result.time,
@@ -207,9 +207,9 @@ def _finite(x: float) -> float | None:
     return x if x is not None and math.isfinite(x) else None
 
 
-def failed_row(trial: dict, error: str) -> Row:
+def failed_row(trial: Trial, error: str) -> Row:
     """The row of a trial that raised, crashed or ran out of time."""
-    return ROWS[trial["kind"]].failed(trial, error)
+    return ROWS[trial.kind].failed(trial, error)
 
 
 class _Progress:
@@ -238,7 +238,7 @@ def run(
     store: Store,
     workers: int | None = None,
     quiet: bool = False,
-    only: Iterable[dict] | None = None,
+    only: Iterable[Trial] | None = None,
     scheduler: str | None = None,
     retry_failed: bool = True,
 ) -> dict:
@@ -257,11 +257,11 @@ def run(
     done, failed = store.done(), store.failed()
     if not retry_failed:
         done |= failed
-    todo = [t for t in todo_all if t["trial_id"] not in done]
+    todo = [t for t in todo_all if t.trial_id not in done]
     counts = {
         "trials": len(todo_all),
         "skipped": len(todo_all) - len(todo),
-        "retried": sum(t["trial_id"] in failed for t in todo),
+        "retried": sum(t.trial_id in failed for t in todo),
         "ok": 0,
         "failed": 0,
     }
@@ -302,7 +302,7 @@ def _executor(scheduler: str | None, workers: int):
     return client.get_executor(pure=False), client.close
 
 
-def run_isolated(trial: dict, timeout: float) -> Row:
+def run_isolated(trial: Trial, timeout: float) -> Row:
     """Run one trial in a forked child under a wall-clock ``timeout``: its row, or a failed
     row when the trial raises, crashes or overruns (with the frames it was stuck in). Its
     one-time setup, such as building an NLP, happens here first, so that children inherit
@@ -310,10 +310,10 @@ def run_isolated(trial: dict, timeout: float) -> Row:
     # one thread at a time imports, compiles and forks: a child forked while another
     # thread holds the import lock or numba's compiler lock would wait for it for ever
     with _FORK_LOCK:
-        folder = trial.get("import_path")
-        if trial.get("imports") and folder and os.path.isdir(folder):
+        folder = trial.import_path
+        if trial.imports and folder and os.path.isdir(folder):
             add_import_path(folder)
-        for module in trial.get("imports", ()):  # the user's own planners, on any worker
+        for module in trial.imports:  # the user's own planners, on any worker
             importlib.import_module(module)
         try:
             prepare(trial)
