@@ -239,7 +239,7 @@ def test_the_report_names_every_planner_and_experiment(tmp_path, small_config):
 
 def test_the_hiders_scores():
     from arena_planners.arena.compare import metrics
-    from arena_planners.arena.compare.report import match_summary
+    from arena_planners.arena.compare.summaries import match_summary
     from arena_planners.arena.match import STAGES
 
     def row(winner, time, hit, ok=True):
@@ -449,7 +449,7 @@ def test_the_median_interval_is_the_textbooks_and_covers():
 
 
 def test_teams_are_ranked_with_intervals():
-    from arena_planners.arena.compare.report import match_ranking
+    from arena_planners.arena.compare.summaries import match_ranking
 
     def row(attacker, hider, hit, time):
         return dict(experiment="m", attacker=attacker, hider=hider, ok=True, hit=hit,

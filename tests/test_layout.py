@@ -140,8 +140,8 @@ HEAVY = ("ompl", "casadi", "numba", "fcl", "cv2")
 
 
 def test_opening_results_loads_no_planner_solver_or_compiler(tmp_path):
-    # in a fresh process: open a results database, read its rows into pandas, build the
-    # summary line of a sweep
+    # in a fresh process: open a results database, read its rows into pandas, load the
+    # report (its path map draws camera frames, and loads the game, only when it draws)
     import subprocess
     import sys
 
@@ -152,6 +152,7 @@ def test_opening_results_loads_no_planner_solver_or_compiler(tmp_path):
         f"store = Store({str(tmp_path / 'r.sqlite')!r})\n"
         "store.rows('planning'), store.rows('match')\n"
         "store.close()\n"
+        "import arena_planners.arena.compare.report\n"
         f"load_results({str(tmp_path / 'r.sqlite')!r})\n"
         f"print(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r}))\n"
         "print(sorted(m for m in sys.modules if m.startswith('arena_planners.') and m.split('.')[1]"
@@ -179,7 +180,8 @@ def _module_level_imports(path: Path) -> set[str]:
 def test_value_modules_import_nothing_heavy():
     # the team, the match's spec and the rows are values: no planner, solver or kernel
     for rel in ("arena/agents/team.py", "arena/match_spec.py", "arena/compare/rows.py",
-                "arena/compare/store.py", "arena/compare/results.py"):  # fmt: skip
+                "arena/compare/store.py", "arena/compare/results.py", "arena/compare/report.py",
+                "arena/compare/summaries.py", "arena/compare/metrics.py"):  # fmt: skip
         found = _module_level_imports(ROOT / rel)
         ours = {m.split(".")[1] for m in found if m.startswith(NAMESPACE + ".")}
         assert not {top(m) for m in found} & set(HEAVY), rel

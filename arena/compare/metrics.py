@@ -8,7 +8,6 @@ import math
 import numpy as np
 
 from arena_planners.core.geometry import segments_distance, wrap_angles
-from arena_planners.planners import CollisionChecker
 
 
 def length_ratio(length: float, optimum: float) -> float:
@@ -54,6 +53,8 @@ def cuts_obstacle(
     path = np.asarray(path, dtype=float)
     if len(path) < 2:
         return False
+    from arena_planners.planners import CollisionChecker  # (the planners load with it)
+
     checker = CollisionChecker(obstacles, bounds, robot_radius, backend="analytic")
     points_ok = checker.states_free(path)
     segments_ok = checker.segments_free(path[:-1], path[1:])
