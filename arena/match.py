@@ -16,16 +16,14 @@ import numpy as np
 
 from arena_planners import vision
 from arena_planners.arena.agents.agent import Agent
-from arena_planners.arena.agents.team import PERCEPTIONS, Team
+from arena_planners.arena.agents.team import Team
 from arena_planners.arena.game.render import Camera, render
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.arena.game.world import Event, World
 from arena_planners.arena.match_spec import MAX_NOISE, STAGES, MatchSpec
-from arena_planners.core.geometry import disc_free_mask
 
 __all__ = [
     "MAX_NOISE",
-    "PERCEPTIONS",
     "STAGES",
     "MatchCounts",
     "MatchResult",
@@ -120,10 +118,9 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     last_note = {s.role: None for s in sides}
     frames: list[np.ndarray] = []
     tick = 0
-    truth_free = None
     camera = Camera(world)
     tracker = None
-    if any(s.team.perception == "vision" for s in sides):
+    if any(s.perception.sees_frame for s in sides):
         # one perception from A's point of view serves both (B's view swaps own and
         # enemy); markers followed between full looks every vision_refresh s
         refresh = max(int(round(spec.vision_refresh / spec.control_period)), 1)
@@ -142,12 +139,10 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         scene = None
         if tracker is not None:
             scene = tracker.track(frame)
-        if truth_free is None and any(s.team.perception == "truth" for s in sides):
-            truth_free = disc_free_mask(*world.size, world.obstacles)
         timings["vision"] += time.perf_counter() - t1
         commands = {}
         for side in sides:
-            obs = side.observe(world, scene, truth_free)
+            obs = side.observe(world, scene)
             t2 = time.perf_counter()
             decision = side.tactic.decide(obs)
             t3 = time.perf_counter()

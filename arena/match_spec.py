@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from arena_planners.arena.agents.team import PERCEPTIONS, Team
+from arena_planners.arena.agents.team import Team
 
 if TYPE_CHECKING:  # the game's scenario loads vision: only when a match is built
     from arena_planners.arena.game.scenario import Scenario
@@ -22,7 +22,7 @@ STAGES = ("render", "vision", "tactic", "plan", "control", "physics")
 #: frames with a phantom object on any scenario family; at 20, 12 % on the trap family)
 MAX_NOISE = 16.0
 
-__all__ = ["MAX_NOISE", "PERCEPTIONS", "STAGES", "MatchSpec", "Team"]
+__all__ = ["MAX_NOISE", "STAGES", "MatchSpec", "Team"]
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,9 @@ class MatchSpec:
     def __post_init__(self) -> None:
         if not self.vision_refresh >= 0:
             raise ValueError(f"vision_refresh must be >= 0 s, got {self.vision_refresh!r}")
-        seeing = [t for t in (self.attacker, self.hider) if t.perception == "vision"]
+        from arena_planners.arena.agents.perception import sees_frame
+
+        seeing = [t for t in (self.attacker, self.hider) if sees_frame(t.perception)]
         if seeing and not 0 <= self.noise <= MAX_NOISE:
             raise ValueError(
                 f"noise must be in [0, {MAX_NOISE:g}] grey levels when a team perceives with "

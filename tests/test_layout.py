@@ -202,3 +202,8 @@ def test_the_default_radius_and_image_are_named_once(package):
             continue
         for n, line in enumerate(path.read_text().splitlines(), 1):
             assert not _DEFAULTS.search(line), f"{name}:{n}: use core.defaults"
+
+
+def test_no_module_of_arena_is_longer_than_a_reader_holds():
+    for name, path in modules("arena").items():
+        assert len(path.read_text().splitlines()) <= 450, f"{name}: split it along its steps"

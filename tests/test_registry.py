@@ -138,3 +138,31 @@ def test_a_chain_names_what_is_unknown():
         things.make("base+wrap", colour=1)
     with pytest.raises(ValueError, match=r"without '\+'"):
         things.register("a+b", _Base)
+
+
+def test_a_users_own_perception_plays_by_name():
+    import dataclasses
+
+    from arena_planners.arena.agents import perception
+
+    class Blind(perception.Truth):
+        """The truth, less the enemy: nothing to aim at."""
+
+        def observe(self, robot, world, scene, bounds):
+            seen = super().observe(robot, world, scene, bounds)
+            return dataclasses.replace(seen, enemy=None, enemy_markers=())
+
+    perception.register("blind", Blind, overwrite=True)
+    try:
+
+        def match(seeing):
+            attacker = Team(tactic="attack", planner="asia", perception=seeing)
+            hider = Team(tactic="idle", perception="truth")
+            return play(MatchSpec("course", 1, attacker, hider, time_limit=3.0))
+
+        assert match("truth").outcome == "hit"
+        assert match("blind").outcome == "timeout"  # it never saw whom to shoot
+        with pytest.raises(ValueError, match=r"perception must be one of \['blind', 'truth'"):
+            Team(perception="sonar")
+    finally:
+        perception.PERCEPTIONS.unregister("blind")

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from arena_planners import control
+from arena_planners.arena.agents import perception as perceptions
 from arena_planners.arena.agents import safety
 from arena_planners.arena.agents import tactics as tactic_registry
 from arena_planners.arena.agents.manoeuvre import Manoeuvre, Stall
@@ -53,6 +54,7 @@ class Agent:
             "max_wheel_speed": spec.max_wheel_speed,
             "wheel_base": spec.wheel_base,
         }
+        self.perception = perceptions.PERCEPTIONS.make(team.perception, {}, offered)
         self.tactic = tactic_registry.TACTICS.make(team.tactic, team.tactic_params, offered)
         self.tactic.reset(seed)
         controller = control.CONTROLLERS.make(team.controller, team.controller_params, offered)
@@ -75,35 +77,15 @@ class Agent:
         #: ticks on which each reason changed the command (``manoeuvre`` when one drove)
         self.overrides: dict[str, int] = {}
 
-    def observe(self, world: World, scene, truth_free: np.ndarray | None) -> Observation:
-        """What this team knows this tick: the ground truth, or ``scene`` (vision's, seen
-        from robot A: robot B's view swaps own and enemy)."""
-        other = "B" if self.robot == "A" else "A"
+    def observe(self, world: World, scene) -> Observation:
+        """What this team knows this tick, through its perception (``scene``: vision's,
+        seen from robot A, where a team sees the camera frame)."""
         # the bounds the team plans in: the image shrunk so that the disc of robot_radius
         # stays edge_margin from the edge
         inset = self.team.edge_margin - self.team.robot_radius
         x0, y0, x1, y1 = self.image
         bounds = (x0 + inset, y0 + inset, x1 - inset, y1 - inset)
-        if self.team.perception == "truth":
-            front, rear = world.specs[other].marker_points(world.pose(other))
-            return Observation(
-                world.pose(self.robot),
-                world.pose(other),
-                (tuple(front), tuple(rear)),
-                world.obstacles,
-                truth_free,
-                bounds,
-                world.time,
-            )
-        mine = self.robot == "A"
-        own, enemy = (
-            (scene.self_pose, scene.enemy_pose) if mine else (scene.enemy_pose, scene.self_pose)
-        )
-        side = "enemy" if mine else "own"
-        markers = tuple(o.centroid for o in scene.objects if o.kind.startswith(side))
-        return Observation(
-            own, enemy, markers, scene.obstacles, scene.free_mask, bounds, world.time
-        )
+        return self.perception.observe(self.robot, world, scene, bounds)
 
     def act(self, obs: Observation, decision: Decision, dt: float) -> Command:
         """The command for this tick: a planned manoeuvre's while one drives (only

@@ -11,8 +11,6 @@ from dataclasses import dataclass, field
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.core.defaults import ROBOT_RADIUS
 
-PERCEPTIONS = ("vision", "truth")
-
 
 @dataclass(frozen=True)
 class Team:
@@ -51,8 +49,12 @@ class Team:
     stuck_time: float = 1.0
 
     def __post_init__(self) -> None:
-        if self.perception not in PERCEPTIONS:
-            raise ValueError(f"perception must be one of {PERCEPTIONS}, got {self.perception!r}")
+        from arena_planners.arena.agents import perception
+
+        if self.perception not in perception.available():
+            raise ValueError(
+                f"perception must be one of {perception.available()}, got {self.perception!r}"
+            )
         if not self.robot_radius >= 0:
             raise ValueError(f"robot_radius must be >= 0, got {self.robot_radius!r}")
         if not self.edge_margin >= self.robot_radius:

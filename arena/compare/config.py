@@ -22,9 +22,10 @@ from importlib import resources
 from pathlib import Path
 
 from arena_planners import control, planners
+from arena_planners.arena.agents import perception as perceptions
 from arena_planners.arena.agents import tactics
 from arena_planners.arena.game import scenarios
-from arena_planners.arena.match_spec import MAX_NOISE, PERCEPTIONS, Team
+from arena_planners.arena.match_spec import MAX_NOISE, Team
 from arena_planners.core.defaults import ROBOT_RADIUS
 
 KINDS = ("planning", "match")
@@ -347,8 +348,8 @@ def _teams(entries, where: str, default_tactic: str) -> tuple[tuple[str, Team], 
         tactic = e.get("tactic", default_tactic)
         if tactic not in tactics.available():
             raise ConfigError(f"{w}.tactic: unknown {tactic!r}; allowed: {tactics.available()}")
-        if e.get("perception", "vision") not in PERCEPTIONS:
-            raise ConfigError(f"{w}.perception must be one of {list(PERCEPTIONS)}")
+        if e.get("perception", "vision") not in perceptions.available():
+            raise ConfigError(f"{w}.perception must be one of {perceptions.available()}")
         if e.get("controller", "pi") not in control.available():
             raise ConfigError(
                 f"{w}.controller: unknown {e.get('controller')!r}; allowed: {control.available()}"
