@@ -128,17 +128,19 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         tracker = vision.Tracker("A", marker_offsets=offsets, refresh=refresh)
     while world.outcome is None:
         t0 = time.perf_counter()
-        # fresh noise every frame; the room's light the same all match
-        frame = camera.frame(
-            spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick, lighting_seed=spec.seed
-        )
+        keep = record and tick % frame_every == 0
+        frame = None
+        if tracker is not None or keep:  # a frame only where someone looks at it
+            # fresh noise every frame; the room's light the same all match
+            frame = camera.frame(
+                spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick,
+                lighting_seed=spec.seed,
+            )  # fmt: skip
         t1 = time.perf_counter()
         timings["render"] += t1 - t0
-        if record and tick % frame_every == 0:
+        if keep:
             frames.append(frame.copy())
-        scene = None
-        if tracker is not None:
-            scene = tracker.track(frame)
+        scene = tracker.track(frame) if tracker is not None else None
         timings["vision"] += time.perf_counter() - t1
         commands = {}
         for side in sides:

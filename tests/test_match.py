@@ -216,3 +216,30 @@ def test_camera_noise_beyond_what_vision_holds_is_refused_with_the_limit():
     truth = Team(perception="truth")
     spec = MatchSpec("course", 0, truth, Team(tactic="idle", perception="truth"), noise=40.0)
     assert spec.noise == 40.0  # no camera is looked at: nothing to refuse
+
+
+def test_a_match_seen_by_the_truth_draws_no_frame_and_plays_the_same_drawn(monkeypatch):
+    from arena_planners.arena.game import render as render_module
+
+    drawn = []
+    real = render_module.Camera.frame
+
+    def counted(self, *args, **kwargs):
+        drawn.append(1)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(render_module.Camera, "frame", counted)
+    spec = MatchSpec(
+        "contested", scenario_seed=2, time_limit=4.0,
+        attacker=Team(tactic="attack", planner="asia", perception="truth"),
+        hider=Team(tactic="hide", planner="rrtconnect", perception="truth"),
+    )  # fmt: skip
+    quiet = play(spec)
+    assert drawn == []  # nobody looked: no frame drawn
+    recorded = play(spec, record=True, frame_every=1)
+    assert len(drawn) == recorded.ticks and len(recorded.frames) == recorded.ticks + 1
+    assert [(e.kind, e.team, e.time) for e in quiet.events] == [
+        (e.kind, e.team, e.time) for e in recorded.events
+    ]
+    for robot in ("A", "B"):
+        assert np.array_equal(quiet.trajectories[robot], recorded.trajectories[robot])
