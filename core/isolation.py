@@ -1,16 +1,16 @@
 """Run a function in another process: crash-proof planning for OMPL.
 
-A crash inside OMPL would take the caller down, so OMPL plans run in a helper process: a
-small interpreter that imported only what planning needs (about 50 MB), started once per
-calling thread and reused. A call sends the function and its arguments to it over a pipe
-and waits for the answer. Two ways to answer:
+A crash inside OMPL would take the caller down, so OMPL plans can run in a helper process:
+a small interpreter that imported only what planning needs, started once per calling
+thread and reused. A call sends the function and its arguments to it over a pipe and waits
+for the answer. Two ways to answer:
 
-- ``fresh=False`` (a *warm worker*): the helper runs the function itself. About 0.1 ms of
-  pickling and pipes a call; a crash or an overrun kills the helper, and the next call
-  starts a new one (a few tenths of a second).
+- ``fresh=False`` (a *warm worker*): the helper runs the function itself, so a call costs
+  only pickling and the pipes; a crash or an overrun kills the helper, and the next call
+  starts a new one (a new interpreter: slow).
 - ``fresh=True`` (a *zygote*): the helper forks a child that runs the function and writes
-  the result straight back, so every call starts from the same process state (about 2 ms:
-  forking, and the child's first touch of every page it uses).
+  the result straight back, so every call starts from the same process state (at the cost
+  of a fork, and of the child's first touch of every page it uses).
 
 :func:`call` runs a function through the helper. Where it cannot run (no ``fork``, no
 interpreter to start), it falls back to :func:`fork_call`, which forks the caller itself:

@@ -14,12 +14,12 @@ Facts about OMPL 2.0.1's Python bindings that shape it:
   samplers, planner, simplifier): the same seed gives the same path for runs bounded by
   iterations (``max_checks``) in any process, whatever it planned before.
 - So plans need no fresh process, and by default (``isolate="none"``) they run in the
-  caller: ``plan()`` costs about 0.02 ms above the planning itself. A crash inside OMPL
-  would then take the caller down, which is why isolation is there to be asked for:
-  ``"worker"`` plans in a warm helper process that outlives one plan
-  (:mod:`core.isolation`; 0.4-1.2 ms a plan on 2 cores, the two wake-ups across
-  processes; a crash or a hang is then a failed plan and a new helper answers the next),
-  ``"fork"`` in a fresh child of that helper for every plan (about 5 ms). The comparison
+  caller, at next to no cost above the planning itself. A crash inside OMPL would then
+  take the caller down, which is why isolation is there to be asked for: ``"worker"``
+  plans in a warm helper process that outlives one plan (:mod:`core.isolation`: two
+  wake-ups across processes a plan; a crash or a hang is then a failed plan and a new
+  helper answers the next), ``"fork"`` in a fresh child of that helper for every plan
+  (the docs' planner benchmarks measure all three). The comparison
   harness needs neither: each of its trials runs in a process of its own, so a crash there
   is a failed trial, never a dead sweep. Isolated plans report the planning inside the
   helper as ``time`` (the rest is in ``Plan.overhead_s``). ``solve`` holds the GIL: plans
@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 from ompl import base as ob
@@ -153,38 +154,37 @@ class OMPLPlanner(Planner):
             result = run(_solve_safely, (self, problem), problem, self.isolate)
         except isolation.IsolationError as e:  # a crash or hang in the helper
             status = "timeout" if str(e).startswith("timeout") else "failed"
-            result = {"error": f"OMPL {e}", "stats": {}, "status": status}
-        stats = result.get("stats", {})
-        counts = {"collision_checks": result.get("collision_checks", 0)}
+            result = Solved(status, error=f"OMPL {e}")
+        stats = result.stats
+        counts = {"collision_checks": result.collision_checks}
         if self.isolate != "none" and "time_inside" in stats:
             # the trip to the helper is an artefact of isolation: Planner.plan leaves it out
             # of ``time``
             counts["overhead_s"] = max(time.perf_counter() - t0 - stats["time_inside"], 0.0)
         dims = 2 if self.space == "r2" else 3
-        if "error" in result:  # OMPL raised, crashed or hung
-            status = result.get("status", "failed")
-            return failed_plan(status, result["error"], stats, dims=dims, **counts)
-        path = np.asarray(result["path"], dtype=float).reshape(-1, dims)
-        status = result["status"]
+        if result.error is not None:  # OMPL raised, crashed or hung
+            return failed_plan(result.status, result.error, stats, dims=dims, **counts)
+        path = np.asarray(result.path, dtype=float).reshape(-1, dims)
+        status = result.status
         if status == "exact" and len(path) < 2:
             reason = f"OMPL reported an exact solution of {len(path)} states"
             return failed_plan("failed", reason, stats, path=path, dims=dims, **counts)
-        if status == "exact" and not result["valid"]:
+        if status == "exact" and not result.valid:
             reason = "OMPL returned a path that fails the exact check"
             return failed_plan("failed", reason, stats, path=path, dims=dims, **counts)
         if status != "exact":
-            reason = result.get("reason") or f"OMPL: {status}"
+            reason = result.reason or f"OMPL: {status}"
             return failed_plan(status, reason, stats, path=path, dims=dims, **counts)
-        raw = result.get("raw_path")
+        raw = result.raw_path
         return Plan(
             solved=True,
             path=path,
-            length=result["length"],
+            length=result.length,
             time=0.0,
             status=status,
             stats=stats,
             raw_path=None if raw is None else np.asarray(raw, dtype=float).reshape(-1, dims),
-            raw_length=result.get("raw_length"),
+            raw_length=result.raw_length,
             **counts,
         )
 
@@ -317,17 +317,37 @@ def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: fl
     }
 
 
-def _solve_safely(planner: OMPLPlanner, problem: Problem) -> dict:
+@dataclass
+class Solved:
+    """One OMPL run's answer, as plain data (picklable: it crosses from the helper)."""
+
+    status: str
+    time: float = 0.0
+    reason: str | None = None
+    path: list = field(default_factory=list)
+    length: float = math.inf
+    #: whether ``path`` passes the exact check of the problem
+    valid: bool = False
+    collision_checks: int = 0
+    #: the path before simplification (when the planner simplifies)
+    raw_path: list | None = None
+    raw_length: float | None = None
+    stats: dict = field(default_factory=dict)
+    #: what OMPL (or the helper) raised, crashed or hung with: the run then failed
+    error: str | None = None
+
+
+def _solve_safely(planner: OMPLPlanner, problem: Problem) -> Solved:
     """:func:`_solve`, with anything OMPL (or its bindings) raises as a failed result."""
     try:
         return _solve(planner, problem)
     except Exception as e:  # noqa: BLE001 - a planner answers with a Plan, never raises
-        return {"error": f"OMPL raised {type(e).__name__}: {e}", "stats": {}, "status": "failed"}
+        return Solved("failed", error=f"OMPL raised {type(e).__name__}: {e}")
 
 
-def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
-    """Set up and run OMPL; returns plain data (picklable, to cross from the helper).
-    ``stats["time_inside"]`` is all of it: setting up, solving, simplifying, checking."""
+def _solve(planner: OMPLPlanner, problem: Problem) -> Solved:
+    """Set up and run OMPL, then simplify and check its path. ``stats["time_inside"]`` is
+    all of it: setting up, solving, simplifying, checking."""
     started = time.perf_counter()
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(problem.seed) + 1)  # OMPL takes 0 as "pick one at random"
@@ -344,73 +364,23 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
         return counts["states"] + counts["motions"]
 
     se2 = planner.space != "r2"
-    start, goal = space.allocState(), space.allocState()
-    travel = math.atan2(problem.goal[1] - problem.start[1], problem.goal[0] - problem.start[0])
-    for state, p in ((start, problem.start), (goal, problem.goal)):
-        if se2:
-            heading = p[2] if len(p) > 2 else travel  # no heading given: the travel direction
-            state.setX(float(p[0]))
-            state.setY(float(p[1]))
-            # OMPL's SO(2) bounds hold [-pi, pi), and a goal at yaw pi is out of them
-            state.setYaw((float(heading) + math.pi) % (2 * math.pi) - math.pi)
-        else:
-            state[0], state[1] = float(p[0]), float(p[1])
-    if se2:
-        # OMPL waits for a valid goal until the clock stops it (checks do not grow): refuse
-        # a pose the footprint cannot take at once (the disc's are refused by Problem)
-        for which, state in (("start", start), ("goal", goal)):
-            if not (si.satisfiesBounds(state) and si.isValid(state)):
-                pose = (state.getX(), state.getY(), state.getYaw())
-                return {
-                    "status": "failed",
-                    "reason": f"the {which} pose ({pose[0]:.1f}, {pose[1]:.1f}, "
-                    f"{pose[2]:.2f}) is not free for the robot's footprint",
-                    "time": time.perf_counter() - started,
-                    "path": [],
-                    "length": math.inf,
-                    "valid": False,
-                    "collision_checks": checks(),
-                    "stats": {"time_inside": time.perf_counter() - started},
-                }
+    start, goal = _endpoints(space, problem, se2)
+    refused = _unfree_endpoint(si, start, goal) if se2 else None
+    if refused is not None:
+        inside = time.perf_counter() - started
+        return Solved("failed", inside, refused, collision_checks=checks(),
+                      stats={"time_inside": inside})  # fmt: skip
     ss.setStartAndGoalStates(start, goal)
     objective = ob.PathLengthOptimizationObjective(si)
     if planner.cost_threshold is not None:
         objective.setCostThreshold(ob.Cost(planner.cost_threshold))
     ss.setOptimizationObjective(objective)
-
-    p = getattr(og, planner.planner)(si)
-    if planner.range is not None and hasattr(p, "setRange"):
-        p.setRange(planner.range)
-    if planner.goal_bias is not None and hasattr(p, "setGoalBias"):
-        p.setGoalBias(planner.goal_bias)
-    if planner.num_samples is not None:
-        p.setNumSamples(planner.num_samples)
+    p = _ompl_planner(planner, si)
     ss.setPlanner(p)
 
-    # the simplifier and the exact check of the result run within the limit too
-    solve_time = problem.time_limit * (1.0 - _SIMPLIFY_SHARE if planner.simplify else 1.0)
-    ptc = ob.timedPlannerTerminationCondition(max(solve_time - _AFTER_SOLVE, 1e-4))
-    if planner.max_checks is not None:
-        budget = planner.max_checks
-        ptc = ob.plannerOrTerminationCondition(
-            ptc,
-            ob.PlannerTerminationCondition(lambda: checks() >= budget),
-        )
-    progress: list[list[float | None]] | None = None
-    if hasattr(p, "bestCost") and planner.planner not in _NO_PYTHON_PTC:
-        # an anytime planner: its best cost over time, polled from the stop condition
-        # (a Python thread cannot: solve holds the GIL), as OMPL's Benchmark records it
-        progress, due = [], [0.0]
-
-        def poll() -> bool:
-            now = time.perf_counter()
-            if now >= due[0]:
-                progress.append([now - t0, _cost(p.bestCost())])
-                due[0] = now + PROGRESS_PERIOD
-            return False
-
-        ptc = ob.plannerOrTerminationCondition(ptc, ob.PlannerTerminationCondition(poll))
-    t0 = time.perf_counter()
+    clock = [time.perf_counter()]  # when solving began (the progress series counts from it)
+    ptc, progress = _termination(planner, problem, checks, p, clock)
+    clock[0] = t0 = time.perf_counter()
     status = str(ss.solve(ptc))
     if progress is not None:
         progress.append([time.perf_counter() - t0, _cost(p.bestCost())])
@@ -419,61 +389,142 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> dict:
     if planner.simplify and ss.haveExactSolutionPath():  # an approximate one is a failure
         raw = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
         t1 = time.perf_counter()
-        left = max(problem.time_limit - (t1 - t0) - _AFTER_SOLVE, _MIN_SIMPLIFY)
-        if planner.max_checks is None:
-            stop = ob.timedPlannerTerminationCondition(left)
-        else:  # a budgeted run: the simplifier stops by checks too, not only by the clock
-            most = checks() + planner.max_checks
-            stop = ob.plannerOrTerminationCondition(
-                ob.timedPlannerTerminationCondition(left + problem.time_limit),
-                ob.PlannerTerminationCondition(lambda: checks() >= most),
-            )
-        _simplify(ss, si, se2, stop)
+        _simplify(ss, si, se2, _simplifier_stop(planner, problem, checks, t1 - t0))
         simplify_time = time.perf_counter() - t1
-    elapsed = time.perf_counter() - t0
-
-    out: dict = {"status": _STATUS.get(status, "failed"), "time": elapsed}
-    if out["status"] == "failed":
-        out["reason"] = f"OMPL: {status}"
-    elif out["status"] == "timeout":
-        out["reason"] = "no solution within the time limit"
-    elif out["status"] == "approximate":
-        out["reason"] = "OMPL found only an approximate solution (the goal was not reached)"
-    path_xy: list = []
-    length = math.inf
+    result = Solved(_STATUS.get(status, "failed"), time.perf_counter() - t0)
+    result.reason = _reason(result.status, status)
     if ss.haveSolutionPath():
-        path_xy, length = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
-    valid = _valid(path_xy, checker, problem, se2)
+        result.path, result.length = _states(
+            og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution
+        )
+    result.valid = _valid(result.path, checker, problem, se2)
     if raw is not None:
-        out["raw_path"], out["raw_length"] = raw
-        if not valid or length > raw[1]:  # the simplifier made it worse: keep OMPL's own
-            path_xy, length = raw
-            valid = _valid(path_xy, checker, problem, se2)
-    data = None
-    nodes: int | None = None
-    if hasattr(p, "milestoneCount"):  # a roadmap's PlannerData costs up to 50 ms to copy
-        nodes = int(p.milestoneCount())
-    elif planner.planner != "BITstar":  # BIT*'s PlannerData leaks its whole graph (0.7 MB)
-        data = ob.PlannerData(si)
-        p.getPlannerData(data)
-        nodes = int(data.numVertices())
-    out["collision_checks"] = checks()
-    stats = {
+        result.raw_path, result.raw_length = raw
+        if not result.valid or result.length > raw[1]:  # the simplifier made it worse
+            result.path, result.length = raw
+            result.valid = _valid(result.path, checker, problem, se2)
+    nodes, data = _nodes(planner, p, si)
+    result.collision_checks = checks()
+    result.stats = {
         "state_checks": counts["states"],
         "motion_checks": counts["motions"],
         "time_inside": time.perf_counter() - started,
     }
     if nodes is not None:
-        stats["nodes"] = nodes
+        result.stats["nodes"] = nodes
     if raw is not None:
-        stats["simplify_time"] = simplify_time
+        result.stats["simplify_time"] = simplify_time
     if progress is not None:
-        stats["progress"] = progress
+        result.stats["progress"] = progress
     if hasattr(p, "numIterations"):
-        stats["iterations"] = int(p.numIterations())
-    out.update(path=path_xy, length=length, stats=stats, valid=valid)
+        result.stats["iterations"] = int(p.numIterations())
     isolation.keep_until_answered(ss, si, p, space, data, checker)  # a big tree is slow to free
-    return out
+    return result
+
+
+def _endpoints(space, problem: Problem, se2: bool):
+    """The start and goal as OMPL states (in SE(2), a missing heading is the direction of
+    travel, and yaw is kept in OMPL's ``[-pi, pi)``)."""
+    start, goal = space.allocState(), space.allocState()
+    travel = math.atan2(problem.goal[1] - problem.start[1], problem.goal[0] - problem.start[0])
+    for state, p in ((start, problem.start), (goal, problem.goal)):
+        if se2:
+            heading = p[2] if len(p) > 2 else travel
+            state.setX(float(p[0]))
+            state.setY(float(p[1]))
+            # OMPL's SO(2) bounds hold [-pi, pi), and a goal at yaw pi is out of them
+            state.setYaw((float(heading) + math.pi) % (2 * math.pi) - math.pi)
+        else:
+            state[0], state[1] = float(p[0]), float(p[1])
+    return start, goal
+
+
+def _unfree_endpoint(si, start, goal) -> str | None:
+    """Why the start or the goal pose cannot be planned from (``None``: both are free).
+    OMPL would wait for a valid goal until the clock stops it, making no checks; the
+    disc's are refused earlier, by :class:`Problem`."""
+    for which, state in (("start", start), ("goal", goal)):
+        if not (si.satisfiesBounds(state) and si.isValid(state)):
+            x, y, yaw = state.getX(), state.getY(), state.getYaw()
+            return (
+                f"the {which} pose ({x:.1f}, {y:.1f}, {yaw:.2f}) is not free for the "
+                "robot's footprint"
+            )
+    return None
+
+
+def _ompl_planner(planner: OMPLPlanner, si):
+    """OMPL's planner object, with the parameters the adapter was given."""
+    p = getattr(og, planner.planner)(si)
+    if planner.range is not None and hasattr(p, "setRange"):
+        p.setRange(planner.range)
+    if planner.goal_bias is not None and hasattr(p, "setGoalBias"):
+        p.setGoalBias(planner.goal_bias)
+    if planner.num_samples is not None:
+        p.setNumSamples(planner.num_samples)
+    return p
+
+
+def _termination(planner: OMPLPlanner, problem: Problem, checks, p, clock: list[float]):
+    """When solving stops: its share of the time limit (the simplifier and the exact check
+    run within the limit too), or the check budget; and, for an anytime planner, the list
+    its best cost over time is polled into (from the stop condition: a Python thread cannot,
+    ``solve`` holds the GIL), as OMPL's Benchmark records it. ``clock[0]`` is when solving
+    began."""
+    solve_time = problem.time_limit * (1.0 - _SIMPLIFY_SHARE if planner.simplify else 1.0)
+    ptc = ob.timedPlannerTerminationCondition(max(solve_time - _AFTER_SOLVE, 1e-4))
+    if planner.max_checks is not None:
+        budget = planner.max_checks
+        ptc = ob.plannerOrTerminationCondition(
+            ptc, ob.PlannerTerminationCondition(lambda: checks() >= budget)
+        )
+    if not hasattr(p, "bestCost") or planner.planner in _NO_PYTHON_PTC:
+        return ptc, None
+    progress: list[list[float | None]] = []
+    due = [0.0]
+
+    def poll() -> bool:
+        now = time.perf_counter()
+        if now >= due[0]:
+            progress.append([now - clock[0], _cost(p.bestCost())])
+            due[0] = now + PROGRESS_PERIOD
+        return False
+
+    return ob.plannerOrTerminationCondition(ptc, ob.PlannerTerminationCondition(poll)), progress
+
+
+def _simplifier_stop(planner: OMPLPlanner, problem: Problem, checks, spent: float):
+    """When the simplifier stops: at the time left (at least :data:`_MIN_SIMPLIFY`), and in
+    a budgeted run also after as many checks again as the budget, not by the clock alone."""
+    left = max(problem.time_limit - spent - _AFTER_SOLVE, _MIN_SIMPLIFY)
+    if planner.max_checks is None:
+        return ob.timedPlannerTerminationCondition(left)
+    most = checks() + planner.max_checks
+    return ob.plannerOrTerminationCondition(
+        ob.timedPlannerTerminationCondition(left + problem.time_limit),
+        ob.PlannerTerminationCondition(lambda: checks() >= most),
+    )
+
+
+def _reason(status: str, ompl_status: str) -> str | None:
+    """Why a run that is not exact ended as it did, in words."""
+    return {
+        "failed": f"OMPL: {ompl_status}",
+        "timeout": "no solution within the time limit",
+        "approximate": "OMPL found only an approximate solution (the goal was not reached)",
+    }.get(status)
+
+
+def _nodes(planner: OMPLPlanner, p, si) -> tuple[int | None, object]:
+    """How many nodes the planner built, and the PlannerData read for it (kept alive until
+    the answer has gone back)."""
+    if hasattr(p, "milestoneCount"):  # a roadmap's PlannerData costs up to 50 ms to copy
+        return int(p.milestoneCount()), None
+    if planner.planner == "BITstar":  # BIT*'s PlannerData leaks its whole graph (0.7 MB)
+        return None, None
+    data = ob.PlannerData(si)
+    p.getPlannerData(data)
+    return int(data.numVertices()), data
 
 
 #: s between two samples of an anytime planner's best cost (``stats["progress"]``)
