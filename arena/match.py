@@ -98,6 +98,26 @@ class MatchResult:
         )
 
 
+@dataclass
+class _Log:
+    """What a match keeps as it runs, tick by tick."""
+
+    timings: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
+    counts: MatchCounts = field(default_factory=MatchCounts)
+    events: list[Event] = field(default_factory=list)
+    times: list[float] = field(default_factory=lambda: [0.0])
+    trajectories: dict[str, list] = field(default_factory=lambda: {"A": [], "B": []})
+    paths: list[tuple[float, str, np.ndarray]] = field(default_factory=list)
+    hides: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    notes: list[tuple[float, str, str]] = field(default_factory=list)
+    last_note: dict[str, str | None] = field(default_factory=dict)
+    frames: list[np.ndarray] = field(default_factory=list)
+
+    def poses(self, world: World) -> None:
+        for robot in ("A", "B"):
+            self.trajectories[robot].append(world.pose_tuple(robot))
+
+
 def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchResult:
     """Play one match; ``record`` keeps every ``frame_every``-th rendered frame."""
     scenario = spec.build_scenario()
@@ -108,16 +128,8 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         Agent("attacker", spec.attacker, "A", robot, spec.seed, spec.control_period, image),
         Agent("hider", spec.hider, "B", robot, spec.seed + 1, spec.control_period, image),
     ]
-    timings = dict.fromkeys(STAGES, 0.0)
-    counts = MatchCounts()
-    events: list[Event] = []
-    times, traj = [0.0], {"A": [world.pose_tuple("A")], "B": [world.pose_tuple("B")]}
-    paths: list[tuple[float, str, np.ndarray]] = []
-    hides: list[tuple[float, np.ndarray]] = []
-    notes: list[tuple[float, str, str]] = []
-    last_note = {s.role: None for s in sides}
-    frames: list[np.ndarray] = []
-    tick = 0
+    log = _Log()
+    log.poses(world)
     camera = Camera(world)
     tracker = None
     if any(s.perception.sees_frame for s in sides):
@@ -126,56 +138,74 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         refresh = max(int(round(spec.vision_refresh / spec.control_period)), 1)
         offsets = (robot.marker_front, robot.marker_rear)
         tracker = vision.Tracker("A", marker_offsets=offsets, refresh=refresh)
+    tick = 0
     while world.outcome is None:
-        t0 = time.perf_counter()
         keep = record and tick % frame_every == 0
-        frame = None
-        if tracker is not None or keep:  # a frame only where someone looks at it
-            # fresh noise every frame; the room's light the same all match
-            frame = camera.frame(
-                spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick,
-                lighting_seed=spec.seed,
-            )  # fmt: skip
-        t1 = time.perf_counter()
-        timings["render"] += t1 - t0
-        if keep:
-            frames.append(frame.copy())
-        scene = tracker.track(frame) if tracker is not None else None
-        timings["vision"] += time.perf_counter() - t1
-        commands = {}
-        for side in sides:
-            obs = side.observe(world, scene)
-            t2 = time.perf_counter()
-            decision = side.tactic.decide(obs)
-            t3 = time.perf_counter()
-            timings["tactic"] += t3 - t2
-            if decision.note != last_note[side.role]:
-                last_note[side.role] = decision.note
-                notes.append((world.time, side.role, decision.note))
-            if (
-                side.role == "hider"
-                and decision.goal is not None
-                and (not hides or hides[-1][1].tolist() != decision.goal.tolist())
-            ):
-                hides.append((world.time, decision.goal.copy()))
-            new_path = side.nav.update(obs, decision, world.time, counts)
-            if new_path is not None:
-                paths.append((world.time, side.role, new_path))
-            t4 = time.perf_counter()
-            timings["plan"] += t4 - t3
-            commands[side.robot] = side.act(obs, decision, spec.control_period)
-            timings["control"] += time.perf_counter() - t4
-        t5 = time.perf_counter()
+        scene = _look(camera, tracker, spec, tick, keep, log)
+        commands = {side.robot: _turn(side, world, scene, spec.control_period, log)
+                    for side in sides}  # fmt: skip
+        t0 = time.perf_counter()
         step_events = world.step(commands, spec.control_period)
-        timings["physics"] += time.perf_counter() - t5
-        events += step_events
-        if step_events:
-            counts.collisions += sum(e.kind == "collision" for e in step_events)
+        log.timings["physics"] += time.perf_counter() - t0
+        log.events += step_events
+        log.counts.collisions += sum(e.kind == "collision" for e in step_events)
         tick += 1
-        times.append(world.time)
-        for r in ("A", "B"):
-            traj[r].append(world.pose_tuple(r))
-    solve_times: list[float] = []
+        log.times.append(world.time)
+        log.poses(world)
+    if record:
+        log.frames.append(render(world, seed=spec.seed))
+    return _result(world, sides, log, tick)
+
+
+def _look(camera: Camera, tracker, spec: MatchSpec, tick: int, keep: bool, log: _Log):
+    r"""This tick's camera frame, drawn only where someone looks at it (a team that sees
+    through vision, or the recording when it ``keep``\ s one), and vision's scene of it."""
+    t0 = time.perf_counter()
+    frame = None
+    if tracker is not None or keep:
+        # fresh noise every frame; the room's light the same all match
+        frame = camera.frame(
+            spec.noise, spec.lighting, seed=spec.seed * 1_000_003 + tick, lighting_seed=spec.seed
+        )
+    t1 = time.perf_counter()
+    log.timings["render"] += t1 - t0
+    if keep:
+        log.frames.append(frame.copy())
+    scene = tracker.track(frame) if tracker is not None else None
+    log.timings["vision"] += time.perf_counter() - t1
+    return scene
+
+
+def _turn(side: Agent, world: World, scene, dt: float, log: _Log):
+    """One team's turn in a tick: it observes, its tactic decides, its navigation plans,
+    and it acts; the command it sends, each stage timed and its notes and paths logged."""
+    obs = side.observe(world, scene)
+    t0 = time.perf_counter()
+    decision = side.tactic.decide(obs)
+    t1 = time.perf_counter()
+    log.timings["tactic"] += t1 - t0
+    if decision.note != log.last_note.get(side.role):
+        log.last_note[side.role] = decision.note
+        log.notes.append((world.time, side.role, decision.note))
+    if (
+        side.role == "hider"
+        and decision.goal is not None
+        and (not log.hides or log.hides[-1][1].tolist() != decision.goal.tolist())
+    ):
+        log.hides.append((world.time, decision.goal.copy()))
+    new_path = side.nav.update(obs, decision, world.time, log.counts)
+    if new_path is not None:
+        log.paths.append((world.time, side.role, new_path))
+    t2 = time.perf_counter()
+    log.timings["plan"] += t2 - t1
+    command = side.act(obs, decision, dt)
+    log.timings["control"] += time.perf_counter() - t2
+    return command
+
+
+def _result(world: World, sides: list[Agent], log: _Log, ticks: int) -> MatchResult:
+    """The match's result: its outcome and winner, and what both teams' parts counted."""
+    counts, solve_times = log.counts, []
     for side in sides:
         counts.recoveries += side.recovery.recoveries
         counts.manoeuvres += side.clearance.manoeuvres
@@ -196,21 +226,19 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         winner = "hider" if outcome.team == "A" else "attacker"
     else:
         winner = "hider"
-    if record:
-        frames.append(render(world, seed=spec.seed))
     return MatchResult(
         outcome=outcome.kind,
         winner=winner,
         time=outcome.time,
-        events=events,
-        times=np.array(times),
-        trajectories={r: np.array(v) for r, v in traj.items()},
-        paths=paths,
-        timings=timings,
+        events=log.events,
+        times=np.array(log.times),
+        trajectories={r: np.array(v) for r, v in log.trajectories.items()},
+        paths=log.paths,
+        timings=log.timings,
         counts=counts,
-        ticks=tick,
-        hide_points=hides,
-        frames=frames,
+        ticks=ticks,
+        hide_points=log.hides,
+        frames=log.frames,
         mpc=mpc,
-        notes=notes,
+        notes=log.notes,
     )
