@@ -153,7 +153,9 @@ def _nearest_pose(
     axis_only,
 ):  # pragma: no cover - compiled
     """:func:`hide_pose` for one caster: ``(cost, x, y, theta)``, cost ``inf`` for none.
-    ``axis_only``: only poses straight ahead of or behind the robot, its heading kept."""
+    ``axis_only``: only poses straight ahead of or behind the robot, its heading kept.
+    Heading by heading: the hidden polygon, the pieces of the clear region's boundary, the
+    candidates they give, and the nearest valid one."""
     best, bx, by, bth = math.inf, 0.0, 0.0, 0.0
     nv = len(views)
     planes = np.zeros((3 * nv, 3))
@@ -168,146 +170,160 @@ def _nearest_pose(
         turn = 2.0 * math.pi * j / headings
         turn = turn if turn <= math.pi else turn - 2.0 * math.pi
         th = qth + turn
-        if turn_weight * abs(turn) >= best:
+        tcost = turn_weight * abs(turn)
+        if tcost >= best:
             continue
         cs = _corners(0.0, 0.0, th, hl, hw, ahead)
         for k in range(4):
             offs[k, 0], offs[k, 1] = cs[k][0], cs[k][1]
-        cx, cy = ahead * math.cos(th), ahead * math.sin(th)  # the footprint's centre
-        # axle positions keeping the corners in the image, then in every shadow
-        poly = np.empty((4, 2))
-        ox_lo, ox_hi = offs[:, 0].min(), offs[:, 0].max()  # the footprint's extents
-        oy_lo, oy_hi = offs[:, 1].min(), offs[:, 1].max()
-        x0, x1 = image[0] - ox_lo, image[2] - ox_hi
-        y0, y1 = image[1] - oy_lo, image[3] - oy_hi
-        if x0 > x1 or y0 > y1:
-            continue
-        poly[0, 0], poly[0, 1], poly[1, 0], poly[1, 1] = x0, y0, x1, y0
-        poly[2, 0], poly[2, 1], poly[3, 0], poly[3, 1] = x1, y1, x0, y1
-        n = 4
-        for p in range(len(planes)):
-            a, b = planes[p, 0], planes[p, 1]
-            worst = min(a * offs[0, 0] + b * offs[0, 1], a * offs[1, 0] + b * offs[1, 1])
-            worst = min(
-                worst, min(a * offs[2, 0] + b * offs[2, 1], a * offs[3, 0] + b * offs[3, 1])
-            )
-            poly, n = _clip(poly, n, a, b, planes[p, 2] + margin - worst)
-            if n == 0:
-                break
+        poly, n = _hidden_polygon(offs, image, planes, margin)
         if n < 3:
             continue
-        # the boundary pieces: the polygon's edges (lines through its vertices), and the
-        # rounded rectangle round each obstacle near it (offset sides, corner arcs)
-        lo_x, hi_x = poly[:n, 0].min(), poly[:n, 0].max()
-        lo_y, hi_y = poly[:n, 1].min(), poly[:n, 1].max()
-        lines = np.empty((n + 4 * len(obstacles), 4))  # point x, y, unit direction x, y
-        circles = np.empty((4 * len(obstacles), 3))
-        nl, nc = 0, 0
-        for k in range(n):
-            px, py = poly[k, 0], poly[k, 1]
-            dx, dy = poly[(k + 1) % n, 0] - px, poly[(k + 1) % n, 1] - py
-            d = math.hypot(dx, dy)
-            if d > 1e-9:
-                lines[nl, 0], lines[nl, 1], lines[nl, 2], lines[nl, 3] = px, py, dx / d, dy / d
-                nl += 1
-        for o in range(len(obstacles)):
-            ox, oy, rad = obstacles[o, 0], obstacles[o, 1], obstacles[o, 2] + clearance
-            # the axle positions whose footprint comes within rad of the centre: the
-            # footprint reflected through the centre, grown by rad
-            far_x = ox - ox_hi - rad > hi_x or ox - ox_lo + rad < lo_x
-            far_y = oy - oy_hi - rad > hi_y or oy - oy_lo + rad < lo_y
-            if far_x or far_y:
-                continue
-            mx, my = ox - cx, oy - cy  # the reflected rectangle's centre
-            for k in range(4):
-                ux, uy = ox - offs[k, 0], oy - offs[k, 1]
-                wx, wy = ox - offs[(k + 1) % 4, 0], oy - offs[(k + 1) % 4, 1]
-                circles[nc, 0], circles[nc, 1], circles[nc, 2] = ux, uy, rad
-                nc += 1
-                dx, dy = wx - ux, wy - uy
-                d = math.hypot(dx, dy)
-                nx, ny = -dy / d, dx / d
-                if nx * ((ux + wx) / 2 - mx) + ny * ((uy + wy) / 2 - my) < 0:
-                    nx, ny = -nx, -ny  # outwards
-                lines[nl, 0], lines[nl, 1] = ux + rad * nx, uy + rad * ny
-                lines[nl, 2], lines[nl, 3] = dx / d, dy / d
-                nl += 1
-        # candidates: the robot's position, the polygon's vertices, projections onto every
-        # piece, and every two pieces' crossings (along the axis: where it crosses a piece)
-        cand = np.empty((1 + n + nl + nc + 2 * (nl + nc) * (nl + nc), 2))
-        m = 0
-        cand[m, 0], cand[m, 1] = qx, qy
-        m += 1
-        if axis_only:
-            ux, uy = math.cos(qth), math.sin(qth)
-            m = _line_crossings(qx, qy, ux, uy, lines, 0, nl, cand, m)
-            m = _circle_crossings(qx, qy, ux, uy, circles, nc, cand, m)
-        if not axis_only:
-            for k in range(n):
-                cand[m, 0], cand[m, 1] = poly[k, 0], poly[k, 1]
-                m += 1
-            for k in range(nl):
-                t = (qx - lines[k, 0]) * lines[k, 2] + (qy - lines[k, 1]) * lines[k, 3]
-                cand[m, 0], cand[m, 1] = (
-                    lines[k, 0] + t * lines[k, 2],
-                    lines[k, 1] + t * lines[k, 3],
-                )
-                m += 1
-            for k in range(nc):
-                d = math.hypot(qx - circles[k, 0], qy - circles[k, 1])
-                ux, uy = (
-                    ((qx - circles[k, 0]) / d, (qy - circles[k, 1]) / d)
-                    if d > 1e-12
-                    else (1.0, 0.0)
-                )
-                cand[m, 0] = circles[k, 0] + circles[k, 2] * ux
-                cand[m, 1] = circles[k, 1] + circles[k, 2] * uy
-                m += 1
-            for k in range(nl):
-                ax, ay, aux, auy = lines[k, 0], lines[k, 1], lines[k, 2], lines[k, 3]
-                m = _line_crossings(ax, ay, aux, auy, lines, k + 1, nl, cand, m)
-                m = _circle_crossings(ax, ay, aux, auy, circles, nc, cand, m)
-            for c in range(nc):
-                for c2 in range(c + 1, nc):
-                    x1_, y1_, r1 = circles[c, 0], circles[c, 1], circles[c, 2]
-                    x2_, y2_, r2 = circles[c2, 0], circles[c2, 1], circles[c2, 2]
-                    d = math.hypot(x2_ - x1_, y2_ - y1_)
-                    if abs(r1 - r2) < d < r1 + r2:
-                        a_ = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
-                        h_ = math.sqrt(max(r1 * r1 - a_ * a_, 0.0))
-                        px, py = x1_ + a_ * (x2_ - x1_) / d, y1_ + a_ * (y2_ - y1_) / d
-                        cand[m, 0], cand[m, 1] = (
-                            px - h_ * (y2_ - y1_) / d,
-                            py + h_ * (x2_ - x1_) / d,
-                        )
-                        cand[m + 1, 0] = px + h_ * (y2_ - y1_) / d
-                        cand[m + 1, 1] = py - h_ * (x2_ - x1_) / d
-                        m += 2
-        tcost = turn_weight * abs(turn)
+        lines, nl, circles, nc = _pieces(poly, n, offs, th, ahead, obstacles, clearance)
+        cand, m = _candidates(qx, qy, qth, poly, n, lines, nl, circles, nc, axis_only)
+        cx, cy = ahead * math.cos(th), ahead * math.sin(th)  # the footprint's centre
         sign = _orientation(poly, n)
         for k in range(m):
             x, y = cand[k, 0], cand[k, 1]
             cost = math.hypot(x - qx, y - qy) + tcost
-            if cost >= best:
-                continue
-            inside = True
-            for e in range(n):  # in the (convex, counter-clockwise or not) polygon
-                ex, ey = poly[e, 0], poly[e, 1]
-                fx, fy = poly[(e + 1) % n, 0], poly[(e + 1) % n, 1]
-                cross = (fx - ex) * (y - ey) - (fy - ey) * (x - ex)
-                if cross * sign < -_EPS * math.hypot(fx - ex, fy - ey):
-                    inside = False
-                    break
-            if not inside:
-                continue
-            for o in range(len(obstacles)):
-                gap = _rect_distance(x + cx, y + cy, th, hl, hw, obstacles[o, 0], obstacles[o, 1])
-                if gap < obstacles[o, 2] + clearance - _EPS:
-                    inside = False
-                    break
-            if inside:
+            if cost < best and _valid(x, y, th, poly, n, sign, obstacles, cx, cy, hl, hw,
+                                      clearance):  # fmt: skip
                 best, bx, by, bth = cost, x, y, th
     return best, bx, by, bth
+
+
+@njit(cache=True, nogil=True)
+def _hidden_polygon(offs, image, planes, margin):  # pragma: no cover - compiled
+    """The axle positions that keep every corner (``offs`` from the axle) in the image and
+    ``margin`` px inside every shadow half-plane: a convex polygon and its vertex count."""
+    poly = np.empty((4, 2))
+    ox_lo, ox_hi = offs[:, 0].min(), offs[:, 0].max()  # the footprint's extents
+    oy_lo, oy_hi = offs[:, 1].min(), offs[:, 1].max()
+    x0, x1 = image[0] - ox_lo, image[2] - ox_hi
+    y0, y1 = image[1] - oy_lo, image[3] - oy_hi
+    if x0 > x1 or y0 > y1:
+        return poly, 0
+    poly[0, 0], poly[0, 1], poly[1, 0], poly[1, 1] = x0, y0, x1, y0
+    poly[2, 0], poly[2, 1], poly[3, 0], poly[3, 1] = x1, y1, x0, y1
+    n = 4
+    for p in range(len(planes)):
+        a, b = planes[p, 0], planes[p, 1]
+        worst = min(a * offs[0, 0] + b * offs[0, 1], a * offs[1, 0] + b * offs[1, 1])
+        worst = min(worst, min(a * offs[2, 0] + b * offs[2, 1], a * offs[3, 0] + b * offs[3, 1]))
+        poly, n = _clip(poly, n, a, b, planes[p, 2] + margin - worst)
+        if n == 0:
+            break
+    return poly, n
+
+
+@njit(cache=True, nogil=True)
+def _pieces(poly, n, offs, th, ahead, obstacles, clearance):  # pragma: no cover - compiled
+    """The pieces of the clear region's boundary: the polygon's edges (lines through its
+    vertices), and the rounded rectangle round each obstacle near it (offset sides, corner
+    arcs): ``(lines, their count, circles, their count)``, a line as point and unit
+    direction, a circle as centre and radius."""
+    lo_x, hi_x = poly[:n, 0].min(), poly[:n, 0].max()
+    lo_y, hi_y = poly[:n, 1].min(), poly[:n, 1].max()
+    ox_lo, ox_hi = offs[:, 0].min(), offs[:, 0].max()
+    oy_lo, oy_hi = offs[:, 1].min(), offs[:, 1].max()
+    cx, cy = ahead * math.cos(th), ahead * math.sin(th)
+    lines = np.empty((n + 4 * len(obstacles), 4))
+    circles = np.empty((4 * len(obstacles), 3))
+    nl, nc = 0, 0
+    for k in range(n):
+        px, py = poly[k, 0], poly[k, 1]
+        dx, dy = poly[(k + 1) % n, 0] - px, poly[(k + 1) % n, 1] - py
+        d = math.hypot(dx, dy)
+        if d > 1e-9:
+            lines[nl, 0], lines[nl, 1], lines[nl, 2], lines[nl, 3] = px, py, dx / d, dy / d
+            nl += 1
+    for o in range(len(obstacles)):
+        ox, oy, rad = obstacles[o, 0], obstacles[o, 1], obstacles[o, 2] + clearance
+        # the axle positions whose footprint comes within rad of the centre: the
+        # footprint reflected through the centre, grown by rad
+        far_x = ox - ox_hi - rad > hi_x or ox - ox_lo + rad < lo_x
+        far_y = oy - oy_hi - rad > hi_y or oy - oy_lo + rad < lo_y
+        if far_x or far_y:
+            continue
+        mx, my = ox - cx, oy - cy  # the reflected rectangle's centre
+        for k in range(4):
+            ux, uy = ox - offs[k, 0], oy - offs[k, 1]
+            wx, wy = ox - offs[(k + 1) % 4, 0], oy - offs[(k + 1) % 4, 1]
+            circles[nc, 0], circles[nc, 1], circles[nc, 2] = ux, uy, rad
+            nc += 1
+            dx, dy = wx - ux, wy - uy
+            d = math.hypot(dx, dy)
+            nx, ny = -dy / d, dx / d
+            if nx * ((ux + wx) / 2 - mx) + ny * ((uy + wy) / 2 - my) < 0:
+                nx, ny = -nx, -ny  # outwards
+            lines[nl, 0], lines[nl, 1] = ux + rad * nx, uy + rad * ny
+            lines[nl, 2], lines[nl, 3] = dx / d, dy / d
+            nl += 1
+    return lines, nl, circles, nc
+
+
+@njit(cache=True, nogil=True)
+def _candidates(qx, qy, qth, poly, n, lines, nl, circles, nc, axis_only):  # pragma: no cover
+    """Where the nearest point can be: the robot's position, the polygon's vertices,
+    projections onto every piece, and every two pieces' crossings (along the axis only:
+    where it crosses a piece); ``(points, their count)``."""
+    cand = np.empty((1 + n + nl + nc + 2 * (nl + nc) * (nl + nc), 2))
+    m = 0
+    cand[m, 0], cand[m, 1] = qx, qy
+    m += 1
+    if axis_only:
+        ux, uy = math.cos(qth), math.sin(qth)
+        m = _line_crossings(qx, qy, ux, uy, lines, 0, nl, cand, m)
+        m = _circle_crossings(qx, qy, ux, uy, circles, nc, cand, m)
+        return cand, m
+    for k in range(n):
+        cand[m, 0], cand[m, 1] = poly[k, 0], poly[k, 1]
+        m += 1
+    for k in range(nl):
+        t = (qx - lines[k, 0]) * lines[k, 2] + (qy - lines[k, 1]) * lines[k, 3]
+        cand[m, 0], cand[m, 1] = lines[k, 0] + t * lines[k, 2], lines[k, 1] + t * lines[k, 3]
+        m += 1
+    for k in range(nc):
+        d = math.hypot(qx - circles[k, 0], qy - circles[k, 1])
+        ux, uy = ((qx - circles[k, 0]) / d, (qy - circles[k, 1]) / d) if d > 1e-12 else (1.0, 0.0)
+        cand[m, 0] = circles[k, 0] + circles[k, 2] * ux
+        cand[m, 1] = circles[k, 1] + circles[k, 2] * uy
+        m += 1
+    for k in range(nl):
+        ax, ay, aux, auy = lines[k, 0], lines[k, 1], lines[k, 2], lines[k, 3]
+        m = _line_crossings(ax, ay, aux, auy, lines, k + 1, nl, cand, m)
+        m = _circle_crossings(ax, ay, aux, auy, circles, nc, cand, m)
+    for c in range(nc):
+        for c2 in range(c + 1, nc):
+            x1_, y1_, r1 = circles[c, 0], circles[c, 1], circles[c, 2]
+            x2_, y2_, r2 = circles[c2, 0], circles[c2, 1], circles[c2, 2]
+            d = math.hypot(x2_ - x1_, y2_ - y1_)
+            if abs(r1 - r2) < d < r1 + r2:
+                a_ = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
+                h_ = math.sqrt(max(r1 * r1 - a_ * a_, 0.0))
+                px, py = x1_ + a_ * (x2_ - x1_) / d, y1_ + a_ * (y2_ - y1_) / d
+                cand[m, 0], cand[m, 1] = px - h_ * (y2_ - y1_) / d, py + h_ * (x2_ - x1_) / d
+                cand[m + 1, 0] = px + h_ * (y2_ - y1_) / d
+                cand[m + 1, 1] = py - h_ * (x2_ - x1_) / d
+                m += 2
+    return cand, m
+
+
+@njit(cache=True, nogil=True)
+def _valid(x, y, th, poly, n, sign, obstacles, cx, cy, hl, hw, clearance):  # pragma: no cover
+    """Whether the axle at ``(x, y)`` lies in the (convex) hidden polygon and keeps the
+    footprint ``clearance`` px clear of every obstacle."""
+    for e in range(n):
+        ex, ey = poly[e, 0], poly[e, 1]
+        fx, fy = poly[(e + 1) % n, 0], poly[(e + 1) % n, 1]
+        cross = (fx - ex) * (y - ey) - (fy - ey) * (x - ex)
+        if cross * sign < -_EPS * math.hypot(fx - ex, fy - ey):
+            return False
+    for o in range(len(obstacles)):
+        gap = _rect_distance(x + cx, y + cy, th, hl, hw, obstacles[o, 0], obstacles[o, 1])
+        if gap < obstacles[o, 2] + clearance - _EPS:
+            return False
+    return True
 
 
 @njit(cache=True, nogil=True)
