@@ -34,7 +34,7 @@ import numpy as np
 from arena_planners.control.base import Controller, as_target
 from arena_planners.control.kinematics import DiffDrive, wrap_angle
 from arena_planners.core.defaults import ROBOT_RADIUS
-from arena_planners.core.geometry import segments_param, tangent_rays
+from arena_planners.core.geometry import disc_free, segments_param, tangent_rays
 
 SCALE = 100.0  # px per NLP unit
 SOLVERS = ("fatrop", "ipopt")
@@ -427,6 +427,6 @@ class MPC(Controller):
                 v, _ = self.drive.forward(left, right)
                 ahead = pose[:2] + v * self.step * np.array([math.cos(pose[2]), math.sin(pose[2])])
                 obs = self._inflated()
-                if len(obs) == 0 or np.all(np.hypot(*(obs[:, :2] - ahead).T) >= obs[:, 2]):
+                if disc_free(ahead, obs, slack=0.0):
                     return float(left), float(right)
         return 0.0, 0.0

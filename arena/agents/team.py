@@ -29,7 +29,7 @@ class Team:
     Plans are budgeted by collision checks, ``planning_checks`` (given to every planner
     that takes ``max_checks``: OMPL's), so that a match never depends on the wall clock or
     on how busy the machine is; ``planning_time`` s is a safety net that the check budget
-    should meet first (RRT* spends 5,000 checks in about 80 ms here). ``None`` lets OMPL's
+    should meet first. ``None`` lets OMPL's
     planners run on ``planning_time`` alone, as PRM, PRM* and FMT must (their budget
     cannot be counted): such a match is not reproducible."""
 

@@ -40,6 +40,22 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
         f"{sum(not r['ok'] for r in planning + matches)}."
     )
     md.append("")
+    md += _ranking_section(summary)
+    md += _planning_sections(summary, figs)
+    md += _match_sections(matches, ms, figs)
+    md += _failures_section(planning + matches)
+    if config_text:
+        md += ["## Config", "", "```toml", config_text.strip(), "```", ""]
+    md_path = out / "report.md"
+    md_path.write_text("\n".join(md))
+    html_path = out / "report.html"
+    html_path.write_text(_html("\n".join(md), out))
+    return md_path, html_path
+
+
+def _ranking_section(summary: dict) -> list[str]:
+    """The planners ranked over all families."""
+    md: list[str] = []
     if summary:
         md += [
             "## Ranking",
@@ -54,6 +70,12 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
         for i, (p, succ, ratio, t) in enumerate(ranking(summary), 1):
             md.append(f"| {i} | {p} | {_fmt(succ, 2)} | {_fmt(ratio, 4)} | {_fmt(t, 2)} |")
         md.append("")
+    return md
+
+
+def _planning_sections(summary: dict, figs: dict[str, Path]) -> list[str]:
+    """Each planning experiment: a table per family, and its figures."""
+    md: list[str] = []
     for exp, fams in summary.items():
         md += [f"## Planning: {exp}", ""]
         for fam in sorted(fams):
@@ -83,6 +105,12 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
         ):
             if f"{exp}-{key}" in figs:
                 md += [f"![{title}](figures/{figs[f'{exp}-{key}'].name})", ""]
+    return md
+
+
+def _match_sections(matches: list, ms: list[dict], figs: dict[str, Path]) -> list[str]:
+    """The matches: hit rates per pairing, the teams ranked, the hider's side, the figure."""
+    md: list[str] = []
     if ms:
         md += [
             "## Matches: hit rates",
@@ -135,7 +163,7 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
             "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for m in ms:
-            n = max(m["matches"] - m["failed_trials"], 1)
+            n = max(m["played"], 1)
             md.append(
                 f"| {m['experiment']} | {m['attacker']} | {m['hider']} | {m['survived']} "
                 f"| {_fmt(m['survival'], 2)} | [{_fmt(m['survival_lo'], 2)}, "
@@ -146,7 +174,13 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
         md.append("")
         if "matches" in figs:
             md += [f"![Matches](figures/{figs['matches'].name})", ""]
-    failures = [r for r in planning + matches if not r["ok"]]
+    return md
+
+
+def _failures_section(rows: list) -> list[str]:
+    """The failed trials, with their errors."""
+    md: list[str] = []
+    failures = [r for r in rows if not r["ok"]]
     if failures:
         md += [
             "## Failed trials",
@@ -159,13 +193,7 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
             err = (r["error"] or "").splitlines()[0][:120]
             md.append(f"| {r['experiment']} | {r['family']} | {r['seed']} | {what} | {err} |")
         md.append("")
-    if config_text:
-        md += ["## Config", "", "```toml", config_text.strip(), "```", ""]
-    md_path = out / "report.md"
-    md_path.write_text("\n".join(md))
-    html_path = out / "report.html"
-    html_path.write_text(_html("\n".join(md), out))
-    return md_path, html_path
+    return md
 
 
 def _html(markdown: str, folder: Path) -> str:

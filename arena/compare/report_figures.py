@@ -99,7 +99,7 @@ def match_figure(rows: list[dict], ms: list[dict], folder: Path) -> Path:
         times.append(t or [math.nan])
     axes[1].boxplot(times, orientation="horizontal", positions=y)
     axes[1].set_xlabel("time to hit (s)")
-    per_match = [m["collisions"] / max(m["matches"] - m["failed_trials"], 1) for m in ms]
+    per_match = [m["collisions"] / max(m["played"], 1) for m in ms]
     axes[2].barh(y, per_match)
     axes[2].set_xlabel("collisions per match")
     axes[0].set_yticks(y, labels)

@@ -134,6 +134,8 @@ def match_summary(rows: list[dict]) -> list[dict]:
                 "attacker": a,
                 "hider": h,
                 "matches": len(rs),
+                # the matches that ran to an outcome (the rest failed as trials)
+                "played": len(ok),
                 "failed_trials": len(rs) - len(ok),
                 "hits": k,
                 "rate": k / len(ok) if ok else math.nan,
