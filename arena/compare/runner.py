@@ -10,6 +10,7 @@ skipped, so an interrupted sweep resumes; failed ones run again.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import math
 import os
@@ -178,7 +179,6 @@ def _run_match(t: MatchTrial) -> MatchRow:
     )
     result = play(spec)
     ticks = max(result.ticks, 1)
-    c = result.counts
     return MatchRow(
         **{k: getattr(t, k) for k in (*Row.IDENTITY, *MatchRow.from_trial)},
         outcome=result.outcome,
@@ -186,15 +186,8 @@ def _run_match(t: MatchTrial) -> MatchRow:
         time=result.time,
         hit=int(result.hit),
         time_to_hit=result.time if result.hit else None,
-        collisions=c.collisions,
         out_of_bounds=int(result.outcome == "out_of_bounds"),
-        replans=c.replans,
-        planner_failures=c.planner_failures,
-        fallbacks=c.fallbacks,
-        recoveries=c.recoveries,
-        manoeuvres=c.manoeuvres,
-        mpc_failures=c.mpc_failures,
-        planned_manoeuvres=c.planned_manoeuvres,
+        **dataclasses.asdict(result.counts),  # each count a column of the same name
         ticks=result.ticks,
         **{f"ms_{k}": 1e3 * result.timings[k] / ticks for k in STAGES},
         mpc_solves=result.mpc["solves"],
