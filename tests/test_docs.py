@@ -42,3 +42,21 @@ def test_every_docs_page_is_in_the_sites_nav():
     config = yaml.safe_load((DOCS.parent / "mkdocs.yml").read_text())
     pages = {str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md")}
     assert _nav_pages(config["nav"]) == pages
+
+
+def test_the_api_reference_has_every_module():
+    root = DOCS.parent
+    listed = set()
+    for page in (DOCS / "api").glob("*.md"):
+        listed |= set(re.findall(r"^::: arena_planners\.([\w.]+)", page.read_text(), re.M))
+    for folder in ("core", "planners", "vision", "control", "arena"):
+        for path in (root / folder).rglob("*.py"):
+            parts = list(path.relative_to(root).with_suffix("").parts)
+            if parts[-1] == "__main__" or "cli" in parts:
+                continue  # the command line is documented as commands, not as an API
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            name = ".".join(parts)
+            if path.name == "__init__.py" and "." in name:
+                continue  # a subpackage's own page is its modules'
+            assert name in listed, f"docs/api lacks {name}"
