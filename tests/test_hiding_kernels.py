@@ -115,3 +115,24 @@ def test_the_nearest_hidden_pose_is_the_regions_nearest_point(axis_only):
                 if abs(got[0] - want[0]) < 1e-3:  # the same pose, not a tie elsewhere
                     assert np.hypot(got[1] - want[1], got[2] - want[2]) < 0.05
     assert compared >= (5 if axis_only else 10)
+
+
+def test_the_disc_robots_hiding_point_is_the_shadows_nearest_clear_point():
+    from arena_planners.arena.agents import hide_point
+
+    rng = np.random.default_rng(3)
+    compared = 0
+    for _ in range(40):
+        obstacles = random_discs(rng, (160, 120, 480, 360))
+        own = rng.uniform((50, 50), (590, 430))
+        enemy = rng.uniform((50, 50), (590, 430))
+        box = (40.0, 40.0, 600.0, 440.0)  # the image shrunk by the robot's radius
+        for i in range(len(obstacles)):
+            found, x, y = hide_point._nearest_hidden(*own, *enemy, obstacles, i, 40.0, box)
+            want = ref.hidden_point_reference(own, enemy, obstacles, i, 40.0, box)
+            assert bool(found) == (want is not None)
+            if want is not None:
+                compared += 1
+                # the twin's rims are polygons: a hair nearer at most
+                assert math.dist(own, (x, y)) == pytest.approx(math.dist(own, want), abs=0.02)
+    assert compared >= 20

@@ -135,3 +135,21 @@ def nearest_pose_reference(
         if cost < best[0]:
             best = (cost, near.x, near.y, th)
     return best
+
+
+def hidden_point_reference(own, enemy, obstacles, i: int, robot_radius: float, box_):
+    """:func:`~arena.agents.hide_point._nearest_hidden`: the nearest point to ``own`` in
+    obstacle ``i``'s shadow from ``enemy`` (its three half-planes), inside ``box_`` and
+    ``robot_radius`` clear of every obstacle; ``None`` where there is none."""
+    planes = shadow_halfplanes(enemy, obstacles[i])
+    if len(planes) == 0:
+        return None
+    region = box(*box_)
+    for a, b, c in planes:
+        region = region.intersection(halfplane(a, b, c))
+    for ox, oy, r in obstacles:
+        region = region.difference(Point(ox, oy).buffer(r + robot_radius, quad_segs=_ARC))
+    if region.area == 0:
+        return None
+    near = nearest_points(region, Point(float(own[0]), float(own[1])))[0]
+    return near.x, near.y
