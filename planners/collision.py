@@ -90,6 +90,13 @@ class CollisionChecker:
                 self._box = fcl.CollisionObject(
                     fcl.Box(float(footprint[0]), float(footprint[1]), _HEIGHT)
                 )
+                # the rectangle's circumscribed and inscribed radii about its centre
+                self._outer = 0.5 * math.hypot(float(footprint[0]), float(footprint[1]))
+                self._inner = 0.5 * min(float(footprint[0]), float(footprint[1]))
+                self._each = [
+                    (float(x), float(y), float(rad), obj)
+                    for (x, y, rad), obj in zip(obstacles, self._objects, strict=True)
+                ]
 
     # --- bounds -----------------------------------------------------------------------
 
@@ -177,7 +184,24 @@ class CollisionChecker:
         xmin, ymin, xmax, ymax = self.bounds
         if not (xmin + ex <= x <= xmax - ex and ymin + ey <= y <= ymax - ey):
             return False
-        return not self._fcl_collides(self._box, _xy_transform(x, y, th))
+        # most obstacles are decided by two discs about the rectangle's centre: beyond the
+        # circumscribed one it is clear of them, within the inscribed one it is not; FCL
+        # decides the rest, the rectangle moved once and each near obstacle tested alone
+        near = []
+        for ox, oy, rad, obj in self._each:
+            d2 = (ox - x) * (ox - x) + (oy - y) * (oy - y)
+            if d2 > (rad + self._outer) ** 2:
+                continue
+            if d2 < (rad + self._inner) ** 2:
+                return False
+            near.append(obj)
+        if not near:
+            return True
+        self._box.setTransform(_xy_transform(x, y, th))
+        for obj in near:
+            if fcl.collide(self._box, obj, self._request, fcl.CollisionResult()):
+                return False
+        return True
 
     def _fcl_collides(self, obj: fcl.CollisionObject, tf: fcl.Transform | None) -> bool:
         if not self._objects:

@@ -108,3 +108,26 @@ def test_pose_free_with_the_rectangle_offset_behind_the_pose_point():
     assert c.pose_free((320.0 - 35.5 - 112.0, 240.0, math.pi))
     # the image edge: the tail 111 px behind an axle at x = 120 facing +x stays inside
     assert c.pose_free((112.0, 300.0, 0.0)) and not c.pose_free((110.0, 300.0, 0.0))
+
+
+@pytest.mark.parametrize("n", [1, 3, 40])
+def test_pose_free_is_the_rectangles_closed_form_on_random_poses(n):
+    # the two discs that decide most obstacles without FCL must not change an answer: the
+    # rectangle's distance to each disc, in closed form, away from the touching cases
+    from arena_planners.core.geometry import rectangle_point_distance
+
+    rng = np.random.default_rng(n)
+    obs = np.column_stack([rng.uniform(0, 640, n), rng.uniform(0, 480, n), rng.uniform(5, 40, n)])
+    c = CollisionChecker(obs, (0.0, 0.0, 640.0, 480.0), 0.0, footprint=(140.0, 84.0, -42.0))
+    poses = np.column_stack(
+        [rng.uniform(120, 520, 3000), rng.uniform(120, 360, 3000), rng.uniform(-3.1, 3.1, 3000)]
+    )
+    decided = 0
+    for x, y, th in poses:
+        cx, cy = x - 42.0 * math.cos(th), y - 42.0 * math.sin(th)
+        gaps = [rectangle_point_distance(cx, cy, th, 70.0, 42.0, ox, oy) - r for ox, oy, r in obs]
+        if min(abs(g) for g in gaps) < 1e-6:
+            continue  # touching: either answer is right
+        decided += 1
+        assert c.pose_free((x, y, th)) == (min(gaps) > 0)
+    assert decided > 2900
