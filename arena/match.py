@@ -80,6 +80,9 @@ class MatchResult:
     frames: list[np.ndarray] = field(default_factory=list)
     notes: list[tuple[float, str, str]] = field(default_factory=list)
     mpc: dict = field(default_factory=lambda: {"solves": 0, "median_ms": None, "p95_ms": None})
+    #: per role, the ticks on which each safety layer changed the team's command, by reason
+    #: (``manoeuvre`` for the ticks a planned manoeuvre drove)
+    overrides: dict[str, dict[str, int]] = field(default_factory=dict)
 
     @property
     def hit(self) -> bool:
@@ -241,4 +244,5 @@ def _result(world: World, sides: list[Agent], log: _Log, ticks: int) -> MatchRes
         frames=log.frames,
         mpc=mpc,
         notes=log.notes,
+        overrides={side.role: dict(side.overrides) for side in sides},
     )

@@ -243,3 +243,21 @@ def test_a_match_seen_by_the_truth_draws_no_frame_and_plays_the_same_drawn(monke
     ]
     for robot in ("A", "B"):
         assert np.array_equal(quiet.trajectories[robot], recorded.trajectories[robot])
+
+
+def test_a_match_says_which_safety_layer_changed_each_teams_commands():
+    spec = MatchSpec(
+        "contested", scenario_seed=0, time_limit=6.0, seed=0,
+        attacker=Team(tactic="attack", planner="rrtconnect", controller="mpc", perception="truth"),
+        hider=Team(tactic="hide-report", planner="rrtconnect", perception="truth"),
+    )  # fmt: skip
+    result = play(spec)
+    reasons = {"moving off the edge to turn", "backing off", "round an obstacle",
+               "manoeuvre planned", "kept inside the image", "manoeuvre"}  # fmt: skip
+    assert set(result.overrides) == {"attacker", "hider"}
+    for per_role in result.overrides.values():
+        assert set(per_role) <= reasons and all(n > 0 for n in per_role.values())
+    taken = sum(o.get("manoeuvre planned", 0) for o in result.overrides.values())
+    assert 1 <= taken <= result.counts.planned_manoeuvres  # a plan over at once drives nothing
+    # a manoeuvre drives for a while once it takes over
+    assert sum(o.get("manoeuvre", 0) for o in result.overrides.values()) > taken
