@@ -258,6 +258,7 @@ def test_a_match_says_which_safety_layer_changed_each_teams_commands():
     for per_role in result.overrides.values():
         assert set(per_role) <= reasons and all(n > 0 for n in per_role.values())
     taken = sum(o.get("manoeuvre planned", 0) for o in result.overrides.values())
-    assert 1 <= taken <= result.counts.planned_manoeuvres  # a plan over at once drives nothing
+    assert taken >= 1  # this scene plans a manoeuvre that drives
+    assert taken <= result.counts.planned_manoeuvres  # a plan over at once drives nothing
     # a manoeuvre drives for a while once it takes over
     assert sum(o.get("manoeuvre", 0) for o in result.overrides.values()) > taken
