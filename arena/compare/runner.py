@@ -27,7 +27,7 @@ from arena_planners.arena.compare import metrics
 from arena_planners.arena.compare.config import Config, add_import_path, budgeted
 from arena_planners.arena.compare.rows import ROWS, STAGES, MatchRow, PlanningRow, Row, versions
 from arena_planners.arena.compare.store import Store
-from arena_planners.arena.compare.trials import MatchTrial, PlanningTrial, Trial, label, trials
+from arena_planners.arena.compare.trials import MatchTrial, PlanningTrial, Trial, trials
 from arena_planners.core import isolation
 from arena_planners.core.defaults import IMAGE_RECT, ROBOT_RADIUS
 
@@ -273,7 +273,7 @@ def run(
             row = row.replace(config_hash=config.hash)
             store.add(row)
             counts["ok" if row.ok else "failed"] += 1
-            progress.update(label(trial))
+            progress.update(trial.label)
     finally:
         for future in futures:
             future.cancel()  # interrupted: what has not run reruns next time

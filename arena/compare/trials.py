@@ -134,9 +134,4 @@ def trial_id(trial: Trial) -> str:
     return hashlib.sha1(canonical(trial.identity()).encode()).hexdigest()[:16]
 
 
-def label(trial: Trial) -> str:
-    """What a person calls the trial: the planner's label, or ``attacker v hider``."""
-    return trial.label
-
-
-__all__ = ["MatchTrial", "PlanningTrial", "Trial", "label", "trial_id", "trials"]
+__all__ = ["MatchTrial", "PlanningTrial", "Trial", "trial_id", "trials"]
