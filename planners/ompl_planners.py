@@ -24,8 +24,14 @@ Facts about OMPL 2.0.1's Python bindings that shape it:
   is a failed trial, never a dead sweep. Isolated plans report the planning inside the
   helper as ``time`` (the rest is in ``Plan.overhead_s``). ``solve`` holds the GIL: plans
   in one process run one at a time.
-- A termination condition written in Python hangs PRM, PRM* and FMT: ``max_checks`` is not
-  offered there (FMT is bounded by ``num_samples`` anyway).
+- A termination condition written in Python hangs PRM and PRM* inside ``solve`` (they grow
+  the roadmap in a thread of their own, which waits for the GIL that ``solve`` holds).
+  So a budgeted PRM or PRM* grows its roadmap with OMPL's ``growRoadmapPtc`` on the
+  calling thread until the budget is spent, lets ``solve`` join the start and goal to it
+  (with a condition that is already true, so it grows no more), and the query is the
+  shortest path over OMPL's roadmap (:func:`_roadmap_query`): what PRM's query does, on the
+  same graph, without a thread racing it. FMT takes no check budget: ``num_samples``
+  bounds it.
 - OMPL does not count calls to a Python motion validator: the adapter counts them.
 """
 
@@ -63,6 +69,8 @@ PLANNERS_SE2 = {
     "rrtconnect-reedsshepp": ("RRTConnect", "reedsshepp"),
 }
 _NO_PYTHON_PTC = {"PRM", "PRMstar", "FMT"}
+#: the roadmap planners a check budget grows outside ``solve`` (:func:`_roadmap_solve`)
+_ROADMAP = {"PRM", "PRMstar"}
 _OPTIMIZING = {"RRTstar", "PRMstar", "InformedRRTstar", "BITstar", "FMT"}
 _STATUS = {"Exact solution": "exact", "Approximate solution": "approximate", "Timeout": "timeout"}
 
@@ -80,8 +88,9 @@ class OMPLPlanner(Planner):
         B-spline smoothing where it stays valid), as OMPL's users do; its time is planning
         time, and the path before it is kept as ``Plan.raw_path`` / ``raw_length``.
     cost_threshold: stop an optimizing planner once its path is this short, px.
-    max_checks: stop after this many collision checks (a deterministic budget; RRT family
-        and BIT* only). With it, the same seed gives the same path.
+    max_checks: stop after this many collision checks (a deterministic budget; every
+        planner but FMT, which ``num_samples`` bounds). With it, the same seed gives the
+        same path; PRM and PRM* grow their roadmap to it, then answer the query.
     num_samples: FMT's sample count.
     turning_radius: minimum turning radius for Dubins / Reeds-Shepp spaces, px.
     resolution: SE(2) motions are checked every ``resolution`` px along the curve.
@@ -115,11 +124,10 @@ class OMPLPlanner(Planner):
             raise ValueError(f"unknown OMPL planner {planner!r}; supported: {sorted(known)}")
         if space not in ("r2", "dubins", "reedsshepp"):
             raise ValueError(f"space must be 'r2', 'dubins' or 'reedsshepp', got {space!r}")
-        if max_checks is not None and planner in _NO_PYTHON_PTC:
+        if max_checks is not None and planner == "FMT":
             raise ValueError(
-                f"max_checks is not available for {planner}: a Python "
-                f"termination condition deadlocks it (use the time limit"
-                f"{', or num_samples' if planner == 'FMT' else ''})"
+                "max_checks is not available for FMT: it plans on one batch of samples, "
+                "bounded by num_samples (or the time limit)"
             )
         if max_checks is not None and not (isinstance(max_checks, int) and max_checks > 0):
             raise ValueError(f"max_checks must be a positive integer, got {max_checks!r}")
@@ -379,9 +387,13 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> Solved:
     ss.setPlanner(p)
 
     clock = [time.perf_counter()]  # when solving began (the progress series counts from it)
-    ptc, progress = _termination(planner, problem, checks, p, clock)
+    ptc, progress, timed = _termination(planner, problem, checks, p, clock)
     clock[0] = t0 = time.perf_counter()
-    status = str(ss.solve(ptc))
+    if planner.max_checks is not None and planner.planner in _ROADMAP:
+        status = _roadmap_solve(ss, si, p, ptc)
+    else:
+        status = str(ss.solve(ptc))
+    clock_bound = bool(timed())  # the clock, not the budget or a solution, ended solving
     if progress is not None:
         progress.append([time.perf_counter() - t0, _cost(p.bestCost())])
     raw: tuple[list, float] | None = None
@@ -389,7 +401,9 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> Solved:
     if planner.simplify and ss.haveExactSolutionPath():  # an approximate one is a failure
         raw = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
         t1 = time.perf_counter()
-        _simplify(ss, si, se2, _simplifier_stop(planner, problem, checks, t1 - t0))
+        stop, timed = _simplifier_stop(planner, problem, checks, t1 - t0)
+        _simplify(ss, si, se2, stop)
+        clock_bound = clock_bound or bool(timed())
         simplify_time = time.perf_counter() - t1
     result = Solved(_STATUS.get(status, "failed"), time.perf_counter() - t0)
     result.reason = _reason(result.status, status)
@@ -409,6 +423,7 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> Solved:
         "state_checks": counts["states"],
         "motion_checks": counts["motions"],
         "time_inside": time.perf_counter() - started,
+        "clock_bound": clock_bound,
     }
     if nodes is not None:
         result.stats["nodes"] = nodes
@@ -420,6 +435,56 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> Solved:
         result.stats["iterations"] = int(p.numIterations())
     isolation.keep_until_answered(ss, si, p, space, data, checker)  # a big tree is slow to free
     return result
+
+
+def _roadmap_solve(ss, si, p, ptc) -> str:
+    """A budgeted PRM or PRM*: OMPL grows the roadmap on this thread until ``ptc`` (the
+    check budget, or the time limit), joins the start and goal to it in ``solve`` (its
+    condition already true: no more growth), and the shortest path over the roadmap is the
+    solution. Returns OMPL's status words."""
+    ss.setup()
+    p.growRoadmapPtc(ptc)
+    ss.solve(ob.plannerAlwaysTerminatingCondition())
+    pdef = ss.getProblemDefinition()
+    pdef.clearSolutionPaths()
+    states = _roadmap_query(p, si)
+    if states is None:
+        return "Timeout"
+    pdef.addSolutionPath(og.PathGeometric(si, states), False, 0.0, p.getName())
+    return "Exact solution"
+
+
+def _roadmap_query(p, si) -> list | None:
+    """The shortest path over a roadmap planner's graph from its start to its goal vertex
+    (edge weights: the space's distance, the path-length objective's cost), or ``None``
+    when they are not connected. The states are the planner's own."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    data = ob.PlannerData(si)
+    p.getPlannerData(data)
+    if data.numStartVertices() == 0 or data.numGoalVertices() == 0:
+        return None
+    n = data.numVertices()
+    states = [data.getVertex(i).getState() for i in range(n)]
+    rows, cols, weights = [], [], []
+    for i in range(n):
+        for j in data.getEdges(i):
+            rows.append(i)
+            cols.append(j)
+            # a zero weight would read as no edge: coincident states are a hair apart
+            weights.append(max(si.distance(states[i], states[j]), 1e-12))
+    graph = coo_matrix((weights, (rows, cols)), shape=(n, n)).tocsr()
+    start = data.getStartIndex(0)
+    goals = [data.getGoalIndex(k) for k in range(data.numGoalVertices())]
+    dist, previous = dijkstra(graph, directed=False, indices=start, return_predecessors=True)
+    goal = min(goals, key=lambda g: dist[g])
+    if not np.isfinite(dist[goal]):
+        return None
+    order = [goal]
+    while order[-1] != start:
+        order.append(int(previous[order[-1]]))
+    return [states[i] for i in reversed(order)]  # PathGeometric copies them
 
 
 def _endpoints(space, problem: Problem, se2: bool):
@@ -470,16 +535,17 @@ def _termination(planner: OMPLPlanner, problem: Problem, checks, p, clock: list[
     run within the limit too), or the check budget; and, for an anytime planner, the list
     its best cost over time is polled into (from the stop condition: a Python thread cannot,
     ``solve`` holds the GIL), as OMPL's Benchmark records it. ``clock[0]`` is when solving
-    began."""
+    began. The timed condition comes back too: whether it fired says if the clock stopped
+    the run."""
     solve_time = problem.time_limit * (1.0 - _SIMPLIFY_SHARE if planner.simplify else 1.0)
-    ptc = ob.timedPlannerTerminationCondition(max(solve_time - _AFTER_SOLVE, 1e-4))
+    ptc = timed = ob.timedPlannerTerminationCondition(max(solve_time - _AFTER_SOLVE, 1e-4))
     if planner.max_checks is not None:
         budget = planner.max_checks
         ptc = ob.plannerOrTerminationCondition(
             ptc, ob.PlannerTerminationCondition(lambda: checks() >= budget)
         )
     if not hasattr(p, "bestCost") or planner.planner in _NO_PYTHON_PTC:
-        return ptc, None
+        return ptc, None, timed
     progress: list[list[float | None]] = []
     due = [0.0]
 
@@ -490,20 +556,24 @@ def _termination(planner: OMPLPlanner, problem: Problem, checks, p, clock: list[
             due[0] = now + PROGRESS_PERIOD
         return False
 
-    return ob.plannerOrTerminationCondition(ptc, ob.PlannerTerminationCondition(poll)), progress
+    polled = ob.plannerOrTerminationCondition(ptc, ob.PlannerTerminationCondition(poll))
+    return polled, progress, timed
 
 
 def _simplifier_stop(planner: OMPLPlanner, problem: Problem, checks, spent: float):
     """When the simplifier stops: at the time left (at least :data:`_MIN_SIMPLIFY`), and in
-    a budgeted run also after as many checks again as the budget, not by the clock alone."""
+    a budgeted run also after as many checks again as the budget, not by the clock alone;
+    and its timed part."""
     left = max(problem.time_limit - spent - _AFTER_SOLVE, _MIN_SIMPLIFY)
     if planner.max_checks is None:
-        return ob.timedPlannerTerminationCondition(left)
+        timed = ob.timedPlannerTerminationCondition(left)
+        return timed, timed
     most = checks() + planner.max_checks
-    return ob.plannerOrTerminationCondition(
-        ob.timedPlannerTerminationCondition(left + problem.time_limit),
-        ob.PlannerTerminationCondition(lambda: checks() >= most),
+    timed = ob.timedPlannerTerminationCondition(left + problem.time_limit)
+    stop = ob.plannerOrTerminationCondition(
+        timed, ob.PlannerTerminationCondition(lambda: checks() >= most)
     )
+    return stop, timed
 
 
 def _reason(status: str, ompl_status: str) -> str | None:

@@ -384,6 +384,7 @@ class TrajOpt(Planner):
             "converged": converged,  # solves ipopt finished, not cut by max_iter or time
             "nodes": self.waypoints,
             "cut_short": cut,
+            "clock_bound": cut,
             "progress": progress,  # the best valid path's length over the iterations
         }
         why = f"cut short by the time limit after {solves} of {self.restarts} solves"
@@ -454,7 +455,8 @@ class Refine(Planner):
             return first
         if time.perf_counter() >= deadline:
             reason = f"no time left to optimize: kept {self.inner.name}'s path"
-            return dataclasses.replace(first, time=0.0, reason=reason)
+            stats = dict(first.stats, clock_bound=True)
+            return dataclasses.replace(first, time=0.0, reason=reason, stats=stats)
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"
         )
@@ -463,9 +465,11 @@ class Refine(Planner):
         if margin is None:
             margin = sag_margin(problem, first.length, self.opt.waypoints)
         path, ok, its, used = self.opt.optimize(problem, initial, deadline, margin=margin)
+        out_of_time = time.perf_counter() >= deadline  # ipopt may have been cut short
         if path is None:
             reason = f"no time left to optimize: kept {self.inner.name}'s path"
-            return dataclasses.replace(first, time=0.0, reason=reason)
+            stats = dict(first.stats, clock_bound=True)
+            return dataclasses.replace(first, time=0.0, reason=reason, stats=stats)
         stats = dict(
             first.stats,
             trajopt_iterations=its,
@@ -474,6 +478,7 @@ class Refine(Planner):
             inner_time=first.time,
             trajopt_obstacles=used,
             trajopt_margin=margin,
+            clock_bound=bool(first.stats.get("clock_bound")) or out_of_time,
         )
         length = path_length(path)
         kept = None
@@ -674,6 +679,7 @@ class UnicycleTrajOpt(Planner):
             "duration": total,
             "nodes": n + 1,
             "cut_short": cut,
+            "clock_bound": cut,
         }
         checker = CollisionChecker(
             problem.obstacles, problem.bounds, problem.robot_radius, backend="analytic"

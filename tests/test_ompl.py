@@ -1,6 +1,7 @@
 """The OMPL adapter: seeding, budgets, statuses, SE(2) with the real footprint."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -19,6 +20,70 @@ def test_same_seed_same_path_for_budgeted_runs(name):
     c = planners.make(name, max_checks=1500).plan(PROBLEM.replace(seed=8))
     assert a.solved and np.array_equal(a.path, b.path)
     assert not np.array_equal(a.path, c.path)
+
+
+@pytest.mark.parametrize("name", ["prm", "prmstar"])
+def test_a_budgeted_roadmap_is_the_same_for_the_same_seed(name):
+    a = planners.make(name, max_checks=3000).plan(PROBLEM)
+    b = planners.make(name, max_checks=3000).plan(PROBLEM)
+    c = planners.make(name, max_checks=3000).plan(PROBLEM.replace(seed=8))
+    assert a.solved and np.array_equal(a.path, b.path)
+    assert not np.array_equal(a.path, c.path)
+    # the roadmap grows to the budget (and its last edge); joining the start and goal and
+    # simplifying add a few hundred more
+    assert 3000 <= a.stats["state_checks"] + a.stats["motion_checks"] < 3000 + 1500
+    assert a.stats["clock_bound"] is False
+    optimum = planners.make("tangent").plan(PROBLEM).length
+    assert a.length >= optimum - 1e-6
+    assert CollisionChecker(OBS, PROBLEM.bounds, 40).path_free(a.path)
+
+
+def test_the_roadmap_query_is_the_shortest_path_over_the_roadmap():
+    # a start, two ways round (one short, one long) and a goal
+    from ompl import base as ob
+
+    from arena_planners.planners.ompl_planners import _roadmap_query
+
+    space = ob.RealVectorStateSpace(2)
+    bounds = ob.RealVectorBounds(2)
+    bounds.low, bounds.high = [0.0, 0.0], [10.0, 10.0]
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda s: True)
+    si.setup()
+
+    class Fake:  # what the query asks of a roadmap planner: its PlannerData
+        def __init__(self, corners, edges):
+            self.corners, self.edges = corners, edges
+
+        def getPlannerData(self, data):
+            states = []
+            for i, (x, y) in enumerate(self.corners):
+                s = space.allocState()
+                s[0], s[1] = x, y
+                states.append(s)
+                (data.addStartVertex if i == 0 else data.addGoalVertex if i == 3 else
+                 data.addVertex)(ob.PlannerDataVertex(s))  # fmt: skip
+            for i, j in self.edges:
+                data.addEdge(i, j)
+                data.addEdge(j, i)
+            self.keep = states
+
+    corners = [(0.0, 0.0), (1.0, 3.0), (4.0, 0.5), (5.0, 0.0)]
+    both = _roadmap_query(Fake(corners, [(0, 1), (1, 3), (0, 2), (2, 3)]), si)
+    assert [(s[0], s[1]) for s in both] == [(0, 0), (4, 0.5), (5, 0)]  # 5.15 against 8.16
+    long_way = _roadmap_query(Fake(corners, [(0, 1), (1, 3), (0, 2)]), si)
+    assert [(s[0], s[1]) for s in long_way] == [(0, 0), (1, 3), (5, 0)]
+    assert _roadmap_query(Fake(corners, [(0, 1), (2, 3)]), si) is None
+
+
+def test_clock_bound_says_whether_the_clock_ended_the_plan():
+    anytime = planners.make("rrtstar").plan(PROBLEM.replace(time_limit=0.2))
+    assert anytime.solved and anytime.stats["clock_bound"] is True  # RRT* runs to the end
+    budgeted = planners.make("rrtstar", max_checks=1500).plan(PROBLEM)
+    assert budgeted.stats["clock_bound"] is False
+    first = planners.make("rrtconnect").plan(PROBLEM)  # stops at its first solution
+    assert first.stats["clock_bound"] is False
 
 
 def test_fmt_is_bounded_by_its_samples():
@@ -107,18 +172,22 @@ def test_a_crash_inside_ompl_is_a_failed_plan_and_the_next_plan_works(isolate):
     assert planners.make("rrtconnect", isolate=isolate).plan(PROBLEM).solved
 
 
+def hangs(planner, problem):  # run in the helper, found there by its module's name
+    time.sleep(3600)
+
+
 @pytest.mark.parametrize("isolate", ["worker", "fork"])
 def test_a_hang_inside_ompl_is_a_timeout_and_the_next_plan_works(isolate, monkeypatch):
-    # a stop condition written in Python deadlocks PRM (so the adapter refuses max_checks
-    # for it): set behind its back, OMPL hangs for ever
+    # as PRM's solve did on a stop condition written in Python (a budgeted PRM now grows its
+    # roadmap outside it): the helper never answers
     from arena_planners.planners import ompl_planners
 
     monkeypatch.setattr(ompl_planners, "HANG_GRACE", 1.0)
-    hanging = planners.make("prm", isolate=isolate)
-    hanging.max_checks = 100
-    plan = hanging.plan(PROBLEM.replace(time_limit=0.2))
+    monkeypatch.setattr(ompl_planners, "_solve_safely", hangs)
+    plan = planners.make("prm", isolate=isolate).plan(PROBLEM.replace(time_limit=0.2))
     assert not plan.solved and plan.status == "timeout"
     assert "no result within 1.4 s" in plan.reason
+    monkeypatch.undo()
     assert planners.make("rrtconnect", isolate=isolate).plan(PROBLEM).solved
 
 

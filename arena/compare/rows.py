@@ -168,6 +168,9 @@ class PlanningRow(Row):
     budget: dict = field(default_factory=dict)
     #: an anytime planner's best cost over time: ``[[seconds, cost or None], ...]``
     progress: list | None = None
+    #: 1 when the clock stopped the plan (not its budget, nor its own end): its result
+    #: depends on the machine and its load
+    clock_bound: int | None = None
     min_clearance: float | None = _ompl("REAL")
     turning: float | None = _ompl("REAL")
     collision_checks: int | None = _ompl("INTEGER")

@@ -138,6 +138,7 @@ def _run_planning(t: PlanningTrial) -> PlanningRow:
         time_limit=t.time_limit,
         budget=t.budget,
         progress=plan.stats.get("progress"),
+        clock_bound=int(bool(plan.stats.get("clock_bound", plan.status == "timeout"))),
         solved=int(solved),
         status=plan.status,
         reason=plan.reason,
