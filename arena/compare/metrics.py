@@ -78,30 +78,18 @@ def leaves_bounds(
     )
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The Wilson score interval of a proportion ``k / n`` (95 % by default)."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    den = 1 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    # at k = 0 and k = n the bound is exactly 0 or 1 (floating point lands a hair inside)
-    lo = 0.0 if k == 0 else max(mid - half, 0.0)
-    hi = 1.0 if k == n else min(mid + half, 1.0)
-    return lo, hi
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a proportion ``k / n``
+    (:func:`arena.compare.stats.rate_interval`)."""
+    from arena_planners.arena.compare.stats import rate_interval
+
+    return rate_interval(k, n, "wilson")
 
 
-def median_interval(values, z: float = 1.96) -> tuple[float, float]:
-    """A distribution-free interval for the median of ``values`` (95 % by default): the
-    order statistics of ranks ``floor((n - z sqrt n) / 2)`` and ``ceil(1 + (n + z sqrt n)
-    / 2)`` (1-based), which hold the median with at least that probability, by the
-    binomial count of values below it (the normal approximation of its quantiles). With
-    too few values for a bound, that end is nan."""
-    v = np.sort(np.asarray([x for x in values if x is not None and math.isfinite(x)], float))
-    n = len(v)
-    if n == 0:
-        return math.nan, math.nan
-    half = z * math.sqrt(n)
-    lo, hi = math.floor((n - half) / 2), math.ceil(1 + (n + half) / 2)
-    return (float(v[lo - 1]) if lo >= 1 else math.nan, float(v[hi - 1]) if hi <= n else math.nan)
+def median_interval(values) -> tuple[float, float]:
+    """A distribution-free 95 % interval for the median of ``values``: the order
+    statistics that hold it whatever the distribution
+    (:func:`arena.compare.stats.median_interval`); an end with too few values is nan."""
+    from arena_planners.arena.compare.stats import median_interval as interval
+
+    return interval(values)

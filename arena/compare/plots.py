@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 from collections import defaultdict
 
 import numpy as np
@@ -36,10 +35,26 @@ def best_so_far(series: list, grid: np.ndarray) -> np.ndarray:
     return out
 
 
-def anytime_figure(rows: list[dict], experiment: str):
+def anytime_curves(series: list[tuple[list, float]], grid: np.ndarray) -> dict[str, np.ndarray]:
+    """Trials' progress series (each with its optimum) on ``grid``: each trial's best cost
+    so far over the optimum (``inf`` until its first solution, so never rising), and over
+    the trials at each time the fraction solved, the median and the quartiles (each a cost
+    some trial had: ``inf`` while fewer than that share have solved)."""
+    curves = np.array([best_so_far(s, grid) / opt for s, opt in series])
+    curves = np.where(np.isnan(curves), np.inf, curves)
+    q = np.quantile(curves, [0.25, 0.5, 0.75], axis=0, method="inverted_cdf")
+    return {
+        "solved": np.mean(np.isfinite(curves), axis=0),
+        "low": q[0],
+        "median": q[1],
+        "high": q[2],
+    }
+
+
+def anytime_figure(rows: list[dict], experiment: str, colours: dict | None = None):
     """Per family, each anytime planner's median best cost over the exact optimum against
-    time (drawn where at least half its problems have a solution); ``None`` when no row of
-    ``experiment`` has a progress series."""
+    time, its interquartile range shaded, and below it the fraction of trials solved;
+    ``None`` when no row of ``experiment`` has a progress series."""
     import matplotlib.pyplot as plt
 
     runs: dict = defaultdict(list)
@@ -52,28 +67,38 @@ def anytime_figure(rows: list[dict], experiment: str):
     families = sorted({f for f, _ in runs})
     end = max(s[-1][0] for group in runs.values() for s, _ in group)
     grid = np.linspace(0.0, end, _GRID)
+    colours = colours or {}
     fig, axes = plt.subplots(
-        1, len(families), figsize=(4.2 * len(families), 3.6), squeeze=False, sharey=True
-    )
-    for ax, family in zip(axes[0], families, strict=True):
+        2, len(families), figsize=(4.2 * len(families) + 2.2, 5.6), squeeze=False,
+        sharey="row", sharex=True, height_ratios=[2, 1], layout="constrained",
+    )  # fmt: skip
+    drawn = {}
+    for col, family in enumerate(families):
+        top, bottom = axes[0, col], axes[1, col]
         for (fam, planner), group in sorted(runs.items()):
             if fam != family:
                 continue
-            curves = np.array([best_so_far(s, grid) / opt for s, opt in group])
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # times none has solved
-                solved = np.mean(np.isfinite(curves), axis=0)
-                median = np.where(solved >= 0.5, np.nanmedian(curves, axis=0), np.nan)
-            ax.plot(1e3 * grid, median, label=planner)
-        ax.set_title(family)
-        ax.set_xlabel("time (ms)")
-        ax.grid(alpha=0.3)
-    axes[0, 0].set_ylabel("best cost / exact optimum (median)")
-    axes[0, -1].legend(fontsize=7, loc="upper right")
+            c = anytime_curves(group, grid)
+            style = {**colours.get(planner, {}), "markevery": _GRID // 6}
+            finite = lambda v: np.where(np.isfinite(v), v, np.nan)  # noqa: E731
+            drawn[planner] = top.plot(1e3 * grid, finite(c["median"]), **style)[0]
+            top.fill_between(
+                1e3 * grid, finite(c["low"]), finite(c["high"]), alpha=0.15,
+                color=style.get("color"), linewidth=0,
+            )  # fmt: skip
+            bottom.plot(1e3 * grid, c["solved"], **style)
+        top.set_title(family)
+        bottom.set_xlabel("time (ms)")
+        bottom.set_ylim(-0.03, 1.03)
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("best cost / optimum\n(median, IQR shaded)")
+    axes[1, 0].set_ylabel("fraction solved")
+    fig.legend(drawn.values(), drawn.keys(), loc="outside right upper", fontsize=7)
     return fig
 
 
-def time_quality_figure(rows: list[dict], experiment: str):
+def time_quality_figure(rows: list[dict], experiment: str, colours: dict | None = None):
     """Every planner's median planning time against its median length over the optimum,
     with the interquartile ranges as error bars (solved trials); ``None`` when none."""
     import matplotlib.pyplot as plt
@@ -84,17 +109,19 @@ def time_quality_figure(rows: list[dict], experiment: str):
             groups[r["planner"]].append((1e3 * r["time"], r["length_ratio"]))
     if not groups:
         return None
-    fig, ax = plt.subplots(figsize=(7.5, 5))
+    colours = colours or {}
+    fig, ax = plt.subplots(figsize=(8.5, 5), layout="constrained")
     for planner, values in sorted(groups.items()):
         t, q = np.array(values).T
         tq, qq = np.percentile(t, [25, 50, 75]), np.percentile(q, [25, 50, 75])
         ax.errorbar(
             tq[1], qq[1], xerr=[[tq[1] - tq[0]], [tq[2] - tq[1]]],
-            yerr=[[qq[1] - qq[0]], [qq[2] - qq[1]]], fmt="o", capsize=3, label=planner,
+            yerr=[[qq[1] - qq[0]], [qq[2] - qq[1]]], capsize=3, label=planner,
+            linestyle="none", **colours.get(planner, {"marker": "o"}),
         )  # fmt: skip
     ax.set_xscale("log")
     ax.set_xlabel("planning time (ms, median and interquartile range)")
     ax.set_ylabel("length / exact optimum (median and IQR)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, bbox_to_anchor=(1.02, 1), loc="upper left")
+    fig.legend(loc="outside right upper", fontsize=7)
     return fig

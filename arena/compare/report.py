@@ -1,25 +1,174 @@
 """The comparison report: ``report.md`` with PNG figures and a self-contained
-``report.html``, built from the stored results alone (``arena report results.sqlite``)."""
+``report.html``, built from the stored results alone (``arena report results.sqlite``).
+
+Three layers: the statistics are pure functions of the rows
+(:mod:`arena.compare.summaries`), the figures are drawn from those
+(:mod:`arena.compare.report_figures`), and a Jinja2 template (``templates/report.md.j2``)
+writes both as Markdown, which markdown-it-py turns into the HTML page (its images inlined,
+and only those from the report's own ``figures/``).
+"""
 
 from __future__ import annotations
 
 import base64
-import html
+import json
 import math
 from pathlib import Path
 
-from arena_planners.arena.compare.report_figures import match_figure, planning_figures
+from arena_planners.arena.compare import report_figures as rf
+from arena_planners.arena.compare import stats
+from arena_planners.arena.compare import summaries as sm
 from arena_planners.arena.compare.store import Store
-from arena_planners.arena.compare.summaries import (
-    match_ranking,
-    match_summary,
-    planning_summary,
-    ranking,
+
+#: the planning figures, in the order the report shows them
+PLANNING_FIGURES = (
+    ("success", "Success rates"),
+    ("time", "Planning time"),
+    ("length_ratio", "Length / optimum"),
+    ("quality", "Planning time against length / optimum"),
+    ("anytime", "Anytime planners: best cost over time, and the fraction solved"),
+    ("map", "One problem per family, every planner's path and the optimum"),
 )
 
 
-def _fmt(x: float, digits: int = 3) -> str:
-    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+def _f(x, digits: int = 3) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return "never" if x == math.inf else f"{x:.{digits}f}"
+
+
+def _p(x) -> str:
+    if x is None or math.isnan(x):
+        return "-"
+    return f"{x:.2g}" if x < 0.001 else f"{x:.3f}"
+
+
+def _interval(lo, hi, digits: int = 2) -> str:
+    return f"[{_f(lo, digits)}, {_f(hi, digits)}]"
+
+
+def _cell(x) -> str:
+    """A value as one Markdown table cell: on one line, its bars escaped."""
+    return " ".join(str(x).split()).replace("|", "\\|")
+
+
+def statistics(planning: list, matches: list) -> dict:
+    """Everything the report shows, from the rows: the template's context, less the
+    figures."""
+    return {
+        "planning": sm.planning_summary(planning),
+        "planning_rankings": _by_experiment(sm.planning_ranking(planning)),
+        "paired": _by_experiment(sm.paired_with_best(planning)),
+        "friedman": {exp: f for exp, (_, f) in sm.planning_friedman(planning).items()},
+        "pairings": sm.match_summary(matches),
+        "team_rankings": [
+            (side, word, sm.match_ranking(matches, side))
+            for side, word in (("attacker", "attacker"), ("hider", "hider"))
+        ],
+        "team_pairs": sm.team_pairs(matches, "attacker") + sm.team_pairs(matches, "hider"),
+    }
+
+
+def _by_experiment(table: list[dict]) -> dict[str, list[dict]]:
+    out: dict[str, list[dict]] = {}
+    for e in table:
+        out.setdefault(e["experiment"], []).append(e)
+    return out
+
+
+def provenance(planning: list, matches: list, config_text: str | None) -> dict:
+    """Where the results come from: versions, the commit where known, the config's hash,
+    the seeds and the machine, from the rows themselves."""
+    rows = planning + matches
+    seen = [json.loads(r["versions"]) for r in rows if r.get("versions")]
+    v = seen[-1] if seen else {}
+    created = sorted(r["created"] for r in rows if r.get("created"))
+    seeds = sorted({r["seed"] for r in rows})
+    hashes = sorted({r["config_hash"] for r in rows if r.get("config_hash")})
+    return {
+        "version": v.get("arena-planners", "-"),
+        "commit": v.get("commit"),
+        "config_hash": ", ".join(hashes) or "-",
+        "experiments": sorted({r["experiment"] for r in rows}),
+        "seeds": _seeds(seeds),
+        "planning": len(planning),
+        "matches": len(matches),
+        "failed": sum(not r["ok"] for r in rows),
+        "cores": v.get("cores", "-"),
+        "python": v.get("python", "-"),
+        "ompl": v.get("ompl", "-"),
+        "casadi": v.get("casadi", "-"),
+        "first": created[0] if created else "-",
+        "last": created[-1] if created else "-",
+    }
+
+
+def _seeds(seeds: list[int]) -> str:
+    if seeds and seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}..{seeds[-1]} ({len(seeds)})"
+    return ", ".join(map(str, seeds)) or "-"
+
+
+def _failures(rows: list) -> list[dict]:
+    return [
+        {
+            "experiment": r["experiment"], "family": r["family"], "seed": r["seed"],
+            "what": r.get("planner") or f"{r.get('attacker')} v {r.get('hider')}",
+            "error": (r["error"] or "").splitlines()[0][:120] if r["error"] else "",
+        }
+        for r in rows
+        if not r["ok"]
+    ][:50]  # fmt: skip
+
+
+def figures(planning: list, matches: list, context: dict, folder: Path) -> tuple[dict, bool]:
+    """Draw the figures from the statistics into ``folder``: ``({key: relative path},
+    whether any match collided)``."""
+    names = {r["planner"] for r in planning} | {r["attacker"] for r in matches}
+    colours = rf.palette(names | {r["hider"] for r in matches})
+    drawn: dict[str, Path] = {}
+    if planning:
+        drawn.update(rf.planning_figures(planning, context["planning"], folder, colours))
+        for exp, (planners, test) in sm.planning_friedman(planning).items():
+            drawn[f"{exp}-cd"] = rf.critical_difference_figure(
+                planners, test, colours, folder, f"{exp}-critical-difference"
+            )
+        for exp, (order, matrix) in sm.improvement_matrix(planning).items():
+            if len(order) > 1:
+                drawn[f"{exp}-improvement"] = rf.improvement_figure(
+                    order, matrix, folder, f"{exp}-improvement"
+                )
+    collided = False
+    if context["pairings"]:
+        path, collided = rf.match_figure(context["pairings"], colours, folder)
+        drawn["matches"] = path
+        survival = rf.survival_figure(context["pairings"], colours, folder, "survival")
+        if survival is not None:
+            drawn["survival"] = survival
+    return {k: f"figures/{p.name}" for k, p in drawn.items()}, collided
+
+
+def markdown(context: dict) -> str:
+    """The report's Markdown from its context (statistics, figures, provenance)."""
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("arena_planners.arena.compare", "templates"),
+        autoescape=False,  # Markdown, escaped cell by cell; the HTML escapes it all again
+        keep_trailing_newline=True,
+        undefined=jinja2.StrictUndefined,
+    )
+    env.filters.update(f=_f, p=_p, cell=_cell, s=lambda x: _f(x, 2))
+    env.globals.update(
+        interval=_interval,
+        interval_s=lambda lo, hi: _interval(lo, hi, 2),
+        yes=lambda b: "yes" if b else "no",
+        alpha=stats.ALPHA,
+    )
+    text = env.get_template("report.md.j2").render(**context)
+    while "\n\n\n" in text:
+        text = text.replace("\n\n\n", "\n\n")
+    return text
 
 
 def build(store: Store, out: str | Path, config_text: str | None = None) -> tuple[Path, Path]:
@@ -27,225 +176,71 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
     out = Path(out)
     planning = store.rows("planning")
     matches = store.rows("match")
-    summary = planning_summary(planning)
-    figs = planning_figures(planning, summary, out / "figures") if planning else {}
-    ms = match_summary(matches)
-    if matches:
-        figs["matches"] = match_figure(matches, ms, out / "figures")
-    md = ["# Planner and controller comparison", ""]
-    experiments = sorted({r["experiment"] for r in planning} | {r["experiment"] for r in matches})
-    md.append(
-        f"Experiments: {', '.join(experiments)}. Trials: {len(planning)} planning, "
-        f"{len(matches)} matches; failed trials (raised, crashed or timed out): "
-        f"{sum(not r['ok'] for r in planning + matches)}."
+    context = statistics(planning, matches)
+    figs, collided = figures(planning, matches, context, out / "figures")
+    context.update(
+        figures=_Missing(figs),
+        collided=collided,
+        planning_figures=PLANNING_FIGURES,
+        provenance=provenance(planning, matches, config_text),
+        machine_dependent=any(
+            s["machine_dependent"]
+            for f in context["planning"].values()
+            for p in f.values()
+            for s in p.values()
+        ),  # fmt: skip
+        failures=_failures(planning + matches),
+        config_text=config_text.strip() if config_text else "",
     )
-    md.append("")
-    md += _ranking_section(summary)
-    md += _planning_sections(summary, figs)
-    md += _match_sections(matches, ms, figs)
-    md += _failures_section(planning + matches)
-    if config_text:
-        md += ["## Config", "", "```toml", config_text.strip(), "```", ""]
+    md = markdown(context)
     md_path = out / "report.md"
-    md_path.write_text("\n".join(md))
+    md_path.parent.mkdir(parents=True, exist_ok=True)
+    md_path.write_text(md)
     html_path = out / "report.html"
-    html_path.write_text(_html("\n".join(md), out))
+    html_path.write_text(html(md, out))
     return md_path, html_path
 
 
-def _ranking_section(summary: dict) -> list[str]:
-    """The planners ranked over all families."""
-    md: list[str] = []
-    if summary:
-        md += [
-            "## Ranking",
-            "",
-            "Over all families: mean success rate (valid exact paths over feasible "
-            "problems; paths that cut an obstacle between their points count as "
-            "failures), median length / exact optimum, median planning time.",
-            "",
-            "| rank | planner | success | length / optimum | time (ms) |",
-            "|---|---|---|---|---|",
-        ]
-        for i, (p, succ, ratio, t) in enumerate(ranking(summary), 1):
-            md.append(f"| {i} | {p} | {_fmt(succ, 2)} | {_fmt(ratio, 4)} | {_fmt(t, 2)} |")
-        md.append("")
-    return md
+class _Missing(dict):
+    """The figures by key; a figure that was not drawn reads as empty."""
+
+    def __missing__(self, key: str) -> str:
+        return ""
 
 
-def _planning_sections(summary: dict, figs: dict[str, Path]) -> list[str]:
-    """Each planning experiment: a table per family, and its figures."""
-    md: list[str] = []
-    for exp, fams in summary.items():
-        md += [f"## Planning: {exp}", ""]
-        for fam in sorted(fams):
-            md += [
-                f"### {fam}",
-                "",
-                "| planner | success | feasible / trials | median "
-                "time (ms) | median length / optimum | before simplifying | median checks "
-                "| cuts between points | failed trials |",
-                "|---|---|---|---|---|---|---|---|---|",
-            ]
-            for p, s in sorted(fams[fam].items()):
-                md.append(
-                    f"| {p} | {_fmt(s['success'], 2)} | {s['feasible']}/{s['trials']} "
-                    f"| {_fmt(s['time_ms'], 2)} | {_fmt(s['ratio'], 4)} | "
-                    f"{_fmt(s['raw_ratio'], 4)} | "
-                    f"{_fmt(s['checks'], 0)} | {s['cuts']} | {s['failed_trials']} |"
-                )
-            md.append("")
-        for key, title in (
-            ("success", "Success rates"),
-            ("time", "Planning time"),
-            ("length_ratio", "Length / optimum"),
-            ("quality", "Planning time against length / optimum"),
-            ("anytime", "Anytime planners: best cost over time"),
-            ("map", "One problem per family, every planner's path and the optimum"),
-        ):
-            if f"{exp}-{key}" in figs:
-                md += [f"![{title}](figures/{figs[f'{exp}-{key}'].name})", ""]
-    return md
+def html(text: str, folder: Path) -> str:
+    """A self-contained HTML page from the report's Markdown (markdown-it-py: tables, code
+    blocks kept line by line, raw HTML escaped), with the images of ``folder/figures``
+    inlined and any other image left out."""
+    import jinja2
+    from markdown_it import MarkdownIt
+
+    md = MarkdownIt("commonmark", {"html": False}).enable("table")
+    figures = (folder / "figures").resolve()
+
+    def image(renderer, tokens, idx, options, env) -> str:
+        token = tokens[idx]
+        src = token.attrGet("src") or ""
+        alt = jinja2.filters.escape(token.content)
+        path = (folder / src).resolve()
+        if path.parent != figures or path.suffix != ".png" or not path.is_file():
+            return f"<em>[figure left out: {jinja2.filters.escape(src)}]</em>"
+        data = base64.b64encode(path.read_bytes()).decode()
+        return f'<img alt="{alt}" src="data:image/png;base64,{data}">'
+
+    md.add_render_rule("image", image)
+    page = jinja2.Environment(autoescape=True).from_string(_PAGE)
+    return page.render(body=jinja2.filters.Markup(md.render(text)))
 
 
-def _match_sections(matches: list, ms: list[dict], figs: dict[str, Path]) -> list[str]:
-    """The matches: hit rates per pairing, the teams ranked, the hider's side, the figure."""
-    md: list[str] = []
-    if ms:
-        md += [
-            "## Matches: hit rates",
-            "",
-            "| experiment | attacker | hider | matches | hits "
-            "| hit rate | 95% Wilson interval | median time to hit (s) | collisions | out "
-            "of bounds | ms per tick | failed trials |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for m in ms:
-            md.append(
-                f"| {m['experiment']} | {m['attacker']} | {m['hider']} | {m['matches']} "
-                f"| {m['hits']} | {_fmt(m['rate'], 2)} | [{_fmt(m['lo'], 2)}, "
-                f"{_fmt(m['hi'], 2)}] | {_fmt(m['time_to_hit'], 2)} | {m['collisions']} "
-                f"| {m['out_of_bounds']} | {_fmt(m['ms_per_tick'], 2)} | "
-                f"{m['failed_trials']} |"
-            )
-        md += [
-            "",
-            "## Matches: the teams ranked",
-            "",
-            "Each team over all its opponents: attackers by hit rate, then the sooner median "
-            "time to hit; hiders by survival rate, then the longer median time survived. "
-            "Intervals are 95 % (Wilson for rates; for medians, the order statistics that "
-            'hold the median whatever the distribution). "apart": its rate\'s interval '
-            "and the next team's do not overlap.",
-            "",
-            "| experiment | side | rank | team | matches | rate | 95% interval | median "
-            "time (s) | 95% interval | apart from the next |",
-            "|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for side, word in (("attacker", "attacker (hits)"), ("hider", "hider (survives)")):
-            rank, last = 0, None
-            for t in match_ranking(matches, side):
-                rank = rank + 1 if t["experiment"] == last else 1
-                last = t["experiment"]
-                md.append(
-                    f"| {t['experiment']} | {word} | {rank} | {t['team']} | {t['matches']} "
-                    f"| {_fmt(t['rate'], 2)} | [{_fmt(t['lo'], 2)}, {_fmt(t['hi'], 2)}] "
-                    f"| {_fmt(t['time'], 2)} | [{_fmt(t['time_lo'], 2)}, "
-                    f"{_fmt(t['time_hi'], 2)}] | {'yes' if t['apart'] else 'no'} |"
-                )
-        md += [
-            "",
-            "## Matches: the hider's side",
-            "",
-            "| experiment | attacker | hider | survived | survival rate "
-            "| 95% Wilson interval | median time survived (s) | collisions per match "
-            "| recoveries | planned manoeuvres | MPC median solve (ms) |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for m in ms:
-            n = max(m["played"], 1)
-            md.append(
-                f"| {m['experiment']} | {m['attacker']} | {m['hider']} | {m['survived']} "
-                f"| {_fmt(m['survival'], 2)} | [{_fmt(m['survival_lo'], 2)}, "
-                f"{_fmt(m['survival_hi'], 2)}] | {_fmt(m['time_survived'], 2)} "
-                f"| {_fmt(m['collisions'] / n, 2)} | {m['recoveries']} "
-                f"| {m['planned_manoeuvres']} | {_fmt(m['mpc_median_ms'], 2)} |"
-            )
-        md.append("")
-        if "matches" in figs:
-            md += [f"![Matches](figures/{figs['matches'].name})", ""]
-    return md
-
-
-def _failures_section(rows: list) -> list[str]:
-    """The failed trials, with their errors."""
-    md: list[str] = []
-    failures = [r for r in rows if not r["ok"]]
-    if failures:
-        md += [
-            "## Failed trials",
-            "",
-            "| experiment | family | seed | what | error |",
-            "|---|---|---|---|---|",
-        ]
-        for r in failures[:50]:
-            what = r.get("planner") or f"{r.get('attacker')} v {r.get('hider')}"
-            err = (r["error"] or "").splitlines()[0][:120]
-            md.append(f"| {r['experiment']} | {r['family']} | {r['seed']} | {what} | {err} |")
-        md.append("")
-    return md
-
-
-def _html(markdown: str, folder: Path) -> str:
-    """A self-contained HTML page from the report's markdown: tables, headings, text and
-    the figures inlined as base64."""
-    body, table, code = [], [], False
-    for line in markdown.splitlines() + [""]:
-        if line.startswith("```"):
-            body.append("</pre>" if code else "<pre>")
-            code = not code
-            continue
-        if code:
-            body.append(html.escape(line))
-            continue
-        if line.startswith("|"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            if not all(set(c) <= {"-"} for c in cells):
-                table.append(cells)
-            continue
-        if table:
-            head, *rest = table
-            body.append(
-                "<table><tr>"
-                + "".join(f"<th>{html.escape(c)}</th>" for c in head)
-                + "</tr>"
-                + "".join(
-                    "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
-                    for r in rest
-                )
-                + "</table>"
-            )
-            table = []
-        if line.startswith("!["):
-            alt, src = line[2:].split("](")
-            data = base64.b64encode((folder / src.rstrip(")")).read_bytes()).decode()
-            body.append(
-                f'<figure><img alt="{html.escape(alt)}" '
-                f'src="data:image/png;base64,{data}"><figcaption>{html.escape(alt)}'
-                f"</figcaption></figure>"
-            )
-        elif line.startswith("#"):
-            level = len(line) - len(line.lstrip("#"))
-            body.append(f"<h{level}>{html.escape(line.lstrip('#').strip())}</h{level}>")
-        elif line.strip():
-            body.append(f"<p>{html.escape(line)}</p>")
-    style = (
-        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
-        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;"
-        "padding:3px 8px;font-size:13px}th{background:#f3f3f3}img{max-width:100%}"
-        "pre{background:#f6f6f6;padding:1em;overflow:auto}"
-    )
-    return (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>arena-planners report"
-        f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>"
-    )
+_PAGE = """<!doctype html>
+<html><head><meta charset="utf-8"><title>arena-planners report</title>
+<style>
+body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}
+table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;
+font-size:13px}th{background:#f3f3f3}img{max-width:100%}
+pre{background:#f6f6f6;padding:1em;overflow:auto}
+</style></head><body>
+{{ body }}
+</body></html>
+"""

@@ -11,11 +11,15 @@ adding a field.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
+import os
+import platform
 import types
 import typing
 from dataclasses import asdict, dataclass, field, fields
 from importlib import metadata
+from pathlib import Path
 from typing import Any, ClassVar
 
 from arena_planners.arena.match_spec import (
@@ -31,9 +35,30 @@ def _ompl(kind: str, name: str | None = None, default: Any = None) -> Any:
     return field(default=default, metadata={"ompl": kind, "ompl_name": name})
 
 
+@functools.cache
+def _commit() -> str | None:
+    """The git commit of the package's source, where it runs from a checkout of this
+    repository (not from another repository an environment happens to sit in)."""
+    import subprocess
+
+    here = Path(__file__).resolve().parent  # <checkout>/arena/compare
+    try:
+        done = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "--show-toplevel", "--short=12", "HEAD"],
+            capture_output=True, text=True, timeout=5, check=False,
+        )  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    lines = done.stdout.split()
+    if done.returncode != 0 or len(lines) != 2 or Path(lines[0]) != here.parents[1]:
+        return None
+    return lines[1]
+
+
 def versions() -> str:
-    """The versions of the packages a result depends on, as JSON."""
-    out = {}
+    """The versions of the packages a result depends on, as JSON; with Python's, the
+    source's commit where known, and the cores of the machine that ran it."""
+    out: dict = {"python": platform.python_version(), "commit": _commit(), "cores": os.cpu_count()}
     for name in (
         "arena-planners",
         "ompl",

@@ -1,18 +1,31 @@
-"""The report's statistics: pure functions from stored rows to summaries and rankings.
+"""The report's statistics: pure functions from stored rows to tables (lists of dicts).
 
 Each takes the rows of one table (:meth:`~arena.compare.store.Store.rows`) and returns
-plain values; the report's figures and its text are drawn from these, and the tests check
-them on rows with known answers.
+plain values; the report's figures and text are drawn from these, and the tests check them
+on rows with known answers. The statistics themselves are :mod:`arena.compare.stats`.
+
+The rules, as the report states them:
+
+- **Planners** are ranked by success (valid exact paths over feasible problems), then the
+  median length over the exact optimum, then the median planning time. Two neighbours are
+  *apart* when a paired test on the problems both met, on the criterion that orders them
+  (McNemar's exact test of success; Wilcoxon's signed-rank test of length, or of time),
+  rejects at 5 % after Holm's correction over the ranking; planners not apart share a rank.
+- **Teams** in matches are ranked by the Kaplan-Meier median time to the hit (attackers:
+  sooner first; hiders: later first), then by the hit rate; neighbours are apart when a
+  sign test on the matches they played against the same opponent, family and seed
+  (who lasted longer) rejects at 5 % after Holm.
 """
 
 from __future__ import annotations
 
 import math
 from collections import defaultdict
+from itertools import combinations
 
 import numpy as np
 
-from arena_planners.arena.compare import metrics
+from arena_planners.arena.compare import stats
 from arena_planners.arena.compare.rows import STAGES
 
 
@@ -21,103 +34,228 @@ def _median(values) -> float:
     return float(np.median(v)) if v else math.nan
 
 
-def planning_summary(rows: list[dict]) -> dict:
-    """Per experiment, family and planner: counts and medians (what the tables show)."""
+def _nan_last(x: float) -> float:
+    return math.inf if x is None or math.isnan(x) else x
+
+
+# --- planning -----------------------------------------------------------------------------
+
+
+def _valid(r) -> bool:
+    """A planning row that counts as a success: a valid exact path on a feasible problem."""
+    return bool(r["ok"] and r["feasible"] and r["solved"] and not r["cuts_obstacle"])
+
+
+def planning_summary(rows: list) -> dict:
+    """Per experiment, family and planner: counts, rates and medians with their intervals
+    (what the per-family tables show). ``machine_dependent``: planned by the clock, or a
+    plan the clock stopped."""
     out: dict = defaultdict(lambda: defaultdict(dict))
     groups: dict = defaultdict(list)
     for r in rows:
         groups[(r["experiment"], r["family"], r["planner"])].append(r)
     for (exp, fam, planner), rs in groups.items():
         feasible = [r for r in rs if r["feasible"]]
-        solved = [r for r in feasible if r["solved"] and not r["cuts_obstacle"]]
+        solved = [r for r in feasible if _valid(r)]
+        lo, hi = stats.rate_interval(len(solved), len(feasible))
+        ratio, ratio_lo, ratio_hi = stats.median_and_interval([r["length_ratio"] for r in solved])
+        clock = sum(bool(r.get("clock_bound")) for r in rs)
         out[exp][fam][planner] = {
             "trials": len(rs),
             "feasible": len(feasible),
+            "solved": len(solved),
             "failed_trials": sum(not r["ok"] for r in rs),
             "success": len(solved) / len(feasible) if feasible else math.nan,
+            "success_lo": lo,
+            "success_hi": hi,
             "time_ms": _median([1e3 * r["time"] for r in rs if r["time"] is not None]),
-            "ratio": _median([r["length_ratio"] for r in solved]),
+            "ratio": ratio,
+            "ratio_lo": ratio_lo,
+            "ratio_hi": ratio_hi,
             "raw_ratio": _median(
                 [r.get("raw_length_ratio") for r in solved if r.get("raw_length_ratio")]
             ),
             "checks": _median([r["collision_checks"] for r in rs if r["collision_checks"]]),
             "cuts": sum(r["cuts_obstacle"] or 0 for r in rs),
+            "clock_bound": clock,
+            "machine_dependent": clock > 0 or not all(r.get("budget") for r in rs),
         }
     return out
 
 
-def ranking(summary: dict) -> list[tuple[str, float, float, float]]:
-    """Planners over all families: mean success, median length ratio, median time; best
-    first (success, then length, then time)."""
-    per: dict = defaultdict(lambda: {"success": [], "ratio": [], "time": []})
-    for fams in summary.values():
-        for planners in fams.values():
-            for p, s in planners.items():
-                if not math.isnan(s["success"]):
-                    per[p]["success"].append(s["success"])
-                per[p]["ratio"].append(s["ratio"])
-                per[p]["time"].append(s["time_ms"])
-    table = [
-        (
-            p,
-            float(np.mean(v["success"])) if v["success"] else math.nan,
-            _median(v["ratio"]),
-            _median(v["time"]),
-        )
-        for p, v in per.items()
-    ]
-    return sorted(
-        table,
-        key=lambda t: (
-            -(t[1] if not math.isnan(t[1]) else -1),
-            t[2] if not math.isnan(t[2]) else math.inf,
-            t[3],
-        ),
-    )
-
-
-def match_ranking(rows: list[dict], side: str) -> list[dict]:
-    """The teams of one ``side`` (``"attacker"`` or ``"hider"``) of each experiment, over
-    all their opponents, best first: the attackers by hit rate, then the sooner median time
-    to hit; the hiders by survival rate, then the longer median time survived. Each with
-    its 95 % Wilson interval, the median's distribution-free interval
-    (:func:`metrics.median_interval`), and whether its rate's interval and the next one's
-    are disjoint (the ranking between them is not down to chance)."""
-    groups: dict = defaultdict(list)
+def problems(rows: list) -> dict:
+    """Per experiment, the feasible problems ``(family, seed)`` and each planner's row on
+    them: ``{experiment: {(family, seed): {planner: row}}}``."""
+    out: dict = defaultdict(lambda: defaultdict(dict))
     for r in rows:
-        if r["ok"]:
-            groups[(r["experiment"], r[side])].append(r)
-    table = []
-    for (exp, team), rs in groups.items():
-        if side == "attacker":
-            k = sum(r["hit"] for r in rs)
-            times = [r["time_to_hit"] for r in rs if r["hit"]]
-        else:
-            k = sum(r["winner"] == "hider" for r in rs)
-            times = [r["time"] for r in rs if r["time"] is not None]
-        lo, hi = metrics.wilson(k, len(rs))
-        t_lo, t_hi = metrics.median_interval(times)
-        table.append(
-            {
-                "experiment": exp, "team": team, "matches": len(rs), "wins": k,
-                "rate": k / len(rs), "lo": lo, "hi": hi, "time": _median(times),
-                "time_lo": t_lo, "time_hi": t_hi,
-            }
-        )  # fmt: skip
-    sign = 1.0 if side == "attacker" else -1.0  # sooner hits, longer survival first
-    table.sort(key=lambda t: (t["experiment"], -t["rate"], _nan_last(sign * t["time"])))
-    for a, b in zip(table, table[1:], strict=False):
-        a["apart"] = a["experiment"] == b["experiment"] and (a["lo"] > b["hi"] or b["lo"] > a["hi"])
-    if table:
-        table[-1]["apart"] = False
+        if r["feasible"]:
+            out[r["experiment"]][(r["family"], r["seed"])][r["planner"]] = r
+    return out
+
+
+def _score(r) -> float:
+    """A planner's score on one problem, lower better: its length over the optimum, or
+    ``inf`` when it failed."""
+    return float(r["length_ratio"]) if r is not None and _valid(r) else math.inf
+
+
+def _time(r) -> float:
+    return float(r["time"]) if r is not None and r["time"] is not None else math.nan
+
+
+def planning_ranking(rows: list) -> list[dict]:
+    """The planners of each experiment over all its feasible problems, best first by the
+    module's rule, with intervals, the test that parts each from the next and its rank."""
+    table: list[dict] = []
+    for exp, probs in problems(rows).items():
+        planners = sorted({p for rs in probs.values() for p in rs})
+        entries = []
+        for p in planners:
+            mine = [rs.get(p) for rs in probs.values()]
+            solved = [r for r in mine if r is not None and _valid(r)]
+            lo, hi = stats.rate_interval(len(solved), len(mine))
+            ratio, r_lo, r_hi = stats.median_and_interval([r["length_ratio"] for r in solved])
+            t, t_lo, t_hi = stats.median_and_interval([1e3 * _time(r) for r in mine if r])
+            clock = sum(bool(r.get("clock_bound")) for r in mine if r)
+            budgeted = all(r.get("budget") for r in mine if r)
+            entries.append(
+                {
+                    "experiment": exp, "planner": p, "problems": len(mine),
+                    "solved": len(solved), "success": len(solved) / len(mine),
+                    "success_lo": lo, "success_hi": hi, "ratio": ratio, "ratio_lo": r_lo,
+                    "ratio_hi": r_hi, "time_ms": t, "time_lo": t_lo, "time_hi": t_hi,
+                    "clock_bound": clock, "machine_dependent": clock > 0 or not budgeted,
+                }
+            )  # fmt: skip
+        entries.sort(key=lambda e: (-e["success"], _nan_last(e["ratio"]), _nan_last(e["time_ms"])))
+        _part(entries, [_planning_test(a, b, probs) for a, b in zip(entries, entries[1:], strict=False)])
+        table += entries
     return table
 
 
-def _nan_last(x: float) -> float:
-    return math.inf if x is None or math.isnan(x) else x
+def _planning_test(a: dict, b: dict, probs: dict) -> tuple[str, float]:
+    """The paired test on the criterion that orders ``a`` before ``b``: ``(what, p)``."""
+    pairs = [(rs.get(a["planner"]), rs.get(b["planner"])) for rs in probs.values()]
+    if a["solved"] != b["solved"]:
+        wins = sum(_valid(x) and not _valid(y) for x, y in pairs if x and y)
+        losses = sum(_valid(y) and not _valid(x) for x, y in pairs if x and y)
+        return "success", stats.sign_test(wins, losses)  # McNemar's exact test
+    both = [(x, y) for x, y in pairs if x and y and _valid(x) and _valid(y)]
+    if not (math.isnan(a["ratio"]) or a["ratio"] == b["ratio"]):
+        return "length", stats.signed_rank(
+            [x["length_ratio"] for x, _ in both], [y["length_ratio"] for _, y in both]
+        )
+    timed = [(x, y) for x, y in pairs if x and y]
+    return "time", stats.signed_rank([_time(x) for x, _ in timed], [_time(y) for _, y in timed])
 
 
-def match_summary(rows: list[dict]) -> list[dict]:
+def _part(entries: list[dict], tests: list[tuple[str, float]]) -> None:
+    """Set each entry's ``decided_by``, ``p`` (Holm-adjusted) and ``apart`` from the next
+    one, and ``rank``: one more than the last where the one before is apart, else the same."""
+    adjusted = stats.holm([p for _, p in tests]) if tests else []
+    for e, (what, _), p in zip(entries, tests, adjusted, strict=False):
+        e.update(decided_by=what, p=p, apart=p <= stats.ALPHA)
+    if entries:
+        entries[-1].update(decided_by=None, p=math.nan, apart=False)
+    rank = 1
+    for i, e in enumerate(entries):
+        if i and entries[i - 1]["apart"]:
+            rank = i + 1
+        e["rank"] = rank
+
+
+def paired_with_best(rows: list, seed: int = 0) -> list[dict]:
+    """Every planner against its experiment's best (the first of
+    :func:`planning_ranking`) on the same problems: the median of its length over the
+    best's (both solved) with its interval, wins / ties / losses by score, McNemar's exact
+    p of success, Wilcoxon's p of length and of time, and its probability of improving on
+    the best."""
+    ranked = planning_ranking(rows)
+    probs = problems(rows)
+    out = []
+    for exp in dict.fromkeys(e["experiment"] for e in ranked):
+        order = [e["planner"] for e in ranked if e["experiment"] == exp]
+        best = order[0]
+        for p in order[1:]:
+            pairs = [(rs.get(p), rs.get(best)) for rs in probs[exp].values()]
+            pairs = [(x, y) for x, y in pairs if x and y]
+            sx, sy = (
+                np.array([_score(x) for x, _ in pairs]),
+                np.array([_score(y) for _, y in pairs]),
+            )
+            both = [(x, y) for x, y in pairs if _valid(x) and _valid(y)]
+            ratio, lo, hi = stats.median_and_interval([x["length"] / y["length"] for x, y in both])
+            wins = sum(_valid(x) and not _valid(y) for x, y in pairs)
+            losses = sum(_valid(y) and not _valid(x) for x, y in pairs)
+            pi, pi_lo, pi_hi = stats.probability_of_improvement(sx, sy, seed=seed)
+            out.append(
+                {
+                    "experiment": exp, "planner": p, "best": best, "problems": len(pairs),
+                    "wins": int(np.sum(sx < sy)), "ties": int(np.sum(sx == sy)),
+                    "losses": int(np.sum(sx > sy)), "ratio": ratio, "ratio_lo": lo,
+                    "ratio_hi": hi, "p_success": stats.sign_test(wins, losses),
+                    "p_length": stats.signed_rank(
+                        [x["length_ratio"] for x, _ in both], [y["length_ratio"] for _, y in both]
+                    ),
+                    "p_time": stats.signed_rank(
+                        [_time(x) for x, _ in pairs], [_time(y) for _, y in pairs]
+                    ),
+                    "improvement": pi, "improvement_lo": pi_lo, "improvement_hi": pi_hi,
+                }
+            )  # fmt: skip
+    return out
+
+
+def planning_friedman(rows: list) -> dict[str, tuple[list[str], stats.Friedman]]:
+    """Per experiment, its planners and the Friedman test of their ranks on the problems
+    every one of them met (score: length over the optimum, a failure last)."""
+    out = {}
+    for exp, probs in problems(rows).items():
+        planners = sorted({p for rs in probs.values() for p in rs})
+        complete = [rs for rs in probs.values() if all(p in rs for p in planners)]
+        if len(planners) < 2 or not complete:
+            continue
+        scores = np.array([[_score(rs[p]) for p in planners] for rs in complete])
+        out[exp] = (planners, stats.friedman(scores))
+    return out
+
+
+def improvement_matrix(rows: list, seed: int = 0) -> dict[str, tuple[list[str], np.ndarray]]:
+    """Per experiment, its planners (in ranking order) and the probability that the row's
+    planner beats the column's on a problem drawn at random from those both met."""
+    ranked = planning_ranking(rows)
+    probs = problems(rows)
+    out = {}
+    for exp in dict.fromkeys(e["experiment"] for e in ranked):
+        order = [e["planner"] for e in ranked if e["experiment"] == exp]
+        m = np.full((len(order), len(order)), math.nan)
+        for i, a in enumerate(order):
+            for j, b in enumerate(order):
+                if i != j:
+                    pairs = [(rs[a], rs[b]) for rs in probs[exp].values() if a in rs and b in rs]
+                    sa = [_score(x) for x, _ in pairs]
+                    sb = [_score(y) for _, y in pairs]
+                    m[i, j] = np.mean(
+                        [1.0 if x < y else 0.5 if x == y else 0.0 for x, y in zip(sa, sb, strict=False)]
+                    ) if pairs else math.nan  # fmt: skip
+        out[exp] = (order, m)
+    return out
+
+
+# --- matches --------------------------------------------------------------------------------
+
+
+def _duration(r) -> tuple[float, bool]:
+    """How long the hider lasted in one match, and whether it was hit then (``False``:
+    censored, the match ended without a hit)."""
+    if r["hit"]:
+        return float(r["time_to_hit"]), True
+    return float(r["time"]), False
+
+
+def match_summary(rows: list) -> list[dict]:
+    """Per pairing: the hit rate, the hider's Kaplan-Meier median time to the hit with its
+    interval, the hider's own scores and the counts and costs of the matches."""
     groups: dict = defaultdict(list)
     for r in rows:
         groups[(r["experiment"], r["attacker"], r["hider"])].append(r)
@@ -125,9 +263,11 @@ def match_summary(rows: list[dict]) -> list[dict]:
     for (exp, a, h), rs in sorted(groups.items()):
         ok = [r for r in rs if r["ok"]]
         k = sum(r["hit"] for r in ok)
-        lo, hi = metrics.wilson(k, len(ok))
+        lo, hi = stats.rate_interval(k, len(ok))
         alive = sum(r["winner"] == "hider" for r in ok)
-        alive_lo, alive_hi = metrics.wilson(alive, len(ok))
+        alive_lo, alive_hi = stats.rate_interval(alive, len(ok))
+        timed = [r for r in ok if r["time"] is not None]
+        km = stats.survival(*zip(*map(_duration, timed), strict=True)) if timed else None
         out.append(
             {
                 "experiment": exp,
@@ -142,6 +282,11 @@ def match_summary(rows: list[dict]) -> list[dict]:
                 "lo": lo,
                 "hi": hi,
                 "time_to_hit": _median([r["time_to_hit"] for r in ok if r["hit"]]),
+                # Kaplan-Meier: the median time to the hit, a match without one censored
+                "km_median": km.median if km else math.nan,
+                "km_lo": km.median_low if km else math.nan,
+                "km_hi": km.median_high if km else math.nan,
+                "survival_curve": km,
                 # the hider's scores: the matches it won (no hit by the time limit, or the
                 # attacker out of the image first) and how long each lasted
                 "survived": alive,
@@ -157,4 +302,114 @@ def match_summary(rows: list[dict]) -> list[dict]:
                 "ms_per_tick": _median([sum(r[f"ms_{s}"] or 0 for s in STAGES) for r in ok]),
             }
         )
+    return out
+
+
+_OTHER = {"attacker": "hider", "hider": "attacker"}
+
+
+def _played(rows: list, side: str) -> dict:
+    """``{(experiment, team): {(opponent, family, seed): row}}`` over the matches played."""
+    out: dict = defaultdict(dict)
+    for r in rows:
+        if r["ok"] and r["time"] is not None:
+            key = (r[_OTHER[side]], r.get("family"), r.get("seed"))
+            out[(r["experiment"], r[side])][key] = r
+    return out
+
+
+def _longer(x, y) -> int:
+    """+1 when the hider of match ``x`` lasted longer than that of ``y``, -1 when shorter,
+    0 when they tie or censoring hides which (both unhit, or one unhit before the other's
+    hit)."""
+    (tx, ex), (ty, ey) = _duration(x), _duration(y)
+    if ex and ey:
+        return (tx > ty) - (tx < ty)
+    if ex and not ey:
+        return -1 if ty > tx else 0
+    if ey and not ex:
+        return 1 if tx > ty else 0
+    return 0
+
+
+def _compare_teams(side: str, a: dict, b: dict) -> dict:
+    """Team ``a`` against ``b`` (their matches by opponent, family and seed): wins, ties
+    and losses on the same starts (for an attacker, the sooner hit wins), the sign test's
+    p, and the log-rank test of their times to the hit."""
+    shared = sorted(set(a) & set(b), key=str)
+    sign = 1 if side == "hider" else -1
+    verdicts = [sign * _longer(a[k], b[k]) for k in shared]
+    wins, losses = verdicts.count(1), verdicts.count(-1)
+    da, ea = zip(*map(_duration, a.values()), strict=True) if a else ((), ())
+    db, eb = zip(*map(_duration, b.values()), strict=True) if b else ((), ())
+    chi2, p_lr = stats.logrank(da, ea, db, eb)
+    return {
+        "paired": len(shared), "wins": wins, "ties": len(shared) - wins - losses,
+        "losses": losses, "p": stats.sign_test(wins, losses), "logrank": chi2,
+        "p_logrank": p_lr,
+    }  # fmt: skip
+
+
+def match_ranking(rows: list, side: str) -> list[dict]:
+    """The teams of one ``side`` (``"attacker"`` or ``"hider"``) of each experiment over
+    all their opponents, best first by the module's rule: the Kaplan-Meier median time to
+    the hit with its interval, the hit rate (for a hider, the survival rate) with its
+    Wilson interval, and ``apart`` / ``rank`` from the paired sign test with the next."""
+    played = _played(rows, side)
+    table: dict[str, list[dict]] = defaultdict(list)
+    for (exp, team), matches in played.items():
+        rs = list(matches.values())
+        k = sum(r["hit"] for r in rs) if side == "attacker" else sum(
+            r["winner"] == "hider" for r in rs
+        )  # fmt: skip
+        lo, hi = stats.rate_interval(k, len(rs))
+        km = stats.survival(*zip(*map(_duration, rs), strict=True))
+        table[exp].append(
+            {
+                "experiment": exp, "team": team, "matches": len(rs), "wins": k,
+                "rate": k / len(rs), "lo": lo, "hi": hi, "time": km.median,
+                "time_lo": km.median_low, "time_hi": km.median_high,
+            }
+        )  # fmt: skip
+    out = []
+    for exp in sorted(table):
+        entries = table[exp]
+        if side == "attacker":  # sooner hits first, then more of them
+            entries.sort(key=lambda t: (_nan_last(t["time"]), -t["rate"]))
+        else:  # hit later first, then surviving more often
+            entries.sort(key=lambda t: (-_nan_last(t["time"]), -t["rate"]))
+        tests = []
+        for a, b in zip(entries, entries[1:], strict=False):
+            c = _compare_teams(side, played[(exp, a["team"])], played[(exp, b["team"])])
+            a["against_next"] = c
+            tests.append(("time to hit", c["p"]))
+        _part(entries, tests)
+        out += entries
+    return out
+
+
+def team_pairs(rows: list, side: str) -> list[dict]:
+    """Every pair of teams of one side in each experiment, on the matches they played
+    against the same opponent, family and seed: wins / ties / losses, the sign test's p
+    (Holm-adjusted over the experiment's pairs), the log-rank test, and the verdict."""
+    played = _played(rows, side)
+    teams: dict[str, list[str]] = defaultdict(list)
+    for exp, team in sorted(played):
+        teams[exp].append(team)
+    out = []
+    for exp, names in teams.items():
+        pairs = [
+            {"experiment": exp, "side": side, "a": a, "b": b,
+             **_compare_teams(side, played[(exp, a)], played[(exp, b)])}
+            for a, b in combinations(names, 2)
+        ]  # fmt: skip
+        for pair, p in zip(pairs, stats.holm([q["p"] for q in pairs]), strict=True):
+            pair["p_holm"] = p
+            pair["apart"] = p <= stats.ALPHA
+            if not pair["apart"]:
+                pair["verdict"] = "cannot tell apart"
+            else:
+                better = pair["a"] if pair["wins"] > pair["losses"] else pair["b"]
+                pair["verdict"] = f"{better} better"
+        out += pairs
     return out
