@@ -128,7 +128,8 @@ def planning_ranking(rows: list) -> list[dict]:
                 }
             )  # fmt: skip
         entries.sort(key=lambda e: (-e["success"], _nan_last(e["ratio"]), _nan_last(e["time_ms"])))
-        _part(entries, [_planning_test(a, b, probs) for a, b in zip(entries, entries[1:], strict=False)])
+        neighbours = zip(entries, entries[1:], strict=False)
+        _part(entries, [_planning_test(a, b, probs) for a, b in neighbours])
         table += entries
     return table
 
@@ -233,11 +234,10 @@ def improvement_matrix(rows: list, seed: int = 0) -> dict[str, tuple[list[str], 
             for j, b in enumerate(order):
                 if i != j:
                     pairs = [(rs[a], rs[b]) for rs in probs[exp].values() if a in rs and b in rs]
-                    sa = [_score(x) for x, _ in pairs]
-                    sb = [_score(y) for _, y in pairs]
-                    m[i, j] = np.mean(
-                        [1.0 if x < y else 0.5 if x == y else 0.0 for x, y in zip(sa, sb, strict=False)]
-                    ) if pairs else math.nan  # fmt: skip
+                    sa = np.array([_score(x) for x, _ in pairs])
+                    sb = np.array([_score(y) for _, y in pairs])
+                    if pairs:
+                        m[i, j] = np.mean(np.where(sa < sb, 1.0, np.where(sa == sb, 0.5, 0.0)))
         out[exp] = (order, m)
     return out
 
