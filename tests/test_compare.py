@@ -425,7 +425,8 @@ def test_a_check_budgeted_sweep_repeats_exactly(tmp_path, key_rows):
     "budget", ["{ checks = 0 }", "{ seconds = 1 }", "3000", '{ checks = "many" }']
 )
 def test_a_bad_budget_is_named(budget):
-    assert cfg.budgeted("prm", {}, {"checks": 10}) == {}  # PRM cannot count its checks
+    assert cfg.budgeted("fmt", {}, {"checks": 10}) == {}  # num_samples bounds FMT, not checks
+    assert cfg.budgeted("prm", {}, {"checks": 10}) == {"max_checks": 10}
     assert cfg.budgeted("rrtstar", {}, {"checks": 10}) == {"max_checks": 10}
     assert cfg.budgeted("rrtstar", {"max_checks": 5}, {"checks": 10}) == {"max_checks": 5}
     with pytest.raises(cfg.ConfigError, match=r"experiment\[0\]\.budget"):
@@ -451,18 +452,25 @@ def test_the_median_interval_is_the_textbooks_and_covers():
 def test_teams_are_ranked_with_intervals():
     from arena_planners.arena.compare.summaries import match_ranking
 
-    def row(attacker, hider, hit, time):
-        return dict(experiment="m", attacker=attacker, hider=hider, ok=True, hit=hit,
-                    time=time, time_to_hit=time if hit else None,
+    def row(attacker, hider, seed, hit, time):
+        return dict(experiment="m", attacker=attacker, hider=hider, family="f", seed=seed,
+                    ok=True, hit=hit, time=time, time_to_hit=time if hit else None,
                     winner="attacker" if hit else "hider")  # fmt: skip
 
-    rows = [row("sure", "idle", 1, 1.0 + 0.01 * i) for i in range(40)]
-    rows += [row("slow", "idle", 1, 5.0 + 0.01 * i) for i in range(40)]
-    rows += [row("poor", "idle", i % 4 == 0, 30.0) for i in range(40)]
+    rows = [row("sure", "idle", i, 1, 1.0 + 0.01 * i) for i in range(40)]
+    rows += [row("slow", "idle", i, 1, 5.0 + 0.01 * i) for i in range(40)]
+    rows += [row("also-slow", "idle", i, 1, 5.0 + 0.01 * (39 - i)) for i in range(40)]
+    rows += [row("poor", "idle", i, i % 4 == 0, 30.0) for i in range(40)]
     ranked = match_ranking(rows, "attacker")
-    assert [t["team"] for t in ranked] == ["sure", "slow", "poor"]
-    assert ranked[0]["rate"] == 1.0 and ranked[2]["rate"] == 0.25
-    assert not ranked[0]["apart"] and ranked[1]["apart"]  # the same rate; 1.0 vs 0.25
-    assert ranked[1]["time_lo"] <= ranked[1]["time"] <= ranked[1]["time_hi"]
+    assert [t["team"] for t in ranked[:1] + ranked[3:]] == ["sure", "poor"]
+    assert {ranked[1]["team"], ranked[2]["team"]} == {"slow", "also-slow"}
+    # the Kaplan-Meier median of 40 hits at 1.00 .. 1.39 s; "poor" hits 1 in 4: never half
+    assert ranked[0]["time"] == pytest.approx(1.19) and ranked[3]["time"] == math.inf
+    assert ranked[0]["rate"] == 1.0 and ranked[3]["rate"] == 0.25
+    # sooner on all 40 seeds: apart; the two slow ones trade wins: not apart, one rank
+    assert ranked[0]["apart"] and ranked[0]["against_next"]["wins"] == 40
+    assert not ranked[1]["apart"] and ranked[1]["rank"] == ranked[2]["rank"] == 2
+    assert ranked[2]["apart"] and ranked[3]["rank"] == 4
+    assert ranked[0]["time_lo"] <= ranked[0]["time"] <= ranked[0]["time_hi"]
     (hider,) = match_ranking(rows, "hider")
-    assert hider["wins"] == 30 and hider["matches"] == 120
+    assert hider["wins"] == 30 and hider["matches"] == 160

@@ -249,7 +249,7 @@ def _duration(r) -> tuple[float, bool]:
     """How long the hider lasted in one match, and whether it was hit then (``False``:
     censored, the match ended without a hit)."""
     if r["hit"]:
-        return float(r["time_to_hit"]), True
+        return float(r["time"] if r["time_to_hit"] is None else r["time_to_hit"]), True
     return float(r["time"]), False
 
 
