@@ -30,8 +30,8 @@ Facts about OMPL 2.0.1's Python bindings that shape it:
   calling thread until the budget is spent, lets ``solve`` join the start and goal to it
   (with a condition that is already true, so it grows no more), and the query is the
   shortest path over OMPL's roadmap (:func:`_roadmap_query`): what PRM's query does, on the
-  same graph, without a thread racing it. FMT takes no check budget: ``num_samples``
-  bounds it.
+  same graph, without a thread racing it. FMT plans on one thread and takes the budget
+  as the RRTs do (without it, FMT goes on adding samples until the clock stops it).
 - OMPL does not count calls to a Python motion validator: the adapter counts them.
 """
 
@@ -68,6 +68,8 @@ PLANNERS_SE2 = {
     "rrtconnect-dubins": ("RRTConnect", "dubins"),
     "rrtconnect-reedsshepp": ("RRTConnect", "reedsshepp"),
 }
+#: the planners whose best cost is not polled (a roadmap's solve deadlocks on a Python
+#: condition; FMT answers once, nothing to poll)
 _NO_PYTHON_PTC = {"PRM", "PRMstar", "FMT"}
 #: the roadmap planners a check budget grows outside ``solve`` (:func:`_roadmap_solve`)
 _ROADMAP = {"PRM", "PRMstar"}
@@ -89,7 +91,7 @@ class OMPLPlanner(Planner):
         time, and the path before it is kept as ``Plan.raw_path`` / ``raw_length``.
     cost_threshold: stop an optimizing planner once its path is this short, px.
     max_checks: stop after this many collision checks (a deterministic budget; every
-        planner but FMT, which ``num_samples`` bounds). With it, the same seed gives the
+        OMPL planner). With it, the same seed gives the
         same path; PRM and PRM* grow their roadmap to it, then answer the query.
     num_samples: FMT's sample count.
     turning_radius: minimum turning radius for Dubins / Reeds-Shepp spaces, px.
@@ -124,11 +126,6 @@ class OMPLPlanner(Planner):
             raise ValueError(f"unknown OMPL planner {planner!r}; supported: {sorted(known)}")
         if space not in ("r2", "dubins", "reedsshepp"):
             raise ValueError(f"space must be 'r2', 'dubins' or 'reedsshepp', got {space!r}")
-        if max_checks is not None and planner == "FMT":
-            raise ValueError(
-                "max_checks is not available for FMT: it plans on one batch of samples, "
-                "bounded by num_samples (or the time limit)"
-            )
         if max_checks is not None and not (isinstance(max_checks, int) and max_checks > 0):
             raise ValueError(f"max_checks must be a positive integer, got {max_checks!r}")
         if num_samples is not None and planner != "FMT":

@@ -61,8 +61,8 @@ class _Deadline(ca.Callback):
         self.last = None  # when the previous iteration ended
         self.started = 0.0  # when this solve began
         self.typical = 0.0  # s: a recent iteration's time, decaying (kept across solves)
-        self.observe = None  # called with the iterate every PROGRESS_PERIOD s, if set
-        self.due = 0.0
+        self.observe = None  # called with every OBSERVE_EVERY-th iterate, if set
+        self.iteration = 0
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -89,9 +89,11 @@ class _Deadline(ca.Callback):
         step = now - (self.started if self.last is None else self.last)
         self.last = now
         self.typical = max(step, 0.8 * self.typical)
-        if self.observe is not None and now >= self.due:
+        self.iteration += 1
+        # by iterations, not seconds: what is seen (and may become the answer) must not
+        # depend on the machine's speed
+        if self.observe is not None and self.iteration % OBSERVE_EVERY == 1:
             self.observe(np.asarray(arg[0]).ravel())
-            self.due = now + PROGRESS_PERIOD
         if now + max(step, self.typical) >= self.deadline:  # the next would end past it
             self.stopped = True
             return [1]  # nonzero: stop
@@ -113,7 +115,7 @@ def _solve(
     watch = info["deadline"]
     watch.deadline, watch.stopped, watch.last = deadline, False, None
     watch.started = time.perf_counter()
-    watch.observe, watch.due = observe, 0.0
+    watch.observe, watch.iteration = observe, 0
     try:
         res = solver(**args)
     finally:
@@ -121,8 +123,9 @@ def _solve(
     return res, solver.stats(), watch.stopped
 
 
-#: s between two samples of trajopt's best valid path over its iterations
-PROGRESS_PERIOD = 0.01
+#: trajopt looks at every this many-th iterate of a solve (its first among them) for a
+#: valid path, the best of which it may answer with and its progress series records
+OBSERVE_EVERY = 5
 
 
 def resample(path: np.ndarray, n: int) -> np.ndarray:
@@ -275,7 +278,7 @@ class TrajOpt(Planner):
         ``deadline`` (a ``time.perf_counter()`` instant) with the last iterate; returns the
         path (``None`` when there was no time to begin), whether ipopt converged, its
         iteration count and how many obstacles constrained it. ``observe(path)``, if given,
-        sees an iterate's path every ``PROGRESS_PERIOD`` s; ``margin`` (px) replaces the
+        sees every :data:`OBSERVE_EVERY`-th iterate's path; ``margin`` (px) replaces the
         planner's own for this solve."""
         margin = self.margin if margin is None else margin
         obstacles = problem.obstacles

@@ -395,10 +395,12 @@ def test_ompl_logs_from_an_old_database_stay_inside_their_folder(tmp_path):
 
 
 def budgeted(budget="{ checks = 3000 }") -> str:
-    """Six planners on a check budget (written as given) with a time limit that never bites."""
+    """Nine planners on a check budget (written as given) with a time limit that never
+    bites (trajopt: its restarts and iterations bound it)."""
     return planning_toml(
         "by-checks", ["course", "cluttered"], 2, 5.0,
-        ["rrtconnect", "rrtstar", "informedrrtstar", "bitstar", "asia", "fmt"], budget,
+        ["rrtconnect", "rrtstar", "informedrrtstar", "bitstar", "asia", "fmt", "prm",
+         "prmstar", "trajopt"], budget,
     )  # fmt: skip
 
 
@@ -409,9 +411,9 @@ def test_a_check_budgeted_sweep_repeats_exactly(tmp_path, key_rows):
         runner.run(config, store, workers=2, quiet=True)
         store.close()
     a, b = key_rows(tmp_path / "a" / "results.sqlite"), key_rows(tmp_path / "b" / "results.sqlite")
-    # FMT takes no check budget, but its fixed sample count ends it before the clock does
-    assert len(a["planning"]) == 24 and all(r["ok"] for r in a["planning"])
-    assert sum(r["solved"] for r in a["planning"]) >= 20  # ASIA fails some, the same each time
+    assert len(a["planning"]) == 36 and all(r["ok"] for r in a["planning"])
+    assert not any(r["clock_bound"] for r in a["planning"])  # the budget, never the clock
+    assert sum(r["solved"] for r in a["planning"]) >= 30  # ASIA fails some, the same each time
     assert a["planning"] == b["planning"]
     rows = Store(tmp_path / "a" / "results.sqlite").rows("planning")
     for r in rows:
@@ -425,7 +427,7 @@ def test_a_check_budgeted_sweep_repeats_exactly(tmp_path, key_rows):
     "budget", ["{ checks = 0 }", "{ seconds = 1 }", "3000", '{ checks = "many" }']
 )
 def test_a_bad_budget_is_named(budget):
-    assert cfg.budgeted("fmt", {}, {"checks": 10}) == {}  # num_samples bounds FMT, not checks
+    assert cfg.budgeted("asia", {}, {"checks": 10}) == {}  # counted in iterations, not checks
     assert cfg.budgeted("prm", {}, {"checks": 10}) == {"max_checks": 10}
     assert cfg.budgeted("rrtstar", {}, {"checks": 10}) == {"max_checks": 10}
     assert cfg.budgeted("rrtstar", {"max_checks": 5}, {"checks": 10}) == {"max_checks": 5}

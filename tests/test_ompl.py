@@ -13,11 +13,20 @@ OBS = [(320.0, 240.0, 35.5), (200.0, 150.0, 30.0), (450.0, 330.0, 30.0)]
 PROBLEM = Problem((60, 240), (580, 240), OBS, robot_radius=40, time_limit=5.0, seed=7)
 
 
-@pytest.mark.parametrize("name", ["rrtstar", "informedrrtstar", "rrtconnect", "bitstar"])
-def test_same_seed_same_path_for_budgeted_runs(name):
-    a = planners.make(name, max_checks=1500).plan(PROBLEM)
-    b = planners.make(name, max_checks=1500).plan(PROBLEM)
-    c = planners.make(name, max_checks=1500).plan(PROBLEM.replace(seed=8))
+@pytest.mark.parametrize(
+    ("name", "budget"),
+    [
+        ("rrtstar", 1500),
+        ("informedrrtstar", 1500),
+        ("rrtconnect", 1500),
+        ("bitstar", 1500),
+        ("fmt", 8000),
+    ],  # FMT connects its whole batch of samples: it needs more  # fmt: skip
+)
+def test_same_seed_same_path_for_budgeted_runs(name, budget):
+    a = planners.make(name, max_checks=budget).plan(PROBLEM)
+    b = planners.make(name, max_checks=budget).plan(PROBLEM)
+    c = planners.make(name, max_checks=budget).plan(PROBLEM.replace(seed=8))
     assert a.solved and np.array_equal(a.path, b.path)
     assert not np.array_equal(a.path, c.path)
 

@@ -30,8 +30,7 @@ class Team:
     that takes ``max_checks``: OMPL's), so that a match never depends on the wall clock or
     on how busy the machine is; ``planning_time`` s is a safety net that the check budget
     should meet first. ``None`` lets OMPL's
-    planners run on ``planning_time`` alone, as FMT must (``num_samples`` bounds it, not
-    checks): such a match is not reproducible."""
+    planners run on ``planning_time`` alone: such a match is not reproducible."""
 
     tactic: str = "attack"
     planner: str = "rrtconnect"

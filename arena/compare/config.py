@@ -292,7 +292,7 @@ def _budget(v, where: str) -> dict:
 
 def budgeted(name: str, params: dict, budget: dict) -> dict:
     """``params`` with ``budget`` applied where the planner takes it (``max_checks``: the
-    OMPL planners but FMT); other planners keep their parameters."""
+    OMPL planners); other planners keep their parameters."""
     if not budget or "max_checks" in params:
         return params
     try:

@@ -11,6 +11,7 @@ skipped, so an interrupted sweep resumes; failed ones run again.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import math
 import os
@@ -40,14 +41,19 @@ def run_trial(trial: Trial) -> Row:
 
 
 def _problem(t: PlanningTrial):
+    """The trial's planning problem. Made once per family, seed, radius and limit in the
+    parent (for :func:`prepare`), so that every child forked after it inherits it rather
+    than drawing the scenario again: the same problem either way, as it is seeded."""
+    return _problem_of(t.family, t.seed, t.robot_radius, t.time_limit)
+
+
+@functools.lru_cache(maxsize=1024)
+def _problem_of(family: str, seed: int, robot_radius: float, time_limit: float):
     from arena_planners.arena.compare.problems import planning_problem
     from arena_planners.arena.game.scenarios import generate
 
     return planning_problem(
-        generate(t.family, t.seed),
-        robot_radius=t.robot_radius,
-        seed=t.seed,
-        time_limit=t.time_limit,
+        generate(family, seed), robot_radius=robot_radius, seed=seed, time_limit=time_limit
     )
 
 

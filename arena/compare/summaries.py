@@ -169,8 +169,9 @@ def paired_with_best(rows: list, seed: int = 0) -> list[dict]:
     """Every planner against its experiment's best (the first of
     :func:`planning_ranking`) on the same problems: the median of its length over the
     best's (both solved) with its interval, wins / ties / losses by score, McNemar's exact
-    p of success, Wilcoxon's p of length and of time, and its probability of improving on
-    the best."""
+    p of success, Wilcoxon's p of length and of time, its probability of improving on the
+    best, and whether it is apart from the best (the ranking's test on the criterion that
+    orders them, Holm-corrected over the experiment's planners)."""
     ranked = planning_ranking(rows)
     probs = problems(rows)
     out = []
@@ -189,6 +190,9 @@ def paired_with_best(rows: list, seed: int = 0) -> list[dict]:
             wins = sum(_valid(x) and not _valid(y) for x, y in pairs)
             losses = sum(_valid(y) and not _valid(x) for x, y in pairs)
             pi, pi_lo, pi_hi = stats.probability_of_improvement(sx, sy, seed=seed)
+            mine = next(e for e in ranked if (e["experiment"], e["planner"]) == (exp, p))
+            first = next(e for e in ranked if (e["experiment"], e["planner"]) == (exp, best))
+            what, p_apart = _planning_test(first, mine, probs[exp])
             out.append(
                 {
                     "experiment": exp, "planner": p, "best": best, "problems": len(pairs),
@@ -202,8 +206,13 @@ def paired_with_best(rows: list, seed: int = 0) -> list[dict]:
                         [_time(x) for x, _ in pairs], [_time(y) for _, y in pairs]
                     ),
                     "improvement": pi, "improvement_lo": pi_lo, "improvement_hi": pi_hi,
+                    "decided_by": what, "p": p_apart,
                 }
             )  # fmt: skip
+    for exp in {c["experiment"] for c in out}:
+        mine = [c for c in out if c["experiment"] == exp]
+        for c, p in zip(mine, stats.holm([c["p"] for c in mine]), strict=True):
+            c.update(p_holm=p, apart=p <= stats.ALPHA)
     return out
 
 
