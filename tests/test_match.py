@@ -107,11 +107,27 @@ def test_plans_in_matches_run_on_a_check_budget():
     assert Team(planner="rrtconnect", planning_checks=500).planner_kwargs()["max_checks"] == 500
     assert Team(planner="asia").planner_kwargs() == {}  # no clock in it: nothing to budget
     assert Team(planner="rrtconnect", planning_checks=None).planner_kwargs() == {}
-    with pytest.raises(ValueError, match="planning_checks=None"):
-        Team(planner="prm")  # its budget cannot be counted
-    assert Team(planner="prm", planning_checks=None).planner_kwargs() == {}
+    assert Team(planner="prm").planner_kwargs() == {"max_checks": 5_000}  # its roadmap's
     with pytest.raises(ValueError, match="planning_checks must be"):
         Team(planning_checks=-3)
+
+
+def test_a_planner_that_cannot_count_its_checks_needs_the_clock():
+    from arena_planners import planners
+    from arena_planners.planners import registry
+
+    def refusing(max_checks: int | None = None):
+        if max_checks is not None:
+            raise ValueError("max_checks is not available for this planner")
+        return planners.make("rrtconnect")
+
+    planners.register("refuses-budget", refusing)
+    try:
+        with pytest.raises(ValueError, match="planning_checks=None"):
+            Team(planner="refuses-budget")
+        assert Team(planner="refuses-budget", planning_checks=None).planner_kwargs() == {}
+    finally:
+        registry.PLANNERS.unregister("refuses-budget")
 
 
 def test_cli_play_writes_an_animation(tmp_path, capsys):

@@ -69,8 +69,8 @@ def test_unknown_names_and_parameters_list_the_valid_ones():
         planners.make("asia", speed=3)
     with pytest.raises(ValueError, match="unknown post-processor 'smooth'"):
         planners.make("asia+smooth")
-    with pytest.raises(ValueError, match="max_checks is not available for PRM"):
-        planners.make("prm", max_checks=100)
+    with pytest.raises(ValueError, match="max_checks must be a positive integer, got 0"):
+        planners.make("prm", max_checks=0)
 
 
 def test_every_parameter_has_a_default():
