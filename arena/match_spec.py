@@ -62,8 +62,8 @@ class MatchSpec:
 
         if isinstance(self.scenario, Scenario):
             return self.scenario
-        if str(self.scenario).endswith(".toml") or Path(str(self.scenario)).is_file():
-            return Scenario.load(self.scenario)
-        from arena_planners.arena.game.scenarios import generate
+        if str(self.scenario).endswith(".toml") and not Path(str(self.scenario)).is_file():
+            return Scenario.load(self.scenario)  # the missing file's own error
+        from arena_planners.arena.game.families import resolve, scenario
 
-        return generate(self.scenario, self.scenario_seed)
+        return scenario(resolve(str(self.scenario)), self.scenario_seed)

@@ -56,7 +56,7 @@ def test_scenarios_lists_families(capsys):
 
 def test_bad_scenario_is_a_clear_error(capsys):
     assert main(["render", "--scenario", "maze"]) == 2
-    assert "unknown scenario family 'maze'" in capsys.readouterr().err
+    assert "unknown family 'maze'; allowed: a built-in family (course" in capsys.readouterr().err
 
 
 def test_python_dash_m_and_help():

@@ -7,15 +7,16 @@ import sys
 import textwrap
 from pathlib import Path
 
-from arena_planners.arena.game import scenarios
+from arena_planners.arena.game import families, scenarios
 from arena_planners.arena.game.scenario import Scenario
 
 
 def load_scenario(name: str, seed: int) -> Scenario:
-    """A scenario from a family name and seed, or from a TOML file path."""
-    if name.endswith(".toml") or Path(name).is_file():
-        return Scenario.load(name)
-    return scenarios.generate(name, seed)
+    """A scenario from a family (a built-in name, a scenario file, a camera frame or a
+    folder of them: :mod:`arena.game.families`) and a seed."""
+    if name.endswith(".toml") and not Path(name).is_file():
+        return Scenario.load(name)  # the missing file's own error
+    return families.scenario(families.resolve(name), seed)
 
 
 def render(args: argparse.Namespace) -> int:

@@ -24,7 +24,7 @@ from pathlib import Path
 from arena_planners import control, planners
 from arena_planners.arena.agents import perception as perceptions
 from arena_planners.arena.agents import tactics
-from arena_planners.arena.game import scenarios
+from arena_planners.arena.game import families as family_kinds
 from arena_planners.arena.match_spec import MAX_NOISE, Team
 from arena_planners.core.defaults import ROBOT_RADIUS
 
@@ -62,7 +62,8 @@ class Experiment:
     name: str = field(metadata=_in(PLANNING, MATCH))
     #: ``planning`` (planners x families x seeds) or ``match`` (attackers x hiders x ...)
     kind: str = field(metadata=_in(PLANNING, MATCH))
-    #: scenario family names (``arena scenarios`` lists them)
+    #: scenario families: built-in names (``arena scenarios`` lists them), scenario files,
+    #: camera frames or folders of them (:mod:`arena.game.families`), paths made absolute
     families: tuple[str, ...] = field(metadata=_in(PLANNING, MATCH))
     #: a count (seeds 0..n-1) or a list of seeds
     seeds: tuple[int, ...] = field(metadata=_in(PLANNING, MATCH))
@@ -189,7 +190,7 @@ def parse(text: str, source: str = "<config>", folder: str | Path | None = None)
         raise ConfigError(f"{source}: needs at least one [[experiment]] table")
     out, names = [], set()
     for i, table in enumerate(experiments):
-        exp = _experiment(table, f"{source}: experiment[{i}]")
+        exp = _experiment(table, f"{source}: experiment[{i}]", folder)
         if exp.name in names:
             raise ConfigError(f"{source}: experiment[{i}].name {exp.name!r} is used twice")
         names.add(exp.name)
@@ -217,7 +218,7 @@ def _out(out, where: str) -> str | None:
     return out
 
 
-def _experiment(t: dict, where: str) -> Experiment:
+def _experiment(t: dict, where: str, folder: str | None = None) -> Experiment:
     if not isinstance(t, dict):
         raise ConfigError(f"{where} must be a table")
     kind = t.get("kind")
@@ -227,12 +228,11 @@ def _experiment(t: dict, where: str) -> Experiment:
     name = _name(t.get("name"), f"{where}.name")
     families = t.get("families", ["course"])
     if not isinstance(families, list) or not families:
-        raise ConfigError(f"{where}.families must be a list of family names")
-    for f in families:
-        if f not in scenarios.families():
-            raise ConfigError(
-                f"{where}.families: unknown family {f!r}; allowed: {scenarios.families()}"
-            )
+        raise ConfigError(f"{where}.families must be a list of families: {family_kinds.allowed()}")
+    try:
+        families = [family_kinds.resolve(f, folder) for f in families]
+    except family_kinds.FamilyError as e:
+        raise ConfigError(f"{where}.families: {e}") from None
     seeds = t.get("seeds", 5)
     if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds > MAX_SEEDS:
         raise ConfigError(f"{where}.seeds: at most {MAX_SEEDS} seeds, got {seeds}")

@@ -56,8 +56,8 @@ def path_map(rows: list[dict], experiment: str) -> np.ndarray | None:
     the obstacles inflated by the robot radius, the exact optimum (a wide white band edged
     in black, under the paths) and every planner's path, and a legend beside the frame; the
     families stacked. ``None`` when no trial of ``experiment`` finished."""
+    from arena_planners.arena.game.families import label, scenario
     from arena_planners.arena.game.render import render
-    from arena_planners.arena.game.scenarios import generate
     from arena_planners.arena.game.world import World
     from arena_planners.planners import make
 
@@ -84,12 +84,12 @@ def path_map(rows: list[dict], experiment: str) -> np.ndarray | None:
         r0 = rs[0]
         sg, radius = _json(r0["start_goal"]), r0["robot_radius"] or 0.0
         obstacles = np.array(_json(r0["obstacles"]) or [], dtype=float).reshape(-1, 3)
-        img = render(World(generate(family, seed)), seed=0).copy()
+        img = render(World(scenario(family, seed)), seed=0).copy()
         for x, y, rad in obstacles:
             cv2.circle(img, _pt(x, y), int(round((rad + radius) * 16)), (90, 90, 90), 1,
                        cv2.LINE_AA, _SHIFT)  # fmt: skip
         legend = np.full((img.shape[0], _LEGEND_WIDTH, 3), 255, np.uint8)
-        lines = [(f"{family}, seed {seed}", (0, 0, 0))]
+        lines = [(f"{label(family)}, seed {seed}", (0, 0, 0))]
         if sg:
             problem = Problem(start=sg[0], goal=sg[1], obstacles=obstacles, robot_radius=radius)
             best = make("tangent").plan(problem)

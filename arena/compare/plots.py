@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
@@ -87,7 +88,7 @@ def anytime_figure(rows: list[dict], experiment: str, colours: dict | None = Non
                 color=style.get("color"), linewidth=0,
             )  # fmt: skip
             bottom.plot(1e3 * grid, c["solved"], **style)
-        top.set_title(family)
+        top.set_title(Path(family).name)
         bottom.set_xlabel("time (ms)")
         bottom.set_ylim(-0.03, 1.03)
         for ax in (top, bottom):

@@ -158,7 +158,9 @@ def markdown(context: dict) -> str:
         keep_trailing_newline=True,
         undefined=jinja2.StrictUndefined,
     )
-    env.filters.update(f=_f, p=_p, cell=_cell, s=lambda x: _f(x, 2))
+    from arena_planners.arena.game.families import label
+
+    env.filters.update(f=_f, p=_p, cell=_cell, s=lambda x: _f(x, 2), family=label)
     env.globals.update(
         interval=_interval,
         interval_s=lambda lo, hi: _interval(lo, hi, 2),

@@ -64,7 +64,7 @@ def planning_figures(rows: list, summary: dict, folder: Path, colours: dict) -> 
                 err = [[s["success"] - s["success_lo"]], [s["success_hi"] - s["success"]]]
                 ax.barh(i, s["success"], color=colours[p]["color"], height=0.7)
                 ax.errorbar(s["success"], i, xerr=err, color="black", capsize=2, lw=0.8)
-            ax.set_title(fam)
+            ax.set_title(Path(fam).name)  # a file or folder family by its name
             ax.set_xlim(0, 1.05)
             ax.set_xlabel("success (95 % Wilson)")
             ax.grid(alpha=0.3, axis="x")
@@ -111,7 +111,7 @@ def _boxes(plt, rows, exp, fams, planners, metric, label, log, colours):
             boxes = ax.boxplot(data, positions=where, orientation="horizontal", patch_artist=True)
             for box, i in zip(boxes["boxes"], where, strict=True):
                 box.set_facecolor(colours[planners[i]]["color"])
-        ax.set_title(fam)
+        ax.set_title(Path(fam).name)  # a file or folder family by its name
         ax.set_xlabel(label)
         if log:
             ax.set_xscale("log")

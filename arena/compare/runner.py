@@ -50,10 +50,10 @@ def _problem(t: PlanningTrial):
 @functools.lru_cache(maxsize=1024)
 def _problem_of(family: str, seed: int, robot_radius: float, time_limit: float):
     from arena_planners.arena.compare.problems import planning_problem
-    from arena_planners.arena.game.scenarios import generate
+    from arena_planners.arena.game.families import scenario
 
     return planning_problem(
-        generate(family, seed), robot_radius=robot_radius, seed=seed, time_limit=time_limit
+        scenario(family, seed), robot_radius=robot_radius, seed=seed, time_limit=time_limit
     )
 
 
