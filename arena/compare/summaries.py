@@ -303,6 +303,13 @@ def match_summary(rows: list) -> list[dict]:
                 "survival_lo": alive_lo,
                 "survival_hi": alive_hi,
                 "time_survived": _median([r["time"] for r in ok if r["time"] is not None]),
+                **dict(
+                    zip(
+                        ("time_survived_lo", "time_survived_hi"),
+                        stats.median_interval([r["time"] for r in ok if r["time"] is not None]),
+                        strict=True,
+                    )
+                ),
                 "recoveries": sum(r["recoveries"] or 0 for r in ok),
                 "planned_manoeuvres": sum(r["planned_manoeuvres"] or 0 for r in ok),
                 "mpc_median_ms": _median([r["mpc_median_ms"] for r in ok if r["mpc_median_ms"]]),
