@@ -231,3 +231,15 @@ def test_the_anytime_median_never_rises():
     assert c["solved"][-1] == pytest.approx(2 / 3)
     assert math.isinf(c["median"][2])  # at 0.1 s one of three has a path: no median yet
     assert c["median"][-1] == 1.5  # of 1.5, 1.1 and none (last)
+
+
+def test_rows_planned_by_the_clock_are_machine_dependent():
+    budgeted = [_planning_row("a", "f", s, 1.0) for s in range(3)]
+    by_clock = [dict(r, planner="b", budget={}) for r in budgeted]
+    stopped = [dict(r, planner="c", clock_bound=1 if r["seed"] == 1 else 0) for r in budgeted]
+    summary = sm.planning_summary(budgeted + by_clock + stopped)["e"]["f"]
+    assert not summary["a"]["machine_dependent"]
+    assert summary["b"]["machine_dependent"] and summary["c"]["machine_dependent"]
+    assert summary["c"]["clock_bound"] == 1
+    ranked = {e["planner"]: e for e in sm.planning_ranking(budgeted + by_clock + stopped)}
+    assert [ranked[p]["machine_dependent"] for p in "abc"] == [False, True, True]

@@ -55,11 +55,15 @@ def _cell(x) -> str:
 def statistics(planning: list, matches: list) -> dict:
     """Everything the report shows, from the rows: the template's context, less the
     figures."""
+    ranked = sm.planning_ranking(planning)
+    friedman = sm.planning_friedman(planning)
     return {
         "planning": sm.planning_summary(planning),
-        "planning_rankings": _by_experiment(sm.planning_ranking(planning)),
-        "paired": _by_experiment(sm.paired_with_best(planning)),
-        "friedman": {exp: f for exp, (_, f) in sm.planning_friedman(planning).items()},
+        "planning_rankings": _by_experiment(ranked),
+        "paired": _by_experiment(sm.paired_with_best(planning, ranked=ranked)),
+        "friedman": {exp: f for exp, (_, f) in friedman.items()},
+        "friedman_planners": {exp: p for exp, (p, _) in friedman.items()},
+        "improvement": sm.improvement_matrix(planning, ranked=ranked),
         "pairings": sm.match_summary(matches),
         "team_rankings": [
             (side, word, sm.match_ranking(matches, side))
@@ -129,11 +133,12 @@ def figures(planning: list, matches: list, context: dict, folder: Path) -> tuple
     drawn: dict[str, Path] = {}
     if planning:
         drawn.update(rf.planning_figures(planning, context["planning"], folder, colours))
-        for exp, (planners, test) in sm.planning_friedman(planning).items():
+        for exp, test in context["friedman"].items():
             drawn[f"{exp}-cd"] = rf.critical_difference_figure(
-                planners, test, colours, folder, f"{exp}-critical-difference"
-            )
-        for exp, (order, matrix) in sm.improvement_matrix(planning).items():
+                context["friedman_planners"][exp], test, colours, folder,
+                f"{exp}-critical-difference",
+            )  # fmt: skip
+        for exp, (order, matrix) in context["improvement"].items():
             if len(order) > 1:
                 drawn[f"{exp}-improvement"] = rf.improvement_figure(
                     order, matrix, folder, f"{exp}-improvement"

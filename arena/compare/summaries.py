@@ -165,14 +165,15 @@ def _part(entries: list[dict], tests: list[tuple[str, float]]) -> None:
         e["rank"] = rank
 
 
-def paired_with_best(rows: list, seed: int = 0) -> list[dict]:
+def paired_with_best(rows: list, seed: int = 0, ranked: list[dict] | None = None) -> list[dict]:
     """Every planner against its experiment's best (the first of
     :func:`planning_ranking`) on the same problems: the median of its length over the
     best's (both solved) with its interval, wins / ties / losses by score, McNemar's exact
     p of success, Wilcoxon's p of length and of time, its probability of improving on the
     best, and whether it is apart from the best (the ranking's test on the criterion that
-    orders them, Holm-corrected over the experiment's planners)."""
-    ranked = planning_ranking(rows)
+    orders them, Holm-corrected over the experiment's planners). ``ranked``: the rows'
+    :func:`planning_ranking`, when the caller has it."""
+    ranked = planning_ranking(rows) if ranked is None else ranked
     probs = problems(rows)
     out = []
     for exp in dict.fromkeys(e["experiment"] for e in ranked):
@@ -230,10 +231,13 @@ def planning_friedman(rows: list) -> dict[str, tuple[list[str], stats.Friedman]]
     return out
 
 
-def improvement_matrix(rows: list, seed: int = 0) -> dict[str, tuple[list[str], np.ndarray]]:
+def improvement_matrix(
+    rows: list, ranked: list[dict] | None = None
+) -> dict[str, tuple[list[str], np.ndarray]]:
     """Per experiment, its planners (in ranking order) and the probability that the row's
-    planner beats the column's on a problem drawn at random from those both met."""
-    ranked = planning_ranking(rows)
+    planner beats the column's on a problem drawn at random from those both met.
+    ``ranked``: the rows' :func:`planning_ranking`, when the caller has it."""
+    ranked = planning_ranking(rows) if ranked is None else ranked
     probs = problems(rows)
     out = {}
     for exp in dict.fromkeys(e["experiment"] for e in ranked):
