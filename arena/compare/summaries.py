@@ -93,10 +93,17 @@ def problems(rows: list) -> dict:
     return out
 
 
+#: decimals a length ratio is compared to: paths as long as the optimum but for floating
+#: point (a polyline on a disc's edge, within the collision check's slack) tie with it
+SCORE_DECIMALS = 6
+
+
 def _score(r) -> float:
-    """A planner's score on one problem, lower better: its length over the optimum, or
-    ``inf`` when it failed."""
-    return float(r["length_ratio"]) if r is not None and _valid(r) else math.inf
+    """A planner's score on one problem, lower better: its length over the optimum (to
+    :data:`SCORE_DECIMALS`), or ``inf`` when it failed."""
+    if r is None or not _valid(r):
+        return math.inf
+    return round(float(r["length_ratio"]), SCORE_DECIMALS)
 
 
 def _time(r) -> float:
