@@ -47,6 +47,13 @@ def _interval(lo, hi, digits: int = 2) -> str:
     return f"[{_f(lo, digits)}, {_f(hi, digits)}]"
 
 
+def _median_cell(row: dict, key: str, digits: int) -> str:
+    """A median and its interval in one cell: ``1.23 [1.10, 1.40]``."""
+    if row[key] is None or math.isnan(row[key]):
+        return "-"
+    return f"{_f(row[key], digits)} {_interval(row[f'{key}_lo'], row[f'{key}_hi'], digits)}"
+
+
 def _cell(x) -> str:
     """A value as one Markdown table cell: on one line, its bars escaped."""
     return " ".join(str(x).split()).replace("|", "\\|")
@@ -170,6 +177,7 @@ def markdown(context: dict) -> str:
         interval=_interval,
         interval_s=lambda lo, hi: _interval(lo, hi, 2),
         yes=lambda b: "yes" if b else "no",
+        mi=_median_cell,
         alpha=stats.ALPHA,
     )
     text = env.get_template("report.md.j2").render(**context)

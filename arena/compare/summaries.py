@@ -34,6 +34,13 @@ def _median(values) -> float:
     return float(np.median(v)) if v else math.nan
 
 
+def _with_interval(key: str, values) -> dict:
+    """``{key: median, key_lo: ..., key_hi: ...}``: the median of the finite values and its
+    distribution-free 95 % interval."""
+    m, lo, hi = stats.median_and_interval(values)
+    return {key: m, f"{key}_lo": lo, f"{key}_hi": hi}
+
+
 def _nan_last(x: float) -> float:
     return math.inf if x is None or math.isnan(x) else x
 
@@ -68,14 +75,17 @@ def planning_summary(rows: list) -> dict:
             "success": len(solved) / len(feasible) if feasible else math.nan,
             "success_lo": lo,
             "success_hi": hi,
-            "time_ms": _median([1e3 * r["time"] for r in rs if r["time"] is not None]),
+            **_with_interval("time_ms", [1e3 * r["time"] for r in rs if r["time"] is not None]),
             "ratio": ratio,
             "ratio_lo": ratio_lo,
             "ratio_hi": ratio_hi,
-            "raw_ratio": _median(
-                [r.get("raw_length_ratio") for r in solved if r.get("raw_length_ratio")]
+            **_with_interval(
+                "raw_ratio",
+                [r.get("raw_length_ratio") for r in solved if r.get("raw_length_ratio")],
             ),
-            "checks": _median([r["collision_checks"] for r in rs if r["collision_checks"]]),
+            **_with_interval(
+                "checks", [r["collision_checks"] for r in rs if r["collision_checks"]]
+            ),
             "cuts": sum(r["cuts_obstacle"] or 0 for r in rs),
             "clock_bound": clock,
             "machine_dependent": clock > 0 or not all(r.get("budget") for r in rs),
@@ -313,20 +323,17 @@ def match_summary(rows: list) -> list[dict]:
                 "survival": alive / len(ok) if ok else math.nan,
                 "survival_lo": alive_lo,
                 "survival_hi": alive_hi,
-                "time_survived": _median([r["time"] for r in ok if r["time"] is not None]),
-                **dict(
-                    zip(
-                        ("time_survived_lo", "time_survived_hi"),
-                        stats.median_interval([r["time"] for r in ok if r["time"] is not None]),
-                        strict=True,
-                    )
-                ),
+                **_with_interval("time_survived", [r["time"] for r in ok if r["time"] is not None]),
                 "recoveries": sum(r["recoveries"] or 0 for r in ok),
                 "planned_manoeuvres": sum(r["planned_manoeuvres"] or 0 for r in ok),
-                "mpc_median_ms": _median([r["mpc_median_ms"] for r in ok if r["mpc_median_ms"]]),
+                **_with_interval(
+                    "mpc_median_ms", [r["mpc_median_ms"] for r in ok if r["mpc_median_ms"]]
+                ),
                 "collisions": sum(r["collisions"] or 0 for r in ok),
                 "out_of_bounds": sum(r["out_of_bounds"] or 0 for r in ok),
-                "ms_per_tick": _median([sum(r[f"ms_{s}"] or 0 for s in STAGES) for r in ok]),
+                **_with_interval(
+                    "ms_per_tick", [sum(r[f"ms_{s}"] or 0 for s in STAGES) for r in ok]
+                ),
             }
         )
     return out
