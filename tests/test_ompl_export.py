@@ -73,3 +73,28 @@ def test_export_builds_the_database_planner_arena_reads(tmp_path, small_config):
         row = stored[name, seed, exp]
         assert abs(t - row["time"]) < 1e-9
         assert STATUS_ENUM[status] == row["status"]
+
+
+def test_an_edited_database_is_a_clear_error_and_odd_names_stay_one_word(
+    tmp_path, small_config, capsys
+):
+    config = cfg.parse(small_config, "small")
+    db = tmp_path / "results.sqlite"
+    store = Store(db)
+    runner.run(config, store, workers=2, quiet=True)
+    store.close()
+    con = sqlite3.connect(db)
+    con.execute(
+        "UPDATE planning SET planner = '![x](/etc/passwd) two\nlines' WHERE planner = 'asia'"
+    )
+    con.commit()
+    assert main(["export-ompl", str(db), "--out", str(tmp_path / "a")]) == 0
+    log = (tmp_path / "a" / "plan-small-course.log").read_text().splitlines()
+    assert "![x](/etc/passwd)_two_lines" in log  # one line, one word, as OMPL reads names
+    con.execute("UPDATE planning SET params = '{not json' WHERE planner = 'asia-escape'")
+    con.commit()
+    con.close()
+    assert main(["export-ompl", str(db), "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert "results.sqlite: planning row" in err and "params is not a JSON table" in err
+    assert "Traceback" not in err

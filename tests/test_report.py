@@ -243,3 +243,23 @@ def test_rows_planned_by_the_clock_are_machine_dependent():
     assert summary["c"]["clock_bound"] == 1
     ranked = {e["planner"]: e for e in sm.planning_ranking(budgeted + by_clock + stopped)}
     assert [ranked[p]["machine_dependent"] for p in "abc"] == [False, True, True]
+
+
+def test_strings_from_the_data_render_as_text(tmp_path):
+    # a planner label edited to hold an image of a file outside the report, a link, HTML
+    # and a fence: each shows as written and none does anything
+    (tmp_path / "figures").mkdir()
+    outside = tmp_path / "outside.png"
+    outside.write_bytes(b"\x89PNG not the report's")
+    hostile = f"![x]({outside}) [y](javascript:alert(1)) <b>z</b> ``` | cut"
+    assert report._cell(hostile).count("\\") >= 8
+    md = f"| planner |\n|---|\n| {report._cell(hostile)} |\n"
+    page = report.html(md, tmp_path)
+    assert "data:image" not in page and "<img" not in page
+    assert "<a " not in page and "<b>" not in page
+    assert "![x](" in page  # shown as text, in its one cell
+    config = "a = '''\n```\n![x](/etc/passwd)\n'''"
+    fence = report._fence(config)
+    assert fence == "````"
+    page = report.html(f"{fence}toml\n{config}\n{fence}\n", tmp_path)
+    assert "<img" not in page and "![x](/etc/passwd)" in page and page.count("<pre>") == 1

@@ -11,7 +11,6 @@ when their experiments share a name and a version string: ``version`` sets ours,
 
 from __future__ import annotations
 
-import json
 import math
 import platform
 import subprocess
@@ -60,7 +59,7 @@ def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[
         groups[(r["experiment"], r["family"])][r["planner"]].append(r)
     paths = []
     for (experiment, family), planners in sorted(groups.items()):
-        name = f"{experiment}-{family}".replace(" ", "_")
+        name = "_".join(f"{experiment}-{Path(str(family)).name}".split())
         limits = {r["time_limit"] for rs in planners.values() for r in rs}
         total = sum((r["time"] or 0.0) for rs in planners.values() for r in rs)
         runs = max(len(rs) for rs in planners.values())
@@ -86,12 +85,8 @@ def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[
             f"{len(planners)} planners",
         ]
         for planner, rs in sorted(planners.items()):
-            params = (
-                json.loads(rs[0]["params"])
-                if isinstance(rs[0]["params"], str)
-                else (rs[0]["params"] or {})
-            )
-            lines.append(planner.replace(" ", "_"))
+            params = rs[0]["params"] or {}
+            lines.append("_".join(str(planner).split()))  # one word: a log line each
             lines.append(f"{len(params)} common properties")
             lines += [f"{k} = {v}" for k, v in sorted(params.items())]
             lines.append(f"{len(PROPERTIES)} properties for each run")
@@ -114,17 +109,33 @@ def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[
 
 def _progress(row: dict) -> list:
     """A row's stored progress series, ``[[seconds, cost or None], ...]`` (empty if none)."""
-    value = row.get("progress")
-    if isinstance(value, str):
-        value = json.loads(value)
-    return value or []
+    return row.get("progress") or []
+
+
+def _checked(rows: list, results) -> list:
+    """The rows, each holding what a log needs in the shape this package writes it; an
+    edited or damaged one is a :class:`ValueError` naming the file, the row and the field."""
+    for r in rows:
+        where = f"{results}: planning row {r['trial_id']!r}"
+        if not isinstance(r["params"] or {}, dict):
+            raise ValueError(f"{where}: params is not a JSON table: {str(r['params'])[:80]!r}")
+        series = r.get("progress") or []
+        if not (isinstance(series, list) and all(
+            isinstance(p, list) and len(p) == 2 and isinstance(p[0], int | float)
+            and (p[1] is None or isinstance(p[1], int | float)) for p in series
+        )):  # fmt: skip
+            raise ValueError(f"{where}: progress is not a list of [seconds, cost] pairs")
+        for key in ("seed", "time_limit"):
+            if not isinstance(r[key], int | float) or isinstance(r[key], bool):
+                raise ValueError(f"{where}: {key} is not a number: {r[key]!r}")
+    return rows
 
 
 def export(results: str | Path, out: str | Path, version: str | None = None) -> Path:
     """Write the logs of ``results`` (a results.sqlite) into ``out`` and build
     ``out/benchmark.db`` with OMPL's ``ompl_benchmark_statistics``; returns the database."""
     store = Store(results)
-    rows = store.rows("planning")
+    rows = _checked(store.rows("planning"), results)
     store.close()
     if not rows:
         raise ValueError(f"{results}: no planning results to export")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import base64
 import json
 import math
+import re
 from pathlib import Path
 
 from arena_planners.arena.compare import report_figures as rf
@@ -54,9 +55,21 @@ def _median_cell(row: dict, key: str, digits: int) -> str:
     return f"{_f(row[key], digits)} {_interval(row[f'{key}_lo'], row[f'{key}_hi'], digits)}"
 
 
+#: the characters that could make a value from the data into Markdown of its own (a link,
+#: an image, code, raw HTML, a table cell's end): escaped wherever one is shown
+_MARKDOWN = re.compile(r"([\\`\[\]<>!|])")
+
+
 def _cell(x) -> str:
-    """A value as one Markdown table cell: on one line, its bars escaped."""
-    return " ".join(str(x).split()).replace("|", "\\|")
+    """A value from the data as Markdown text: on one line, every character that Markdown
+    would read as markup escaped, so that it shows as written and does nothing else."""
+    return _MARKDOWN.sub(r"\\\1", " ".join(str(x).split()))
+
+
+def _fence(text: str) -> str:
+    """A code fence longer than any run of backticks in ``text``, so it cannot close early."""
+    longest = max((len(m) for m in re.findall(r"`+", text)), default=0)
+    return "`" * max(3, longest + 1)
 
 
 def statistics(planning: list, matches: list) -> dict:
@@ -206,6 +219,7 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
         ),  # fmt: skip
         failures=_failures(planning + matches),
         config_text=config_text.strip() if config_text else "",
+        fence=_fence(config_text or ""),
     )
     md = markdown(context)
     md_path = out / "report.md"
