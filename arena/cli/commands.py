@@ -143,6 +143,7 @@ def play(args: argparse.Namespace) -> int:
 def compare(args: argparse.Namespace) -> int:
     from arena_planners.arena.compare import config as config_mod
     from arena_planners.arena.compare import report, runner
+    from arena_planners.arena.compare.paths import refuse_links
     from arena_planners.arena.compare.store import Store
 
     if args.print_default_config:
@@ -150,6 +151,7 @@ def compare(args: argparse.Namespace) -> int:
         return 0
     config = config_mod.load(args.config)
     out = Path(args.out or config.out_folder or "arena-results")
+    refuse_links(out, out / "results.sqlite")
     store = Store(out / "results.sqlite")
     print(
         f"config {config.source} ({config.hash}): "
@@ -197,7 +199,7 @@ def report(args: argparse.Namespace) -> int:
     store = Store(db)
     out = Path(args.out) if args.out else db.parent
     out.mkdir(parents=True, exist_ok=True)
-    md, page = report.build(store, out)
+    md, page = report.build(store, out)  # (it refuses links inside out)
     print(f"report: {page} and {md}")
     return 0
 

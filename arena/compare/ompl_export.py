@@ -20,7 +20,7 @@ from collections import defaultdict
 from importlib import metadata
 from pathlib import Path
 
-from arena_planners.arena.compare.paths import output_path
+from arena_planners.arena.compare.paths import output_path, write_atomic
 from arena_planners.arena.compare.rows import ompl_properties
 from arena_planners.arena.compare.store import Store
 
@@ -101,8 +101,7 @@ def write_logs(rows: list[dict], out: Path, version: str | None = None) -> list[
                 lines.append(f"{len(ordered)} runs")
                 lines += ["".join(f"{t:.6g},{_value(c)},;" for t, c in one) for one in series]
             lines.append(".")
-        path = output_path(out, name, ".log")
-        path.write_text("\n".join(lines) + "\n")
+        path = write_atomic(output_path(out, name, ".log"), "\n".join(lines) + "\n", root=out)
         paths.append(path)
     return paths
 

@@ -19,6 +19,7 @@ from pathlib import Path
 from arena_planners.arena.compare import report_figures as rf
 from arena_planners.arena.compare import stats
 from arena_planners.arena.compare import summaries as sm
+from arena_planners.arena.compare.paths import refuse_links, write_atomic
 from arena_planners.arena.compare.store import Store
 
 #: the planning figures, in the order the report shows them
@@ -202,6 +203,8 @@ def markdown(context: dict) -> str:
 def build(store: Store, out: str | Path, config_text: str | None = None) -> tuple[Path, Path]:
     """Write ``report.md`` (with figures in ``figures/``) and ``report.html``."""
     out = Path(out)
+    for name in ("report.md", "report.html", "figures"):  # before any work is done
+        refuse_links(out, out / name)
     planning = store.rows("planning")
     matches = store.rows("match")
     context = statistics(planning, matches)
@@ -222,11 +225,11 @@ def build(store: Store, out: str | Path, config_text: str | None = None) -> tupl
         fence=_fence(config_text or ""),
     )
     md = markdown(context)
-    md_path = out / "report.md"
-    md_path.parent.mkdir(parents=True, exist_ok=True)
-    md_path.write_text(md)
-    html_path = out / "report.html"
-    html_path.write_text(html(md, out))
+    out.mkdir(parents=True, exist_ok=True)
+    page = html(md, out)
+    # each whole or not at all, never through a link (paths.write_atomic)
+    md_path = write_atomic(out / "report.md", md, root=out)
+    html_path = write_atomic(out / "report.html", page, root=out)
     return md_path, html_path
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arena_planners.arena.compare.paths import output_path
+from arena_planners.arena.compare.paths import output_path, write_atomic
 from arena_planners.arena.compare.plots import anytime_figure, time_quality_figure
 
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "*")
@@ -243,22 +243,24 @@ def match_figure(ms: list[dict], colours: dict, folder: Path) -> tuple[Path, boo
 
 
 def _save(fig, path: Path) -> Path:
-    """Write a figure as PNG and free it."""
+    """Write a figure as PNG (whole, or not at all) and free it."""
+    import io
+
     import matplotlib.pyplot as plt
 
-    fig.savefig(path, dpi=90)
+    data = io.BytesIO()
+    fig.savefig(data, dpi=90, format="png")
     plt.close(fig)
-    return path
+    return write_atomic(path, data.getvalue(), root=path.parent.parent)
 
 
 def _map(rows: list, exp: str, folder: Path) -> Path | None:
     """The path map (:func:`arena.compare.figures.path_map`) as a PNG in ``folder``."""
     from arena_planners.arena.compare.figures import path_map
-    from arena_planners.arena.game.render import save_png
+    from arena_planners.arena.game.render import png_bytes
 
     img = path_map(rows, exp)
     if img is None:  # every trial of the experiment failed: nothing to draw
         return None
     path = output_path(folder, f"{exp}-map", ".png")
-    save_png(img, str(path))
-    return path
+    return write_atomic(path, png_bytes(img), root=folder.parent)

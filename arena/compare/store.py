@@ -27,6 +27,26 @@ class StoreError(ValueError):
     """A results database that cannot be used: the message names the file and what to do."""
 
 
+def _full(e: Exception) -> bool:
+    """Whether SQLite failed for want of room (a full disk or a size limit), not damage."""
+    text = str(e).lower()
+    return "full" in text or "disk i/o error" in text
+
+
+def _full_message(path: Path, e: Exception) -> str:
+    import shutil
+
+    try:
+        free = f"{shutil.disk_usage(path.parent).free / 1e6:.1f} MB free"
+    except OSError:
+        free = "free space unknown"
+    return (
+        f"{path}: no room to write the results ({e}; {free} on its disk). The database is "
+        "left valid with every row stored so far: free some space and run the same command "
+        "again to resume"
+    )
+
+
 class Store:
     """The results database of one output folder."""
 
@@ -41,6 +61,8 @@ class Store:
             self._create()
         except sqlite3.DatabaseError as e:
             self.db.close()
+            if _full(e):  # not damage: there is no room to open it
+                raise StoreError(_full_message(self.path, e)) from None
             raise StoreError(
                 f"{self.path}: not a readable results database ({e}); {_advice(self.path)}"
             ) from None
@@ -112,13 +134,20 @@ class Store:
             json.dumps(data[k]) if isinstance(data[k], dict | list | tuple) else data[k]
             for k in keys
         ]
-        with self.db:  # one transaction: the failure goes only if its retry is stored
-            self.db.execute(f"DELETE FROM {kind} WHERE trial_id = ? AND ok = 0", [data["trial_id"]])
-            self.db.execute(
-                f"INSERT OR IGNORE INTO {kind} ({', '.join(keys)}) VALUES "
-                f"({', '.join('?' * len(keys))})",
-                values,
-            )
+        try:
+            with self.db:  # one transaction: the failure goes only if its retry is stored
+                self.db.execute(
+                    f"DELETE FROM {kind} WHERE trial_id = ? AND ok = 0", [data["trial_id"]]
+                )
+                self.db.execute(
+                    f"INSERT OR IGNORE INTO {kind} ({', '.join(keys)}) VALUES "
+                    f"({', '.join('?' * len(keys))})",
+                    values,
+                )
+        except sqlite3.OperationalError as e:
+            if _full(e):  # the transaction rolled back: the database stays as it was
+                raise StoreError(_full_message(self.path, e)) from None
+            raise
 
     def rows(self, kind: str) -> list[Row]:
         """Every stored row of ``kind`` (``planning`` or ``match``), as row objects

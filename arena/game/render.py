@@ -405,6 +405,14 @@ def save_png(frame: np.ndarray, path: str) -> None:
         raise OSError(f"could not write {path}")
 
 
+def png_bytes(frame: np.ndarray) -> bytes:
+    """An RGB frame encoded as PNG, for writing whole elsewhere."""
+    ok, data = cv2.imencode(".png", cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise ValueError("could not encode the frame as PNG")
+    return data.tobytes()
+
+
 def load_png(path: str) -> np.ndarray:
     """Read an image file as an RGB ``uint8`` frame."""
     if not Path(str(path)).is_file():  # (OpenCV would print a warning of its own first)
