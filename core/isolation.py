@@ -347,6 +347,33 @@ def _write(fd: int, rid: int, data: bytes) -> None:
 # --- forking the caller ------------------------------------------------------------------
 
 
+def die_with_parent(parent: int) -> None:
+    """In a child just forked from ``parent``: have the kernel kill it when the thread that
+    forked it ends, whatever ends it (SIGTERM, SIGKILL, a crash), so that no trial outlives
+    the sweep that started it (Linux's parent-death signal; elsewhere nothing). A parent
+    already gone by now ends the child at once."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: no such call
+        return
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+def quit_on_next_interrupt() -> None:
+    """After a first Ctrl-C: a second one ends the process at once, with no traceback (its
+    forked children die with it, :func:`die_with_parent`)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+#: prctl's option number for the parent-death signal (linux/prctl.h)
+_PR_SET_PDEATHSIG = 1
+
+
 def fork_call(
     fn: Callable,
     args: tuple,
@@ -369,9 +396,11 @@ def fork_call(
     guard = lock if lock is not None else contextlib.nullcontext()
     stacks = tempfile.TemporaryFile() if where_stuck else None
     read_fd, write_fd = os.pipe()
+    parent = os.getpid()
     with guard:
         pid = os.fork()
     if pid == 0:
+        die_with_parent(parent)
         # garbage inherited from other threads: its finalizers may want locks that no
         # thread in this process holds, so the child collects only what it makes itself
         gc.freeze()

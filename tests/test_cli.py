@@ -61,7 +61,7 @@ def test_bad_scenario_is_a_clear_error(capsys):
 
 def test_python_dash_m_and_help():
     res = subprocess.run(
-        [sys.executable, "-m", "arena", "render", "--help"],
+        [sys.executable, "-m", "arena_planners.arena", "render", "--help"],
         capture_output=True,
         text=True,
         check=True,
@@ -152,7 +152,14 @@ def test_a_missing_frame_is_one_clear_line(capfd, tmp_path):
 
 def test_the_first_run_says_it_is_compiling_and_later_runs_do_not(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))  # a cold cache
-    args = [sys.executable, "-m", "arena", "render", "--out", str(tmp_path / "f.png")]
+    args = [
+        sys.executable,
+        "-m",
+        "arena_planners.arena",
+        "render",
+        "--out",
+        str(tmp_path / "f.png"),
+    ]
     first = subprocess.run(args, env=env, capture_output=True, text=True)
     again = subprocess.run(args, env=env, capture_output=True, text=True)
     assert first.returncode == again.returncode == 0

@@ -114,14 +114,13 @@ def test_a_killed_sweep_resumes_to_the_same_rows(tmp_path, small_config, key_row
     conf = tmp_path / "small.toml"
     conf.write_text(text)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
-    args = ["compare", "--config", str(conf), "--quiet", "--no-report", "--workers", "1"]
-    full = subprocess.run([sys.executable, "-m", "arena", *args, "--out", str(tmp_path / "full")],
-                          env=env, capture_output=True)  # fmt: skip
+    args = [sys.executable, "-m", "arena_planners.arena", "compare", "--config", str(conf),
+            "--quiet", "--no-report", "--workers", "1"]  # fmt: skip
+    full = subprocess.run([*args, "--out", str(tmp_path / "full")], env=env, capture_output=True)
     assert full.returncode == 0, full.stderr.decode()[-2000:]
     armed.write_text("")
     part = tmp_path / "part"
-    killed = subprocess.run([sys.executable, "-m", "arena", *args, "--out", str(part)], env=env,
-                            capture_output=True)  # fmt: skip
+    killed = subprocess.run([*args, "--out", str(part)], env=env, capture_output=True)
     assert killed.returncode == -signal.SIGKILL and not armed.exists()
     db = part / "results.sqlite"
     seeds = [r[0] for r in sqlite3.connect(db).execute("SELECT seed FROM planning")]
@@ -131,8 +130,7 @@ def test_a_killed_sweep_resumes_to_the_same_rows(tmp_path, small_config, key_row
     assert sorted(seeds) == [0] * 6
     matches = sqlite3.connect(db).execute("SELECT COUNT(*) FROM match").fetchone()[0]
     assert matches in (0, 1)
-    resumed = subprocess.run([sys.executable, "-m", "arena", *args, "--out", str(part)],
-                             env=env, capture_output=True, text=True)  # fmt: skip
+    resumed = subprocess.run([*args, "--out", str(part)], env=env, capture_output=True, text=True)
     stored = 6 + matches
     assert resumed.returncode == 0
     assert (

@@ -55,3 +55,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError) as e:  # ConfigError is a ValueError
         print(f"arena {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        from arena_planners.core.isolation import quit_on_next_interrupt
+
+        quit_on_next_interrupt()
+        print(f"arena {args.command}: interrupted; what was stored is kept", file=sys.stderr)
+        return 130

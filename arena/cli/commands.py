@@ -176,7 +176,15 @@ def compare(args: argparse.Namespace) -> int:
         return 130
     print(summary(counts))
     if not args.no_report:
-        md, page = report.build(store, out, config.text)
+        try:
+            md, page = report.build(store, out, config.text)
+        except KeyboardInterrupt:
+            print(
+                f"interrupted while writing the report: the results are stored; "
+                f"`arena report {out / 'results.sqlite'}` writes it",
+                file=sys.stderr,
+            )
+            return 130
         print(f"report: {page} and {md}")
     store.close()
     if counts["failed"] and not counts["ok"]:

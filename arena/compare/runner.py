@@ -281,6 +281,9 @@ def run(
             store.add(row)
             counts["ok" if row.ok else "failed"] += 1
             progress.update(trial.label)
+    except KeyboardInterrupt:
+        isolation.quit_on_next_interrupt()  # the cleanup below must not stop half-way
+        raise
     finally:
         for future in futures:
             future.cancel()  # interrupted: what has not run reruns next time
