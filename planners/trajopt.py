@@ -525,12 +525,14 @@ def _buckets(m: int) -> list[int]:
 def sag_margin(problem: Problem, length: float, waypoints: int) -> float:
     """px: the most a segment between two constrained points (a waypoint and a midpoint,
     half the spacing of ``waypoints`` points along ``length`` px) dips into the tightest
-    inflated obstacle when both its ends lie on it (``c^2 / (8 R)``), with a tenth more."""
+    inflated obstacle when both its ends lie on it (the sagitta ``R - sqrt(R^2 - c^2 / 4)``,
+    about ``c^2 / (8 R)``; a chord longer than the disc's diameter can dip at most ``R``),
+    with a tenth more. A point obstacle and a point robot (``R = 0``) need none."""
     if len(problem.obstacles) == 0:
         return 0.0
     tightest = float(np.min(problem.obstacles[:, 2])) + problem.robot_radius
-    chord = length / (waypoints - 1) / 2
-    return 1.1 * chord**2 / (8 * tightest)
+    half = min(length / (waypoints - 1) / 4, tightest)  # half the chord, at most R
+    return 1.1 * (tightest - math.sqrt(tightest * tightest - half * half))
 
 
 def nearby_obstacles(problem: Problem, path: np.ndarray, margin: float) -> np.ndarray:

@@ -275,3 +275,15 @@ def test_a_failed_plan_always_says_why():
 
     plan = Silent().plan(Problem(**PROBLEM))
     assert plan.reason == "silent: failed (the planner gave no reason)"
+
+
+def test_an_experiment_name_ending_in_a_newline_is_refused():
+    from arena_planners.arena.compare import config as cfg
+
+    from .conftest import planning_toml
+
+    text = planning_toml("fine", ["course"], 1, 1.0, ["tangent"]).replace(
+        'name = "fine"', 'name = "fine\\n"'
+    )
+    with pytest.raises(cfg.ConfigError, match=r"experiment\[0\]\.name must be a name"):
+        cfg.parse(text, "c.toml")

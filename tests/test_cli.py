@@ -165,3 +165,49 @@ def test_the_first_run_says_it_is_compiling_and_later_runs_do_not(tmp_path):
     assert first.returncode == again.returncode == 0
     assert first.stderr.count("compiling its kernels with numba on first use") == 1
     assert "compiling" not in again.stderr
+
+
+def _huge_png(path, width, height):
+    """A tiny PNG whose header claims ``width`` x ``height`` (one row of real data, the
+    rest missing): what a decompression bomb looks like from outside."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    body = zlib.compress(b"\x00" + b"\x00" * 3 * width)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", body)
+                     + chunk(b"IEND", b""))  # fmt: skip
+    return path
+
+
+def test_an_image_over_the_pixel_limit_is_refused_from_its_header(tmp_path, capsys):
+    bomb = _huge_png(tmp_path / "bomb.png", 30000, 30000)
+    assert bomb.stat().st_size < 100_000
+    assert main(["see", str(bomb)]) == 2
+    err = capsys.readouterr().err
+    assert "30000 x 30000 pixels (900.0 megapixels) is over the limit of 50,000,000" in err
+    small = _huge_png(tmp_path / "wide.png", 1000, 1000)
+    assert main(["see", str(small), "--max-pixels", "999999"]) == 2
+    assert "over the limit of 999,999 pixels" in capsys.readouterr().err
+
+
+def test_cli_odds_get_clear_messages(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["play", "--frame-every", "0"])
+    assert "--frame-every: must be an integer >= 1, got 0" in capsys.readouterr().err
+    assert main(["see", str(tmp_path)]) == 2
+    assert "it is a folder, not a file" in capsys.readouterr().err
+
+
+def test_output_into_a_closed_pipe_ends_quietly(tmp_path):
+    # `arena scenarios | head -1`: the reader leaves after one line
+    cmd = f"{sys.executable} -m arena_planners.arena scenarios | head -1"
+    done = subprocess.run(["bash", "-c", f"set -o pipefail; {cmd}"], capture_output=True,
+                          text=True, cwd=tmp_path)  # fmt: skip
+    assert done.stdout.startswith("course") and done.stdout.count("\n") == 1
+    assert "Broken pipe" not in done.stderr and "Traceback" not in done.stderr, done.stderr

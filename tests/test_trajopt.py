@@ -161,6 +161,20 @@ def test_the_sag_margin_covers_a_chord_between_constrained_points():
     sagitta = R - math.sqrt(R * R - c * c / 4)  # the exact dip of the chord's middle
     assert sagitta <= margin <= 1.2 * sagitta
     assert sag_margin(problem.replace(obstacles=np.zeros((0, 3))), length, n) == 0.0
+    # degenerate: point obstacles, a point robot (no ZeroDivisionError), and a chord longer
+    # than the disc's diameter (it can dip the disc's radius at most, with a tenth more)
+    points = problem.replace(obstacles=[(320, 240, 0.0)], robot_radius=0.0)
+    assert sag_margin(points, length, n) == 0.0
+    small = problem.replace(obstacles=[(320, 240, 1.0)], robot_radius=0.0)
+    assert sag_margin(small, length, n) == pytest.approx(1.1)
+
+
+def test_trajopt_chains_plan_around_point_obstacles():
+    problem = Problem((60, 240), (580, 240), [(320, 250, 0.0), (200, 230, 0.0)], robot_radius=0.0)
+    for name in ("rrtconnect+trajopt", "trajopt"):
+        plan = planners.make(name).plan(problem.replace(time_limit=2.0))
+        assert plan.solved, (name, plan.reason)
+        assert plan.length == pytest.approx(520.0, rel=1e-3)  # the straight line misses both
 
 
 def test_refining_with_the_nearby_obstacles_finds_the_same_path():

@@ -52,6 +52,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         announce_compiling()
     try:
         return args.func(args)
+    except BrokenPipeError:  # the reader went away (arena scenarios | head): not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's last flush is silent
+        return 0
     except (ValueError, OSError) as e:  # ConfigError is a ValueError
         print(f"arena {args.command}: error: {e}", file=sys.stderr)
         return 2

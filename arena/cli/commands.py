@@ -81,7 +81,7 @@ def see(args: argparse.Namespace) -> int:
     from arena_planners.arena.compare.figures import draw_scene
     from arena_planners.arena.game.render import load_png, save_png
 
-    frame = load_png(args.frame)
+    frame = load_png(args.frame, max_pixels=args.max_pixels)
     scene = vision.perceive(frame, team=args.team)
     print(scene.report([tuple(q) for q in args.free or []]))
     if args.course_frame:

@@ -107,6 +107,13 @@ def _see(sub) -> None:
     )
     p.add_argument("--overlay", help="write the frame with what was found drawn over it")
     p.add_argument(
+        "--max-pixels",
+        type=_positive_int,
+        default=None,
+        help="refuse larger images, read from the file's header before decoding "
+        "(default: 50,000,000)",
+    )
+    p.add_argument(
         "--course-frame",
         action="store_true",
         help="also print the poses in the course simulator's frame (y up)",
@@ -138,7 +145,9 @@ def _play(sub) -> None:
     p.add_argument("--noise", type=float, default=0.0, help="camera noise (grey levels)")
     p.add_argument("--lighting", type=float, default=0.0, help="lighting gradient amplitude")
     p.add_argument("--gif", help="write an animation of the match (GIF)")
-    p.add_argument("--frame-every", type=int, default=3, help="ticks per animation frame")
+    p.add_argument(
+        "--frame-every", type=_positive_int, default=3, help="ticks per animation frame (>= 1)"
+    )
     p.set_defaults(func=commands.play)
 
 

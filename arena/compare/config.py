@@ -423,11 +423,11 @@ MAX_SEEDS = 100_000
 #: px: a planner's disc wider than this leaves no room in the course's 640 x 480 image
 MAX_ROBOT_RADIUS = 200.0
 #: what an experiment's or a team's name may hold: it names files and report sections
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _.+=(),:-]*$")
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9 _.+=(),:-]*")  # whole: no newline after it
 
 
 def _name(name, where: str) -> str:
-    if not isinstance(name, str) or not _NAME.match(name) or ".." in name or len(name) > 100:
+    if not isinstance(name, str) or not _NAME.fullmatch(name) or ".." in name or len(name) > 100:
         raise ConfigError(
             f"{where} must be a name of letters, digits, spaces and _ . + = ( ) , : - "
             f"(starting with a letter or digit, no '..', no path separators; it names "
