@@ -108,6 +108,7 @@ def perceive(
         )  # fmt: skip
     if general:
         found = _dedupe(found)
+    found, dropped = _plausible(found, w, h)
     found = _without_robot_parts(found, classes.ring_class, classes.names, (w, h))
     found.sort(key=lambda d: (round(d.y, 3), round(d.x, 3)))
     objects = [
@@ -126,9 +127,68 @@ def perceive(
         enemy_pose=enemy_pose,
         self_reason=self_why,
         enemy_reason=enemy_why,
-        stats={"regions": grid.regions - 1, "general_path": len(general), "noise": noise},
+        stats={
+            "regions": grid.regions - 1,
+            "general_path": len(general),
+            "noise": noise,
+            "implausible": dropped,
+        },  # fmt: skip
         gain=tuple(coef.tolist()),
+        warnings=frame_warnings(frame, palette, len(obstacles), dropped),
     )
+
+
+#: the camera model's frame, (width, height)
+CAMERA_SIZE = (640, 480)
+#: the share of a camera frame that is the arena's floor, at least (the course's frames:
+#: 0.8 and more; a frame with 1-3 obstacles and two robots cannot drop far below)
+MIN_FLOOR_SHARE = 0.4
+#: more obstacles than this is not the course's game (its families draw at most 40)
+MAX_OBSTACLES = 60
+
+
+def frame_warnings(
+    frame: np.ndarray, palette: Palette, obstacles: int, dropped: int = 0
+) -> tuple[str, ...]:
+    """What makes ``frame`` unlike the camera's, each said with what was expected: its
+    size, how little of it looks like the arena's floor, how many obstacles it seems to
+    hold, and circles too odd to be objects (not finite, or larger than the frame)."""
+    out = []
+    h, w = frame.shape[:2]
+    if (w, h) != CAMERA_SIZE:
+        out.append(
+            f"the frame is {w} x {h}; the camera's is {CAMERA_SIZE[0]} x {CAMERA_SIZE[1]} "
+            "(a frame at another scale or cropped gives sizes and positions in its own pixels)"
+        )
+    sample = frame[::8, ::8].reshape(-1, 3).astype(float)
+    floor = float(np.mean(np.abs(sample - np.asarray(palette.background, float)).max(axis=1) < 60))
+    if floor < MIN_FLOOR_SHARE:
+        out.append(
+            f"only {floor:.0%} of the frame looks like the arena's floor (the camera's frames: "
+            f"most of it, at least {MIN_FLOOR_SHARE:.0%}): not a frame of the arena, or one "
+            "in another palette or light"
+        )
+    if obstacles > MAX_OBSTACLES:
+        out.append(
+            f"{obstacles} obstacles found; the game has 1-3 (and no family more than 40): "
+            "noise or texture read as discs?"
+        )
+    if dropped:
+        out.append(f"{dropped} circle(s) left out: not finite, or larger than the frame")
+    return tuple(out)
+
+
+def _plausible(found: list, w: int, h: int) -> tuple[list, int]:
+    """The circles that can be objects in a ``w`` x ``h`` frame: finite, of a radius above
+    0 and at most half the frame's longer side, centred within a radius of it; and how
+    many were not (a frame that is not a camera frame: all one colour, noise)."""
+    limit = max(w, h) / 2
+    keep = [
+        d for d in found
+        if math.isfinite(d.x) and math.isfinite(d.y) and math.isfinite(d.r)
+        and 0 < d.r <= limit and -d.r <= d.x <= w + d.r and -d.r <= d.y <= h + d.r
+    ]  # fmt: skip
+    return keep, len(found) - len(keep)
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,8 @@ class Scene:
     stats: dict = field(default_factory=dict)
     gain: tuple[float, ...] = ()
     tracked: bool = False
+    #: what makes the frame unlike the camera's, in words (``perception.frame_warnings``)
+    warnings: tuple[str, ...] = ()
 
     @cached_property
     def free_mask(self) -> np.ndarray:
@@ -86,6 +88,7 @@ class Scene:
                 lines.append(f"{name}_position: {pose[0]:.3f}, {pose[1]:.3f}, {pose[2]:.6f},")
         for x, y in queries:
             lines.append(f"is {x:g}, {y:g} free? {int(self.is_free(x, y))}")
+        lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
 
