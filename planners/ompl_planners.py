@@ -243,9 +243,12 @@ def warm(isolate: str) -> None:
 _PRELOAD = ("arena_planners.planners.ompl_planners",)
 
 
-def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker):
+def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker, deadline: float):
     """OMPL's state space (R2, Dubins or Reeds-Shepp) with this package's exact checks:
-    ``(SimpleSetup, SpaceInformation, space, counts)``, ``counts`` the checks made."""
+    ``(SimpleSetup, SpaceInformation, space, counts)``, ``counts`` the checks made. Past
+    ``deadline`` (a ``time.perf_counter()`` instant) every state and motion reads as
+    invalid: OMPL's inner loops (RRT-Connect's connect, a long motion's check) look at no
+    stop condition, but they stop at an invalid state, so the plan ends in time."""
     se2 = space_name != "r2"
     xmin, ymin, xmax, ymax = (
         problem.cspace_bounds if not (se2 and problem.footprint) else problem.bounds
@@ -271,7 +274,7 @@ def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker
 
         def valid(s) -> bool:
             counts["states"] += 1
-            return free((s.getX(), s.getY(), s.getYaw()))
+            return time.perf_counter() < deadline and free((s.getX(), s.getY(), s.getYaw()))
 
         ss.setStateValidityChecker(valid)
         si.setStateValidityCheckingResolution(planner.resolution / space.getMaximumExtent())
@@ -280,14 +283,14 @@ def _setup(space_name: str, planner, problem: Problem, checker: CollisionChecker
 
         def valid(s) -> bool:
             counts["states"] += 1
-            return point((s[0], s[1]))
+            return time.perf_counter() < deadline and point((s[0], s[1]))
 
         ss.setStateValidityChecker(valid)
 
         class ExactSegments(ob.MotionValidator):
             def checkMotion(self, s1, s2, *rest) -> bool:
                 counts["motions"] += 1
-                return segment(s1[0], s1[1], s2[0], s2[1])
+                return time.perf_counter() < deadline and segment(s1[0], s1[1], s2[0], s2[1])
 
         si.setMotionValidator(ExactSegments(si))
     return ss, si, space, counts
@@ -363,7 +366,10 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> Solved:
         backend=planner.backend,
         footprint=problem.footprint,
     )
-    ss, si, space, counts = _setup(planner.space, planner, problem, checker)
+    limit = problem.time_limit if planner.max_checks is None else 2 * problem.time_limit
+    ss, si, space, counts = _setup(
+        planner.space, planner, problem, checker, started + limit * _CHECK_SHARE
+    )
 
     def checks() -> int:
         return counts["states"] + counts["motions"]
@@ -395,6 +401,17 @@ def _solve(planner: OMPLPlanner, problem: Problem) -> Solved:
         progress.append([time.perf_counter() - t0, _cost(p.bestCost())])
     raw: tuple[list, float] | None = None
     simplify_time = 0.0
+    if se2 and ss.haveSolutionPath():  # (simplifying checks whole motions of it too)
+        states = ss.getSolutionPath().length() / planner.resolution
+        if (
+            time.perf_counter() + states * _SE2_STATE_COST
+            > started + problem.time_limit * _CHECK_SHARE
+        ):
+            inside = time.perf_counter() - started
+            why = (f"no time left to check the {ss.getSolutionPath().length():.0f} px path at "
+                   f"every {planner.resolution:g} px")  # fmt: skip
+            return Solved("timeout", inside, why, collision_checks=checks(),
+                          stats={"time_inside": inside, "clock_bound": True})  # fmt: skip
     if planner.simplify and ss.haveExactSolutionPath():  # an approximate one is a failure
         raw = _states(og.PathGeometric(ss.getSolutionPath()), se2, planner.resolution)
         t1 = time.perf_counter()
@@ -515,11 +532,29 @@ def _unfree_endpoint(si, start, goal) -> str | None:
     return None
 
 
+#: an SE(2) path is interpolated and checked pose by pose only when that fits before this
+#: share of the time limit (measured cost per pose: :data:`_SE2_STATE_COST`); otherwise the
+#: plan is a timeout, not a late answer
+_CHECK_SHARE = 1.05
+#: s per interpolated pose of an SE(2) path (interpolating, copying and the footprint
+#: check), a generous measure
+_SE2_STATE_COST = 1e-5
+
+#: px: the longest motion an SE(2) planner tries by default. OMPL's default is a fifth of
+#: the space's extent (about 160 px in the arena, unchanged by this cap), and each motion
+#: is checked every ``resolution`` px in one call that no stop condition can interrupt: in
+#: a world 1e8 px wide one motion took a minute
+SE2_MAX_RANGE = 400.0
+
+
 def _ompl_planner(planner: OMPLPlanner, si):
     """OMPL's planner object, with the parameters the adapter was given."""
     p = getattr(og, planner.planner)(si)
     if planner.range is not None and hasattr(p, "setRange"):
         p.setRange(planner.range)
+    elif planner.space != "r2" and hasattr(p, "setRange"):
+        extent = si.getStateSpace().getMaximumExtent()
+        p.setRange(min(0.2 * extent, SE2_MAX_RANGE))
     if planner.goal_bias is not None and hasattr(p, "setGoalBias"):
         p.setGoalBias(planner.goal_bias)
     if planner.num_samples is not None:

@@ -128,6 +128,25 @@ def _solve(
 OBSERVE_EVERY = 5
 
 
+#: s per waypoint and obstacle (plus two) that building an NLP takes: the largest rate seen
+#: in this process, from a measured start (30 waypoints: 0.04 s for 3 obstacles, 1.8 s
+#: for 200). A plan does not begin a build it cannot finish within its time limit.
+_BUILD_RATE = [3e-4]
+
+
+def build_estimate(waypoints: int, obstacles: int) -> float:
+    """s: how long building an NLP of this size should take."""
+    return _BUILD_RATE[0] * waypoints * (obstacles + 2)
+
+
+def _record_build(seconds: float, waypoints: int, obstacles: int) -> None:
+    _BUILD_RATE[0] = max(_BUILD_RATE[0], seconds / (waypoints * (obstacles + 2)))
+
+
+def _time_to_build(waypoints: int, obstacles: int, deadline: float) -> bool:
+    return time.perf_counter() + build_estimate(waypoints, obstacles) < deadline
+
+
 def resample(path: np.ndarray, n: int) -> np.ndarray:
     """``n`` points evenly spaced by arc length along a ``(K, 2+)`` path."""
     path = np.asarray(path, dtype=float)[:, :2]
@@ -222,10 +241,14 @@ class TrajOpt(Planner):
 
     # --- the NLP ----------------------------------------------------------------------
 
+    def _key(self, m: int) -> tuple:
+        return ("path", self.waypoints, m, self.smoothness, self.max_iter)
+
     def _solver(self, m: int) -> tuple[ca.Function, dict]:
-        key = ("path", self.waypoints, m, self.smoothness, self.max_iter)
+        key = self._key(m)
         if key in _CACHE:
             return _CACHE[key]
+        built = time.perf_counter()
         n = self.waypoints
         inner = ca.SX.sym("p", 2, n - 2)
         start, goal = ca.SX.sym("s", 2), ca.SX.sym("g", 2)
@@ -264,6 +287,7 @@ class TrajOpt(Planner):
         solver, deadline = _with_deadline("trajopt", nlp, opts)
         info = {"ng": len(g), "deadline": deadline}
         _CACHE[key] = (solver, info)
+        _record_build(time.perf_counter() - built, n, m)
         return solver, info
 
     def optimize(
@@ -287,6 +311,8 @@ class TrajOpt(Planner):
         size = len(obstacles)
         if self.nearby_only:  # an NLP of the next size built, padded
             size = _bucket(size, len(problem.obstacles))
+        if self._key(size) not in _CACHE and not _time_to_build(self.waypoints, size, deadline):
+            return None, False, 0, len(obstacles)  # prepare() builds it outside the limit
         solver, info = self._solver(size)
         keep = obstacles[:, 2] + problem.robot_radius + margin
         obs = np.column_stack([obstacles[:, :2], keep]) / SCALE
@@ -581,6 +607,9 @@ class UnicycleTrajOpt(Planner):
         self.wheel_base, self.max_wheel_speed, self.max_iter = wheel_base, max_wheel_speed, max_iter
         self.path_planner = TrajOpt(waypoints=waypoints + 1, margin=margin)
 
+    def _built(self, m: int, goal_heading: bool) -> bool:
+        return any(k[:4] == ("unicycle", self.waypoints, m, goal_heading) for k in _CACHE)
+
     def _solver(self, m: int, goal_heading: bool):
         key = (
             "unicycle",
@@ -593,6 +622,7 @@ class UnicycleTrajOpt(Planner):
         )
         if key in _CACHE:
             return _CACHE[key]
+        built = time.perf_counter()
         n, vmax, base = self.waypoints, self.max_wheel_speed, self.wheel_base
         xs = ca.SX.sym("x", 3, n + 1)
         us = ca.SX.sym("u", 2, n)
@@ -631,6 +661,7 @@ class UnicycleTrajOpt(Planner):
         solver, deadline = _with_deadline("trajopt_unicycle", nlp, opts)
         info = {"n_eq": n_eq, "ng": int(ca.vertcat(*g).numel()), "deadline": deadline}
         _CACHE[key] = (solver, info)
+        _record_build(time.perf_counter() - built, self.waypoints, m)
         return solver, info
 
     def prepare(self, problem: Problem) -> None:
@@ -651,6 +682,12 @@ class UnicycleTrajOpt(Planner):
         start_heading = float(problem.start[2]) if len(problem.start) > 2 else heading[0]
         goal_heading = len(problem.goal) > 2
         m = len(problem.obstacles)
+        if not self._built(m, goal_heading) and not _time_to_build(n, m, deadline):
+            why = (
+                f"no time to build its NLP for {m} obstacles (about "
+                f"{build_estimate(n, m):.2f} s; prepare() builds it outside the time limit)"
+            )
+            return failed_plan("timeout", why, {"clock_bound": True}, path=first.path)
         solver, info = self._solver(m, goal_heading)
         keep = problem.obstacles[:, 2] + problem.robot_radius + self.margin
         obs = np.column_stack([problem.obstacles[:, :2], keep]) / SCALE

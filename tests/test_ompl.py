@@ -291,3 +291,27 @@ def test_any_se2_heading_is_a_goal(heading):
     plan = planners.make("rrtconnect-reedsshepp", max_checks=20000).plan(problem)
     assert plan.solved, plan.reason
     assert math.cos(plan.path[-1, 2] - heading) == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("bounds", [1e8, 1e12])
+def test_se2_planners_end_in_a_huge_world_with_an_answer(bounds):
+    # one motion across such a world is checked pose by pose in one uninterruptible call:
+    # the default range is capped, and past the limit every state reads as invalid
+    from arena_planners.planners.ompl_planners import SE2_MAX_RANGE
+
+    huge = Problem((60, 240, 0.0), (bounds - 60, bounds / 2, 0.0), [(320, 240, 35.5)],
+                   bounds=(0, 0, bounds, bounds), robot_radius=40, time_limit=0.05)  # fmt: skip
+    for name in ("rrtconnect-dubins", "rrtstar-reedsshepp"):
+        plan = planners.make(name).plan(huge)
+        assert not plan.solved and plan.status == "timeout", (name, plan.reason)
+        assert plan.stats["clock_bound"] is True  # it ended because the time was up
+    arena = Problem((60, 240, 0.0), (580, 240, 0.0), [(320, 240, 35.5)], robot_radius=40)
+    from arena_planners.planners.ompl_planners import _ompl_planner, _setup
+
+    for problem, expected in ((huge, SE2_MAX_RANGE), (arena, None)):
+        planner = planners.make("rrtconnect-dubins")
+        checker = CollisionChecker(problem.obstacles, problem.bounds, 40)
+        _, si, space, _ = _setup("dubins", planner, problem, checker, deadline=math.inf)
+        p = _ompl_planner(planner, si)
+        extent = space.getMaximumExtent()
+        assert p.getRange() == (expected or 0.2 * extent)  # OMPL's own default in the arena

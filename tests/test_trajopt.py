@@ -191,3 +191,20 @@ def test_refining_with_the_nearby_obstacles_finds_the_same_path():
         assert near.length == pytest.approx(every.length, rel=1e-4)
         checker = CollisionChecker(problem.obstacles, problem.bounds, 40.0, backend="fcl")
         assert checker.path_free(near.path)
+
+
+def test_an_nlp_that_cannot_be_built_in_time_is_not_begun():
+    # 150 obstacles, never seen before in this process: the build alone would take about
+    # a second (prepare() does it outside the time limit, as the harness does)
+    from arena_planners.planners import trajopt
+
+    rng = np.random.default_rng(5)
+    xs, ys = rng.uniform(120, 520, 151), rng.uniform(40, 440, 151)
+    obs = [(float(x), float(y), 5.0) for x, y in zip(xs, ys, strict=True)]
+    problem = Problem((60, 240), (580, 240), obs, robot_radius=8, time_limit=0.05)
+    assert trajopt.build_estimate(30, 151) > 0.05
+    for planner in (planners.make("trajopt", nearby_only=False), planners.make("trajopt-unicycle")):
+        plan = planner.plan(problem)
+        assert plan.status == "timeout" and not plan.solved, (planner.name, plan.reason)
+    solver_sizes = {k[2] for k in trajopt._CACHE if k[0] == "path"}
+    assert 151 not in solver_sizes  # nothing was built behind the limit's back

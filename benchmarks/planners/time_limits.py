@@ -1,8 +1,9 @@
 """Whether every planner keeps to its time limit: the wall time of ``plan()`` against
-``Problem.time_limit``, on the scenario families and on a map of many small obstacles.
+``Problem.time_limit``, on the scenario families, on a map of many small obstacles and in
+a huge world (bounds 1e8 px: an SE(2) motion there is checked pose by pose, in one call).
 
-Run: ``python benchmarks/planners/time_limits.py [--limit 0.2] [--seeds 3]``. Each planner
-is prepared first (as the harness does: NLP builds and helper processes are not
+Run: ``python benchmarks/planners/time_limits.py [--limit 0.2] [--seeds 3] [--bounds 1e8]``.
+Each planner is prepared first (as the harness does: NLP builds and helper processes are not
 planning), then timed around ``plan()``. The goal: never over the limit by more than
 10 % + 2 ms. One core.
 """
@@ -35,11 +36,20 @@ def many_small_obstacles(n: int, seed: int, limit: float) -> planners.Problem:
     )  # fmt: skip
 
 
+def huge_world(bounds: float, seed: int, limit: float) -> planners.Problem:
+    """One course disc in a square world ``bounds`` px wide, start and goal far apart."""
+    return planners.Problem(
+        start=(60, 240), goal=(bounds - 60, bounds / 2), obstacles=[(320, 240, 35.5)],
+        bounds=(0, 0, bounds, bounds), robot_radius=40.0, time_limit=limit, seed=seed,
+    )  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--limit", type=float, default=0.2)
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--obstacles", type=int, default=198)
+    parser.add_argument("--bounds", type=float, default=1e8)
     args = parser.parse_args()
     maps = {
         "families": [
@@ -49,6 +59,9 @@ def main() -> None:
         ],
         f"{args.obstacles} small discs": [
             many_small_obstacles(args.obstacles, s, args.limit) for s in range(args.seeds)
+        ],
+        f"a {args.bounds:g} px world": [
+            huge_world(args.bounds, s, args.limit) for s in range(args.seeds)
         ],
     }
     allowed = 1.1 * args.limit + 0.002
