@@ -121,9 +121,24 @@ class _Log:
             self.trajectories[robot].append(world.pose_tuple(robot))
 
 
+#: the most obstacles a match plays on: the hide tactic's search and the navigation's
+#: exact fallbacks grow with the square of the count (at 100, about 0.4 s for a tick)
+MAX_MATCH_OBSTACLES = 100
+
+
 def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchResult:
-    """Play one match; ``record`` keeps every ``frame_every``-th rendered frame."""
+    """Play one match; ``record`` keeps every ``frame_every``-th rendered frame. A scenario
+    of more than :data:`MAX_MATCH_OBSTACLES` obstacles is refused: the tactics' searches
+    and the exact planner's fallbacks grow with the square of the count."""
+    if frame_every < 1:
+        raise ValueError(f"frame_every must be a whole number >= 1, got {frame_every!r}")
     scenario = spec.build_scenario()
+    if len(scenario.obstacles) > MAX_MATCH_OBSTACLES:
+        raise ValueError(
+            f"scenario {scenario.name}: {len(scenario.obstacles)} obstacles, more than a match "
+            f"plays ({MAX_MATCH_OBSTACLES}; the course has 1-3, the families at most 40). "
+            "Plan on it instead (arena plan, a planning experiment): planning has no such limit"
+        )
     robot = RobotSpec()
     world = World(scenario, robot, time_limit=spec.time_limit)
     image = (0.0, 0.0, float(scenario.size[0]), float(scenario.size[1]))

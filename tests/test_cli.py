@@ -211,3 +211,12 @@ def test_output_into_a_closed_pipe_ends_quietly(tmp_path):
                           text=True, cwd=tmp_path)  # fmt: skip
     assert done.stdout.startswith("course") and done.stdout.count("\n") == 1
     assert "Broken pipe" not in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+def test_plan_says_unknown_not_infeasible_when_the_optimum_ran_out_of_time(tmp_path, capsys):
+    args = ["plan", "--scenario", "cluttered", "--seed", "1", "--planner", "asia",
+            "--time-limit", "0.00001", "--out", str(tmp_path / "p.png")]  # fmt: skip
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "optimum unknown (the tangent graph was not built within the time limit" in out
+    assert "infeasible" not in out

@@ -278,3 +278,19 @@ def test_a_match_says_which_safety_layer_changed_each_teams_commands():
     assert taken <= result.counts.planned_manoeuvres  # a plan over at once drives nothing
     # a manoeuvre drives for a while once it takes over
     assert sum(o.get("manoeuvre", 0) for o in result.overrides.values()) > taken
+
+
+def test_a_match_refuses_more_obstacles_than_it_plays_on():
+    from arena_planners.arena.game.scenario import Scenario
+    from arena_planners.arena.match import MAX_MATCH_OBSTACLES, MatchSpec, play
+
+    xs, ys = np.meshgrid(np.linspace(250, 390, 12), np.linspace(20, 460, 12))
+    obs = np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, 2.0)])
+    assert len(obs) > MAX_MATCH_OBSTACLES
+    starts = {"A": np.array([120.0, 240.0, 0.0]), "B": np.array([520.0, 240.0, np.pi])}
+    many = Scenario(obs, ("blue",) * len(obs), starts)
+    spec = MatchSpec(many, 0, Team(perception="truth"), Team(tactic="idle", perception="truth"))
+    with pytest.raises(ValueError, match=r"144 obstacles, more than a match plays \(100;"):
+        play(spec)
+    with pytest.raises(ValueError, match="frame_every must be a whole number >= 1, got 0"):
+        play(spec, frame_every=0)

@@ -57,7 +57,12 @@ def plan(args: argparse.Namespace) -> int:
     save_png(
         draw_plans(frame, problem, plans, optimum.length if optimum.solved else None), args.out
     )
-    best = f"{optimum.length:.1f} px" if optimum.solved else "infeasible"
+    if optimum.solved:
+        best = f"{optimum.length:.1f} px"
+    elif optimum.status == "failed":  # the tangent graph proved there is no path
+        best = "infeasible"
+    else:  # it ran out of time: nothing is proved
+        best = f"unknown ({optimum.reason}; raise --time-limit)"
     print(
         f"{scenario.name}: start ({problem.start[0]:.1f}, {problem.start[1]:.1f}) -> goal "
         f"({problem.goal[0]:.1f}, {problem.goal[1]:.1f}), robot radius {args.radius:g}, "

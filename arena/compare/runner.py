@@ -151,7 +151,8 @@ def _run_planning(t: PlanningTrial) -> PlanningRow:
         time=plan.time,
         length=plan.length if solved else None,
         optimum=best.length if best.solved else None,
-        feasible=int(best.solved),
+        # proved either way, or None: the reference ran out of time (nothing is known)
+        feasible=int(best.solved) if best.solved or best.status == "failed" else None,
         length_ratio=_finite(metrics.length_ratio(plan.length, best.length)) if solved else None,
         raw_length=_finite(plan.raw_length) if solved and plan.raw_length else None,
         raw_length_ratio=_finite(metrics.length_ratio(plan.raw_length, best.length))
