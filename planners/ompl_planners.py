@@ -305,7 +305,9 @@ def simplify_path(path: np.ndarray, problem: Problem, backend: str, max_time: fl
     checker = CollisionChecker(
         problem.obstacles, problem.bounds, problem.robot_radius, backend=backend
     )
-    ss, si, space, counts = _setup("r2", None, problem, checker)
+    # (the simplifier stops at its own time; the deadline is a net past it)
+    deadline = time.perf_counter() + 2 * max(max_time, _MIN_SIMPLIFY) + 1.0
+    ss, si, space, counts = _setup("r2", None, problem, checker, deadline)
     geometric = og.PathGeometric(si)
     state = space.allocState()
     for x, y in np.asarray(path, dtype=float)[:, :2]:

@@ -28,6 +28,7 @@ import cv2
 import numpy as np
 from numba import njit
 
+from arena_planners.core.defaults import IMAGE_SIZE
 from arena_planners.vision.discs import whole_discs
 from arena_planners.vision.grid import Grid, squared_norms
 from arena_planners.vision.illumination import fit_gain
@@ -139,7 +140,7 @@ def perceive(
 
 
 #: the camera model's frame, (width, height)
-CAMERA_SIZE = (640, 480)
+CAMERA_SIZE = IMAGE_SIZE
 #: the share of a camera frame that is the arena's floor, at least (the course's frames:
 #: 0.8 and more; a frame with 1-3 obstacles and two robots cannot drop far below)
 MIN_FLOOR_SHARE = 0.4
