@@ -572,7 +572,8 @@ def _termination(planner: OMPLPlanner, problem: Problem, checks, p, clock: list[
     began. The timed condition comes back too: whether it fired says if the clock stopped
     the run."""
     solve_time = problem.time_limit * (1.0 - _SIMPLIFY_SHARE if planner.simplify else 1.0)
-    ptc = timed = ob.timedPlannerTerminationCondition(max(solve_time - _AFTER_SOLVE, 1e-4))
+    kept = _AFTER_SOLVE + _AFTER_SHARE * problem.time_limit
+    ptc = timed = ob.timedPlannerTerminationCondition(max(solve_time - kept, 1e-4))
     if planner.max_checks is not None:
         budget = planner.max_checks
         ptc = ob.plannerOrTerminationCondition(
@@ -598,7 +599,10 @@ def _simplifier_stop(planner: OMPLPlanner, problem: Problem, checks, spent: floa
     """When the simplifier stops: at the time left (at least :data:`_MIN_SIMPLIFY`), and in
     a budgeted run also after as many checks again as the budget, not by the clock alone;
     and its timed part."""
-    left = max(problem.time_limit - spent - _AFTER_SOLVE, _MIN_SIMPLIFY)
+    left = max(
+        problem.time_limit - spent - _AFTER_SOLVE - _AFTER_SHARE * problem.time_limit,
+        _MIN_SIMPLIFY,
+    )
     if planner.max_checks is None:
         timed = ob.timedPlannerTerminationCondition(left)
         return timed, timed
@@ -667,8 +671,10 @@ def _smooth_tight(si, path) -> None:
 
 #: the share of the time limit an anytime planner leaves its path's simplification
 _SIMPLIFY_SHARE = 0.1
-#: s: kept back from the limit for what follows the solve (copying, the exact check)
+#: s, and a share of the limit: kept back for what follows the solve and the simplifier
+#: (a roadmap's last query, copying, the exact check; on 200 discs at 0.05 s, 5-7 ms)
 _AFTER_SOLVE = 0.002
+_AFTER_SHARE = 0.05
 #: s: the least time OMPL's simplifier is given
 _MIN_SIMPLIFY = 0.001
 

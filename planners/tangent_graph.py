@@ -192,21 +192,27 @@ class TangentGraph(Planner):
         segments: list[tuple[int, int]] = [(0, 1)]
         for k, p in ((0, start), (1, goal)):
             segments += [(k, node(i, a)) for i, a in _point_tangents(p, discs)]
+        step = 0.0  # s: the last step's time; none begins that would end past the deadline
         for i in range(len(discs)):  # n^2 / 2 pairs: a deadline between discs
-            segments += [(node(i, ai), node(j, aj)) for i, ai, j, aj in _bitangents(discs, i)]
-            if time.perf_counter() > deadline:
+            t = time.perf_counter()
+            if t + step > deadline:
                 return None
+            segments += [(node(i, ai), node(j, aj)) for i, ai, j, aj in _bitangents(discs, i)]
+            step = time.perf_counter() - t
 
         edges: dict[int, list] = {k: [] for k in range(len(points))}
         pts = np.array(points)
         a_idx = np.array([s[0] for s in segments])
         b_idx = np.array([s[1] for s in segments])
         free = np.empty(len(segments), bool)
+        step = 0.0
         for k in range(0, len(segments), _CHUNK):  # the bulk of the work: a deadline between
+            t = time.perf_counter()
+            if t + step > deadline:
+                return None
             part = slice(k, k + _CHUNK)
             free[part] = checker.segments_free(pts[a_idx[part]], pts[b_idx[part]])
-            if time.perf_counter() > deadline:
-                return None
+            step = time.perf_counter() - t
         for (u, v), ok in zip(segments, free, strict=True):
             if ok:
                 w = math.dist(points[u], points[v])
