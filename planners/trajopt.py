@@ -128,23 +128,28 @@ def _solve(
 OBSERVE_EVERY = 5
 
 
-#: s per waypoint and obstacle (plus two) that building an NLP takes: the largest rate seen
-#: in this process, from a measured start (30 waypoints: 0.04 s for 3 obstacles, 1.8 s
-#: for 200). A plan does not begin a build it cannot finish within its time limit.
-_BUILD_RATE = [3e-4]
+#: s per waypoint, and per waypoint and obstacle, that building each kind of NLP takes,
+#: from measured starts (path, 30 waypoints: 0.03 s for 1 obstacle, 1.8 s for 200;
+#: unicycle, 40 waypoints: 0.13 s for 1, 0.40 s for 40), raised whenever a build in this
+#: process takes longer than they said. A plan does not begin a build it cannot finish
+#: within its time limit.
+_BUILD = {"path": [7e-4, 3e-4], "unicycle": [3.3e-3, 1.7e-4]}
 
 
-def build_estimate(waypoints: int, obstacles: int) -> float:
-    """s: how long building an NLP of this size should take."""
-    return _BUILD_RATE[0] * waypoints * (obstacles + 2)
+def build_estimate(waypoints: int, obstacles: int, kind: str = "path") -> float:
+    """s: how long building an NLP of this kind and size should take."""
+    fixed, per = _BUILD[kind]
+    return waypoints * (fixed + per * obstacles)
 
 
-def _record_build(seconds: float, waypoints: int, obstacles: int) -> None:
-    _BUILD_RATE[0] = max(_BUILD_RATE[0], seconds / (waypoints * (obstacles + 2)))
+def _record_build(seconds: float, waypoints: int, obstacles: int, kind: str = "path") -> None:
+    over = seconds / build_estimate(waypoints, obstacles, kind)
+    if over > 1.0:
+        _BUILD[kind] = [c * over for c in _BUILD[kind]]
 
 
-def _time_to_build(waypoints: int, obstacles: int, deadline: float) -> bool:
-    return time.perf_counter() + build_estimate(waypoints, obstacles) < deadline
+def _time_to_build(waypoints: int, obstacles: int, deadline: float, kind: str = "path") -> bool:
+    return time.perf_counter() + build_estimate(waypoints, obstacles, kind) < deadline
 
 
 def resample(path: np.ndarray, n: int) -> np.ndarray:
@@ -661,7 +666,7 @@ class UnicycleTrajOpt(Planner):
         solver, deadline = _with_deadline("trajopt_unicycle", nlp, opts)
         info = {"n_eq": n_eq, "ng": int(ca.vertcat(*g).numel()), "deadline": deadline}
         _CACHE[key] = (solver, info)
-        _record_build(time.perf_counter() - built, self.waypoints, m)
+        _record_build(time.perf_counter() - built, self.waypoints, m, "unicycle")
         return solver, info
 
     def prepare(self, problem: Problem) -> None:
@@ -682,10 +687,11 @@ class UnicycleTrajOpt(Planner):
         start_heading = float(problem.start[2]) if len(problem.start) > 2 else heading[0]
         goal_heading = len(problem.goal) > 2
         m = len(problem.obstacles)
-        if not self._built(m, goal_heading) and not _time_to_build(n, m, deadline):
+        if not self._built(m, goal_heading) and not _time_to_build(n, m, deadline, "unicycle"):
             why = (
                 f"no time to build its NLP for {m} obstacles (about "
-                f"{build_estimate(n, m):.2f} s; prepare() builds it outside the time limit)"
+                f"{build_estimate(n, m, 'unicycle'):.2f} s; prepare() builds it outside the "
+                "time limit)"
             )
             return failed_plan("timeout", why, {"clock_bound": True}, path=first.path)
         solver, info = self._solver(m, goal_heading)

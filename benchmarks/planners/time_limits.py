@@ -50,6 +50,11 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--obstacles", type=int, default=198)
     parser.add_argument("--bounds", type=float, default=1e8)
+    parser.add_argument(
+        "--unprepared",
+        action="store_true",
+        help="no prepare() first: the first call builds what it needs within its limit",
+    )
     args = parser.parse_args()
     maps = {
         "families": [
@@ -75,7 +80,8 @@ def main() -> None:
             walls = []
             for problem in problems:
                 planner = planners.make(name)
-                planner.prepare(problem)
+                if not args.unprepared:
+                    planner.prepare(problem)
                 t0 = time.perf_counter()
                 planner.plan(problem)
                 walls.append(time.perf_counter() - t0)
