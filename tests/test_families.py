@@ -105,3 +105,9 @@ def test_a_bad_entry_is_named_with_what_is_allowed(tmp_path, entry, says):
     with pytest.raises((cfg.ConfigError, families.FamilyError), match=re.escape(says)):
         config = cfg.load(tmp_path / "c.toml")
         families.scenario(config.experiments[0].families[0], 0)  # a frame is read when used
+
+
+@pytest.mark.parametrize("entry", ["\x00", "x" * 5000, "~nosuchuser/maps"])
+def test_an_entry_that_is_no_usable_path_is_a_family_error(entry):
+    with pytest.raises(families.FamilyError, match="allowed: a built-in family"):
+        families.resolve(entry)

@@ -39,18 +39,24 @@ def resolve(entry: str, folder: str | Path | None = None) -> str:
         raise FamilyError(f"family {entry!r} is not a name; allowed: {allowed()}")
     if entry in scenarios.families():
         return entry
-    path = Path(entry).expanduser()
-    if not path.is_absolute():
-        path = Path(folder or ".") / path
-    path = path.resolve()
-    if path.is_file():
+    try:
+        path = Path(entry).expanduser()
+        if not path.is_absolute():
+            path = Path(folder or ".") / path
+        path = path.resolve()
+        is_file, is_dir = path.is_file(), path.is_dir()
+    except (ValueError, OSError, RuntimeError) as e:  # a null byte, too long, ~nobody
+        raise FamilyError(
+            f"family {entry!r} is not a usable path ({e}); allowed: {allowed()}"
+        ) from None
+    if is_file:
         if path.suffix.lower() not in SUFFIXES:
             raise FamilyError(
                 f"family {entry!r}: {path.name} is neither a scenario file (.toml) nor a "
                 f"camera frame (.png); allowed: {allowed()}"
             )
         return str(path)
-    if path.is_dir():
+    if is_dir:
         if not members(str(path)):
             raise FamilyError(
                 f"family {entry!r}: the folder {path} holds no scenario file (.toml) or "
