@@ -22,7 +22,6 @@ def output_path(folder: Path, name: str, suffix: str) -> Path:
     separators, no ``..``, no leading dot), and checked to resolve inside ``folder``."""
     safe = _UNSAFE.sub("_", name).replace("..", "_").lstrip(". ") or "_"
     path = folder / f"{safe}{suffix}"
-    refuse_links(folder.parent if folder.name == "figures" else folder, path)
     if not path.resolve().is_relative_to(folder.resolve()):  # cannot happen: a last guard
         raise ValueError(f"{name!r} would be written outside {folder}")
     return path
@@ -65,14 +64,15 @@ def write_atomic(path: Path, data: bytes | str, root: Path | None = None) -> Pat
         os.replace(tmp, path)
     except OSError as e:
         tmp.unlink(missing_ok=True)
-        raise OutputError(f"{path}: cannot write it ({e.strerror or e}){_room(path)}") from None
+        raise OutputError(
+            f"{path}: cannot write it ({e.strerror or e}; {free_space(path)} on its disk)"
+        ) from None
     return path
 
 
-def _room(path: Path) -> str:
-    """``"; N MB free on its disk"``, or nothing where that cannot be told."""
+def free_space(path: Path) -> str:
+    """``"N MB free"`` on the disk that holds ``path``, or ``"free space unknown"``."""
     try:
-        free = shutil.disk_usage(path.parent).free
+        return f"{shutil.disk_usage(Path(path).parent).free / 1e6:.1f} MB free"
     except OSError:
-        return ""
-    return f"; {free / 1e6:.1f} MB free on its disk"
+        return "free space unknown"

@@ -127,16 +127,22 @@ def nemenyi_cd(k: int, n: int, alpha: float = ALPHA) -> float:
     return float(q * math.sqrt(k * (k + 1) / (6 * n)))
 
 
+def wins(a: Sequence[float], b: Sequence[float]) -> np.ndarray:
+    """Per paired problem, 1 where ``a`` scores lower (better) than ``b``, 0.5 for a tie
+    (``inf`` against ``inf`` too), 0 where it scores higher."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return np.where(a < b, 1.0, np.where(a == b, 0.5, 0.0))
+
+
 def probability_of_improvement(
     a: Sequence[float], b: Sequence[float], seed: int = 0, level: float = LEVEL
 ) -> tuple[float, float, float]:
     """The chance that ``a`` beats ``b`` on a problem drawn at random from these (lower
     scores better, a tie half a win), as rliable reports it, with a seeded bootstrap
     interval over the problems: ``(p, lo, hi)``."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    if len(a) == 0:
+    score = wins(a, b)
+    if len(score) == 0:
         return math.nan, math.nan, math.nan
-    score = np.where(a < b, 1.0, np.where(a == b, 0.5, 0.0))  # inf == inf is a tie
     p = float(score.mean())
     if len(score) < 2 or np.all(score == score[0]):  # no spread to resample
         return p, p, p

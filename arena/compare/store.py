@@ -34,12 +34,9 @@ def _full(e: Exception) -> bool:
 
 
 def _full_message(path: Path, e: Exception) -> str:
-    import shutil
+    from arena_planners.arena.compare.paths import free_space
 
-    try:
-        free = f"{shutil.disk_usage(path.parent).free / 1e6:.1f} MB free"
-    except OSError:
-        free = "free space unknown"
+    free = free_space(path)
     return (
         f"{path}: no room to write the results ({e}; {free} on its disk). The database is "
         "left valid with every row stored so far: free some space and run the same command "

@@ -264,10 +264,10 @@ def improvement_matrix(
             for j, b in enumerate(order):
                 if i != j:
                     pairs = [(rs[a], rs[b]) for rs in probs[exp].values() if a in rs and b in rs]
-                    sa = np.array([_score(x) for x, _ in pairs])
-                    sb = np.array([_score(y) for _, y in pairs])
                     if pairs:
-                        m[i, j] = np.mean(np.where(sa < sb, 1.0, np.where(sa == sb, 0.5, 0.0)))
+                        m[i, j] = np.mean(
+                            stats.wins([_score(x) for x, _ in pairs], [_score(y) for _, y in pairs])
+                        )
         out[exp] = (order, m)
     return out
 
