@@ -104,9 +104,7 @@ def test_each_name_keeps_one_colour_in_every_figure(two_runs):
     colours = report_figures.palette(["asia", "rrtconnect", "rrtstar", "prm", "idle", "hide"])
     seen: dict[str, set] = {}
     for _, fig in kept:
-        handles = []
         for ax in fig.axes:
-            handles += ax.get_lines()
             labels = [t.get_text() for t in ax.get_yticklabels()]
             for bar in ax.patches:  # bars and boxes: one per planner, at its tick
                 i = int(round(np.mean(bar.get_path().transformed(bar.get_patch_transform())
