@@ -363,6 +363,20 @@ def die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+def interrupt_once() -> None:
+    """From now on, Ctrl-C raises ``KeyboardInterrupt`` once and, in the same instant,
+    makes the next one end the process at once (no window in which a second press lands
+    in cleanup code and prints a traceback). Main thread only; elsewhere nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def first(signum, frame):
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, first)
+
+
 def quit_on_next_interrupt() -> None:
     """After a first Ctrl-C: a second one ends the process at once, with no traceback (its
     forked children die with it, :func:`die_with_parent`)."""

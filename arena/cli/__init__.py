@@ -50,6 +50,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command not in ("scenarios", "cluster", "export-ompl", "recover"):
         announce_compiling()
+    if args.command in ("compare", "play", "cluster"):  # long runs: Ctrl-C twice quits
+        from arena_planners.core.isolation import interrupt_once
+
+        interrupt_once()
     try:
         return args.func(args)
     except BrokenPipeError:  # the reader went away (arena scenarios | head): not an error
