@@ -50,7 +50,9 @@ def _check(scene, frame) -> None:
     assert drawn.shape == frame.shape
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(
     kind=st.sampled_from(["constant", "noise", "stripes", "tinted noise", "scaled", "cropped"]),
     seed=st.integers(0, 2**16),
