@@ -79,7 +79,7 @@ class ArenaEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         seed = 0 if seed is None else int(seed)
         scenario = self.scenario or generate(self.family, seed)
-        self.world = World(scenario, self.spec_robot, time_limit=self.time_limit)
+        self.world = World(scenario, time_limit=self.time_limit)  # the course's two robots
         self.agents = list(AGENTS)
         obs = {a: self._observe(a) for a in self.agents}
         return obs, {a: {} for a in self.agents}

@@ -18,7 +18,7 @@ from arena_planners import vision
 from arena_planners.arena.agents.agent import Agent
 from arena_planners.arena.agents.team import Team
 from arena_planners.arena.game.render import Camera, render
-from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.game.robot import course_robots
 from arena_planners.arena.game.world import Event, World
 from arena_planners.arena.match_spec import MAX_NOISE, STAGES, MatchSpec
 
@@ -139,12 +139,13 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
             f"plays ({MAX_MATCH_OBSTACLES}; the course has 1-3, the families at most 40). "
             "Plan on it instead (arena plan, a planning experiment): planning has no such limit"
         )
-    robot = RobotSpec()
-    world = World(scenario, robot, time_limit=spec.time_limit)
+    robots = course_robots()  # one body, each team's markers where its sprite has them
+    world = World(scenario, robots, time_limit=spec.time_limit)
     image = (0.0, 0.0, float(scenario.size[0]), float(scenario.size[1]))
+    period = spec.control_period
     sides = [
-        Agent("attacker", spec.attacker, "A", robot, spec.seed, spec.control_period, image),
-        Agent("hider", spec.hider, "B", robot, spec.seed + 1, spec.control_period, image),
+        Agent("attacker", spec.attacker, "A", robots["A"], spec.seed, period, image),
+        Agent("hider", spec.hider, "B", robots["B"], spec.seed + 1, period, image),
     ]
     log = _Log()
     log.poses(world)
@@ -154,8 +155,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
         # one perception from A's point of view serves both (B's view swaps own and
         # enemy); markers followed between full looks every vision_refresh s
         refresh = max(int(round(spec.vision_refresh / spec.control_period)), 1)
-        offsets = (robot.marker_front, robot.marker_rear)
-        tracker = vision.Tracker("A", marker_offsets=offsets, refresh=refresh)
+        tracker = vision.Tracker("A", specs=robots, refresh=refresh)
     tick = 0
     while world.outcome is None:
         keep = record and tick % frame_every == 0

@@ -487,7 +487,9 @@ def test_disc_blending():
 def test_robot_geometry():
     for _ in range(200):
         x, y, th = RNG.uniform(-50, 700), RNG.uniform(-50, 530), RNG.uniform(-4, 4)
-        args = (x, y, th, 70.0, 42.0, RNG.choice([0.0, -42.0]), 0.0, 80.0, 17.0, 640, 480, 3)
+        front, rear, front_lat, rear_lat = RNG.uniform([-2, 76, -2, -2], [3, 82, 2, 2])
+        ahead = RNG.choice([0.0, -42.0])
+        args = (x, y, th, 70.0, 42.0, ahead, front, rear, front_lat, rear_lat, 17.0, 640, 480, 3)
         fixed, centres, box = render_mod._robot_geometry(*args)
         fixed_ref, centres_ref, box_ref = render_mod.robot_geometry_reference(*args)
         assert np.array_equal(fixed, fixed_ref)

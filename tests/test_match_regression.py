@@ -3,7 +3,9 @@
 ``data/match_regression.json`` was recorded by the commit that added this file, before the
 agents moved into ``arena/agents/``, with ``python -m tests.test_match_regression``. The
 record is the code's own output, kept on purpose: moving and splitting modules must change
-no match. A change that means to alter how robots play re-records it, and says so.
+no match. A change that means to alter how robots play re-records it, and says so: it
+was re-recorded when each team got its own robot (the course's two marker layouts), which
+moved the poses vision sees by up to 2.5 px; every outcome stayed as it was.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ A leaf package: it imports none of ``planners``, ``control`` or ``arena``.
 import sys
 
 from arena_planners.core import kernel_cache as _kernel_cache
+from arena_planners.core.markers import MarkerLayout
 from arena_planners.vision.palette import Palette
 from arena_planners.vision.perception import perceive
 from arena_planners.vision.scene import KINDS, Scene, SceneObject
@@ -21,4 +22,4 @@ from arena_planners.vision.tracker import Tracker
 # package's cached kernels whenever any of its sources changed
 _kernel_cache.refresh(sys.modules[__name__])
 
-__all__ = ["KINDS", "Palette", "Scene", "SceneObject", "Tracker", "perceive"]
+__all__ = ["KINDS", "MarkerLayout", "Palette", "Scene", "SceneObject", "Tracker", "perceive"]

@@ -16,7 +16,7 @@ identifies it by colour as own marker, enemy marker or obstacle. Here, in that o
 3. Identify by colour and by context: a marker sits on a robot's grey body, an obstacle on
    the background. (Size alone cannot tell them apart: the ``cluttered`` family's obstacles
    are as small as markers.)
-4. Each robot's pose from its two markers and their offsets along the body axis.
+4. Each robot's pose from its two markers and where they sit on it (:mod:`core.markers`).
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from arena_planners.core.defaults import IMAGE_SIZE
+from arena_planners.core.markers import MarkerLayout, layouts
 from arena_planners.vision.discs import whole_discs
 from arena_planners.vision.grid import Grid, squared_norms
 from arena_planners.vision.illumination import fit_gain
@@ -56,16 +57,21 @@ def perceive(
     frame: np.ndarray,
     team: str = "A",
     palette: Palette | None = None,
-    marker_offsets: tuple[float, float] = (0.0, 80.0),
+    marker_offsets: tuple[float, float] | None = None,
+    specs=None,
 ) -> Scene:
     """Find every object in an RGB ``uint8`` frame ``(H, W, 3)`` and both robots' poses.
 
     ``team`` is the robot whose point of view this is (``own_*`` markers); the other team
-    in ``palette.markers`` is the enemy. ``marker_offsets`` are the front and rear markers'
-    distances from the pose point (the axle) along the body axis.
+    in ``palette.markers`` is the enemy. Each robot's pose comes from its markers with its
+    own layout (:class:`~vision.MarkerLayout`): ``specs`` maps each team to its robot (a
+    ``MarkerLayout`` or the arena's ``RobotSpec``); by default the course's two robots.
+    ``marker_offsets``, ``(front, rear)`` distances from the axle along the body axis,
+    gives both robots that one layout instead.
     """
     palette = palette or _DEFAULT_PALETTE
-    _check(frame, team, palette, marker_offsets)
+    _check_frame(frame)
+    markers = marker_layouts(team, palette, marker_offsets, specs)
     h, w = frame.shape[:2]
     classes = _classes(palette, team)
     coef = fit_gain(frame, palette.background)
@@ -117,8 +123,8 @@ def perceive(
         for i, d in enumerate(found)
     ]
     obstacles = [(d.x, d.y, d.r) for d in found if d.kind == "obstacle"]
-    self_pose, self_why = _pose(objects, "own", marker_offsets)
-    enemy_pose, enemy_why = _pose(objects, "enemy", marker_offsets)
+    self_pose, self_why = _pose(objects, "own", markers["own"])
+    enemy_pose, enemy_why = _pose(objects, "enemy", markers["enemy"])
     return Scene(
         team=team,
         size=(w, h),
@@ -288,13 +294,6 @@ class _Classes:
         return _Disc(x, y, r, kind, self.names[int(c)], mean)
 
 
-def _check(
-    frame: np.ndarray, team: str, palette: Palette, marker_offsets: tuple[float, float]
-) -> None:
-    _check_frame(frame)
-    _check_settings(team, palette, marker_offsets)
-
-
 def _check_frame(frame: np.ndarray) -> None:
     if not isinstance(frame, np.ndarray):
         raise ValueError(f"frame must be a numpy array, got {type(frame).__name__}")
@@ -306,13 +305,27 @@ def _check_frame(frame: np.ndarray) -> None:
         raise ValueError(f"frame is empty or too small: shape {frame.shape}")
 
 
-def _check_settings(team: str, palette: Palette, marker_offsets: tuple[float, float]) -> None:
+def marker_layouts(
+    team: str, palette: Palette, marker_offsets=None, specs=None
+) -> dict[str, MarkerLayout]:
+    """The marker layouts of ``team``'s own robot and of the enemy, as :func:`perceive`
+    takes them; an unknown team or a bad layout is an error that names it."""
     if team not in palette.markers:
         raise ValueError(f"unknown team {team!r}; the palette has {sorted(palette.markers)}")
-    if len(marker_offsets) != 2 or sum(marker_offsets) <= 0:
-        raise ValueError(
-            f"marker_offsets must be (front, rear) with front + rear > 0, got {marker_offsets!r}"
-        )
+    if marker_offsets is not None and specs is not None:
+        raise ValueError("give either marker_offsets (one layout for both robots) or specs")
+    enemy = next(t for t in palette.markers if t != team)
+    if marker_offsets is not None:
+        try:
+            one = MarkerLayout.of(tuple(marker_offsets))
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"marker_offsets must be (front, rear) with front + rear > 0, got "
+                f"{marker_offsets!r}"
+            ) from None
+        return {"own": one, "enemy": one}
+    by_team = layouts(specs, (team, enemy))
+    return {"own": by_team[team], "enemy": by_team[enemy]}
 
 
 # --- stage 2: coverage and circles at full resolution -------------------------------------
@@ -592,7 +605,7 @@ _PROBE = np.array(
 
 
 def _pose(
-    objects: list[SceneObject], side: str, offsets: tuple[float, float]
+    objects: list[SceneObject], side: str, layout: MarkerLayout
 ) -> tuple[np.ndarray | None, str]:
     fronts = [o.centroid for o in objects if o.kind == f"{side}_front"]
     rears = [o.centroid for o in objects if o.kind == f"{side}_rear"]
@@ -601,25 +614,22 @@ def _pose(
         return None, f"{who}: no marker seen"
     if not fronts or not rears:
         return None, f"{who}: {'front' if not fronts else 'rear'} marker not seen"
-    span = offsets[0] + offsets[1]
+    span = layout.span
     front, rear = min(
         ((a, b) for a in fronts for b in rears),
         key=lambda ab: abs(math.dist(ab[0], ab[1]) - span),
     )
-    return _axle_pose(front, rear, offsets, who)
+    return _axle_pose(front, rear, layout, who)
 
 
 def _axle_pose(
-    front: tuple[float, float], rear: tuple[float, float], offsets: tuple[float, float], who: str
+    front: tuple[float, float], rear: tuple[float, float], layout: MarkerLayout, who: str
 ) -> tuple[np.ndarray | None, str]:
-    """The pose of the robot whose markers are ``front`` and ``rear``: the axle between
-    them, the heading from rear to front; ``None`` when they are not ``offsets`` apart
+    """The pose of the robot whose markers are ``front`` and ``rear``
+    (:meth:`MarkerLayout.pose`); ``None`` when they are not the layout's span apart
     (within 25 %)."""
-    f_off, r_off = offsets
-    span = f_off + r_off
+    span = layout.span
     d = math.dist(front, rear)
     if abs(d - span) > 0.25 * span:
-        return None, f"{who}: its markers are {d:.1f} px apart, expected {span:g}"
-    x = (r_off * front[0] + f_off * rear[0]) / span  # the axle, between the markers
-    y = (r_off * front[1] + f_off * rear[1]) / span
-    return np.array([x, y, math.atan2(front[1] - rear[1], front[0] - rear[0])]), ""
+        return None, f"{who}: its markers are {d:.1f} px apart, expected {span:.4g}"
+    return layout.pose(front, rear), ""

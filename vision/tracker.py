@@ -39,8 +39,8 @@ from arena_planners.vision.perception import (
     _RING_BODY,
     _axle_pose,
     _check_frame,
-    _check_settings,
     _classes,
+    marker_layouts,
     mix_residual,
     perceive,
 )
@@ -55,22 +55,26 @@ class Tracker:
 
     ``track(frame)`` returns the :class:`~vision.Scene` that :func:`~vision.perceive` would
     (up to the illumination fit, refreshed on full looks only), faster; ``full_looks`` and
-    ``frames`` count how often it looked at the whole frame.
+    ``frames`` count how often it looked at the whole frame. ``marker_offsets`` and
+    ``specs`` (each team's robot, whose marker layout gives its pose) as :func:`perceive`
+    takes them.
     """
 
     def __init__(
         self,
         team: str = "A",
         palette: Palette | None = None,
-        marker_offsets: tuple[float, float] = (0.0, 80.0),
+        marker_offsets: tuple[float, float] | None = None,
         refresh: int = 30,
+        specs=None,
     ):
         if not (isinstance(refresh, int) and refresh >= 1):
             raise ValueError(f"refresh must be an integer >= 1 (frames), got {refresh!r}")
         self.team, self.palette = team, palette or _DEFAULT_PALETTE
-        self.marker_offsets, self.refresh = marker_offsets, refresh
-        _check_settings(team, self.palette, marker_offsets)
+        self.refresh = refresh
+        self._layouts = marker_layouts(team, self.palette, marker_offsets, specs)
         self._classes = _classes(self.palette, team)
+        self._enemy = next(t for t in self.palette.markers if t != team)
         self.frames = self.full_looks = 0
         self._last: Scene | None = None
         self._since = 0
@@ -94,7 +98,10 @@ class Tracker:
         ):
             scene = self._follow(frame, last)
         if scene is None:
-            scene = perceive(frame, self.team, self.palette, self.marker_offsets)
+            scene = perceive(
+                frame, self.team, self.palette, specs={self.team: self._layouts["own"],
+                self._enemy: self._layouts["enemy"]}
+            )  # fmt: skip
             self.full_looks += 1
             self._since = 0
             self._prepare(scene)
@@ -160,7 +167,7 @@ class Tracker:
             side: _axle_pose(
                 found[f].centroid,
                 found[r].centroid,
-                self.marker_offsets,
+                self._layouts[side],
                 "own robot" if side == "own" else "enemy robot",
             )
             for side, (f, r) in self._pairs.items()

@@ -24,7 +24,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from arena_planners.arena.game.robot import RobotSpec
+from arena_planners.arena.game.robot import RobotSpec, course_robots
 from arena_planners.arena.game.sprites import SPRITE_BEHIND, Sprites
 from arena_planners.core.defaults import IMAGE_SIZE
 from arena_planners.vision.palette import Palette
@@ -42,10 +42,10 @@ def course_sprites(
     obstacle_radii: dict[str, float] | None = None,
     size: tuple[int, int] = IMAGE_SIZE,
 ) -> Sprites:
-    """The course-style images for robots of ``specs`` (default: the course's robot) in
+    """The course-style images for robots of ``specs`` (default: the course's two) in
     ``palette``'s colours, an obstacle image per colour (of ``obstacle_radii``, default
     black 39.6 and 35.5 the others), and the background of an image of ``size``."""
-    specs = specs or {"A": RobotSpec(), "B": RobotSpec()}
+    specs = specs or course_robots()
     palette = palette or Palette()
     radii = obstacle_radii or {c: (39.6 if c == "black" else 35.5) for c in palette.obstacles}
     key = (
@@ -113,6 +113,8 @@ def robot_sprite(
     # its centre at (w / 2, h / 2) as the simulator places it
     ring = max(spec.ring_radius, spec.marker_radius)
     lateral = max(PLATE_WIDTH / 2, WHEEL_SIDE + WHEEL_SIZE[0] / 2, ring)
+    sideways = max(abs(spec.marker_front_lateral), abs(spec.marker_rear_lateral))
+    lateral = max(lateral, ring + sideways)
     ahead = max(PLATE_AHEAD, spec.marker_front + ring, WHEEL_SIZE[1] / 2) + SPRITE_BEHIND
     behind = max(PLATE_BEHIND, spec.marker_rear + ring) - SPRITE_BEHIND
     w = 2 * int(math.ceil(lateral + 3))
@@ -129,8 +131,12 @@ def robot_sprite(
         wheel = (np.abs(lat - side * WHEEL_SIDE) <= wl) & (np.abs(fwd) <= wf)
         img[wheel] = WHEEL_RGB
         inside |= wheel
-    for f_off, colour in ((spec.marker_front, markers[0]), (-spec.marker_rear, markers[1])):
-        d = np.hypot(lat, fwd - f_off)
+    places = (
+        (spec.marker_front, spec.marker_front_lateral, markers[0]),
+        (-spec.marker_rear, spec.marker_rear_lateral, markers[1]),
+    )
+    for f_off, l_off, colour in places:
+        d = np.hypot(lat - l_off, fwd - f_off)
         if spec.ring_radius > 0:
             ring = _coverage(d, spec.ring_radius)
             img = img * (1 - ring) + np.asarray(ring_rgb, float) * ring

@@ -30,6 +30,7 @@ from arena_planners.arena.game.images import (  # image files, read and written 
 from arena_planners.arena.game.sprites import Sprites, compose, draw_robots, static_layer
 from arena_planners.arena.game.world import World
 from arena_planners.core.geometry import rectangle_corners
+from arena_planners.core.markers import MarkerLayout
 from arena_planners.vision.palette import Palette
 
 _SHIFT = 4
@@ -102,13 +103,15 @@ def blend_disc_reference(img, cx, cy, r, red, green, blue) -> None:
     img[solid] = np.array([red, green, blue], dtype=np.uint8)
 
 
-def robot_geometry_reference(x, y, th, hl, hw, ahead, front, rear, r, w, h, margin):
-    """:func:`_robot_geometry`'s plain twin, from the shared geometry and :func:`_fixed`,
-    :func:`_disc` and :func:`_box`'s rules."""
+def robot_geometry_reference(
+    x, y, th, hl, hw, ahead, front, rear, front_lat, rear_lat, r, w, h, margin
+):
+    """:func:`_robot_geometry`'s plain twin, from the shared geometry, the marker layout
+    and :func:`_fixed`, :func:`_disc` and :func:`_box`'s rules."""
     corners = rectangle_corners(x, y, th, hl, hw, ahead)
     fixed = np.array([_fixed(px, py) for px, py in corners], dtype=np.int32)
-    c, s = math.cos(th), math.sin(th)
-    centres = [(x + front * c, y + front * s), (x - rear * c, y - rear * s)]
+    layout = MarkerLayout(front, rear, front_lat, rear_lat)
+    centres = [tuple(p.tolist()) for p in layout.points((x, y, th))]
     discs = tuple((round(px * _SCALE) / _SCALE, round(py * _SCALE) / _SCALE) for px, py in centres)
     xs = [px for px, _ in corners] + [px + d for px, _ in centres for d in (-r, r)]
     ys = [py for _, py in corners] + [py + d for _, py in centres for d in (-r, r)]
@@ -211,7 +214,8 @@ def _draw_moving(img: np.ndarray, world: World, palette: Palette) -> list[tuple]
         x, y, th = world.pose_tuple(team)
         fixed, discs, box = _robot_geometry(
             x, y, th, spec.length / 2, spec.width / 2, spec.axle_offset, spec.marker_front,
-            spec.marker_rear, spec.marker_radius, w, h, 3,
+            spec.marker_rear, spec.marker_front_lateral, spec.marker_rear_lateral,
+            spec.marker_radius, w, h, 3,
         )  # fmt: skip
         cv2.fillConvexPoly(img, fixed, palette.body, cv2.LINE_AA, _SHIFT)
         for (cx, cy), rgb in zip(discs, palette.markers[team], strict=True):
@@ -238,7 +242,7 @@ _rectangle_corners = njit(cache=True, nogil=True)(rectangle_corners)
 
 
 @njit(cache=True, nogil=True)
-def _robot_geometry(x, y, th, hl, hw, ahead, front, rear, r, w, h, margin):  # pragma: no cover
+def _robot_geometry(x, y, th, hl, hw, ahead, front, rear, front_lat, rear_lat, r, w, h, margin):  # noqa: E501  # pragma: no cover
     """A robot's body corners in OpenCV's fixed point (``(4, 2)`` int32, as :func:`_fixed`),
     its markers' centres snapped to 1/16 px (as :func:`_disc`), and the pixel box that
     holds them all (as :func:`_box`)."""
@@ -250,7 +254,9 @@ def _robot_geometry(x, y, th, hl, hw, ahead, front, rear, r, w, h, margin):  # p
         fixed[k, 0] = np.int32(np.rint((px - 0.5) * _SCALE))
         fixed[k, 1] = np.int32(np.rint((py - 0.5) * _SCALE))
         lo_x, hi_x, lo_y, hi_y = min(lo_x, px), max(hi_x, px), min(lo_y, py), max(hi_y, py)
-    fx, fy, bx, by = x + front * c, y + front * s, x - rear * c, y - rear * s
+    # each marker its distance ahead (behind) and to the right of the axle
+    fx, fy = x + front * c - front_lat * s, y + front * s + front_lat * c
+    bx, by = x - rear * c - rear_lat * s, y - rear * s + rear_lat * c
     lo_x, hi_x = min(lo_x, fx - r, bx - r), max(hi_x, fx + r, bx + r)
     lo_y, hi_y = min(lo_y, fy - r, by - r), max(hi_y, fy + r, by + r)
     discs = (

@@ -7,9 +7,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arena_planners.core.defaults import COURSE_MARKERS
 from arena_planners.core.geometry import rectangle_corners
+from arena_planners.core.markers import MarkerLayout
 
 TEAMS = ("A", "B")
+
+
+def course_robots() -> dict[str, RobotSpec]:
+    """The course's two robots, by team: what a world and a match play with by default."""
+    return {team: RobotSpec.course(team) for team in TEAMS}
+
 
 # The course's servos: pulse widths 1000..2000 us, neutral 1500.
 PW_MIN, PW_NEUTRAL, PW_MAX = 1000.0, 1500.0, 2000.0
@@ -24,14 +32,22 @@ class RobotSpec:
     ``length`` x ``width`` rectangle whose centre lies ``axle_offset`` ahead of the axle
     (negative: behind it; the course's robot reaches from 28 px ahead of its axle to 112 px
     behind it). Markers of radius ``marker_radius`` sit ``marker_front`` ahead of and
-    ``marker_rear`` behind the axle, each in a dark ring of outer radius ``ring_radius``
-    (0: no ring). :meth:`centred` is a robot centred on its axle, for comparison.
+    ``marker_rear`` behind the axle, ``marker_front_lateral`` and ``marker_rear_lateral``
+    to its right (a sprite's markers are seldom exactly on its centre line), each in a
+    dark ring of outer radius ``ring_radius`` (0: no ring); vision turns the markers it sees
+    into the axle's pose with this layout (:attr:`markers`).
+
+    :meth:`course` is the course's robot of team ``A`` or ``B`` (the two sprites' markers
+    sit differently), :meth:`from_sprite` one measured from a sprite image, :meth:`centred`
+    a robot centred on its axle, for comparison.
     """
 
     wheel_base: float = 121.0
     max_wheel_speed: float = 100.0
     marker_front: float = 0.0
     marker_rear: float = 80.0
+    marker_front_lateral: float = 0.0
+    marker_rear_lateral: float = 0.0
     marker_radius: float = 16.5
     ring_radius: float = 28.0
     length: float = 140.0
@@ -58,10 +74,24 @@ class RobotSpec:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"RobotSpec.{name} must be a positive number, got {value!r}")
-        for name in ["marker_front", "marker_rear", "laser_offset", "axle_offset", "ring_radius"]:
+        finite = [
+            "marker_front",
+            "marker_rear",
+            "marker_front_lateral",
+            "marker_rear_lateral",
+            "laser_offset",
+            "axle_offset",
+            "ring_radius",
+        ]
+        for name in finite:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value)):
                 raise ValueError(f"RobotSpec.{name} must be a finite number, got {value!r}")
+        if not self.marker_front + self.marker_rear > 0:
+            raise ValueError(
+                "RobotSpec: the front marker must lie ahead of the rear one (marker_front + "
+                f"marker_rear > 0), got {self.marker_front!r} and {self.marker_rear!r}"
+            )
         if not isinstance(self.shots, int) or self.shots < 0:
             raise ValueError(f"RobotSpec.shots must be an integer >= 0, got {self.shots!r}")
         if self.ring_radius < 0 or (self.ring_radius and self.ring_radius <= self.marker_radius):
@@ -74,6 +104,34 @@ class RobotSpec:
                 "RobotSpec.laser_offset must lie on the robot (within its circumscribed "
                 f"radius, {self.circumscribed_radius:.1f} px), got {self.laser_offset!r}"
             )
+
+    @classmethod
+    def course(cls, team: str, **changes) -> RobotSpec:
+        """The course's robot of ``team`` (``A`` or ``B``): the same body, each team's
+        markers where its sprite has them (:data:`~core.defaults.COURSE_MARKERS`)."""
+        if team not in COURSE_MARKERS:
+            raise ValueError(f"the course has robots {sorted(COURSE_MARKERS)}, not {team!r}")
+        front, front_lateral, rear, rear_lateral = COURSE_MARKERS[team]
+        figures = dict(
+            marker_front=front,
+            marker_front_lateral=front_lateral,
+            marker_rear=rear,
+            marker_rear_lateral=rear_lateral,
+        )
+        return cls(**{**figures, **changes})
+
+    @classmethod
+    def from_sprite(cls, path, **changes) -> RobotSpec:
+        """A robot whose markers are where a course-style sprite image at ``path`` draws
+        them (:func:`~arena.game.sprite_figures.sprite_figures`: the marker discs' centres
+        and radii, the dark rings' radius, from the image's centre and its picture-top,
+        which faces forward); ``changes`` set the other figures."""
+        from arena_planners.arena.game.sprite_figures import sprite_figures
+
+        figures = sprite_figures(path)
+        if figures["ring_radius"] and figures["ring_radius"] <= figures["marker_radius"]:
+            figures["ring_radius"] = 0.0
+        return cls(**{**figures, **changes})
 
     @classmethod
     def centred(cls, **changes) -> RobotSpec:
@@ -89,6 +147,19 @@ class RobotSpec:
             axle_offset=0.0,
         )
         return cls(**{**figures, **changes})
+
+    @property
+    def markers(self) -> MarkerLayout:
+        """Where the markers sit, as vision takes it."""
+        return MarkerLayout(
+            self.marker_front, self.marker_rear, self.marker_front_lateral, self.marker_rear_lateral
+        )
+
+    @property
+    def marker_heading_offset(self) -> float:
+        """How far the line from the rear to the front marker is turned from the heading,
+        rad (positive: towards the robot's right; the course's robots: 0.016 and 0.006)."""
+        return self.markers.heading_offset
 
     @property
     def circumscribed_radius(self) -> float:
@@ -127,10 +198,7 @@ class RobotSpec:
 
     def marker_points(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres of the front and rear markers at ``pose``."""
-        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        d = np.array([math.cos(th), math.sin(th)])
-        p = np.array([x, y])
-        return p + self.marker_front * d, p - self.marker_rear * d
+        return self.markers.points(pose)
 
     def laser_point(self, pose: np.ndarray) -> np.ndarray:
         """Where the laser sits at ``pose``."""

@@ -14,7 +14,7 @@ import numpy as np
 
 from arena_planners.arena.game.footprint import FootprintCollider, footprint_inside
 from arena_planners.arena.game.laser import BeamStop, cast
-from arena_planners.arena.game.robot import TEAMS, Command, RobotSpec
+from arena_planners.arena.game.robot import TEAMS, Command, RobotSpec, course_robots
 from arena_planners.arena.game.scenario import Scenario
 from arena_planners.control.kinematics import body_twist, integrate_twist
 
@@ -86,7 +86,9 @@ class _Motion:
 class World:
     """Two robots in a scenario; :meth:`step` advances both under their commands.
 
-    ``spec`` is one :class:`RobotSpec` for both robots or a dict ``{"A": ..., "B": ...}``.
+    ``spec`` is one :class:`RobotSpec` for both robots or a dict ``{"A": ..., "B": ...}``;
+    by default the course's two robots (:func:`~arena.game.robot.course_robots`: one body,
+    each team's markers where its sprite has them).
     The match ends on a hit, on a missed last shot, on out-of-bounds, or at ``time_limit``
     seconds of simulated time; :attr:`outcome` says which.
     """
@@ -97,7 +99,7 @@ class World:
         spec: RobotSpec | dict[str, RobotSpec] | None = None,
         time_limit: float = 60.0,
     ):
-        spec = RobotSpec() if spec is None else spec
+        spec = course_robots() if spec is None else spec
         self.specs = dict(spec) if isinstance(spec, dict) else {t: spec for t in TEAMS}
         if set(self.specs) != set(TEAMS):
             raise ValueError(f"spec: need one RobotSpec for each of {list(TEAMS)}")
