@@ -23,6 +23,8 @@ from arena_planners.core.geometry import segments_param
 TOL = 1e-7
 BACKENDS = ("fcl", "analytic")
 _HEIGHT = 2.0
+#: px: the side of the footprint checks' broad-phase cells
+_CELL = 32.0
 
 
 def _xy_transform(x: float, y: float, yaw: float = 0.0, lie_down: bool = False) -> fcl.Transform:
@@ -90,13 +92,21 @@ class CollisionChecker:
                 self._box = fcl.CollisionObject(
                     fcl.Box(float(footprint[0]), float(footprint[1]), _HEIGHT)
                 )
-                # the rectangle's circumscribed and inscribed radii about its centre
+                # the rectangle's circumscribed radius about its centre
                 self._outer = 0.5 * math.hypot(float(footprint[0]), float(footprint[1]))
-                self._inner = 0.5 * min(float(footprint[0]), float(footprint[1]))
                 self._each = [
                     (float(x), float(y), float(rad), obj)
                     for (x, y, rad), obj in zip(obstacles, self._objects, strict=True)
                 ]
+                self._half = (0.5 * float(footprint[0]), 0.5 * float(footprint[1]))
+                self._ahead = float(footprint[2]) if len(footprint) > 2 else 0.0
+                # the broad phase: per cell of the rectangle's centre, the obstacles that a
+                # rectangle centred in it can reach, filled in as poses visit the cells
+                self._cells: dict[tuple[int, int], tuple] = {}
+                # what each exact test reuses: the transform's arrays, moved in place, and
+                # the result (a fresh one after a hit: python-fcl appends contacts to it)
+                self._where, self._quat = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+                self._result = fcl.CollisionResult()
 
     # --- bounds -----------------------------------------------------------------------
 
@@ -175,33 +185,67 @@ class CollisionChecker:
             raise ValueError("pose_free needs a footprint=(length, width)")
         self.checks += 1
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        length, width = self.footprint[:2]
-        if len(self.footprint) > 2:  # the rectangle's centre, ahead of the pose point
-            x += self.footprint[2] * math.cos(th)
-            y += self.footprint[2] * math.sin(th)
-        c, s = abs(math.cos(th)), abs(math.sin(th))
-        ex, ey = 0.5 * (length * c + width * s), 0.5 * (length * s + width * c)
+        c, s = math.cos(th), math.sin(th)
+        if self._ahead:  # the rectangle's centre, ahead of the pose point
+            x += self._ahead * c
+            y += self._ahead * s
+        hl, hw = self._half
+        ac, as_ = abs(c), abs(s)
+        ex, ey = hl * ac + hw * as_, hl * as_ + hw * ac
         xmin, ymin, xmax, ymax = self.bounds
         if not (xmin + ex <= x <= xmax - ex and ymin + ey <= y <= ymax - ey):
             return False
-        # most obstacles are decided by two discs about the rectangle's centre: beyond the
-        # circumscribed one it is clear of them, within the inscribed one it is not; FCL
-        # decides the rest, the rectangle moved once and each near obstacle tested alone
-        near = []
-        for ox, oy, rad, obj in self._each:
-            d2 = (ox - x) * (ox - x) + (oy - y) * (oy - y)
-            if d2 > (rad + self._outer) ** 2:
+        key = (int(x // _CELL), int(y // _CELL))
+        near = self._cells.get(key)
+        if near is None:
+            near = self._cells[key] = self._cell(*key)
+        # the cheap tests decide most obstacles: beyond the circumscribed disc about the
+        # rectangle's centre (grown by the obstacle's radius) it is clear of them; in the
+        # rectangle's own frame, beyond its sides grown by the radius it is clear, and
+        # over one side (not at a corner) it is not. FCL decides the corners, the
+        # rectangle moved once and each such obstacle tested alone
+        corners = None
+        for ox, oy, far2, rad, obj in near:
+            dx, dy = ox - x, oy - y
+            if dx * dx + dy * dy > far2:
                 continue
-            if d2 < (rad + self._inner) ** 2:
+            u, v = abs(dx * c + dy * s), abs(dy * c - dx * s)
+            if u > hl + rad or v > hw + rad:
+                continue
+            if u <= hl or v <= hw:
                 return False
-            near.append(obj)
-        if not near:
+            if corners is None:
+                corners = [obj]
+            else:
+                corners.append(obj)
+        if corners is None:
             return True
-        self._box.setTransform(_xy_transform(x, y, th))
-        for obj in near:
-            if fcl.collide(self._box, obj, self._request, fcl.CollisionResult()):
+        self._place_box(x, y, th)
+        for obj in corners:
+            if fcl.collide(self._box, obj, self._request, self._result):
+                self._result = fcl.CollisionResult()
                 return False
         return True
+
+    def _cell(self, i: int, j: int) -> tuple:
+        """The obstacles a footprint centred in cell ``(i, j)`` can reach, each as
+        ``(x, y, far^2, r, fcl object)``: beyond ``far`` from its centre the footprint is
+        clear of it."""
+        x0, y0 = i * _CELL, j * _CELL
+        near = []
+        for ox, oy, rad, obj in self._each:
+            dx = max(x0 - ox, 0.0, ox - (x0 + _CELL))
+            dy = max(y0 - oy, 0.0, oy - (y0 + _CELL))
+            if dx * dx + dy * dy <= (rad + self._outer) ** 2:
+                near.append((ox, oy, (rad + self._outer) ** 2, rad, obj))
+        return tuple(near)
+
+    def _place_box(self, x: float, y: float, th: float) -> None:
+        """Move the footprint's box to ``(x, y, th)`` in place (no new transform)."""
+        self._where[0], self._where[1] = x, y
+        self._quat[0], self._quat[3] = math.cos(0.5 * th), math.sin(0.5 * th)
+        self._box.setTranslation(self._where)
+        self._box.setQuatRotation(self._quat)
 
     def _fcl_collides(self, obj: fcl.CollisionObject, tf: fcl.Transform | None) -> bool:
         if not self._objects:

@@ -131,3 +131,62 @@ def test_pose_free_is_the_rectangles_closed_form_on_random_poses(n):
         decided += 1
         assert c.pose_free((x, y, th)) == (min(gaps) > 0)
     assert decided > 2900
+
+
+def test_pose_free_agrees_with_the_closed_form_on_random_poses():
+    """The footprint check (its broad-phase cells, cheap rejections and FCL at the corners)
+    against the rectangle-disc distance in closed form, on poses drawn near the obstacles'
+    edges as well as anywhere; ambiguous within 1e-6 px of touching are left out."""
+    from arena_planners.core.geometry import rectangle_point_distance
+
+    rng = np.random.default_rng(7)
+    length, width, ahead = 140.0, 84.0, -42.0
+    for n in (1, 8, 40):
+        obs = np.column_stack([rng.uniform((0, 0), (640, 480), (n, 2)), rng.uniform(5, 40, n)])
+        c = CollisionChecker(obs, BOUNDS, 0.0, footprint=(length, width, ahead))
+        wide = rng.uniform((-20, -20, -4), (660, 500, 4), (3000, 3))
+        # ... and poses whose footprint edge passes close to an obstacle's rim
+        k = rng.integers(0, n, 3000)
+        th = rng.uniform(-4, 4, 3000)
+        rim = obs[k, :2] + (obs[k, 2:] + rng.uniform(0, 60, (3000, 1))) * np.column_stack(
+            [np.cos(th * 1.7), np.sin(th * 1.7)]
+        )
+        close = np.column_stack([rim, th])
+        decided = both = 0
+        for x, y, t in np.vstack([wide, close]):
+            cx, cy = x + ahead * math.cos(t), y + ahead * math.sin(t)
+            gaps = [
+                rectangle_point_distance(cx, cy, t, 70.0, 42.0, ox, oy) - r for ox, oy, r in obs
+            ]
+            ex = 70.0 * abs(math.cos(t)) + 42.0 * abs(math.sin(t))
+            ey = 70.0 * abs(math.sin(t)) + 42.0 * abs(math.cos(t))
+            margins = [cx - ex, 640 - ex - cx, cy - ey, 480 - ey - cy]
+            if min(abs(g) for g in gaps + margins) < 1e-6:
+                continue
+            expected = min(gaps) > 0 and min(margins) > 0
+            assert c.pose_free((x, y, t)) == expected, (n, x, y, t)
+            decided += 1
+            both += expected
+        assert decided > 5000 and 0 < both < decided  # free and blocked poses both tested
+
+
+def test_the_cheap_tests_leave_fcl_only_the_corners(monkeypatch):
+    """Machine-independent cost: FCL's exact test runs only where an obstacle lies off a
+    corner of the footprint, a small share of random poses."""
+    import fcl
+
+    from arena_planners.planners import collision
+
+    calls, collide = [], fcl.collide
+
+    def counted(*args):
+        calls.append(1)
+        return collide(*args)
+
+    monkeypatch.setattr(collision.fcl, "collide", counted, raising=True)
+    rng = np.random.default_rng(3)
+    obs = np.column_stack([rng.uniform((0, 0), (640, 480), (10, 2)), rng.uniform(5, 40, 10)])
+    c = CollisionChecker(obs, BOUNDS, 0.0, footprint=(140.0, 84.0, -42.0))
+    poses = rng.uniform((100, 100, -4), (540, 380, 4), (5000, 3))
+    free = sum(c.pose_free(p) for p in poses)
+    assert 0 < free < len(poses) and 0 < len(calls) < 0.1 * len(poses)

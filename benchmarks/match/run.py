@@ -1,6 +1,7 @@
 """Match speed and a first hit-rate table.
 
-Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--seeds 100]
+Run: ``python benchmarks/match/run.py [--speed] [--profile] [--hits] [--speed-seeds 20]
+[--long-seeds 3] [--profile-team truth|vision|mpc] [--seeds 100]
 [--family contested] [--workers 2] [--attackers asia rrtconnect] [--controllers pi mpc]
 [--perception vision] [--noise 8]``.
 
@@ -10,6 +11,12 @@ Run: ``python benchmarks/match/run.py [--speed] [--hits] [--speed-seeds 20] [--s
   0..``speed-seeds``-1, 60 s time limit (most end in a hit earlier; the simulated seconds
   and ticks are printed), with each stage's share of the wall time ("rest": the match loop
   itself). One core.
+  ``--speed`` also plays the long matches where nobody is hit early: robot B hiding
+  (``hide``, rrtconnect) from an A that wanders (``wander``, asia), 10 s on ``course``
+  seeds 0..``long-seeds``-1, so that the hider must keep moving, per perception x
+  controller (both teams alike).
+- ``--profile``: one such long match under cProfile (truth, PI unless ``--profile-team``
+  says ``vision`` or ``mpc``): the 25 functions with the most time of their own.
 - ``--hits``: attacker planners ``asia``, ``asia-segment``, ``rrtstar``, ``rrtconnect``
   against an ``idle``, a ``hide-report`` and a ``hide`` opponent, seeds 0..N-1 of the
   ``contested`` family (no line of fire at the start), 30 s matches, ground-truth
@@ -31,23 +38,53 @@ import numpy as np
 from arena_planners.arena.compare.metrics import wilson
 from arena_planners.arena.match import MatchSpec, Team, play
 
+HEADER = (
+    "| planner | perception | controller | simulated s | ticks | sim s per wall s "
+    "| ms per tick | render | vision | tactic | plan | control | physics | rest |"
+)
+SHARES = ("render", "vision", "tactic", "plan", "control", "physics", "rest")
+PERCEPTIONS = (("vision", 1.0), ("vision", 0.0), ("truth", 1.0))
 
-def speed(seeds: int = 20) -> None:
-    print(
-        "| planner | perception | controller | simulated s | ticks | sim s per wall s "
-        "| ms per tick | render | vision | tactic | plan | control | physics | rest |"
+
+def _label(perception: str, refresh: float) -> str:
+    if perception == "truth":
+        return perception
+    return "vision (tracker)" if refresh else "vision (every frame)"
+
+
+def _row(name: str, label: str, controller: str, specs: list[MatchSpec]) -> str:
+    """One table row: ``specs`` played one after another on this core."""
+    sim = wall = 0.0
+    ticks = 0
+    stages: dict[str, float] = {}
+    for spec in specs:
+        t = time.perf_counter()
+        result = play(spec)
+        wall += time.perf_counter() - t
+        sim += result.time
+        ticks += result.ticks
+        for k, v in result.timings.items():
+            stages[k] = stages.get(k, 0.0) + v
+    stages["rest"] = wall - sum(stages.values())
+    shares = " | ".join(f"{100 * stages[k] / wall:.0f}%" for k in SHARES)
+    return (
+        f"| {name} | {label} | {controller} | {sim:.0f} | {ticks} | "
+        f"{sim / wall:.1f} | {1e3 * wall / ticks:.2f} | {shares} |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def speed(seeds: int = 20, long_seeds: int = 3) -> None:
     # compiled kernels load (or compile) on first use: one short match first
     play(MatchSpec("course", 0, Team("attack", "asia"), Team("hide", "asia"), time_limit=1.0))
+    print("Quick matches (attack v hide, both teams alike, 60 s limit; most end in a hit):")
+    print()
+    print(HEADER)
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for planner in ("asia", "rrtconnect"):
-        for perception, refresh in (("vision", 1.0), ("vision", 0.0), ("truth", 1.0)):
+        for perception, refresh in PERCEPTIONS:
             for controller in ("pi", "mpc"):
-                sim = wall = 0.0
-                ticks = 0
-                stages: dict[str, float] = {}
-                for seed in range(seeds):
-                    spec = MatchSpec(
+                specs = [
+                    MatchSpec(
                         "course",
                         seed,
                         Team("attack", planner, controller, perception),
@@ -56,28 +93,52 @@ def speed(seeds: int = 20) -> None:
                         seed=seed,
                         vision_refresh=refresh,
                     )
-                    t = time.perf_counter()
-                    result = play(spec)
-                    wall += time.perf_counter() - t
-                    sim += result.time
-                    ticks += result.ticks
-                    for k, v in result.timings.items():
-                        stages[k] = stages.get(k, 0.0) + v
-                stages["rest"] = wall - sum(stages.values())
-                shares = " | ".join(
-                    f"{100 * stages[k] / wall:.0f}%"
-                    for k in ("render", "vision", "tactic", "plan", "control", "physics", "rest")
-                )
-                label = (
-                    perception
-                    if perception == "truth"
-                    else ("vision (tracker)" if refresh else "vision (every frame)")
-                )
-                print(
-                    f"| {planner} | {label} | {controller} | {sim:.0f} | {ticks} | "
-                    f"{sim / wall:.1f} | {1e3 * wall / ticks:.2f} | {shares} |",
-                    flush=True,
-                )
+                    for seed in range(seeds)
+                ]
+                label = _label(perception, refresh)
+                print(_row(planner, label, controller, specs), flush=True)
+    print()
+    print("Long matches (B hides from an A that wanders, 10 s: the hider keeps moving):")
+    print()
+    print(HEADER.replace("| planner |", "| teams |"))
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for perception, refresh in PERCEPTIONS:
+        for controller in ("pi", "mpc"):
+            specs = [
+                _long_match(seed, perception, controller, refresh) for seed in range(long_seeds)
+            ]
+            label = _label(perception, refresh)
+            print(_row("wander v hide", label, controller, specs), flush=True)
+
+
+def _long_match(seed: int, perception: str, controller: str, refresh: float = 1.0) -> MatchSpec:
+    """B hiding from an A that wanders: nobody is hit early, and the hider keeps moving."""
+    return MatchSpec(
+        "course",
+        seed,
+        Team("wander", "asia", controller, perception),
+        Team("hide", "rrtconnect", controller, perception),
+        time_limit=10.0,
+        seed=seed,
+        vision_refresh=refresh,
+    )
+
+
+def profile(team: str = "truth") -> None:
+    """One long match under cProfile: where the time of a tick goes, function by function."""
+    import cProfile
+    import pstats
+
+    perception = "vision" if team == "vision" else "truth"
+    controller = "mpc" if team == "mpc" else "pi"
+    spec = _long_match(0, perception, controller)
+    play(spec)  # compiled kernels first
+    profiler = cProfile.Profile()
+    profiler.enable()
+    result = play(spec)
+    profiler.disable()
+    print(f"course seed 0, wander v hide, {perception}, {controller}: {result.summary()}")
+    pstats.Stats(profiler).sort_stats("tottime").print_stats(25)
 
 
 def _one(args: tuple) -> tuple[str, str, int, object]:
@@ -159,6 +220,11 @@ def main() -> None:
     parser.add_argument("--speed", action="store_true")
     parser.add_argument("--hits", action="store_true")
     parser.add_argument("--speed-seeds", type=int, default=20, help="course seeds, --speed")
+    parser.add_argument(
+        "--long-seeds", type=int, default=3, help="course seeds of the long matches, --speed"
+    )
+    parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--profile-team", choices=("truth", "vision", "mpc"), default="truth")
     parser.add_argument("--seeds", type=int, default=100, help="seeds of the family, --hits")
     parser.add_argument("--family", default="contested", help="scenario family, --hits")
     parser.add_argument("--workers", type=int, default=2)
@@ -181,10 +247,12 @@ def main() -> None:
         help="camera noise, grey levels (with lighting 0.3 when above 0), --perception vision",
     )
     args = parser.parse_args()
-    if not (args.speed or args.hits):
+    if not (args.speed or args.hits or args.profile):
         args.speed = args.hits = True
+    if args.profile:
+        profile(args.profile_team)
     if args.speed:
-        speed(args.speed_seeds)
+        speed(args.speed_seeds, args.long_seeds)
     if args.hits:
         hits(
             args.seeds, args.workers, args.family, args.attackers, args.controllers,
