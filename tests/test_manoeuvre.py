@@ -150,9 +150,11 @@ def test_a_turn_not_found_is_not_planned_again_from_the_same_spot():
     class Unsolved:
         def plan(self, problem):
             calls.append(problem.goal)
-            return type("Plan", (), {"solved": False, "path": np.zeros((0, 3))})()
+            return type(
+                "Plan", (), {"solved": False, "path": np.zeros((0, 3)), "collision_checks": 100}
+            )()
 
-    manoeuvre.planner = Unsolved()
+    manoeuvre._planner = lambda budget: Unsolved()
     pose, none = np.array([320.0, 240.0, 0.0]), np.zeros((0, 3))
     assert not manoeuvre.turn(3.0, pose, 1.0, none, IMAGE) and len(calls) == 3
     assert not manoeuvre.turn(5.0, pose + [0.2, 0.0, 0.0], 1.0, none, IMAGE)
@@ -237,3 +239,32 @@ def test_course_seed_9_pins_no_one(controller, hider):
     result = play(MatchSpec("course", 9, *teams, time_limit=30.0, seed=9))
     assert result.outcome == "hit" and result.time < 10.0
     assert result.counts.collisions == 0
+
+
+def test_a_manoeuvre_not_found_fails_fast_and_is_not_sought_again():
+    """A call's budget is split between its goals (a failing search slows as it grows);
+    the same way on, asked again from the same spot, is not planned again."""
+    manoeuvre = Manoeuvre(SPEC, max_checks=9_000)
+    budgets, goals = [], []
+
+    class Unsolved:
+        def __init__(self, budget):
+            budgets.append(budget)
+
+        def plan(self, problem):
+            goals.append(problem.goal)
+            return type(
+                "Plan", (), {"solved": False, "path": np.zeros((0, 3)), "collision_checks": 3_000}
+            )()
+
+    manoeuvre._planner = Unsolved
+    pose, none = np.array([320.0, 240.0, 0.0]), np.zeros((0, 3))
+    path = np.array([[320.0, 240.0], [600.0, 240.0]])
+    assert not manoeuvre.plan(1.0, pose, path, none, IMAGE)
+    assert len(goals) == 3 and budgets == [3_000] * 3 and manoeuvre.failed == 1
+    assert not manoeuvre.plan(1.5, pose + [0.3, 0.0, 0.0], path, none, IMAGE)
+    assert len(goals) == 3  # the same way on from the same spot: not planned
+    assert not manoeuvre.plan(2.0, pose, path + [0.0, 40.0], none, IMAGE)
+    assert len(goals) == 6  # somewhere else to go: planned
+    # and the real planner's budget is a third of the call's
+    assert Manoeuvre(SPEC, max_checks=9_000).planner.max_checks == 3_000

@@ -38,10 +38,15 @@ _STILL_MOVE, _STILL_TURN = 1.0, 0.02
 class Manoeuvre:
     """One robot's planned way out of a tight spot, and its driving.
 
-    ``turning_radius`` (px) is the tightest arc planned, ``max_checks`` the plan's budget of
-    collision checks, ``reach`` how far along its path (px) the manoeuvre aims, ``timeout``
-    (s) how long driving one may take before it is given up. ``planned`` counts the
-    manoeuvres planned and driven.
+    ``turning_radius`` (px) is the tightest arc planned, ``max_checks`` the budget of
+    collision checks of one call to :meth:`plan` or :meth:`turn`, split evenly between
+    the (at most three) goals it tries: a search that fails grows ever slower (OMPL's
+    nearest neighbours under the Reeds-Shepp distance), and a way to another goal is
+    often quick to find, so a manoeuvre that cannot be found fails fast. ``reach`` is how
+    far along its path (px) the manoeuvre aims, ``timeout`` (s) how long driving one may
+    take before it is given up. A manoeuvre not found is not sought again from the same
+    pose, to the same place, among the same obstacles. ``planned`` counts the manoeuvres
+    planned and driven, ``failed`` the calls that found none.
     """
 
     def __init__(
@@ -53,20 +58,20 @@ class Manoeuvre:
         timeout: float = 12.0,
     ):
         self.spec = spec
+        self.max_checks = max_checks
+        self._params = dict(turning_radius=turning_radius, backend="fcl")
+        #: the planner of one goal: a third of the call's budget
         self.planner = planners.make(
-            "rrtconnect-reedsshepp",
-            turning_radius=turning_radius,
-            max_checks=max_checks,
-            backend="fcl",
+            "rrtconnect-reedsshepp", max_checks=max_checks // _ATTEMPTS, **self._params
         )
         self.reach, self.timeout = reach, timeout
         self.drive = control.DiffDrive(spec.wheel_base, spec.max_wheel_speed)
         self.follower: control.TwoWayFollower | None = None
-        self.planned = 0
+        self.planned = self.failed = 0
         self._until = -math.inf
         self._scene: tuple = ()
         self._still: tuple[float, float, float, float] | None = None  # pose, and since
-        self._no_turn: tuple | None = None  # pose, heading, obstacles of a turn not found
+        self._not_found: tuple | None = None  # pose, aim, obstacles of a manoeuvre not found
 
     def plan(
         self,
@@ -81,7 +86,11 @@ class Manoeuvre:
         ending facing ``end_heading`` if given): to the first pose along it, 80-230 px on
         or at its end, where the footprint fits (:func:`_goals`), trying at most three;
         whether one was found (then :meth:`command` drives it)."""
-        return self._plan(now, pose, _goals(path, self.reach, end_heading), obstacles, image)
+        end = np.asarray(path, dtype=float)[-1, :2]
+        aim = (float(end[0]), float(end[1]), math.nan if end_heading is None else end_heading)
+        return self._sought(
+            now, pose, aim, obstacles, image, lambda: _goals(path, self.reach, end_heading)
+        )
 
     def turn(
         self,
@@ -93,22 +102,32 @@ class Manoeuvre:
     ) -> bool:
         """Plan a many-point turn from ``pose`` to face ``heading``, where the robot stands
         or as near as the footprint fits (:func:`_turn_goals`): for a turn in place that
-        the obstacles or the image's edge forbid. Whether one was found (not tried again
-        from where one was not: the plans would spend their budgets for nothing)."""
+        the obstacles or the image's edge forbid. Whether one was found."""
+        x, y = float(pose[0]), float(pose[1])
+        return self._sought(
+            now, pose, (x, y, heading), obstacles, image, lambda: _turn_goals(x, y, heading)
+        )
+
+    def _sought(self, now, pose, aim: tuple, obstacles, image, goals) -> bool:
+        """Plan to ``goals()`` unless the last manoeuvre not found was this one: from the
+        same pose (within 1 px and 0.02 rad) to the same ``aim`` ``(x, y, heading)``
+        among the same obstacles (the plans would spend their budget for nothing)."""
         x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
         around = np.asarray(obstacles, dtype=float).reshape(-1, 3)
-        last = self._no_turn
+        last = self._not_found
         if (
             last is not None
             and math.hypot(x - last[0], y - last[1]) < _STILL_MOVE
             and abs(wrap_angle(theta - last[2])) < _STILL_TURN
-            and abs(wrap_angle(heading - last[3])) < _STILL_TURN
+            and math.hypot(aim[0] - last[3][0], aim[1] - last[3][1]) < _STILL_MOVE
+            and _same_heading(aim[2], last[3][2])
             and last[4].shape == around.shape
             and np.allclose(last[4], around, atol=_STILL_MOVE)
         ):
-            return False  # the same turn from the same pose among the same obstacles
-        found = self._plan(now, pose, _turn_goals(x, y, heading), around, image)
-        self._no_turn = None if found else (x, y, theta, heading, around.copy())
+            return False
+        found = self._plan(now, pose, goals(), around, image)
+        self._not_found = None if found else (x, y, theta, aim, around.copy())
+        self.failed += not found
         return found
 
     def _plan(self, now: float, pose: np.ndarray, goals, obstacles: np.ndarray, image) -> bool:
@@ -134,6 +153,7 @@ class Manoeuvre:
             if not checker.pose_free(goal):
                 continue
             attempts += 1
+            planner = self._planner(self.max_checks // _ATTEMPTS)
             problem = planners.Problem(
                 start=start,
                 goal=goal,
@@ -143,7 +163,7 @@ class Manoeuvre:
                 seed=int(round(now * 1000)) % 2**31,
                 footprint=footprint,
             )
-            result = self.planner.plan(problem)
+            result = planner.plan(problem)
             if result.solved and len(result.path) >= 2:
                 self.follower = control.TwoWayFollower(result.path[:, :3], self.drive)
                 self._until = now + self.timeout
@@ -152,6 +172,12 @@ class Manoeuvre:
                 self.planned += 1
                 return True
         return False
+
+    def _planner(self, budget: int):
+        """The planner with a budget of ``budget`` checks."""
+        if budget == self.planner.max_checks:
+            return self.planner
+        return planners.make("rrtconnect-reedsshepp", max_checks=budget, **self._params)
 
     def command(
         self, now: float, pose: np.ndarray, dt: float, moving: np.ndarray | None = None
@@ -253,6 +279,15 @@ _TURN_AROUND = (30.0, 60.0, 90.0)
 _TURNS = (0.0, *[sign * k * math.pi / 8 for k in range(1, 8) for sign in (1, -1)], math.pi)
 #: plans a manoeuvre tries before giving up (each spends up to its check budget)
 _ATTEMPTS = 3
+
+
+def _same_heading(a: float, b: float) -> bool:
+    """Whether two aimed headings are the same (``nan``: none), within 0.02 rad."""
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs(wrap_angle(a - b)) < _STILL_TURN
+
+
 #: px from the path's end that :func:`_goals` tries round it
 _AROUND = (30.0, 60.0)
 
