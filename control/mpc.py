@@ -273,7 +273,9 @@ class MPC(Controller):
             "f": cost,
             "g": ca.vertcat(*g),
         }
-        bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        # as CasADi's own matrices, converted once: lists would be converted on every
+        # solve (a sixth of its time)
+        bounds = {"lbx": ca.DM(lbx), "ubx": ca.DM(ubx), "lbg": ca.DM(lbg), "ubg": ca.DM(ubg)}
         if solver == "fatrop":
             opts = {
                 "expand": True,
