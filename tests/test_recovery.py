@@ -48,6 +48,30 @@ def test_clearance_against_sampled_outlines_and_fcl():
     assert clearance(SPEC, np.array([100.0, 100.0, 0.0]), np.zeros((0, 3))) == math.inf
 
 
+def test_clearance_and_edge_clearance_equal_their_plain_twins():
+    """The inlined forms against core.geometry's rectangle distance and extents, on many
+    discs, overlapping ones included (negative gaps: the depth)."""
+    from arena_planners.core.geometry import rectangle_extents, rectangle_point_distance
+
+    rng = np.random.default_rng(11)
+    obstacles = np.column_stack([rng.uniform((0, 0), (640, 480), (6, 2)), rng.uniform(5, 40, 6)])
+    signs = set()
+    for _ in range(2000):
+        pose = np.array([*rng.uniform((0, 0), (640, 480)), rng.uniform(-4, 4)])
+        cx, cy = SPEC.footprint_centre(pose)
+        twin = min(
+            rectangle_point_distance(cx, cy, pose[2], 70.0, 42.0, ox, oy) - r
+            for ox, oy, r in obstacles
+        )
+        assert clearance(SPEC, pose, obstacles) == pytest.approx(twin, abs=1e-9)
+        assert clearance(SPEC, pose, [tuple(o) for o in obstacles]) == pytest.approx(twin)
+        signs.add(twin > 0)
+        ex, ey = rectangle_extents(pose[2], 70.0, 42.0)
+        edge = min(cx - ex, 640 - cx - ex, cy - ey, 480 - cy - ey)
+        assert edge_clearance(SPEC, pose, IMAGE) == pytest.approx(edge, abs=1e-9)
+    assert signs == {True, False}
+
+
 def test_edge_clearance_closed_form():
     # axis-aligned at (150, 100): the footprint reaches x 38..178, y 58..142
     assert edge_clearance(SPEC, np.array([150.0, 100.0, 0.0]), IMAGE) == pytest.approx(38.0)

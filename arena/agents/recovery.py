@@ -20,7 +20,7 @@ import numpy as np
 
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.control import body_twist, integrate, integrate_twist
-from arena_planners.core.geometry import rectangle_extents, rectangle_point_distance, wrap_angle
+from arena_planners.core.geometry import wrap_angle
 
 EDGE_SAFE = 1.0  # px a robot's own commands keep its footprint inside the image
 
@@ -175,20 +175,36 @@ def edge_clearance(spec: RobotSpec, pose, image: tuple[float, float, float, floa
     """How far the footprint at ``pose`` lies inside the ``image`` ``(xmin, ymin, xmax,
     ymax)``, px (negative: partly outside)."""
     theta = float(pose[2])
-    x, y = spec.footprint_centre(pose)
-    ex, ey = rectangle_extents(theta, spec.length / 2, spec.width / 2)
+    c, s = math.cos(theta), math.sin(theta)
+    x, y = float(pose[0]) + spec.axle_offset * c, float(pose[1]) + spec.axle_offset * s
+    hl, hw = spec.length / 2, spec.width / 2
+    ex, ey = hl * abs(c) + hw * abs(s), hl * abs(s) + hw * abs(c)  # rectangle_extents
     return min(x - ex - image[0], image[2] - x - ex, y - ey - image[1], image[3] - y - ey)
 
 
-def clearance(spec: RobotSpec, pose: np.ndarray, obstacles: np.ndarray) -> float:
+def clearance(spec: RobotSpec, pose, obstacles) -> float:
     """The footprint's smallest gap at ``pose`` to a disc of ``obstacles`` ``(N, 3)``, px
-    (negative: overlapping; ``inf`` with no obstacles)."""
+    (negative: overlapping; ``inf`` with no obstacles). The safety layers and the tactics
+    ask it thousands of times a match: the heading's sine and cosine are taken once, and
+    each disc's distance is :func:`~core.geometry.rectangle_point_distance` inlined."""
     theta = float(pose[2])
-    x, y = spec.footprint_centre(pose)
+    c, s = math.cos(theta), math.sin(theta)
+    x, y = float(pose[0]) + spec.axle_offset * c, float(pose[1]) + spec.axle_offset * s
     hl, hw = spec.length / 2, spec.width / 2
+    if isinstance(obstacles, np.ndarray):
+        rows = obstacles.reshape(-1, 3).tolist()
+    else:
+        rows = np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist()
     gap = math.inf
-    for ox, oy, r in np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist():
-        gap = min(gap, rectangle_point_distance(x, y, theta, hl, hw, ox, oy) - r)
+    for ox, oy, r in rows:
+        dx, dy = ox - x, oy - y
+        du, dv = abs(dx * c + dy * s) - hl, abs(dy * c - dx * s) - hw
+        if du > 0.0 and dv > 0.0:
+            d = math.hypot(du, dv)
+        else:
+            d = du if du > dv else dv  # inside, or beside a side: the nearer side's gap
+        if d - r < gap:
+            gap = d - r
     return gap
 
 
