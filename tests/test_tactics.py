@@ -321,3 +321,35 @@ def test_the_attacker_aims_at_an_exposed_part_of_the_footprint():
             assert stop.cause == "robot"
     with pytest.raises(ValueError, match="aim_at"):
         tactics.make("attack", aim_at="wheels")
+
+
+def test_a_turn_in_place_is_judged_as_every_sampled_pose_would_judge_it():
+    """The attacker's turn check skips the sampled headings a pose's room vouches for; it
+    gives the answer of looking at every one (its plain twin)."""
+    from arena_planners.arena.agents import attack as attack_module
+
+    rng = np.random.default_rng(21)
+    tactic = tactics.make("attack")
+    image = (0.0, 0.0, 640.0, 480.0)
+    answers = set()
+    for _ in range(400):
+        n = int(rng.integers(1, 4))
+        obstacles = np.column_stack(
+            [rng.uniform((60, 60), (580, 420), (n, 2)), rng.uniform(20, 40, n)]
+        )
+        own = np.array([*rng.uniform((120, 120), (520, 360)), rng.uniform(-3, 3)])
+        obs = observation(own, [600.0, 60.0, 0.0], obstacles)
+        heading = float(rng.uniform(-3, 3))
+        turn = attack_module.wrap_angle(heading - own[2])
+        steps = max(int(math.ceil(abs(turn) / attack_module._TURN_STEP)), 1)
+        twin = all(
+            min(
+                clearance(SPEC, (own[0], own[1], own[2] + turn * k / steps), obstacles),
+                edge_clearance(SPEC, (own[0], own[1], own[2] + turn * k / steps), image),
+            )
+            >= attack_module._TURN_MARGIN
+            for k in range(steps + 1)
+        )
+        assert tactic._turn_free(obs, heading) == twin
+        answers.add(twin)
+    assert answers == {True, False}

@@ -198,11 +198,20 @@ class Attack(Tactic):
         image = (0.0, 0.0, float(w), float(h))
         turn = wrap_angle(heading - theta)
         steps = max(int(math.ceil(abs(turn) / _TURN_STEP)), 1)
-        for k in range(steps + 1):
+        # turning by d rad moves no point of the footprint more than R d (R its
+        # circumscribed radius about the axle), so no gap shrinks faster: the poses sampled
+        # next that a pose's room already vouches for are not looked at (the same answer)
+        swing = self.spec.circumscribed_radius * abs(turn) / steps
+        obstacles = np.asarray(obs.obstacles, dtype=float).reshape(-1, 3).tolist()
+        k = 0
+        while k <= steps:
             pose = (x, y, theta + turn * k / steps)
-            room = clearance(self.spec, pose, obs.obstacles)
-            if min(room, edge_clearance(self.spec, pose, image)) < _TURN_MARGIN:
+            room = min(
+                clearance(self.spec, pose, obstacles), edge_clearance(self.spec, pose, image)
+            )
+            if room < _TURN_MARGIN:
                 return False
+            k += max(int((room - _TURN_MARGIN) / swing - 1e-9), 1) if swing > 0 else steps + 1
         return True
 
     def _lands(self, obs: Observation, laser: tuple[float, float], angle: float) -> bool:

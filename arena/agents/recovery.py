@@ -183,7 +183,8 @@ def edge_clearance(spec: RobotSpec, pose, image: tuple[float, float, float, floa
 
 
 def clearance(spec: RobotSpec, pose, obstacles) -> float:
-    """The footprint's smallest gap at ``pose`` to a disc of ``obstacles`` ``(N, 3)``, px
+    """The footprint's smallest gap at ``pose`` to a disc of ``obstacles`` (``(N, 3)``, or
+    a list of ``(x, y, r)`` rows), px
     (negative: overlapping; ``inf`` with no obstacles). The safety layers and the tactics
     ask it thousands of times a match: the heading's sine and cosine are taken once, and
     each disc's distance is :func:`~core.geometry.rectangle_point_distance` inlined."""
@@ -193,6 +194,8 @@ def clearance(spec: RobotSpec, pose, obstacles) -> float:
     hl, hw = spec.length / 2, spec.width / 2
     if isinstance(obstacles, np.ndarray):
         rows = obstacles.reshape(-1, 3).tolist()
+    elif isinstance(obstacles, list) and all(len(row) == 3 for row in obstacles):
+        rows = obstacles  # rows x, y, r already
     else:
         rows = np.asarray(obstacles, dtype=float).reshape(-1, 3).tolist()
     gap = math.inf
