@@ -8,7 +8,9 @@ path (``(K, 2)``), sampled at the speed the robot can drive.
 Measured with ``benchmarks/control/run.py``, what makes it fast and well behaved:
 
 - the NLP is built once, with the state, the reference and the obstacles as parameters
-  (``set_obstacles`` changes them without a rebuild; unused obstacle slots sit far away);
+  (``set_obstacles`` changes them without a rebuild; unused obstacle slots sit far away),
+  and its solver is shared by every controller of the process that solves the same NLP
+  (a sweep's matches build it once, not once per team and match);
 - every solve is warm-started from the previous one shifted by a step, duals included;
 - positions are scaled to hundreds of pixels and wheel speeds to [-1, 1];
 - for fatrop, variables are stage-ordered and each gap ``x[k+1] - F(x[k], u[k])`` comes
@@ -37,6 +39,10 @@ from arena_planners.core.defaults import ROBOT_RADIUS
 from arena_planners.core.geometry import disc_free, segments_param, tangent_rays
 
 SCALE = 100.0  # px per NLP unit
+#: the solvers built in this process, by solver, obstacle slots and every figure of the
+#: NLP (:meth:`MPC._nlp_key`); CasADi's solvers keep no state between calls (the warm
+#: start is an argument), so controllers share them
+_BUILT: dict[tuple, tuple[ca.Function, dict]] = {}
 SOLVERS = ("fatrop", "ipopt")
 _FAR = -1.0e3  # where unused obstacle slots sit (NLP units)
 
@@ -110,7 +116,7 @@ class MPC(Controller):
         self.max_iter = max_iter
         self.fatrop_tol = float(fatrop_tol)
         self.drive = DiffDrive(wheel_base, max_wheel_speed)
-        self._solvers: dict[tuple[str, int], tuple[ca.Function, dict]] = {}
+        self._solvers: dict[tuple, tuple[ca.Function, dict]] = {}
         self._active_solver = solver
         self.set_obstacles(np.zeros((0, 3)) if obstacles is None else obstacles)
         self.stats = {
@@ -121,6 +127,7 @@ class MPC(Controller):
             "solve_times": [],
             "iterations": [],
             "solver": solver,
+            "builds": 0,  # NLPs this controller built (none when another had built it)
         }
         self.reset()
 
@@ -303,19 +310,31 @@ class MPC(Controller):
         return ca.nlpsol("mpc", solver, nlp, opts), bounds
 
     def _get(self, solver: str, m: int) -> tuple[ca.Function, dict]:
-        """The solver for ``m`` obstacle slots, built on first use (a few per controller:
-        fewer slots solve faster when few obstacles are near)."""
-        key = (solver, m)
+        """The solver for ``m`` obstacle slots (fewer slots solve faster when few obstacles
+        are near), built on first use and then shared by every controller of this process
+        with the same NLP (:data:`_BUILT`): a sweep's matches build each once."""
+        key = (solver, m, *self._nlp_key())
         if key not in self._solvers:
-            try:
-                self._solvers[key] = self._build(solver, m)
-            except RuntimeError:
-                if solver == "ipopt":
-                    raise
-                self._active_solver = "ipopt"  # fatrop not usable here: fall back for good
-                self.stats["solver"] = "ipopt"
-                return self._get("ipopt", m)
+            if key not in _BUILT:
+                try:
+                    _BUILT[key] = self._build(solver, m)
+                except RuntimeError:
+                    if solver == "ipopt":
+                        raise
+                    self._active_solver = "ipopt"  # fatrop not usable here: fall back for good
+                    self.stats["solver"] = "ipopt"
+                    return self._get("ipopt", m)
+                self.stats["builds"] += 1
+            self._solvers[key] = _BUILT[key]
         return self._solvers[key]
+
+    def _nlp_key(self) -> tuple:
+        """Every figure :meth:`_build` reads: two controllers that agree on them solve the
+        same NLP, and may share its solver."""
+        return (
+            self.horizon, self.step, self.wheel_base, self.max_wheel_speed, self.w_track,
+            self.w_terminal, self.w_input, self.w_heading, self.max_iter, self.fatrop_tol,
+        )  # fmt: skip
 
     def _slots(self, pose: np.ndarray) -> int:
         """Obstacle slots for this tick: a power of two >= the obstacles within reach of the

@@ -169,6 +169,25 @@ def test_mpc_obstacles_follow_what_vision_sees():
         mpc.set_obstacles([[1.0, 2.0]])
 
 
+def test_controllers_of_the_same_nlp_share_its_solver_and_steer_alike():
+    from arena_planners.control import mpc as mpc_module
+
+    first = control.make("mpc", obstacles=OBSTACLE, horizon=13)
+    second = control.make("mpc", obstacles=OBSTACLE, horizon=13)
+    other = control.make("mpc", obstacles=OBSTACLE, horizon=14)
+    mpc_module._BUILT.clear()
+    pose, target = (100.0, 240.0, 0.0), (540.0, 240.0)
+    a = first.command(pose, target, 0.05)
+    b = second.command(pose, target, 0.05)
+    c = other.command(pose, target, 0.05)
+    assert first.stats["builds"] == 1 and second.stats["builds"] == 0  # built once
+    assert other.stats["builds"] == 1  # another NLP: its own
+    assert a == b  # sharing the solver changes nothing (no state is kept in it)
+    shared = {id(f) for f, _ in first._solvers.values()}
+    assert shared == {id(f) for f, _ in second._solvers.values()}
+    assert c != a
+
+
 def test_mpc_failed_solve_falls_back_and_is_counted():
     mpc = control.make("mpc", obstacles=OBSTACLE, solver="ipopt", max_iter=1)
     left, right = mpc.command((100.0, 240.0, 0.0), (540.0, 240.0), 0.05)

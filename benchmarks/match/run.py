@@ -74,8 +74,11 @@ def _row(name: str, label: str, controller: str, specs: list[MatchSpec]) -> str:
 
 
 def speed(seeds: int = 20, long_seeds: int = 3) -> None:
-    # compiled kernels load (or compile) on first use: one short match first
-    play(MatchSpec("course", 0, Team("attack", "asia"), Team("hide", "asia"), time_limit=1.0))
+    # compiled kernels load (or compile) on first use: short matches first, one through
+    # vision and one through the truth
+    for perception in ("vision", "truth"):
+        teams = (Team("attack", "asia", "mpc", perception), Team("hide", "asia", "pi", perception))
+        play(MatchSpec("course", 0, *teams, time_limit=1.0))
     print("Quick matches (attack v hide, both teams alike, 60 s limit; most end in a hit):")
     print()
     print(HEADER)
