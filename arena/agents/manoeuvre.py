@@ -53,7 +53,7 @@ class Manoeuvre:
         self,
         spec: RobotSpec,
         turning_radius: float = 45.0,
-        max_checks: int = 30_000,
+        max_checks: int = 18_000,
         reach: tuple[float, ...] = (150.0, 110.0, 190.0, 230.0, 80.0),
         timeout: float = 12.0,
     ):
