@@ -183,3 +183,20 @@ def test_bad_sprite_folders_name_the_problem(tmp_path):
     world = World(generate("course", 0))
     with pytest.raises(ValueError, match="unknown style"):
         render(world, style="oil")
+
+
+def test_a_sprite_cut_to_what_it_draws_draws_the_same_frames():
+    """Robots are drawn from their sprites cut down to what they draw: the same pixels as
+    the whole sprite, wide transparent margins and all."""
+    sprites = plain_sprites()
+    padded = {t: np.pad(img, ((30, 24), (17, 40), (0, 0))) for t, img in sprites.robots.items()}
+    cut = sp.Sprites(sprites.background, padded, sprites.obstacles)
+    whole = sp.Sprites(sprites.background, padded, sprites.obstacles)
+    for team, img in padded.items():  # the whole sprite, its centre where it is
+        whole.__dict__.setdefault("_crops", {})[team] = (img, img.shape[1] / 2, img.shape[0] / 2)
+    assert cut.robot_crop("A")[0].shape < padded["A"].shape
+    for _ in range(20):
+        a = (*RNG.uniform((60, 60), (580, 420)), RNG.uniform(-4, 4))
+        b = (*RNG.uniform((60, 60), (580, 420)), RNG.uniform(-4, 4))
+        world = world_at(a, b, [(320.5, 100.5, 7.0)], ["blue"])
+        assert np.array_equal(sp.compose(world, cut), sp.compose(world, whole))

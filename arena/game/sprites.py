@@ -38,6 +38,8 @@ SPRITE_BEHIND, HALF_TURN = 37.0, 3.14159 / 2
 LASER_RGB = (0, 255, 0)
 
 _FILES = ("background", "robot_A", "robot_B")
+#: px of transparent black a robot's sprite keeps round what it draws, cut down
+_CROP_MARGIN = 4
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,27 @@ class Sprites:
             {"A": images["robot_A"], "B": images["robot_B"]},
             obstacles,
         )
+
+    def robot_crop(self, team: str) -> tuple[np.ndarray, float, float]:
+        """``team``'s sprite cut down to what it draws with :data:`_CROP_MARGIN` px of
+        transparent black round it, and where the sprite's centre lies in the cut: drawn
+        from it, every frame is the same, pixel for pixel (a pixel whose samples are all
+        black is not drawn, and the outline's band lies well inside the cut), at half the
+        work (the course's own sprites are mostly transparent margin)."""
+        crops = self.__dict__.setdefault("_crops", {})  # (a frozen dataclass's own cache)
+        if team not in crops:
+            img = self.robots[team]
+            h, w = img.shape[:2]
+            rows, cols = np.nonzero(img.any(axis=2))
+            if len(rows) == 0:
+                crops[team] = (img, 0.5 * w, 0.5 * h)
+            else:
+                j0, i0 = max(rows.min() - _CROP_MARGIN, 0), max(cols.min() - _CROP_MARGIN, 0)
+                j1 = min(rows.max() + _CROP_MARGIN + 1, h)
+                i1 = min(cols.max() + _CROP_MARGIN + 1, w)
+                cut = np.ascontiguousarray(img[j0:j1, i0:i1])
+                crops[team] = (cut, 0.5 * w - i0, 0.5 * h - j0)
+        return crops[team]
 
     def save(self, folder: str | Path) -> None:
         """Write the images as the course's BMP files into ``folder``."""
@@ -135,12 +158,12 @@ def draw_robots(out: np.ndarray, world, sprites: Sprites, player: str = "A") -> 
     other = "B" if player == "A" else "A"
     for team in (other, player):
         xs, ys, ths = _sim_pose(world.pose(team), h)
-        img = sprites.robots[team]
+        img, ia, ja = sprites.robot_crop(team)
         _draw(
             img,
             ths - HALF_TURN,
-            0.5 * img.shape[1],
-            0.5 * img.shape[0],
+            ia,
+            ja,
             sprites.background,
             xs - SPRITE_BEHIND * math.cos(ths),
             ys - SPRITE_BEHIND * math.sin(ths),
