@@ -1,6 +1,6 @@
-"""Footprint checks per second: ``CollisionChecker.pose_free`` (two discs about the
-rectangle's centre decide most obstacles, FCL the rest, each near obstacle alone) against
-FCL's broad phase over every obstacle for every check, on the same random poses in one run.
+"""Footprint checks per second: ``CollisionChecker.pose_free`` (a broad phase of cells,
+cheap rejections, FCL only for obstacles off the footprint's corners) against FCL's broad
+phase over every obstacle for every check, on the same random poses in one run.
 
     python benchmarks/planners/footprint_checks.py [--poses 20000] [--repeats 5]
 
