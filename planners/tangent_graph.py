@@ -138,7 +138,7 @@ class TangentGraph(Planner):
         start = (float(problem.start[0]), float(problem.start[1]))
         goal = (float(problem.goal[0]), float(problem.goal[1]))
         deadline = time.perf_counter() + problem.time_limit
-        graph = self._build(start, goal, discs, checker, deadline)
+        graph = self._build([start, goal], discs, checker, deadline)
         if graph is None:
             return failed_plan(
                 "timeout",
@@ -174,11 +174,41 @@ class TangentGraph(Planner):
             collision_checks=checks,
         )
 
+    def reachable(self, problem: Problem, points) -> list[bool]:
+        """Which of ``points`` (``(x, y)`` each) the robot can reach from ``problem``'s
+        start: each is free and in the start's part of the free space. One graph holds the
+        start and every point (each reaches the start through it exactly when its own
+        problem's graph joins them: both say whether they share a component of the free
+        space), so asking about many points costs about one plan, not one each."""
+        checker = self.checker(problem)
+        discs = problem.obstacles.copy()
+        discs[:, 2] += problem.robot_radius
+        xmin, ymin, xmax, ymax = problem.cspace_bounds
+        ends, where = [(float(problem.start[0]), float(problem.start[1]))], []
+        for x, y in ((float(p[0]), float(p[1])) for p in points):
+            inside = xmin <= x <= xmax and ymin <= y <= ymax
+            clear = all(math.hypot(x - cx, y - cy) - r >= -1e-9 for cx, cy, r in discs.tolist())
+            where.append(len(ends) if inside and clear else -1)
+            if inside and clear:
+                ends.append((x, y))
+        if len(ends) == 1:
+            return [False] * len(where)
+        graph = self._build(ends, discs, checker, math.inf)
+        seen, todo = {0}, [0]
+        while todo:
+            for v, _, _ in graph.edges[todo.pop()]:
+                if v not in seen:
+                    seen.add(v)
+                    todo.append(v)
+        return [k >= 0 and k in seen for k in where]
+
     def _build(
-        self, start, goal, discs: np.ndarray, checker: CollisionChecker, deadline: float
+        self, ends: list, discs: np.ndarray, checker: CollisionChecker, deadline: float
     ) -> _Graph | None:
-        """The graph, or ``None`` when its segments are not all checked by ``deadline``."""
-        points, angle_of = [start, goal], [0.0, 0.0]
+        """The graph of the start ``ends[0]`` and the goals ``ends[1:]`` (one for a plan,
+        nodes 0 and 1), or ``None`` when its segments are not all checked by
+        ``deadline``."""
+        points, angle_of = list(ends), [0.0] * len(ends)
         on_disc: list[list[int]] = [[] for _ in discs]
 
         def node(i: int, a: float) -> int:
@@ -189,8 +219,8 @@ class TangentGraph(Planner):
             on_disc[i].append(len(points) - 1)
             return len(points) - 1
 
-        segments: list[tuple[int, int]] = [(0, 1)]
-        for k, p in ((0, start), (1, goal)):
+        segments: list[tuple[int, int]] = [(0, k) for k in range(1, len(ends))]
+        for k, p in enumerate(ends):
             segments += [(k, node(i, a)) for i, a in _point_tangents(p, discs)]
         step = 0.0  # s: the last step's time; none begins that would end past the deadline
         for i in range(len(discs)):  # n^2 / 2 pairs: a deadline between discs

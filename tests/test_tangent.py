@@ -108,3 +108,58 @@ def test_the_tangent_graph_keeps_to_its_time_limit():
     assert plan.status == "timeout" and "within the time limit" in plan.reason
     full = planners.make("tangent").plan(quick.replace(time_limit=120.0))
     assert full.solved
+
+
+def test_reachable_answers_as_one_plan_per_point_would():
+    """One graph for many points says of each what its own exact plan says: solved or
+    not (points in obstacles or out of bounds are not reachable)."""
+    rng = np.random.default_rng(8)
+    tangent = planners.make("tangent")
+    both = set()
+    for _ in range(25):
+        n = int(rng.integers(3, 9))
+        obs = np.column_stack([rng.uniform((60, 60), (580, 420), (n, 2)), rng.uniform(30, 70, n)])
+        start = rng.uniform((45, 45), (595, 435))
+        if np.any(np.hypot(*(obs[:, :2] - start).T) < obs[:, 2] + 45):
+            continue
+        problem = Problem(start=start, goal=start, obstacles=obs, robot_radius=45.0)
+        points = rng.uniform((0, 0), (640, 480), (20, 2))
+        got = tangent.reachable(problem, points)
+        for p, ok in zip(points, got, strict=True):
+            try:
+                one = tangent.plan(problem.replace(goal=p)).solved
+            except ValueError:  # in an obstacle or out of bounds
+                one = False
+            assert ok == one
+            both.add(ok)
+    assert both == {True, False}
+
+
+def test_the_navigation_fallback_goes_to_the_nearest_reachable_ring_point():
+    """Against its plain twin (an exact plan to each ring point in turn): the same plan."""
+    from arena_planners.arena.agents.navigation import fallback_plan
+
+    def twin(problem):
+        exact = planners.make("tangent")
+        gx, gy = problem.goal[:2]
+        for r in np.arange(20.0, 400.0, 20.0):
+            ring = [(gx + r * math.cos(a), gy + r * math.sin(a))
+                    for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)]  # fmt: skip
+            for c in sorted(ring, key=lambda c: math.dist(c, problem.start[:2])):
+                try:
+                    plan = exact.plan(problem.replace(goal=np.array(c)))
+                except ValueError:
+                    continue
+                if plan.solved:
+                    return plan
+        return None
+
+    # the goal walled in by discs round it: not reachable, the ring points outside are
+    ring = [(320 + 130 * math.cos(a), 240 + 130 * math.sin(a)) for a in np.arange(0, 6.28, 0.5)]
+    obs = np.array([(x, y, 40.0) for x, y in ring])
+    for start in ([60.0, 60.0], [580.0, 420.0], [60.0, 400.0]):
+        problem = Problem(start=np.array(start), goal=np.array([320.0, 240.0]), obstacles=obs,
+                          robot_radius=20.0)  # fmt: skip
+        assert not planners.make("tangent").plan(problem).solved
+        got, expected = fallback_plan(problem), twin(problem)
+        assert got is not None and np.array_equal(got.path, expected.path)

@@ -224,7 +224,8 @@ def nearest_free(
 
 def fallback_plan(problem: planners.Problem) -> planners.Plan | None:
     """The reachable point nearest the goal, by the exact planner: the goal itself if it
-    is reachable, else the nearest of rings of points around it that is."""
+    is reachable, else the nearest of rings of points around it that is (each ring's
+    points asked at once which are reachable, then the first of them planned to)."""
     exact = planners.make("tangent")
     plan = exact.plan(problem)
     if plan.solved:
@@ -235,12 +236,11 @@ def fallback_plan(problem: planners.Problem) -> planners.Plan | None:
             (gx + r * math.cos(a), gy + r * math.sin(a))
             for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)
         ]
-        for c in sorted(candidates, key=lambda c: math.dist(c, problem.start[:2])):
-            try:
-                sub = problem.replace(goal=np.array(c))
-            except ValueError:
-                continue  # not free
-            plan = exact.plan(sub)
+        candidates = sorted(candidates, key=lambda c: math.dist(c, problem.start[:2]))
+        for c, ok in zip(candidates, exact.reachable(problem, candidates), strict=True):
+            if not ok:
+                continue
+            plan = exact.plan(problem.replace(goal=np.array(c)))
             if plan.solved:
                 return plan
     return None
