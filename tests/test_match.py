@@ -224,6 +224,38 @@ def test_a_near_goal_in_plain_view_is_driven_to_straight():
     assert len(calls) == 1 and counts.replans == 2 and len(path) >= 2
 
 
+def test_a_goal_no_path_reaches_is_not_planned_for_and_falls_back():
+    """A goal walled in by obstacles: the team's planner is not run (it would spend its
+    whole budget to find nothing), the failure and the fallback are counted as before, and
+    the fallback's path leads to the reachable point nearest the goal."""
+    from arena_planners import control
+    from arena_planners.arena.agents.navigation import Navigator
+    from arena_planners.arena.agents.tactic import Decision, Observation
+    from arena_planners.arena.game.robot import RobotSpec
+    from arena_planners.arena.match import MatchCounts
+
+    team = Team("attack", "rrtconnect", perception="truth")
+    nav = Navigator(team, RobotSpec(), control.make("pi"))
+    ring = [(420 + 120 * math.cos(a), 240 + 120 * math.sin(a)) for a in np.arange(0, 6.28, 0.4)]
+    obstacles = np.array([(x, y, 35.0) for x, y in ring])
+    bounds = (75.0, 75.0, 565.0, 405.0)
+    obs = Observation(
+        np.array([120.0, 240.0, 0.0]), None, (), obstacles, np.ones((480, 640), bool),
+        bounds, 0.0,
+    )  # fmt: skip
+    calls = []
+    plan = nav.planner.plan
+    nav.planner.plan = lambda problem: calls.append(problem) or plan(problem)
+    counts = MatchCounts()
+    path = nav.update(obs, Decision(np.array([420.0, 240.0])), 0.0, counts)
+    assert not calls and counts.planner_failures == 1 and counts.fallbacks == 1
+    assert path is not None and math.dist(path[-1], (420.0, 240.0)) > 120.0  # outside
+    # a goal it can reach: planned for
+    nav.forget()
+    nav.update(obs, Decision(np.array([150.0, 120.0])), 2.0, counts)
+    assert len(calls) == 1 and counts.planner_failures == 1
+
+
 def test_camera_noise_beyond_what_vision_holds_is_refused_with_the_limit():
     from arena_planners.arena.match import MAX_NOISE
 

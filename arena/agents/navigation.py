@@ -19,6 +19,7 @@ from arena_planners import control, planners
 from arena_planners.arena.agents.tactic import Decision, Observation
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.core.geometry import wrap_angle
+from arena_planners.planners.base import failed_plan
 
 WIDE_TIME = 5.0  # s after backing off that plans keep the footprint's circumscribed disc
 RETRY_PERIOD = 0.25  # s between attempts while the last plan found no path
@@ -30,6 +31,7 @@ class Navigator:
 
     def __init__(self, team, spec: RobotSpec, controller: control.Controller):
         self.team, self.spec = team, spec
+        self._exact = planners.make("tangent")  # asks whether a goal can be reached at all
         self.planner = planners.make(team.planner, **team.planner_kwargs())
         self.controller = controller
         self.follower: control.PathFollower | None = None
@@ -165,6 +167,11 @@ class Navigator:
             time_limit=self.team.planning_time,
             seed=int(now * 1000) % 2**31,
         )
+        if not self._exact.reachable(problem, [target])[0]:
+            # no way there for this disc: the planner would spend its whole budget finding
+            # none (each plan is seeded by its own problem, so skipping it changes no other)
+            reason = "the goal is not reachable for this disc (the exact tangent graph)"
+            return failed_plan("failed", reason, {}), problem
         return self.planner.plan(problem), problem
 
     def _path_clear(self, obs: Observation) -> bool:
