@@ -1,5 +1,6 @@
 """The command line, run as a user runs it."""
 
+import math
 import os
 import subprocess
 import sys
@@ -220,3 +221,29 @@ def test_plan_says_unknown_not_infeasible_when_the_optimum_ran_out_of_time(tmp_p
     out = capsys.readouterr().out
     assert "optimum unknown (the tangent graph was not built within the time limit" in out
     assert "infeasible" not in out
+
+
+def test_see_measures_each_robots_markers_from_sprite_files(tmp_path, capsys):
+    from arena_planners.arena import RobotSpec, World, render
+    from arena_planners.arena.game.course_style import course_sprites
+    from arena_planners.arena.game.images import save_png
+
+    specs = {
+        "A": RobotSpec(marker_front=6.0, marker_front_lateral=2.5, marker_rear=70.0),
+        "B": RobotSpec(marker_front=-4.0, marker_rear=84.0, marker_rear_lateral=-3.0),
+    }
+    world = World(generate("course", 5), specs)
+    course_sprites(specs).save(tmp_path / "robots")
+    save_png(render(world), tmp_path / "frame.png")
+
+    def position(args):
+        assert main(["see", str(tmp_path / "frame.png"), *args]) == 0
+        out = capsys.readouterr().out
+        line = next(ln for ln in out.splitlines() if ln.startswith("enemy_position"))
+        return [float(v) for v in line.split(":")[1].split(",")[:2]]
+
+    truth = world.pose("B")[:2]
+    assert position(["--robots", str(tmp_path / "robots")]) == pytest.approx(truth, abs=0.1)
+    assert math.dist(position([]), truth) > 2.0  # the course's layouts are not these
+    assert main(["see", str(tmp_path / "frame.png"), "--robots", str(tmp_path / "none")]) == 2
+    assert "robot_A.bmp" in capsys.readouterr().err

@@ -87,7 +87,13 @@ def see(args: argparse.Namespace) -> int:
     from arena_planners.arena.game.render import load_png, save_png
 
     frame = load_png(args.frame, max_pixels=args.max_pixels)
-    scene = vision.perceive(frame, team=args.team)
+    specs = None
+    if args.robots:
+        from arena_planners.arena.game.robot import RobotSpec
+
+        folder = Path(args.robots)
+        specs = {t: RobotSpec.from_sprite(folder / f"robot_{t}.bmp") for t in ("A", "B")}
+    scene = vision.perceive(frame, team=args.team, specs=specs)
     print(scene.report([tuple(q) for q in args.free or []]))
     if args.course_frame:
         from arena_planners.arena.game.course_frame import to_course

@@ -118,6 +118,12 @@ def _see(sub) -> None:
         action="store_true",
         help="also print the poses in the course simulator's frame (y up)",
     )
+    p.add_argument(
+        "--robots",
+        metavar="DIR",
+        help="each robot's marker layout measured from DIR/robot_A.bmp and DIR/robot_B.bmp "
+        "(your own sprites; default: the course's two robots)",
+    )
     p.set_defaults(func=commands.see)
 
 
