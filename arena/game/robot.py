@@ -14,11 +14,6 @@ from arena_planners.core.markers import MarkerLayout
 TEAMS = ("A", "B")
 
 
-def course_robots() -> dict[str, RobotSpec]:
-    """The course's two robots, by team: what a world and a match play with by default."""
-    return {team: RobotSpec.course(team) for team in TEAMS}
-
-
 # The course's servos: pulse widths 1000..2000 us, neutral 1500.
 PW_MIN, PW_NEUTRAL, PW_MAX = 1000.0, 1500.0, 2000.0
 
@@ -206,6 +201,11 @@ class RobotSpec:
         return np.array(
             [x + self.laser_offset * math.cos(th), y + self.laser_offset * math.sin(th)]
         )
+
+
+def course_robots() -> dict[str, RobotSpec]:
+    """The course's two robots, by team: what a world and a match play with by default."""
+    return {team: RobotSpec.course(team) for team in TEAMS}
 
 
 @dataclass(frozen=True)
