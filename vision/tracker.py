@@ -71,10 +71,12 @@ class Tracker:
         if not (isinstance(refresh, int) and refresh >= 1):
             raise ValueError(f"refresh must be an integer >= 1 (frames), got {refresh!r}")
         self.team, self.palette = team, palette or _DEFAULT_PALETTE
-        self.refresh = refresh
+        self.marker_offsets, self.refresh = marker_offsets, refresh
         self._layouts = marker_layouts(team, self.palette, marker_offsets, specs)
+        enemy = next(t for t in self.palette.markers if t != team)
+        #: each team's layout, as a full look takes them
+        self._specs = {team: self._layouts["own"], enemy: self._layouts["enemy"]}
         self._classes = _classes(self.palette, team)
-        self._enemy = next(t for t in self.palette.markers if t != team)
         self.frames = self.full_looks = 0
         self._last: Scene | None = None
         self._since = 0
@@ -98,10 +100,7 @@ class Tracker:
         ):
             scene = self._follow(frame, last)
         if scene is None:
-            scene = perceive(
-                frame, self.team, self.palette, specs={self.team: self._layouts["own"],
-                self._enemy: self._layouts["enemy"]}
-            )  # fmt: skip
+            scene = perceive(frame, self.team, self.palette, specs=self._specs)
             self.full_looks += 1
             self._since = 0
             self._prepare(scene)
