@@ -24,6 +24,7 @@ from arena_planners.arena.game.sprites import SPRITE_BEHIND
 
 #: a pixel is strongly coloured (a marker's) if its channels span more than this
 _CHROMA = 60
+#: rays from a marker's centre along which the edge of its ring is sought
 _RAYS = 360
 
 
