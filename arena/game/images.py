@@ -12,6 +12,19 @@ import numpy as np
 IMAGE_SUFFIXES = (".png", ".bmp", ".jpg", ".jpeg", ".tif", ".tiff")
 
 
+def read_rgb(path: str | Path) -> np.ndarray:
+    """A small image file (a sprite) as RGB ``uint8``, rows top-down as the file shows
+    them; a missing or unreadable file is an error naming it. (Camera frames go through
+    :func:`load_png`, which checks their size first.)"""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such image file")
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise ValueError(f"{path}: not a readable image")
+    return np.ascontiguousarray(img[:, :, ::-1])
+
+
 def save_png(frame: np.ndarray, path: str) -> None:
     """Write an RGB frame as an image file (PNG, or another format its extension names)."""
     suffix = Path(str(path)).suffix.lower()

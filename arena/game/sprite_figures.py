@@ -20,6 +20,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from arena_planners.arena.game.images import read_rgb
 from arena_planners.arena.game.sprites import SPRITE_BEHIND
 
 #: a pixel is strongly coloured (a marker's) if its channels span more than this
@@ -28,23 +29,17 @@ _CHROMA = 60
 _RAYS = 360
 
 
-def read_sprite(path: str | Path) -> np.ndarray:
-    """A sprite image file as RGB ``uint8``, rows top-down as the file shows it."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{path}: no such sprite image")
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise ValueError(f"{path}: not a readable image")
-    return np.ascontiguousarray(img[:, :, ::-1])
-
-
 def sprite_figures(sprite: str | Path | np.ndarray) -> dict[str, float]:
     """The marker figures of a robot sprite (a file, or an RGB ``uint8`` array with rows
     top-down), as :class:`~arena.game.robot.RobotSpec` fields: ``marker_front``,
     ``marker_front_lateral``, ``marker_rear``, ``marker_rear_lateral``, ``marker_radius``
     (the mean of the two) and ``ring_radius`` (the mean of the two rings; 0 if none)."""
-    img = read_sprite(sprite) if not isinstance(sprite, np.ndarray) else sprite
+    if isinstance(sprite, np.ndarray):
+        img = sprite
+    elif not Path(sprite).is_file():
+        raise ValueError(f"{sprite}: no such sprite image")
+    else:
+        img = read_rgb(sprite)
     if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
         raise ValueError(f"a sprite must be RGB uint8 (H, W, 3), got {img.dtype} {img.shape}")
     h, w = img.shape[:2]

@@ -33,6 +33,8 @@ import cv2
 import numpy as np
 from numba import njit
 
+from arena_planners.arena.game.images import read_rgb
+
 #: the course's sprite centre behind the axle, px, and its turn constant
 SPRITE_BEHIND, HALF_TURN = 37.0, 3.14159 / 2
 LASER_RGB = (0, 255, 0)
@@ -120,10 +122,7 @@ class Sprites:
 def _read(path: Path) -> np.ndarray:
     if not path.is_file():
         raise ValueError(f"{path}: missing (a course sprite folder has {', '.join(_FILES)})")
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise ValueError(f"{path}: not a readable image")
-    return np.ascontiguousarray(np.flipud(img[:, :, ::-1]))  # RGB, rows bottom-up
+    return np.ascontiguousarray(np.flipud(read_rgb(path)))  # RGB, rows bottom-up
 
 
 def compose(world, sprites: Sprites, player: str = "A") -> np.ndarray:
