@@ -154,7 +154,7 @@ def test_a_turn_not_found_is_not_planned_again_from_the_same_spot():
                 "Plan", (), {"solved": False, "path": np.zeros((0, 3)), "collision_checks": 100}
             )()
 
-    manoeuvre._planner = lambda budget: Unsolved()
+    manoeuvre.planner = Unsolved()
     pose, none = np.array([320.0, 240.0, 0.0]), np.zeros((0, 3))
     assert not manoeuvre.turn(3.0, pose, 1.0, none, IMAGE) and len(calls) == 3
     assert not manoeuvre.turn(5.0, pose + [0.2, 0.0, 0.0], 1.0, none, IMAGE)
@@ -248,16 +248,16 @@ def test_a_manoeuvre_not_found_fails_fast_and_is_not_sought_again():
     budgets, goals = [], []
 
     class Unsolved:
-        def __init__(self, budget):
-            budgets.append(budget)
+        max_checks = manoeuvre.planner.max_checks  # each goal's budget
 
         def plan(self, problem):
+            budgets.append(self.max_checks)
             goals.append(problem.goal)
             return type(
                 "Plan", (), {"solved": False, "path": np.zeros((0, 3)), "collision_checks": 3_000}
             )()
 
-    manoeuvre._planner = Unsolved
+    manoeuvre.planner = Unsolved()
     pose, none = np.array([320.0, 240.0, 0.0]), np.zeros((0, 3))
     path = np.array([[320.0, 240.0], [600.0, 240.0]])
     assert not manoeuvre.plan(1.0, pose, path, none, IMAGE)

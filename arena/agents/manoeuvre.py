@@ -59,10 +59,12 @@ class Manoeuvre:
     ):
         self.spec = spec
         self.max_checks = max_checks
-        self._params = dict(turning_radius=turning_radius, backend="fcl")
         #: the planner of one goal: a third of the call's budget
         self.planner = planners.make(
-            "rrtconnect-reedsshepp", max_checks=max_checks // _ATTEMPTS, **self._params
+            "rrtconnect-reedsshepp",
+            turning_radius=turning_radius,
+            max_checks=max_checks // _ATTEMPTS,
+            backend="fcl",
         )
         self.reach, self.timeout = reach, timeout
         self.drive = control.DiffDrive(spec.wheel_base, spec.max_wheel_speed)
@@ -153,7 +155,6 @@ class Manoeuvre:
             if not checker.pose_free(goal):
                 continue
             attempts += 1
-            planner = self._planner(self.max_checks // _ATTEMPTS)
             problem = planners.Problem(
                 start=start,
                 goal=goal,
@@ -163,7 +164,7 @@ class Manoeuvre:
                 seed=int(round(now * 1000)) % 2**31,
                 footprint=footprint,
             )
-            result = planner.plan(problem)
+            result = self.planner.plan(problem)
             if result.solved and len(result.path) >= 2:
                 self.follower = control.TwoWayFollower(result.path[:, :3], self.drive)
                 self._until = now + self.timeout
@@ -172,12 +173,6 @@ class Manoeuvre:
                 self.planned += 1
                 return True
         return False
-
-    def _planner(self, budget: int):
-        """The planner with a budget of ``budget`` checks."""
-        if budget == self.planner.max_checks:
-            return self.planner
-        return planners.make("rrtconnect-reedsshepp", max_checks=budget, **self._params)
 
     def command(
         self, now: float, pose: np.ndarray, dt: float, moving: np.ndarray | None = None
