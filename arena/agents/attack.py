@@ -115,16 +115,25 @@ class Attack(Tactic):
             return _line_free(obs.free_mask, lx, ly, tx, ty, corridor), angle, error
 
         def pick(reachable: bool = False):
-            best, out = math.inf, None
-            for k in range(len(points)):
-                clear, angle, error = line(k)
-                if not clear or (reachable and abs(error) >= 1e-9):
+            # the cheapest target with a clear line: costs first (the servo's travel, and
+            # the body's turn beyond its reach, slower), then the lines in order of cost
+            # until one is clear, the first index among equal costs (a line over the mask
+            # costs far more than a cost)
+            ranked = []
+            for k, (tx, ty) in enumerate(points):
+                if math.hypot(tx - lx, ty - ly) < _NEAREST_AIM:
+                    continue  # too near to aim at
+                angle, error = aim_laser(obs.own, self.laser_offset, (tx, ty), self.servo_limit)
+                if reachable and abs(error) >= 1e-9:
                     continue
-                # the servo's travel, and the body's turn beyond its reach (slower)
-                cost = abs(angle - self._servo) + 3.0 * abs(error)
-                if cost < best:
-                    best, out = cost, (k, angle, error)
-            return out
+                ranked.append((abs(angle - self._servo) + 3.0 * abs(error), k, angle, error))
+            ranked.sort(key=lambda item: (item[0], item[1]))
+            for _, k, angle, error in ranked:
+                tx, ty = points[k]
+                corridor = self.margin + self.aim_tolerance * math.dist((tx, ty), (lx, ly))
+                if _line_free(obs.free_mask, lx, ly, tx, ty, corridor):
+                    return k, angle, error
+            return None
 
         dx, dy = ex - x, ey - y
         d = math.hypot(dx, dy)

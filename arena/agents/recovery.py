@@ -229,18 +229,19 @@ def edge_escape(
     best, best_room = None, now + 0.25
     for left, right in short_moves(spec, (math.inf, 400.0, -400.0, 150.0, -150.0)):
         v, w = body_twist(left, right, spec.wheel_base)
-        half = integrate_twist(x, y, theta, v, w, 0.1)
         end = integrate_twist(x, y, theta, v, w, 0.2)
+        gained = edge_room(spec, end[0], end[1], image)
+        if gained <= best_room:
+            continue  # cannot win: the dearer tests below are not needed
+        half = integrate_twist(x, y, theta, v, w, 0.1)
         if min(edge_clearance(spec, half, image), edge_clearance(spec, end, image)) < margin:
             continue
         if clearance(spec, end, obstacles) < gap:
             continue
-        gained = edge_room(spec, end[0], end[1], image)
         first = integrate_twist(x, y, theta, v, w, 0.02)
         if edge_room(spec, first[0], first[1], image) < now:
             continue  # room grows from the start: no dip between the ticks
-        if gained > best_room:
-            best, best_room = (left, right), gained
+        best, best_room = (left, right), gained
     return best
 
 
@@ -268,10 +269,9 @@ def keep_inside(
         return left, right
     best, room = (0.0, 0.0), floor
     for le, ri in short_moves(spec, (math.inf, 400.0, -400.0), in_place=True):
-        if after(le, ri, dt / 2) >= floor and after(le, ri, dt) >= floor:
-            gain = after(le, ri, 0.2)
-            if gain > room:
-                best, room = (le, ri), gain
+        gain = after(le, ri, 0.2)
+        if gain > room and after(le, ri, dt / 2) >= floor and after(le, ri, dt) >= floor:
+            best, room = (le, ri), gain
     return best
 
 
@@ -312,11 +312,11 @@ class Clearance:
         best, room = (0.0, 0.0), -math.inf
         moves = short_moves(self.spec, (math.inf, 300.0, -300.0, 150.0, -150.0), in_place=True)
         for le, ri in moves:
-            if _safe(self.spec, pose, le, ri, near, floor):
-                end = integrate(pose, le, ri, self.spec.wheel_base, CLEAR_HORIZON)
-                gain = turning_room(self.spec, end, near, image)
-                if gain > room:
-                    best, room = (le, ri), gain
+            # the room a move leaves first: a move that cannot win needs no safety check
+            end = integrate(pose, le, ri, self.spec.wheel_base, CLEAR_HORIZON)
+            gain = turning_room(self.spec, end, near, image)
+            if gain > room and _safe(self.spec, pose, le, ri, near, floor):
+                best, room = (le, ri), gain
         hold = CLEAR_HOLD
         if best[0] == -best[1] and best[0] != 0.0:
             # turning the other way: go on for half a turn, past which the way the robot

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -143,7 +144,7 @@ class RobotSpec:
         )
         return cls(**{**figures, **changes})
 
-    @property
+    @cached_property
     def markers(self) -> MarkerLayout:
         """Where the markers sit, as vision takes it."""
         return MarkerLayout(
@@ -156,13 +157,13 @@ class RobotSpec:
         rad (positive: towards the robot's right; the course's robots: 0.016 and 0.006)."""
         return self.markers.heading_offset
 
-    @property
+    @cached_property
     def circumscribed_radius(self) -> float:
         """Radius of the smallest disc about the axle that holds the footprint: what the
         robot sweeps turning in place (about 119.6 px for the course's robot)."""
         return math.hypot(abs(self.axle_offset) + self.length / 2, self.width / 2)
 
-    @property
+    @cached_property
     def footprint_dims(self) -> tuple[float, float, float]:
         """``(length, width, axle_offset)``: the footprint, as the collision code takes it."""
         return self.length, self.width, self.axle_offset
