@@ -164,9 +164,16 @@ class MPC(Controller):
     # --- the reference ----------------------------------------------------------------
 
     def _inflated(self) -> np.ndarray:
-        obs = self.obstacles.copy()
-        obs[:, 2] += self.robot_radius + self.margin
-        return obs
+        """The obstacles grown by the robot's disc and the margin (read-only: made once per
+        set of obstacles and padding, not on every tick)."""
+        pad = self.robot_radius + self.margin
+        cached = self.__dict__.get("_inflated_cache")
+        if cached is None or cached[0] is not self.obstacles or cached[1] != pad:
+            obs = self.obstacles.copy()
+            obs[:, 2] += pad
+            obs.flags.writeable = False
+            cached = self._inflated_cache = (self.obstacles, pad, obs)
+        return cached[2]
 
     def _reference(self, pose: np.ndarray, target: np.ndarray) -> np.ndarray:
         """``horizon + 1`` reference points (px) along the path or towards the point.
@@ -365,9 +372,11 @@ class MPC(Controller):
         x0 = np.array([pose[0] / SCALE, pose[1] / SCALE, pose[2]])
         heading = np.diff(np.vstack([pose[None, :2], reference]), axis=0)
         norm = np.hypot(heading[:, 0], heading[:, 1])
-        for k in range(1, len(norm)):  # at the path's end keep the last direction
-            if norm[k] < 1.0:
-                heading[k], norm[k] = heading[k - 1], norm[k - 1]
+        # at the path's end keep the last direction: each step takes the one of the last
+        # step up to it that moves (or of the first)
+        steps = np.arange(len(norm))
+        last = np.maximum.accumulate(np.where((norm >= 1.0) | (steps == 0), steps, 0))
+        heading, norm = heading[last], norm[last]
         # no direction where the reference has (all but) stopped: no heading cost there
         heading = heading / np.maximum(norm, 1e-9)[:, None] * (norm >= 1.0)[:, None]
         ref = np.column_stack([reference / SCALE, heading])
@@ -414,11 +423,11 @@ class MPC(Controller):
             self.stats["failures"] += 1
             self._warm = None
             return None
-        sol = np.array(result["x"]).ravel()
+        sol = result["x"].full().ravel()
         self._warm = {
             "x": sol,
-            "lam_x": np.array(result["lam_x"]).ravel(),
-            "lam_g": np.array(result["lam_g"]).ravel(),
+            "lam_x": result["lam_x"].full().ravel(),
+            "lam_g": result["lam_g"].full().ravel(),
             "m": m,
         }
         self._last_u = sol[3 : 5 * self.horizon : 5].copy(), sol[4 : 5 * self.horizon : 5].copy()
