@@ -245,3 +245,90 @@ def test_the_edge_escape_gains_room_and_ends():
             assert moves < 300
         ran += moves > 0
     assert ran >= 10
+
+
+def _random_scene(rng, near_edge: bool):
+    n = int(rng.integers(0, 4))
+    obstacles = np.column_stack(
+        [rng.uniform((60, 60), (580, 420), (n, 2)), rng.uniform(20, 40, n)]
+    ).reshape(-1, 3)
+    lo, hi = ((45, 45), (595, 435)) if near_edge else ((100, 100), (540, 380))
+    return np.array([*rng.uniform(lo, hi), rng.uniform(-math.pi, math.pi)]), obstacles
+
+
+def test_the_recovery_searches_pick_what_looking_at_every_move_would():
+    """The edge escape, the guard that keeps the footprint inside and the one that keeps
+    it clear skip the moves that cannot beat the best so far before their dearer checks;
+    each picks what checking every move in full would pick (their plain twins)."""
+    from arena_planners.arena.agents import recovery as rec
+
+    rng = np.random.default_rng(12)
+    seen = {"escape": set(), "inside": set(), "clear": set()}
+    for _ in range(300):
+        pose, obstacles = _random_scene(rng, near_edge=True)
+        if edge_clearance(SPEC, pose, IMAGE) < 0 or clearance(SPEC, pose, obstacles) < 0:
+            continue
+        x, y, th = pose
+        # edge_escape's twin
+        now = rec.edge_room(SPEC, x, y, IMAGE)
+        twin = None
+        if now < 0:
+            margin = min(edge_clearance(SPEC, pose, IMAGE), rec.EDGE_SAFE)
+            gap = min(clearance(SPEC, pose, obstacles), 1.0)
+            best_room = now + 0.25
+            for left, right in rec.short_moves(SPEC, (math.inf, 400.0, -400.0, 150.0, -150.0)):
+                v, w = rec.body_twist(left, right, SPEC.wheel_base)
+                half, end, first = (
+                    rec.integrate_twist(x, y, th, v, w, t) for t in (0.1, 0.2, 0.02)
+                )
+                ok = (
+                    min(edge_clearance(SPEC, half, IMAGE), edge_clearance(SPEC, end, IMAGE))
+                    >= margin
+                    and clearance(SPEC, end, obstacles) >= gap
+                    and rec.edge_room(SPEC, first[0], first[1], IMAGE) >= now
+                )
+                gained = rec.edge_room(SPEC, end[0], end[1], IMAGE)
+                if ok and gained > best_room:
+                    twin, best_room = (left, right), gained
+        assert edge_escape(SPEC, pose, IMAGE, obstacles) == twin
+        seen["escape"].add(twin is None)
+        # keep_inside's twin, for a command straight at the nearest edge
+        left, right = rng.uniform(-100, 100, 2)
+        dt = 1 / 30
+        floor = min(edge_clearance(SPEC, pose, IMAGE), rec.EDGE_SAFE) - 1e-9
+
+        def after(le, ri, t, pose=pose):
+            le, ri = min(max(le, -100.0), 100.0), min(max(ri, -100.0), 100.0)
+            v, w = rec.body_twist(le, ri, SPEC.wheel_base)
+            return edge_clearance(SPEC, rec.integrate_twist(*pose, v, w, t), IMAGE)
+
+        expected = (left, right)
+        if rec.edge_room(SPEC, x, y, IMAGE) <= 100.0 * dt + rec.EDGE_SAFE and not (
+            after(left, right, dt / 2) >= floor and after(left, right, dt) >= floor
+        ):
+            expected, room = (0.0, 0.0), floor
+            for le, ri in rec.short_moves(SPEC, (math.inf, 400.0, -400.0), in_place=True):
+                if after(le, ri, dt / 2) >= floor and after(le, ri, dt) >= floor:
+                    if after(le, ri, 0.2) > room:
+                        expected, room = (le, ri), after(le, ri, 0.2)
+        assert keep_inside(SPEC, pose, left, right, dt, IMAGE) == expected
+        seen["inside"].add(expected == (left, right))
+    for _ in range(300):
+        pose, obstacles = _random_scene(rng, near_edge=False)
+        if len(obstacles) == 0 or clearance(SPEC, pose, obstacles) < 0:
+            continue
+        left, right = rng.uniform(-100, 100, 2)
+        near, floor = rec._near(SPEC, pose, obstacles)
+        expected = (left, right)
+        if len(near) and not rec._safe(SPEC, pose, left, right, near, floor):
+            expected, room = (0.0, 0.0), -math.inf
+            moves = rec.short_moves(SPEC, (math.inf, 300.0, -300.0, 150.0, -150.0), in_place=True)
+            for le, ri in moves:
+                if rec._safe(SPEC, pose, le, ri, near, floor):
+                    end = integrate(pose, le, ri, SPEC.wheel_base, rec.CLEAR_HORIZON)
+                    gain = turning_room(SPEC, end, near, IMAGE)
+                    if gain > room:
+                        expected, room = (le, ri), gain
+        assert rec.Clearance(SPEC).step(0.0, pose, left, right, obstacles, IMAGE) == expected
+        seen["clear"].add(expected == (left, right))
+    assert seen == {"escape": {True, False}, "inside": {True, False}, "clear": {True, False}}

@@ -353,3 +353,41 @@ def test_a_turn_in_place_is_judged_as_every_sampled_pose_would_judge_it():
         assert tactic._turn_free(obs, heading) == twin
         answers.add(twin)
     assert answers == {True, False}
+
+
+def test_the_attacker_picks_the_cheapest_target_with_a_clear_line():
+    """The attacker checks lines only in order of cost until one is clear; it picks what
+    checking every target's line would pick (its plain twin): the least servo travel plus
+    three times the body's turn, the first such target on a tie."""
+    from arena_planners.arena.agents import attack as attack_module
+
+    rng = np.random.default_rng(8)
+    checked = beyond = 0
+    for _ in range(150):
+        n = int(rng.integers(1, 4))
+        obstacles = np.column_stack(
+            [rng.uniform((150, 100), (490, 380), (n, 2)), rng.uniform(20, 40, n)]
+        )
+        own = np.array([*rng.uniform((60, 60), (580, 420)), rng.uniform(-3, 3)])
+        enemy = np.array([*rng.uniform((60, 60), (580, 420)), rng.uniform(-3, 3)])
+        obs = observation(own, enemy, obstacles)
+        tactic = tactics.make("attack")
+        laser = own[:2] + tactic.laser_offset * np.array([math.cos(own[2]), math.sin(own[2])])
+        best, twin = math.inf, None
+        for k, point in enumerate(tactic.targets(obs)):
+            if math.dist(point, laser) < attack_module._NEAREST_AIM:
+                continue
+            angle, error = attack_module.aim_laser(own, tactic.laser_offset, point)
+            corridor = tactic.margin + tactic.aim_tolerance * math.dist(point, laser)
+            if not line_free(obs.free_mask, laser, np.array(point), corridor):
+                continue
+            cost = abs(angle) + 3.0 * abs(error)
+            if cost < best:
+                best, twin = cost, (k, error)
+        # (a target beyond the servo is kept only if the body's turn is free: here it is)
+        tactic._free_turn = lambda obs, heading, error: heading
+        tactic.decide(obs)
+        assert tactic._target == (None if twin is None else twin[0])
+        checked += twin is not None
+        beyond += twin is not None and abs(twin[1]) >= 1e-9
+    assert checked >= 60 and beyond >= 10

@@ -74,11 +74,16 @@ def _row(name: str, label: str, controller: str, specs: list[MatchSpec]) -> str:
 
 
 def speed(seeds: int = 20, long_seeds: int = 3) -> None:
-    # compiled kernels load (or compile) on first use: short matches first, one through
-    # vision and one through the truth
-    for perception in ("vision", "truth"):
-        teams = (Team("attack", "asia", "mpc", perception), Team("hide", "asia", "pi", perception))
-        play(MatchSpec("course", 0, *teams, time_limit=1.0))
+    # compiled kernels load (or compile) on first use, and vision's occluded-disc kernels
+    # only on a scene that needs them (in a fresh environment, a minute's compiling): short
+    # matches first on every seed, through vision and through the truth
+    for seed in range(max(seeds, long_seeds)):
+        for perception in ("vision", "truth"):
+            teams = (
+                Team("attack", "asia", "mpc", perception),
+                Team("hide", "asia", "pi", perception),
+            )
+            play(MatchSpec("course", seed, *teams, time_limit=0.2, seed=seed))
     print("Quick matches (attack v hide, both teams alike, 60 s limit; most end in a hit):")
     print()
     print(HEADER)
