@@ -37,3 +37,32 @@ def test_the_vision_benchmark_refuses_an_unknown_table(capsys, monkeypatch):
     else:  # pragma: no cover - the failure this test is for
         raise AssertionError("--parts speed was accepted")
     assert "invalid choice: 'speed'" in capsys.readouterr().err
+
+
+def test_the_match_comparison_imports_the_other_commit_and_plays_the_speed_rows(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    import pytest
+
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("needs the project's git checkout")
+    bench = load("benchmarks/match/against_commit.py")
+    base = bench.export("HEAD", tmp_path)
+    code = "import arena_planners.arena.match as m; print(m.__file__)"
+    found = subprocess.run(
+        [sys.executable, "-c", code],
+        env={"PYTHONPATH": str(base), "PATH": ""}, capture_output=True, text=True,
+        check=True, cwd=tmp_path,
+    ).stdout.strip()  # fmt: skip
+    assert Path(found) == base / "arena_planners" / "arena" / "match.py"
+    rows = bench.rows(["quick", "long"], ["truth"], ["pi", "mpc"], seeds=4, long_seeds=2)
+    # quick: two planners x two controllers; long: one pairing x two controllers
+    assert [(r["kind"], r["planner"], r["controller"], r["seeds"]) for r in rows] == [
+        ("quick", "asia", "pi", 4), ("quick", "asia", "mpc", 4),
+        ("quick", "rrtconnect", "pi", 4), ("quick", "rrtconnect", "mpc", 4),
+        ("long", "wander v hide", "pi", 2), ("long", "wander v hide", "mpc", 2),
+    ]  # fmt: skip
+    specs = bench._specs(rows[-1])
+    assert [s.seed for s in specs] == [0, 1] and specs[0].time_limit == 10.0
