@@ -136,3 +136,22 @@ def test_the_disc_robots_hiding_point_is_the_shadows_nearest_clear_point():
                 # the twin's rims are polygons: a hair nearer at most
                 assert math.dist(own, (x, y)) == pytest.approx(math.dist(own, want), abs=0.02)
     assert compared >= 20
+
+
+def test_the_polygon_distance_bound_is_shapelys_distance():
+    # the nearest-pose search skips a heading whose hidden polygon lies farther than its
+    # best pose so far: that bound is the point's distance to the polygon (0 inside)
+    from shapely.geometry import Point
+
+    rng = np.random.default_rng(5)
+    inside = 0
+    for _ in range(200):
+        poly = _convex(rng)
+        if rng.random() < 0.5:
+            poly = poly[::-1].copy()  # either orientation
+        x, y = rng.uniform(0, 500, 2)
+        want = Polygon(poly).distance(Point(x, y))
+        got = hiding._polygon_distance(x, y, poly, len(poly))
+        assert got == pytest.approx(want, abs=1e-9)
+        inside += want == 0.0
+    assert 10 < inside < 190

@@ -179,6 +179,10 @@ def _nearest_pose(
         poly, n = _hidden_polygon(offs, image, planes, margin)
         if n < 3:
             continue
+        # every pose this heading offers lies in the polygon: none beats the best so far
+        # when the polygon's nearest point does not (valid poses may lie _EPS outside it)
+        if tcost + _polygon_distance(qx, qy, poly, n) - 2 * _EPS >= best:
+            continue
         lines, nl, circles, nc = _pieces(poly, n, offs, th, ahead, obstacles, clearance)
         cand, m = _candidates(qx, qy, qth, poly, n, lines, nl, circles, nc, axis_only)
         cx, cy = ahead * math.cos(th), ahead * math.sin(th)  # the footprint's centre
@@ -352,6 +356,25 @@ def _circle_crossings(px, py, ux, uy, circles, nc, cand, m):  # pragma: no cover
                 cand[m, 0], cand[m, 1] = px + t * ux, py + t * uy
                 m += 1
     return m
+
+
+@njit(cache=True, nogil=True)
+def _polygon_distance(x, y, poly, n):  # pragma: no cover - compiled
+    """How far ``(x, y)`` lies from the convex polygon (its first ``n`` vertices), px: 0
+    inside."""
+    sign = _orientation(poly, n)
+    inside = True
+    best = math.inf
+    for e in range(n):
+        ex, ey = poly[e, 0], poly[e, 1]
+        fx, fy = poly[(e + 1) % n, 0], poly[(e + 1) % n, 1]
+        dx, dy = fx - ex, fy - ey
+        if ((dx * (y - ey) - dy * (x - ex)) * sign) < 0:
+            inside = False
+        length2 = dx * dx + dy * dy
+        t = 0.0 if length2 <= 0 else min(max(((x - ex) * dx + (y - ey) * dy) / length2, 0.0), 1.0)
+        best = min(best, math.hypot(x - ex - t * dx, y - ey - t * dy))
+    return 0.0 if inside else best
 
 
 @njit(cache=True, nogil=True)
