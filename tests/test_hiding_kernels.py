@@ -149,9 +149,13 @@ def test_the_polygon_distance_bound_is_shapelys_distance():
         poly = _convex(rng)
         if rng.random() < 0.5:
             poly = poly[::-1].copy()  # either orientation
-        x, y = rng.uniform(0, 500, 2)
+        x, y = (
+            rng.uniform(0, 500, 2)
+            if rng.random() < 0.7
+            else poly.mean(axis=0) + rng.normal(0, 10, 2)
+        )
         want = Polygon(poly).distance(Point(x, y))
         got = hiding._polygon_distance(x, y, poly, len(poly))
         assert got == pytest.approx(want, abs=1e-9)
         inside += want == 0.0
-    assert 10 < inside < 190
+    assert 20 < inside < 180
