@@ -149,9 +149,11 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     ]
     log = _Log()
     log.poses(world)
-    camera = Camera(world)
+    sees = any(s.perception.sees_frame for s in sides)
+    # no camera where nobody looks: its sprites cost more than a short match's ticks
+    camera = Camera(world) if sees or record else None
     tracker = None
-    if any(s.perception.sees_frame for s in sides):
+    if sees:
         # one perception from A's point of view serves both (B's view swaps own and
         # enemy); markers followed between full looks every vision_refresh s
         refresh = max(int(round(spec.vision_refresh / spec.control_period)), 1)
@@ -175,7 +177,7 @@ def play(spec: MatchSpec, record: bool = False, frame_every: int = 3) -> MatchRe
     return _result(world, sides, log, tick)
 
 
-def _look(camera: Camera, tracker, spec: MatchSpec, tick: int, keep: bool, log: _Log):
+def _look(camera: Camera | None, tracker, spec: MatchSpec, tick: int, keep: bool, log: _Log):
     r"""This tick's camera frame, drawn only where someone looks at it (a team that sees
     through vision, or the recording when it ``keep``\ s one), and vision's scene of it."""
     t0 = time.perf_counter()

@@ -276,15 +276,24 @@ def test_a_match_seen_by_the_truth_draws_no_frame_and_plays_the_same_drawn(monke
         drawn.append(1)
         return real(self, *args, **kwargs)
 
+    cameras = []
+    real_init = render_module.Camera.__init__
+
+    def built(self, *args, **kwargs):
+        cameras.append(1)
+        real_init(self, *args, **kwargs)
+
     monkeypatch.setattr(render_module.Camera, "frame", counted)
+    monkeypatch.setattr(render_module.Camera, "__init__", built)
     spec = MatchSpec(
         "contested", scenario_seed=2, time_limit=4.0,
         attacker=Team(tactic="attack", planner="asia", perception="truth"),
         hider=Team(tactic="hide", planner="rrtconnect", perception="truth"),
     )  # fmt: skip
     quiet = play(spec)
-    assert drawn == []  # nobody looked: no frame drawn
+    assert drawn == [] and cameras == []  # nobody looked: no camera, no frame drawn
     recorded = play(spec, record=True, frame_every=1)
+    assert cameras == [1]
     assert len(drawn) == recorded.ticks and len(recorded.frames) == recorded.ticks + 1
     assert [(e.kind, e.team, e.time) for e in quiet.events] == [
         (e.kind, e.team, e.time) for e in recorded.events

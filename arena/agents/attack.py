@@ -91,7 +91,8 @@ class Attack(Tactic):
             c, s_ = math.cos(th), math.sin(th)
             hl = self.spec.length / 2 - self.inset
             hw = self.spec.width / 2 - self.inset
-            for a in np.linspace(-hl, hl, 7):
+            step = (hl - -hl) / 6  # np.linspace(-hl, hl, 7) in plain floats
+            for a in [i * step + -hl for i in range(6)] + [hl]:
                 for b in (-hw, 0.0, hw):
                     u = self.spec.axle_offset + a
                     out.append((ex + c * u - s_ * b, ey + s_ * u + c * b))

@@ -185,12 +185,14 @@ class RobotSpec:
         corners. The other robot as the obstacle discs a planner or a guard knows."""
         cx, cy = self.footprint_centre(pose)
         th = float(pose[2])
+        c, s = math.cos(th), math.sin(th)
         piece = self.length / pieces
         r = math.hypot(piece / 2, self.width / 2) + margin
-        along = (np.arange(pieces) + 0.5) * piece - self.length / 2
-        return np.column_stack(
-            [cx + along * math.cos(th), cy + along * math.sin(th), np.full(pieces, r)]
-        )
+        rows = []
+        for k in range(pieces):  # (plain floats: asked twice a tick, numpy costs more)
+            along = (k + 0.5) * piece - self.length / 2
+            rows.append((cx + along * c, cy + along * s, r))
+        return np.array(rows, dtype=float).reshape(pieces, 3)
 
     def marker_points(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres of the front and rear markers at ``pose``."""
