@@ -108,6 +108,14 @@ class Sprites:
                 crops[team] = (cut, 0.5 * w - i0, 0.5 * h - j0)
         return crops[team]
 
+    def robot_prepared(self, team: str) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`robot_crop`'s sprite as the compositing kernel reads it
+        (:func:`prepare`), made once."""
+        prepared = self.__dict__.setdefault("_prepared", {})
+        if team not in prepared:
+            prepared[team] = prepare(self.robot_crop(team)[0])
+        return prepared[team]
+
     def save(self, folder: str | Path) -> None:
         """Write the images as the course's BMP files into ``folder``."""
         folder = Path(folder)
@@ -168,6 +176,7 @@ def draw_robots(out: np.ndarray, world, sprites: Sprites, player: str = "A") -> 
             ys - SPRITE_BEHIND * math.sin(ths),
             out,
             boxes,
+            sprites.robot_prepared(team),
         )
     for team in (player, other):
         beam = world.beam(team)
@@ -198,20 +207,33 @@ def stamp_laser(img: np.ndarray, x0: float, y0: float, theta: float) -> None:
         img[j - 1 : j + 2, i - 1 : i + 2] = LASER_RGB
 
 
-def _draw(a, theta, ia, ja, background, ib, jb, out, boxes: list | None = None) -> None:
+def _draw(
+    a, theta, ia, ja, background, ib, jb, out, boxes: list | None = None, prepared=None
+) -> None:
     """Sprite ``a`` (rows bottom-up), its point ``(ia, ja)`` placed at ``(ib, jb)`` and
     turned by ``theta``, into ``out`` (by the compiled :func:`_draw_kernel`). The window
-    it may change is appended to ``boxes`` (top-down frame coordinates)."""
+    it may change is appended to ``boxes`` (top-down frame coordinates). ``prepared``:
+    :func:`prepare`'s arrays of ``a``, when kept from an earlier frame."""
     h = out.shape[0]
-    window = _draw_kernel(a, math.cos(theta), math.sin(theta), ia, ja, background, ib, jb, out)
+    af, lit = prepare(a) if prepared is None else prepared
+    c, s = math.cos(theta), math.sin(theta)
+    window = _draw_kernel(af, lit, c, s, ia, ja, background, ib, jb, out)
     if boxes is not None and window[0] >= 0:
         imin, jmin, imax, jmax = window
         boxes.append((imin, h - 1 - jmax, imax + 1, h - jmin))
 
 
+def prepare(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A sprite as the compositing kernel reads it: its values as floats (the same numbers:
+    a byte's conversion, made once instead of at every sample) and which of its pixels are
+    not pure black (transparent)."""
+    return np.ascontiguousarray(a, dtype=np.float64), a.any(axis=2)
+
+
 @njit(cache=True, nogil=True)
-def _draw_kernel(a, c, s, ia, ja, background, ib, jb, out):  # pragma: no cover - compiled
-    """:func:`draw_reference` in loops; returns the window ``(imin, jmin, imax, jmax)``
+def _draw_kernel(a, lit, c, s, ia, ja, background, ib, jb, out):  # pragma: no cover - compiled
+    """:func:`draw_reference` in loops, on :func:`prepare`'s arrays (``a`` as floats,
+    ``lit`` its non-black pixels); returns the window ``(imin, jmin, imax, jmax)``
     (``imin = -1``: nothing in the image)."""
     ha, wa = a.shape[0], a.shape[1]
     h, w = out.shape[0], out.shape[1]
@@ -239,24 +261,30 @@ def _draw_kernel(a, c, s, ia, ja, background, ib, jb, out):  # pragma: no cover 
             i1, j1 = int(ip), int(jp)  # truncation towards zero, as C's
             if not (0 <= i1 < wa - 1 and 0 <= j1 < ha - 1):
                 continue
-            s1 = int(a[j1, i1, 0]) + int(a[j1, i1, 1]) + int(a[j1, i1, 2])
-            s2 = int(a[j1, i1 + 1, 0]) + int(a[j1, i1 + 1, 1]) + int(a[j1, i1 + 1, 2])
-            s3 = int(a[j1 + 1, i1, 0]) + int(a[j1 + 1, i1, 1]) + int(a[j1 + 1, i1, 2])
-            s4 = int(a[j1 + 1, i1 + 1, 0]) + int(a[j1 + 1, i1 + 1, 1]) + int(a[j1 + 1, i1 + 1, 2])
-            if s1 + s2 + s3 + s4 == 0:
+            s1, s2 = lit[j1, i1], lit[j1, i1 + 1]
+            s3, s4 = lit[j1 + 1, i1], lit[j1 + 1, i1 + 1]
+            if not (s1 or s2 or s3 or s4):
                 continue
             fx, fy = ip - i1, jp - j1
+            drawn[j - jmin, i - imin] = True
+            if s1 and s2 and s3 and s4:  # inside the sprite: no transparent neighbour
+                for k in range(3):
+                    q1, q2 = a[j1, i1, k], a[j1, i1 + 1, k]
+                    q3, q4 = a[j1 + 1, i1, k], a[j1 + 1, i1 + 1, k]
+                    lo = q1 + (q2 - q1) * fx
+                    hi = q3 + (q4 - q3) * fx
+                    out[j, i, k] = np.uint8(int(lo + (hi - lo) * fy))
+                continue
             for k in range(3):
                 # a pure black neighbour is transparent: the background image's pixel there
                 under = float(background[j, i, k])
-                q1 = float(a[j1, i1, k]) if s1 else under
-                q2 = float(a[j1, i1 + 1, k]) if s2 else under
-                q3 = float(a[j1 + 1, i1, k]) if s3 else under
-                q4 = float(a[j1 + 1, i1 + 1, k]) if s4 else under
+                q1 = a[j1, i1, k] if s1 else under
+                q2 = a[j1, i1 + 1, k] if s2 else under
+                q3 = a[j1 + 1, i1, k] if s3 else under
+                q4 = a[j1 + 1, i1 + 1, k] if s4 else under
                 lo = q1 + (q2 - q1) * fx
                 hi = q3 + (q4 - q3) * fx
                 out[j, i, k] = np.uint8(int(lo + (hi - lo) * fy))
-            drawn[j - jmin, i - imin] = True
     if ni < 3 or nj < 3:
         return imin, jmin, imax, jmax
     edge = np.zeros((nj, ni), np.bool_)
@@ -273,7 +301,7 @@ def _draw_kernel(a, c, s, ia, ja, background, ib, jb, out):  # pragma: no cover 
             grown[y, x] = (
                 edge[y, x] or edge[y, x + 1] or edge[y + 1, x] or edge[y, x - 1] or edge[y - 1, x]
             )
-    blurred = np.empty((nj, ni, 3), np.int64)
+    blurred = np.empty((nj, ni, 3), np.uint8)  # (a weighted mean of bytes: a byte)
     for y in range(1, nj - 1):
         for x in range(1, ni - 1):
             if grown[y, x]:
@@ -293,12 +321,12 @@ def _draw_kernel(a, c, s, ia, ja, background, ib, jb, out):  # pragma: no cover 
                         + int(out[j + 1, i - 1, k])
                         + int(out[j + 1, i + 1, k])
                     )
-                    blurred[y, x, k] = total // 16
+                    blurred[y, x, k] = np.uint8(total // 16)
     for y in range(1, nj - 1):
         for x in range(1, ni - 1):
             if grown[y, x]:
                 for k in range(3):
-                    out[y + jmin, x + imin, k] = np.uint8(blurred[y, x, k])
+                    out[y + jmin, x + imin, k] = blurred[y, x, k]
     return imin, jmin, imax, jmax
 
 
