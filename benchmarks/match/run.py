@@ -1,7 +1,7 @@
 """Match speed and a first hit-rate table.
 
-Run: ``python benchmarks/match/run.py [--speed] [--profile] [--hits] [--speed-seeds 20]
-[--long-seeds 3] [--profile-team truth|vision|mpc] [--seeds 100]
+Run: ``python benchmarks/match/run.py [--speed] [--profile] [--manoeuvres] [--hits]
+[--speed-seeds 20] [--long-seeds 3] [--profile-team truth|vision|mpc] [--seeds 100]
 [--family contested] [--workers 2] [--attackers asia rrtconnect] [--controllers pi mpc]
 [--perception vision] [--noise 8]``.
 
@@ -17,6 +17,10 @@ Run: ``python benchmarks/match/run.py [--speed] [--profile] [--hits] [--speed-se
   controller (both teams alike).
 - ``--profile``: one such long match under cProfile (truth, PI unless ``--profile-team``
   says ``vision`` or ``mpc``): the 25 functions with the most time of their own.
+- ``--manoeuvres``: which goal of each manoeuvre search (a many-point turn planned for the
+  whole footprint) succeeds, first, second, third or none, and the time the searches that
+  find none cost; ``contested`` seeds 0..N-1 against ``idle`` and ``hide`` and course seeds
+  0..N/3-1 against ``hide``, asia and rrtconnect attacking, 30 s, ground truth, PI.
 - ``--hits``: attacker planners ``asia``, ``asia-segment``, ``rrtstar``, ``rrtconnect``
   against an ``idle``, a ``hide-report`` and a ``hide`` opponent, seeds 0..N-1 of the
   ``contested`` family (no line of fire at the start), 30 s matches, ground-truth
@@ -166,6 +170,80 @@ def _one(args: tuple) -> tuple[str, str, int, object]:
     return attacker, opponent, seed, (result.outcome, result.winner, result.time, result.counts)
 
 
+def _manoeuvre_job(args: tuple) -> list[tuple[bool, list[tuple[bool, int, float]]]]:
+    """One match's manoeuvre searches: per call, whether it found one, and per goal tried
+    whether that plan did, its collision checks and its seconds (spies on the class, taken
+    off again)."""
+    from arena_planners.arena.agents import manoeuvre
+
+    family, seed, attacker, opponent = args
+    calls = []
+    real = manoeuvre.Manoeuvre._plan
+
+    def spied(self, now, pose, goals, obstacles, image):
+        tries = []
+        plan = self.planner.plan
+
+        def timed(problem):
+            t = time.perf_counter()
+            result = plan(problem)
+            solved = bool(result.solved and len(result.path) >= 2)
+            tries.append((solved, int(result.collision_checks), time.perf_counter() - t))
+            return result
+
+        self.planner.plan = timed
+        try:
+            found = real(self, now, pose, goals, obstacles, image)
+        finally:
+            del self.planner.plan
+        calls.append((found, tries))
+        return found
+
+    manoeuvre.Manoeuvre._plan = spied
+    try:
+        play(
+            MatchSpec(
+                family, seed, Team("attack", attacker, "pi", "truth"),
+                Team(opponent, "rrtconnect", "pi", "truth"), time_limit=30.0, seed=seed,
+            )
+        )  # fmt: skip
+    finally:
+        manoeuvre.Manoeuvre._plan = real
+    return calls
+
+
+def manoeuvres(seeds: int, workers: int) -> None:
+    """Which goal of a manoeuvre search succeeds, and what the searches that find none
+    cost: contested seeds against idle and hide, course seeds against hide, asia and
+    rrtconnect attacking, ground truth, PI."""
+    attackers = ("asia", "rrtconnect")
+    jobs = [
+        ("contested", s, a, o) for s in range(seeds) for a in attackers for o in ("idle", "hide")
+    ] + [("course", s, a, "hide") for s in range(seeds // 3) for a in attackers]
+    with get_context("fork").Pool(workers) as pool:
+        calls = [c for match in pool.map(_manoeuvre_job, jobs, chunksize=4) for c in match]
+    where: dict[str, int] = {}
+    for _, tries in calls:
+        k = next((i + 1 for i, t in enumerate(tries) if t[0]), 0)
+        key = f"goal {k} of {len(tries)}" if k else f"none of {len(tries)}"
+        where[key] = where.get(key, 0) + 1
+    spent = sum(t[2] for _, tries in calls for t in tries)
+    lost = sum(t[2] for found, tries in calls if not found for t in tries)
+    checks = [t[1] for _, tries in calls for t in tries if t[0]]
+    print(f"{len(jobs)} matches, {len(calls)} manoeuvre searches")
+    print()
+    print("| found at | searches |")
+    print("|---|---|")
+    for key in sorted(where):
+        print(f"| {key} | {where[key]} |")
+    print()
+    print(
+        f"planning manoeuvres: {spent:.2f} s, of which {lost:.2f} s in searches that found "
+        f"none; checks of a successful plan: median {np.median(checks):.0f}, "
+        f"90th percentile {np.percentile(checks, 90):.0f}, most {max(checks)}"
+    )
+
+
 ATTACKERS = ("asia", "asia-segment", "rrtstar", "rrtconnect")
 OPPONENTS = ("idle", "hide-report", "hide")
 
@@ -232,6 +310,11 @@ def main() -> None:
         "--long-seeds", type=int, default=3, help="course seeds of the long matches, --speed"
     )
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument(
+        "--manoeuvres",
+        action="store_true",
+        help="which goal of each manoeuvre search succeeds (--seeds contested seeds)",
+    )
     parser.add_argument("--profile-team", choices=("truth", "vision", "mpc"), default="truth")
     parser.add_argument("--seeds", type=int, default=100, help="seeds of the family, --hits")
     parser.add_argument("--family", default="contested", help="scenario family, --hits")
@@ -255,8 +338,10 @@ def main() -> None:
         help="camera noise, grey levels (with lighting 0.3 when above 0), --perception vision",
     )
     args = parser.parse_args()
-    if not (args.speed or args.hits or args.profile):
+    if not (args.speed or args.hits or args.profile or args.manoeuvres):
         args.speed = args.hits = True
+    if args.manoeuvres:
+        manoeuvres(args.seeds, args.workers)
     if args.profile:
         profile(args.profile_team)
     if args.speed:
