@@ -27,7 +27,11 @@ else to a stop, and ``stats["failures"]`` counts it.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import shutil
+import tempfile
 import time
 
 import casadi as ca
@@ -64,6 +68,10 @@ class MPC(Controller):
     max_iter: solver iterations per tick.
     fatrop_tol: fatrop's convergence tolerance (NLP units, hundreds of px: 1e-4 is a
         hundredth of a pixel; the default 1e-8 costs twice the iterations for nothing).
+    jit: compile the NLP's functions to machine code (CasADi's JIT, through the C compiler
+        of ``$CC``, else ``cc``, ``gcc`` or ``clang``): each solve about a third faster, for
+        some seconds of compiling per NLP (obstacle slot count) in each process; worth it
+        for long sweeps (docs/benchmarks/matches.md).
     """
 
     name = "mpc"
@@ -89,6 +97,7 @@ class MPC(Controller):
         max_wheel_speed: float = 100.0,
         max_iter: int = 50,
         fatrop_tol: float = 1e-4,
+        jit: bool = False,
     ):
         if solver not in SOLVERS:
             raise ValueError(f"mpc: unknown solver {solver!r}; choose from {SOLVERS}")
@@ -115,6 +124,13 @@ class MPC(Controller):
         self.wheel_base, self.max_wheel_speed = float(wheel_base), float(max_wheel_speed)
         self.max_iter = max_iter
         self.fatrop_tol = float(fatrop_tol)
+        if not isinstance(jit, bool):
+            raise ValueError(f"mpc: jit must be True or False, got {jit!r}")
+        if jit and c_compiler() is None:
+            raise ValueError(
+                "mpc: jit=True needs a C compiler: none of $CC, cc, gcc, clang is on the PATH"
+            )
+        self.jit = jit
         self.drive = DiffDrive(wheel_base, max_wheel_speed)
         self._solvers: dict[tuple, tuple[ca.Function, dict]] = {}
         self._active_solver = solver
@@ -314,7 +330,9 @@ class MPC(Controller):
                     "max_iter": self.max_iter,
                 },
             }
-        return ca.nlpsol("mpc", solver, nlp, opts), bounds
+        if not self.jit:
+            return ca.nlpsol("mpc", solver, nlp, opts), bounds
+        return _compiled("mpc", solver, nlp, opts), bounds
 
     def _get(self, solver: str, m: int) -> tuple[ca.Function, dict]:
         """The solver for ``m`` obstacle slots (fewer slots solve faster when few obstacles
@@ -341,6 +359,7 @@ class MPC(Controller):
         return (
             self.horizon, self.step, self.wheel_base, self.max_wheel_speed, self.w_track,
             self.w_terminal, self.w_input, self.w_heading, self.max_iter, self.fatrop_tol,
+            self.jit,
         )  # fmt: skip
 
     def _slots(self, pose: np.ndarray) -> int:
@@ -460,3 +479,33 @@ class MPC(Controller):
                 if disc_free(ahead, obs, slack=0.0):
                     return float(left), float(right)
         return 0.0, 0.0
+
+
+def c_compiler() -> str | None:
+    """The C compiler :class:`MPC`'s ``jit`` uses: ``$CC``, else the first of ``cc``,
+    ``gcc``, ``clang`` on the PATH; ``None`` without one."""
+    for name in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if name and shutil.which(name):
+            return name
+    return None
+
+
+def _compiled(name: str, solver: str, nlp: dict, opts: dict) -> ca.Function:
+    """``ca.nlpsol`` with the NLP's functions compiled to machine code: CasADi writes the
+    C source and the library into the working directory, so it builds in a folder of its
+    own (the process's working directory, for the build), removed once the library is
+    loaded (the solver keeps it mapped; CasADi is told not to remove the files itself)."""
+    jit = {
+        "jit": True,
+        "jit_cleanup": False,
+        "compiler": "shell",
+        "jit_name": name,
+        "jit_options": {"compiler": c_compiler(), "flags": ["-O2"], "verbose": False,
+                        "cleanup": False},
+    }  # fmt: skip
+    folder = tempfile.mkdtemp(prefix="arena-planners-jit-")
+    try:
+        with contextlib.chdir(folder):
+            return ca.nlpsol(name, solver, nlp, {**opts, **jit})
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)

@@ -291,3 +291,58 @@ def test_aim_laser_closed_form():
     assert abs(angle) == pytest.approx(math.pi / 2) and abs(error) == pytest.approx(math.pi / 2)
     angle, error = aim_laser((0, 0, 0), 31.0, (131.0, 100.0), servo_limit=0.5)
     assert angle == 0.5 and error == pytest.approx(math.pi / 4 - 0.5)
+
+
+@pytest.mark.slow
+def test_mpc_compiled_to_machine_code_drives_as_the_interpreted_one(tmp_path, monkeypatch):
+    """``jit=True`` compiles the NLP's functions with the C compiler; it solves the same
+    problems, so it gives the same commands (to rounding) round an obstacle; and it leaves
+    no file behind, in the working directory or the temporary one."""
+    import tempfile
+
+    from arena_planners.control.mpc import c_compiler
+
+    if c_compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    work, temp = tmp_path / "work", tmp_path / "temp"
+    work.mkdir()
+    temp.mkdir()
+    monkeypatch.chdir(work)
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    obstacle = np.array([[320.0, 240.0, 35.5]])
+    runs = {}
+    for jit in (False, True):
+        mpc = control.make("mpc", obstacles=obstacle, jit=jit)
+        pose, out = np.array([160.0, 240.0, 0.0]), []
+        for _ in range(40):
+            left, right = mpc.command(pose, (480.0, 240.0), 1 / 30)
+            out.append((left, right))
+            pose = control.integrate(pose, left, right, 121.0, 1 / 30)
+        runs[jit] = (np.array(out), mpc.stats["iterations"])
+    assert np.allclose(runs[True][0], runs[False][0], atol=1e-6)
+    assert runs[True][1] == runs[False][1]  # the same iterations, solve by solve
+    assert list(work.iterdir()) == [] and list(temp.iterdir()) == []
+
+
+def test_mpc_jit_is_a_yes_or_no_and_needs_a_compiler(monkeypatch):
+    from arena_planners.control import mpc as mpc_module
+
+    with pytest.raises(ValueError, match="jit must be True or False, got 'yes'"):
+        mpc_module.MPC(jit="yes")
+    monkeypatch.setattr(mpc_module, "c_compiler", lambda: None)
+    with pytest.raises(ValueError, match="needs a C compiler: none of"):
+        mpc_module.MPC(jit=True)
+    assert mpc_module.MPC(jit=False).jit is False  # no compiler needed without it
+
+
+def test_the_c_compiler_is_the_users_cc_first(monkeypatch, tmp_path):
+    from arena_planners.control.mpc import c_compiler
+
+    fake = tmp_path / "my-cc"
+    fake.write_text("#!/bin/sh\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("CC", str(fake))
+    assert c_compiler() == str(fake)
+    monkeypatch.setenv("CC", str(tmp_path / "missing"))
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert c_compiler() is None

@@ -7,7 +7,9 @@ Run: ``python benchmarks/control/run.py [--out step_responses.png] [--sweep]``.
   3 px, overshoot past the target, path length / straight line. Plotted like the course
   report's figure 4.2 (distance to the target against time).
 - MPC solve time per step over closed-loop runs round an obstacle (median, p95, max), with
-  fatrop and with ipopt; the PI controller's time per command.
+  fatrop and with ipopt, and fatrop with the NLP compiled (``jit=True``, where there is a
+  C compiler; its commands against the interpreted one's); the PI controller's time per
+  command.
 - ``--sweep``: the step-response sweep the PI defaults come from.
 """
 
@@ -93,24 +95,40 @@ def mpc_times() -> None:
         "\n| solver | solves | median (ms) | p95 (ms) | max (ms) | failures | median iterations |"
     )
     print("|---|---|---|---|---|---|---|")
-    for solver in ("fatrop", "ipopt"):
-        times, fails, iters = [], 0, []
+    from arena_planners.control.mpc import c_compiler
+
+    runs = [("fatrop", False), ("ipopt", False)]
+    if c_compiler() is not None:
+        runs.append(("fatrop", True))  # the NLP compiled to machine code (jit=True)
+    commands = {}
+    for solver, jit in runs:
+        times, fails, iters, out = [], 0, [], []
+        if jit:  # the first solve compiles the NLP (seconds): not timed
+            warm = control.make("mpc", obstacles=obstacle, solver=solver, jit=jit)
+            warm.command(np.array([100.0, 100.0, 0.0]), (200.0, 120.0), DT)
         for k in range(8):
             a = k * math.pi / 4
             u = np.array([math.cos(a), math.sin(a)])
-            mpc = control.make("mpc", obstacles=obstacle, solver=solver)
+            mpc = control.make("mpc", obstacles=obstacle, solver=solver, jit=jit)
             pose = np.r_[obstacle[0, :2] - 160 * u, a]
             target = obstacle[0, :2] + 160 * u
             for _ in range(160):
-                pose = control.integrate(pose, *mpc.command(pose, target, DT), D, DT)
+                wheels = mpc.command(pose, target, DT)
+                out.append(wheels)
+                pose = control.integrate(pose, *wheels, D, DT)
             times += mpc.stats["solve_times"]
             fails += mpc.stats["failures"]
             iters += mpc.stats["iterations"]
+        commands[solver, jit] = np.array(out)
         ms = np.array(times) * 1e3
+        name = mpc.stats["solver"] + (", jit" if jit else "")
         print(
-            f"| {mpc.stats['solver']} | {len(ms)} | {np.median(ms):.2f} | "
+            f"| {name} | {len(ms)} | {np.median(ms):.2f} | "
             f"{np.percentile(ms, 95):.2f} | {ms.max():.2f} | {fails} | {np.median(iters):.0f} |"
         )
+    if ("fatrop", True) in commands:
+        gap = np.abs(commands["fatrop", True] - commands["fatrop", False]).max()
+        print(f"\nfatrop with jit against without: largest command difference {gap:.2e} px/s")
     pi = control.make("pi")
     pose, target = np.array([100.0, 100.0, 0.3]), (400.0, 300.0)
     runs = []

@@ -1,6 +1,6 @@
 """Match speed and a first hit-rate table.
 
-Run: ``python benchmarks/match/run.py [--speed] [--profile] [--manoeuvres] [--hits]
+Run: ``python benchmarks/match/run.py [--speed] [--jit] [--profile] [--manoeuvres] [--hits]
 [--speed-seeds 20] [--long-seeds 3] [--profile-team truth|vision|mpc] [--seeds 100]
 [--family contested] [--workers 2] [--attackers asia rrtconnect] [--controllers pi mpc]
 [--perception vision] [--noise 8]``.
@@ -15,6 +15,10 @@ Run: ``python benchmarks/match/run.py [--speed] [--profile] [--manoeuvres] [--hi
   (``hide``, rrtconnect) from an A that wanders (``wander``, asia), 10 s on ``course``
   seeds 0..``long-seeds``-1, so that the hider must keep moving, per perception x
   controller (both teams alike).
+- ``--jit``: MPC teams (asia, quick and long matches, the truth and the tracker) with each
+  MPC's NLP compiled to machine code (``controller_params={"jit": True}``) against the
+  interpreted one, in one process, taking turns three times: each side's speed, the
+  ratio, and whether the matches are the same.
 - ``--profile``: one such long match under cProfile (truth, PI unless ``--profile-team``
   says ``vision`` or ``mpc``): the 25 functions with the most time of their own.
 - ``--manoeuvres``: which goal of each manoeuvre search (a many-point turn planned for the
@@ -34,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import time
 from multiprocessing import get_context
 
@@ -95,18 +100,7 @@ def speed(seeds: int = 20, long_seeds: int = 3) -> None:
     for planner in ("asia", "rrtconnect"):
         for perception, refresh in PERCEPTIONS:
             for controller in ("pi", "mpc"):
-                specs = [
-                    MatchSpec(
-                        "course",
-                        seed,
-                        Team("attack", planner, controller, perception),
-                        Team("hide", planner, controller, perception),
-                        time_limit=60.0,
-                        seed=seed,
-                        vision_refresh=refresh,
-                    )
-                    for seed in range(seeds)
-                ]
+                specs = _quick_matches(planner, perception, controller, refresh, seeds)
                 label = _label(perception, refresh)
                 print(_row(planner, label, controller, specs), flush=True)
     print()
@@ -123,17 +117,82 @@ def speed(seeds: int = 20, long_seeds: int = 3) -> None:
             print(_row("wander v hide", label, controller, specs), flush=True)
 
 
-def _long_match(seed: int, perception: str, controller: str, refresh: float = 1.0) -> MatchSpec:
+def _quick_matches(
+    planner: str, perception: str, controller: str, refresh: float, seeds: int, params=None
+) -> list[MatchSpec]:
+    """Attack against hide, both teams alike, on course seeds ``0..seeds-1``, 60 s."""
+    return [
+        MatchSpec(
+            "course",
+            seed,
+            Team("attack", planner, controller, perception, controller_params=params or {}),
+            Team("hide", planner, controller, perception, controller_params=params or {}),
+            time_limit=60.0,
+            seed=seed,
+            vision_refresh=refresh,
+        )
+        for seed in range(seeds)
+    ]
+
+
+def _long_match(
+    seed: int, perception: str, controller: str, refresh: float = 1.0, params=None
+) -> MatchSpec:
     """B hiding from an A that wanders: nobody is hit early, and the hider keeps moving."""
     return MatchSpec(
         "course",
         seed,
-        Team("wander", "asia", controller, perception),
-        Team("hide", "rrtconnect", controller, perception),
+        Team("wander", "asia", controller, perception, controller_params=params or {}),
+        Team("hide", "rrtconnect", controller, perception, controller_params=params or {}),
         time_limit=10.0,
         seed=seed,
         vision_refresh=refresh,
     )
+
+
+def jit_speed(seeds: int = 10, long_seeds: int = 3, rounds: int = 3) -> None:
+    """MPC teams with their NLP compiled (``jit=True``) against interpreted, in one process
+    on one core, taking turns: per row, each side's simulated s per wall s (medians of
+    ``rounds``) and the ratio (median, smallest, largest), and whether the matches are
+    the same."""
+    jit = {"jit": True}
+    rows = []
+    for perception, refresh in (("truth", 1.0), ("vision", 1.0)):
+        label = _label(perception, refresh)
+        rows.append(("quick", label, lambda p, r=refresh, q=perception: _quick_matches(
+            "asia", q, "mpc", r, seeds, p)))  # fmt: skip
+        rows.append(("long", label, lambda p, r=refresh, q=perception: [
+            _long_match(s, q, "mpc", r, p) for s in range(long_seeds)]))  # fmt: skip
+    for _, _, make in rows:  # vision's kernels, the NLPs and their compiling, untimed
+        for params in ({}, jit):
+            for spec in make(params):
+                play(spec)
+    print(
+        "| matches | perception | interpreted sim s per wall s | compiled sim s per wall s "
+        "| compiled / interpreted | smallest, largest | matches |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for kind, label, make in rows:
+        speed_of: dict[bool, list[float]] = {False: [], True: []}
+        seen: dict[bool, list] = {}
+        for r in range(rounds):
+            for compiled in (False, True) if r % 2 == 0 else (True, False):
+                t = time.perf_counter()
+                results = [play(spec) for spec in make(jit if compiled else {})]
+                wall = time.perf_counter() - t
+                speed_of[compiled].append(sum(x.time for x in results) / wall)
+                seen[compiled] = [
+                    (x.outcome, x.time, *(x.trajectories[t].tobytes() for t in ("A", "B")))
+                    for x in results
+                ]
+        ratios = [c / i for c, i in zip(speed_of[True], speed_of[False], strict=True)]
+        same = "same" if seen[True] == seen[False] else "differ"
+        print(
+            f"| {kind} | {label} | {statistics.median(speed_of[False]):.1f} "
+            f"| {statistics.median(speed_of[True]):.1f} | {statistics.median(ratios):.2f} "
+            f"| {min(ratios):.2f}, {max(ratios):.2f} | {same} |",
+            flush=True,
+        )
 
 
 def profile(team: str = "truth") -> None:
@@ -309,6 +368,11 @@ def main() -> None:
     parser.add_argument(
         "--long-seeds", type=int, default=3, help="course seeds of the long matches, --speed"
     )
+    parser.add_argument(
+        "--jit",
+        action="store_true",
+        help="MPC teams with their NLP compiled against interpreted, taking turns",
+    )
     parser.add_argument("--profile", action="store_true")
     parser.add_argument(
         "--manoeuvres",
@@ -338,7 +402,7 @@ def main() -> None:
         help="camera noise, grey levels (with lighting 0.3 when above 0), --perception vision",
     )
     args = parser.parse_args()
-    if not (args.speed or args.hits or args.profile or args.manoeuvres):
+    if not (args.speed or args.hits or args.profile or args.manoeuvres or args.jit):
         args.speed = args.hits = True
     if args.manoeuvres:
         manoeuvres(args.seeds, args.workers)
@@ -346,6 +410,8 @@ def main() -> None:
         profile(args.profile_team)
     if args.speed:
         speed(args.speed_seeds, args.long_seeds)
+    if args.jit:
+        jit_speed(args.speed_seeds, args.long_seeds)
     if args.hits:
         hits(
             args.seeds, args.workers, args.family, args.attackers, args.controllers,
