@@ -27,11 +27,7 @@ else to a stop, and ``stats["failures"]`` counts it.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import shutil
-import tempfile
 import time
 
 import casadi as ca
@@ -39,6 +35,7 @@ import numpy as np
 
 from arena_planners.control.base import Controller, as_target
 from arena_planners.control.kinematics import DiffDrive, wrap_angle
+from arena_planners.control.solver_cache import c_compiler, compiled_nlpsol
 from arena_planners.core.defaults import ROBOT_RADIUS
 from arena_planners.core.geometry import disc_free, segments_param, tangent_rays
 
@@ -69,9 +66,9 @@ class MPC(Controller):
     fatrop_tol: fatrop's convergence tolerance (NLP units, hundreds of px: 1e-4 is a
         hundredth of a pixel; the default 1e-8 costs twice the iterations for nothing).
     jit: compile the NLP's functions to machine code (CasADi's JIT, through the C compiler
-        of ``$CC``, else ``cc``, ``gcc`` or ``clang``): each solve about a third faster, for
-        some seconds of compiling per NLP (obstacle slot count) in each process; worth it
-        for long sweeps (docs/benchmarks/matches.md).
+        of ``$CC``, else ``cc``, ``gcc`` or ``clang``): the same commands, each solve
+        faster, for some seconds of compiling per NLP (obstacle slot count), once per
+        machine (:mod:`control.solver_cache`; docs/benchmarks/matches.md).
     """
 
     name = "mpc"
@@ -332,7 +329,7 @@ class MPC(Controller):
             }
         if not self.jit:
             return ca.nlpsol("mpc", solver, nlp, opts), bounds
-        return _compiled("mpc", solver, nlp, opts), bounds
+        return compiled_nlpsol("mpc", solver, nlp, opts), bounds
 
     def _get(self, solver: str, m: int) -> tuple[ca.Function, dict]:
         """The solver for ``m`` obstacle slots (fewer slots solve faster when few obstacles
@@ -479,33 +476,3 @@ class MPC(Controller):
                 if disc_free(ahead, obs, slack=0.0):
                     return float(left), float(right)
         return 0.0, 0.0
-
-
-def c_compiler() -> str | None:
-    """The C compiler :class:`MPC`'s ``jit`` uses: ``$CC``, else the first of ``cc``,
-    ``gcc``, ``clang`` on the PATH; ``None`` without one."""
-    for name in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if name and shutil.which(name):
-            return name
-    return None
-
-
-def _compiled(name: str, solver: str, nlp: dict, opts: dict) -> ca.Function:
-    """``ca.nlpsol`` with the NLP's functions compiled to machine code: CasADi writes the
-    C source and the library into the working directory, so it builds in a folder of its
-    own (the process's working directory, for the build), removed once the library is
-    loaded (the solver keeps it mapped; CasADi is told not to remove the files itself)."""
-    jit = {
-        "jit": True,
-        "jit_cleanup": False,
-        "compiler": "shell",
-        "jit_name": name,
-        "jit_options": {"compiler": c_compiler(), "flags": ["-O2"], "verbose": False,
-                        "cleanup": False},
-    }  # fmt: skip
-    folder = tempfile.mkdtemp(prefix="arena-planners-jit-")
-    try:
-        with contextlib.chdir(folder):
-            return ca.nlpsol(name, solver, nlp, {**opts, **jit})
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)

@@ -1,6 +1,8 @@
 """Control (course report section 4): kinematics, the PI/P controller, MPC, path following."""
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -293,35 +295,98 @@ def test_aim_laser_closed_form():
     assert angle == 0.5 and error == pytest.approx(math.pi / 4 - 0.5)
 
 
+def _drive(jit: bool) -> tuple[np.ndarray, list]:
+    obstacle = np.array([[320.0, 240.0, 35.5]])
+    mpc = control.make("mpc", obstacles=obstacle, jit=jit)
+    pose, out = np.array([160.0, 240.0, 0.0]), []
+    for _ in range(40):
+        left, right = mpc.command(pose, (480.0, 240.0), 1 / 30)
+        out.append((left, right))
+        pose = control.integrate(pose, left, right, 121.0, 1 / 30)
+    return np.array(out), mpc.stats["iterations"]
+
+
 @pytest.mark.slow
 def test_mpc_compiled_to_machine_code_drives_as_the_interpreted_one(tmp_path, monkeypatch):
     """``jit=True`` compiles the NLP's functions with the C compiler; it solves the same
-    problems, so it gives the same commands (to rounding) round an obstacle; and it leaves
-    no file behind, in the working directory or the temporary one."""
+    problems, so it gives the same commands round an obstacle; it leaves no file in the
+    working directory or the temporary one, and a second process loads the compiled
+    solver from the cache instead of compiling it again."""
+    import subprocess
+    import sys
     import tempfile
 
-    from arena_planners.control.mpc import c_compiler
+    from arena_planners.control import mpc as mpc_module
 
-    if c_compiler() is None:
+    if mpc_module.c_compiler() is None:
         pytest.skip("no C compiler on this machine")
-    work, temp = tmp_path / "work", tmp_path / "temp"
-    work.mkdir()
-    temp.mkdir()
+    work, temp, cache = tmp_path / "work", tmp_path / "temp", tmp_path / "cache"
+    for folder in (work, temp):
+        folder.mkdir()
     monkeypatch.chdir(work)
     monkeypatch.setattr(tempfile, "tempdir", str(temp))
-    obstacle = np.array([[320.0, 240.0, 35.5]])
-    runs = {}
-    for jit in (False, True):
-        mpc = control.make("mpc", obstacles=obstacle, jit=jit)
-        pose, out = np.array([160.0, 240.0, 0.0]), []
-        for _ in range(40):
-            left, right = mpc.command(pose, (480.0, 240.0), 1 / 30)
-            out.append((left, right))
-            pose = control.integrate(pose, left, right, 121.0, 1 / 30)
-        runs[jit] = (np.array(out), mpc.stats["iterations"])
-    assert np.allclose(runs[True][0], runs[False][0], atol=1e-6)
-    assert runs[True][1] == runs[False][1]  # the same iterations, solve by solve
+    monkeypatch.setenv("ARENA_PLANNERS_SOLVER_CACHE", str(cache))
+    monkeypatch.setattr(mpc_module, "_BUILT", {})  # this test's own solvers
+    plain, compiled = _drive(False), _drive(True)
+    assert np.array_equal(compiled[0], plain[0])  # the same numbers, not only close
+    assert compiled[1] == plain[1]  # the same iterations, solve by solve
+    assert list(work.iterdir()) == []
+    saved = sorted(p.name for p in cache.iterdir())
+    assert len(saved) == 2 and saved[1].endswith(".casadi")  # its library, the solver
+    code = (
+        "import numpy as np, sys; sys.path.insert(0, sys.argv[1]); "
+        "from test_control import _drive; print(repr(_drive(True)[0].tolist()))"
+    )
+    again = subprocess.run(
+        [sys.executable, "-c", code, str(Path(__file__).parent)],
+        env={**os.environ, "ARENA_PLANNERS_SOLVER_CACHE": str(cache), "TMPDIR": str(temp)},
+        capture_output=True, text=True, check=True, cwd=work,
+    )  # fmt: skip
+    assert np.array_equal(np.array(eval(again.stdout)), plain[0])
+    assert sorted(p.name for p in cache.iterdir()) == saved  # loaded: nothing compiled
     assert list(work.iterdir()) == [] and list(temp.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_a_damaged_compiled_solver_is_built_again(tmp_path, monkeypatch):
+    from arena_planners.control import mpc as mpc_module
+
+    if mpc_module.c_compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    monkeypatch.setenv("ARENA_PLANNERS_SOLVER_CACHE", str(tmp_path))
+    monkeypatch.setattr(mpc_module, "_BUILT", {})
+    first = _drive(True)[0]
+    (saved,) = tmp_path.glob("*.casadi")
+    saved.write_text("not a solver")
+    monkeypatch.setattr(mpc_module, "_BUILT", {})
+    assert np.array_equal(_drive(True)[0], first)
+    assert saved.stat().st_size > 1000  # stored again, whole
+
+
+def test_a_solvers_key_is_its_nlp_and_options():
+    import casadi as ca
+
+    from arena_planners.control.solver_cache import solver_key
+
+    def nlp(weight):
+        x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
+        return {"x": x, "p": p, "f": weight * (x[0] - p) ** 2 + x[1] ** 2, "g": x[0] + x[1]}
+
+    key = solver_key("mpc", "ipopt", nlp(1.0), {"print_time": 0})
+    assert key == solver_key("mpc", "ipopt", nlp(1.0), {"print_time": 0})  # built again
+    assert key != solver_key("mpc", "ipopt", nlp(2.0), {"print_time": 0})  # another NLP
+    assert key != solver_key("mpc", "ipopt", nlp(1.0), {"print_time": 1})  # other options
+    assert key != solver_key("mpc", "fatrop", nlp(1.0), {"print_time": 0})  # another solver
+
+
+def test_the_solver_cache_is_where_the_user_says(monkeypatch, tmp_path):
+    from arena_planners.control import solver_cache
+
+    monkeypatch.setenv("ARENA_PLANNERS_SOLVER_CACHE", str(tmp_path / "mine"))
+    assert solver_cache.cache_dir() == tmp_path / "mine"
+    monkeypatch.delenv("ARENA_PLANNERS_SOLVER_CACHE")
+    monkeypatch.setattr(solver_cache.os, "access", lambda path, mode: False)  # read-only
+    assert solver_cache.cache_dir().parent == Path(solver_cache.tempfile.gettempdir())
 
 
 def test_mpc_jit_is_a_yes_or_no_and_needs_a_compiler(monkeypatch):
@@ -336,7 +401,7 @@ def test_mpc_jit_is_a_yes_or_no_and_needs_a_compiler(monkeypatch):
 
 
 def test_the_c_compiler_is_the_users_cc_first(monkeypatch, tmp_path):
-    from arena_planners.control.mpc import c_compiler
+    from arena_planners.control.solver_cache import c_compiler
 
     fake = tmp_path / "my-cc"
     fake.write_text("#!/bin/sh\n")
