@@ -8,7 +8,8 @@ compiler, CasADi's version), and any later process loads it in milliseconds.
 
 The cache lives in ``$ARENA_PLANNERS_SOLVER_CACHE`` if set, else beside this module (in
 ``__pycache__/solvers``, where numba keeps the package's kernels), else, where that cannot
-be written, in the system's temporary folder. A file that does not load is built afresh.
+be written, in the user's cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``, then
+``arena-planners/solvers``). A file that does not load is built afresh.
 A compiled solver is two things in the cache: the saved solver (``<name>-<solver>-<key>
 .casadi``) and the folder holding the library it links to. CasADi writes its generated
 files into the working directory: a build happens in the library's folder (its source and
@@ -20,7 +21,6 @@ from __future__ import annotations
 
 import atexit
 import contextlib
-import getpass
 import hashlib
 import os
 import shutil
@@ -55,7 +55,9 @@ def cache_dir() -> Path:
             return beside
     except OSError:
         pass
-    return Path(tempfile.gettempdir()) / f"arena-planners-solvers-{getpass.getuser()}"
+    # the user's own cache (not a shared temporary folder: the files are machine code)
+    home = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(home) / "arena-planners" / "solvers"
 
 
 def solver_key(name: str, solver: str, nlp: dict, opts: dict) -> str:

@@ -386,7 +386,8 @@ def test_the_solver_cache_is_where_the_user_says(monkeypatch, tmp_path):
     assert solver_cache.cache_dir() == tmp_path / "mine"
     monkeypatch.delenv("ARENA_PLANNERS_SOLVER_CACHE")
     monkeypatch.setattr(solver_cache.os, "access", lambda path, mode: False)  # read-only
-    assert solver_cache.cache_dir().parent == Path(solver_cache.tempfile.gettempdir())
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "home-cache"))
+    assert solver_cache.cache_dir() == tmp_path / "home-cache" / "arena-planners" / "solvers"
 
 
 def test_mpc_jit_is_a_yes_or_no_and_needs_a_compiler(monkeypatch):
