@@ -439,11 +439,12 @@ class MPC(Controller):
             self.stats["failures"] += 1
             self._warm = None
             return None
-        sol = result["x"].full().ravel()
+        sol = np.array(result["x"].elements())  # (the cheapest way out of a DM)
         self._warm = {
             "x": sol,
-            "lam_x": result["lam_x"].full().ravel(),
-            "lam_g": result["lam_g"].full().ravel(),
+            # the multipliers only go back to the solver (ipopt's warm start): as they are
+            "lam_x": result["lam_x"],
+            "lam_g": result["lam_g"],
             "m": m,
         }
         self._last_u = sol[3 : 5 * self.horizon : 5].copy(), sol[4 : 5 * self.horizon : 5].copy()
