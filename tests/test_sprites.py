@@ -163,11 +163,20 @@ def test_camera_frames_equal_composed_frames():
 
 
 def test_the_compiled_compositing_equals_its_twin():
+    # (turns a quarter exactly too: the kernel's row spans take another branch there)
     sprites = course_sprites()
-    for k in range(25):
+    exact = (0.0, math.pi / 2, -math.pi / 2, math.pi, 3.14159 / 2)
+    # and a sprite lit to its very edges (the course's have a black margin that would hide
+    # an edge pixel skipped)
+    solid = RNG.integers(1, 256, (31, 47, 3)).astype(np.uint8)
+    for k in range(40):
         img = sprites.robots["AB"[k % 2]] if k % 3 else sprites.obstacle_image("green", 35.5)
+        if k % 4 == 3:
+            img = solid
         a, b = sprites.background.copy(), sprites.background.copy()
         theta, ib, jb = RNG.uniform(-4, 4), RNG.uniform(-60, 700), RNG.uniform(-60, 540)
+        if k >= 30:
+            theta, ib, jb = exact[k % 5], float(round(ib)), float(round(jb))
         args = (img, theta, img.shape[1] / 2, img.shape[0] / 2, sprites.background, ib, jb)
         sp._draw(*args, a)
         sp.draw_reference(*args, b)
