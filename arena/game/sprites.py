@@ -231,18 +231,6 @@ def prepare(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, nogil=True)
-def _span(k, c, size, lo, hi):  # pragma: no cover - compiled
-    """``[lo, hi]`` narrowed to the ``i`` where ``-1 < k + c i < size - 1`` (what truncates
-    into ``[0, size - 2]``), widened by a pixel each side (rounding); ``lo > hi``: none."""
-    if abs(c) < 1.0e-12:  # (all but) constant along the row: a hair of slack for c i
-        return (lo, hi) if -1.0 - 1.0e-6 < k < size - 1.0 + 1.0e-6 else (1.0, 0.0)
-    a, b = (-1.0 - k) / c, (size - 1.0 - k) / c
-    if a > b:
-        a, b = b, a
-    return max(lo, math.floor(a) - 1.0), min(hi, math.ceil(b) + 1.0)
-
-
-@njit(cache=True, nogil=True)
 def _draw_kernel(a, lit, c, s, ia, ja, background, ib, jb, out):  # pragma: no cover - compiled
     """:func:`draw_reference` in loops, on :func:`prepare`'s arrays (``a`` as floats,
     ``lit`` its non-black pixels); returns the window ``(imin, jmin, imax, jmax)``
@@ -267,14 +255,8 @@ def _draw_kernel(a, lit, c, s, ia, ja, background, ib, jb, out):  # pragma: no c
     nj, ni = jmax - jmin + 1, imax - imin + 1
     drawn = np.zeros((nj, ni), np.bool_)
     for j in range(jmin, jmax + 1):
-        jc = j - jb
-        # the columns whose sprite coordinates can truncate into the sprite (linear in i:
-        # ip = c (i - ib) + s jc + ia, jp = -s (i - ib) + c jc + ja), a pixel wider each
-        # side; the exact test is still made at every pixel
-        lo, hi = _span(s * jc + ia - c * ib, c, wa, float(imin), float(imax))
-        lo, hi = _span(c * jc + ja + s * ib, -s, ha, lo, hi)
-        for i in range(int(lo), int(hi) + 1):
-            ic = i - ib
+        for i in range(imin, imax + 1):
+            ic, jc = i - ib, j - jb
             ip, jp = c * ic + s * jc + ia, -s * ic + c * jc + ja
             i1, j1 = int(ip), int(jp)  # truncation towards zero, as C's
             if not (0 <= i1 < wa - 1 and 0 <= j1 < ha - 1):
