@@ -14,7 +14,9 @@ A compiled solver is two things in the cache: the saved solver (``<name>-<solver
 .casadi``) and the folder holding the library it links to. CasADi writes its generated
 files into the working directory: a build happens in the library's folder (its source and
 object files deleted afterwards), a load in a temporary folder of the process's own,
-removed when it ends, so the user's directory is never touched.
+removed when it ends, so the user's directory is never touched (the process's working
+directory changes for the moment of a build or a load: a thread that relies on it then
+would see the other folder).
 """
 
 from __future__ import annotations
