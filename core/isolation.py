@@ -387,6 +387,34 @@ def quit_on_next_interrupt() -> None:
 #: prctl's option number for the parent-death signal (linux/prctl.h)
 _PR_SET_PDEATHSIG = 1
 
+#: set once the process is stopping (a first Ctrl-C): :func:`fork_call` forks no more
+_STOPPING = threading.Event()
+#: the children :func:`fork_call` has running, by pid
+_LIVE: set[int] = set()
+
+
+def stop_children(lock: threading.Lock | None = None) -> int:
+    """After a first Ctrl-C: no :func:`fork_call` forks from now on, and the children
+    running are killed (a child forked just after the signal never received it, and the
+    thread waiting for it would hold the process's exit up until its timeout). ``lock``:
+    the one the callers fork under, held while killing so that no fork is half-way.
+    Returns how many were killed."""
+    _STOPPING.set()
+    with lock if lock is not None else contextlib.nullcontext():
+        live = list(_LIVE)
+        for pid in live:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+    return len(live)
+
+
+def allow_children() -> None:
+    """Let :func:`fork_call` fork again after :func:`stop_children` (a new sweep in the
+    same process: a notebook's cell run again after Ctrl-C)."""
+    _STOPPING.clear()
+
 
 def fork_call(
     fn: Callable,
@@ -412,7 +440,13 @@ def fork_call(
     read_fd, write_fd = os.pipe()
     parent = os.getpid()
     with guard:
+        if _STOPPING.is_set():  # (checked where stop_children kills: none slips between)
+            os.close(read_fd)
+            os.close(write_fd)
+            return "error", "interrupted before it started"
         pid = os.fork()
+        if pid:
+            _LIVE.add(pid)
     if pid == 0:
         die_with_parent(parent)
         # garbage inherited from other threads: its finalizers may want locks that no
@@ -449,6 +483,7 @@ def fork_call(
             return "error", f"crashed (signal {sig})" if sig else "exited without a result"
         return pickle.loads(body)
     finally:
+        _LIVE.discard(pid)
         if stacks is not None:
             stacks.close()
 

@@ -119,3 +119,40 @@ def test_a_child_forked_while_another_thread_holds_the_lock_can_adopt():
         return True
 
     assert child_runs_while_lock_held(isolation._helpers_guard, adopts, 10.0)
+
+
+def test_stopping_kills_the_running_children_and_forks_no_more():
+    """After a first Ctrl-C a sweep stops its trials: one forked just after the signal
+    never got it, and its thread would hold the process's exit up to the trial's timeout.
+    ``stop_children`` kills the running children; ``fork_call`` then forks none, until
+    ``allow_children``."""
+    import threading
+
+    lock = threading.Lock()
+    answers = []
+    runner = threading.Thread(
+        target=lambda: answers.append(isolation.fork_call(sleep, (60,), 120, lock=lock))
+    )
+    runner.start()
+    deadline = time.monotonic() + 10
+    while not isolation._LIVE and time.monotonic() < deadline:
+        time.sleep(0.01)
+    child = next(iter(isolation._LIVE))
+    try:
+        assert isolation.stop_children(lock) == 1
+        runner.join(10)
+        assert not runner.is_alive()  # not the 60 s its child would have slept
+        assert answers[0][0] == "error" and "crashed" in answers[0][1]
+        assert isolation.fork_call(whoami, (), 10, lock=lock) == (
+            "error",
+            "interrupted before it started",
+        )
+        assert not isolation._LIVE
+    finally:
+        isolation.allow_children()
+        try:
+            os.kill(child, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    tag, pid = isolation.fork_call(whoami, (), 10, lock=lock)
+    assert tag == "ok" and pid != os.getpid()  # forking again

@@ -153,3 +153,69 @@ def test_a_killed_sweep_leaves_no_trial_running_and_keeps_its_rows(tmp_path, sig
         assert _rows(db) >= stored  # every finished row kept
     finally:
         _cleanup(sweep)
+
+
+FIRST_QUICK = textwrap.dedent(
+    """
+    import os
+    import time
+
+    from arena_planners import planners
+    from arena_planners.planners.base import Planner
+
+
+    class FirstQuick(Planner):
+        name = "first-quick"
+
+        def _plan(self, problem):
+            try:  # exactly one trial, the first to get here, ends at once (a failed row)
+                os.close(os.open(os.environ["FIRST_QUICK_FLAG"], os.O_CREAT | os.O_EXCL))
+            except FileExistsError:
+                time.sleep(300)  # the others sleep far past any test
+            raise RuntimeError("the quick one")
+
+
+    planners.register("first-quick", FirstQuick, overwrite=True)
+    """
+)
+
+
+def test_an_interrupted_sweep_leaves_no_trial_running(tmp_path, monkeypatch):
+    """Ctrl-C in the middle of a sweep, in process: every trial child is gone at once,
+    the one still sleeping too (a thread waiting for it would hold the process's exit up
+    to the trial's timeout: a trial forked just after the signal never received it)."""
+    from arena_planners.arena.compare import config as config_module
+    from arena_planners.arena.compare import runner
+    from arena_planners.arena.compare.store import Store
+    from arena_planners.core import isolation
+
+    (tmp_path / "first_quick.py").write_text(FIRST_QUICK)
+    monkeypatch.setenv("FIRST_QUICK_FLAG", str(tmp_path / "flag"))
+    text = CONFIG.replace('imports = ["sleepy"]', 'imports = ["first_quick"]').replace(
+        'planners = ["tangent", "sleepy"]', 'planners = ["first-quick"]'
+    )
+    cfg = config_module.parse(text, folder=tmp_path)
+
+    class Interrupted(Store):
+        def add(self, row):
+            # the first row (the quick trial's) stored; once the other worker's trial is
+            # running, Ctrl-C
+            deadline = time.monotonic() + 30
+            while len(isolation._LIVE) < 1 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            running.update(isolation._LIVE)
+            super().add(row)
+            raise KeyboardInterrupt
+
+    running: set[int] = set()
+
+    store = Interrupted(tmp_path / "r.sqlite")
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(cfg, store, workers=2, quiet=True)
+    try:
+        assert running  # a trial was running when Ctrl-C came
+        assert _gone(running) and not isolation._LIVE
+        assert _rows(tmp_path / "r.sqlite") == 0 and store.failed()  # the quick one, kept
+    finally:
+        isolation.allow_children()
+        store.close()

@@ -269,6 +269,7 @@ def run(
     if not todo:
         return counts
     progress = _Progress(len(todo), quiet)
+    isolation.allow_children()  # (a sweep interrupted before in this process stopped them)
     executor, closer = _executor(scheduler, workers or config.workers or os.cpu_count() or 1)
     futures = {executor.submit(run_isolated, t, config.trial_timeout): t for t in todo}
     try:
@@ -284,6 +285,9 @@ def run(
             progress.update(trial.label)
     except KeyboardInterrupt:
         isolation.quit_on_next_interrupt()  # the cleanup below must not stop half-way
+        # and no trial is left running: one forked just after the signal never got it,
+        # and its thread would keep the process from exiting until the trial's timeout
+        isolation.stop_children(_FORK_LOCK)
         raise
     finally:
         for future in futures:
