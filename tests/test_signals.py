@@ -180,10 +180,14 @@ FIRST_QUICK = textwrap.dedent(
 )
 
 
-def test_an_interrupted_sweep_leaves_no_trial_running(tmp_path, monkeypatch):
-    """Ctrl-C in the middle of a sweep, in process: every trial child is gone at once,
-    the one still sleeping too (a thread waiting for it would hold the process's exit up
-    to the trial's timeout: a trial forked just after the signal never received it)."""
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, OSError], ids=["ctrl-c", "store-fails"])
+def test_an_interrupted_sweep_leaves_no_trial_running(tmp_path, monkeypatch, stop):
+    """Ctrl-C in the middle of a sweep, in process (or a store that fails: a full disk):
+    every trial child is gone when ``run`` raises, the one still sleeping too (a thread
+    waiting for it would hold the process's exit up to the trial's timeout: a trial forked
+    just after the signal never received it), and no worker thread is left."""
+    import threading
+
     from arena_planners.arena.compare import config as config_module
     from arena_planners.arena.compare import runner
     from arena_planners.arena.compare.store import Store
@@ -205,17 +209,20 @@ def test_an_interrupted_sweep_leaves_no_trial_running(tmp_path, monkeypatch):
                 time.sleep(0.05)
             running.update(isolation._LIVE)
             super().add(row)
-            raise KeyboardInterrupt
+            raise stop
 
     running: set[int] = set()
 
     store = Interrupted(tmp_path / "r.sqlite")
-    with pytest.raises(KeyboardInterrupt):
+    before = signal.getsignal(signal.SIGINT)  # (the runner leaves a second Ctrl-C fatal)
+    with pytest.raises(stop):
         runner.run(cfg, store, workers=2, quiet=True)
     try:
         assert running  # a trial was running when Ctrl-C came
-        assert _gone(running) and not isolation._LIVE
+        assert _gone(running) and not isolation._LIVE  # every one forked was waited for
+        assert not [t for t in threading.enumerate() if t.name.startswith("trial")]
         assert _rows(tmp_path / "r.sqlite") == 0 and store.failed()  # the quick one, kept
     finally:
+        signal.signal(signal.SIGINT, before)
         isolation.allow_children()
         store.close()

@@ -283,10 +283,12 @@ def run(
             store.add(row)
             counts["ok" if row.ok else "failed"] += 1
             progress.update(trial.label)
-    except KeyboardInterrupt:
-        isolation.quit_on_next_interrupt()  # the cleanup below must not stop half-way
-        # and no trial is left running: one forked just after the signal never got it,
-        # and its thread would keep the process from exiting until the trial's timeout
+    except BaseException as e:
+        if isinstance(e, KeyboardInterrupt):
+            isolation.quit_on_next_interrupt()  # the cleanup below must not stop half-way
+        # no trial is left running (one forked just after a Ctrl-C never got it, and its
+        # thread would keep the process from exiting until the trial's timeout), and the
+        # pool's threads end at once, before this returns
         isolation.stop_children(_FORK_LOCK)
         raise
     finally:
@@ -301,7 +303,8 @@ def _executor(scheduler: str | None, workers: int):
     """A ``concurrent.futures`` executor: local threads, or a Dask cluster's."""
     if scheduler is None:
         pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="trial")
-        return pool, lambda: pool.shutdown(wait=False, cancel_futures=True)
+        # waits for the threads: by then every trial has ended, or been killed
+        return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)
     try:
         from distributed import Client
     except ImportError:
