@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 
 def _write(pkg: Path, value: int) -> None:
     pkg.mkdir(exist_ok=True)
@@ -47,3 +49,45 @@ def test_a_changed_callee_in_another_file_is_not_served_from_the_cache(tmp_path)
     value, removed = _run(tmp_path)
     assert value == 42 and removed >= 2
     assert _run(tmp_path) == (42, 0)
+
+
+WARMED = """
+import sys
+
+from numba.core.registry import CPUDispatcher
+
+from arena_planners.arena.compare import runner
+from arena_planners.arena.match import MatchSpec, Team, play
+
+
+def compiled():
+    out = set()
+    for name, module in list(sys.modules.items()):
+        if name.startswith("arena_planners"):
+            for key, value in vars(module).items():
+                if isinstance(value, CPUDispatcher):
+                    out |= {(name + "." + key, str(s)) for s in value.signatures}
+    return out
+
+
+runner._warm_kernels()
+warmed = compiled()
+for family, seed in (("trap", 2), ("corridor", 3), ("course", 1), ("contested", 5)):
+    for hider in ("hide", "hide-report"):
+        for refresh in (1.0, 0.0):
+            a, b = Team("attack", "asia", "pi", "vision"), Team(hider, "rrtconnect", "pi", "vision")
+            play(MatchSpec(family, seed, a, b, time_limit=0.5, seed=seed, vision_refresh=refresh))
+print(sorted(compiled() - warmed))
+"""
+
+
+@pytest.mark.slow
+def test_the_sweeps_warm_up_leaves_no_kernel_for_a_trial_to_compile():
+    """The parent of a sweep's trials loads (in a fresh environment: compiles) every kernel a
+    match uses before it forks them: a trial that compiled vision's general path itself
+    (half a minute) paid for it inside its timeout. Kernels loaded from numba's cache count
+    as compiled here too, so this holds whether the cache is warm or cold."""
+    out = subprocess.run(
+        [sys.executable, "-c", WARMED], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert out == "[]", f"compiled by the matches, not by the warm-up: {out}"

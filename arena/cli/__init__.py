@@ -18,8 +18,8 @@ _announcing = False
 
 def announce_compiling(stream=None) -> None:
     """Say so, once, when numba compiles a kernel in this process: the first run after an
-    install compiles them (about a minute for vision, the slowest) and caches them; later
-    runs load the cache."""
+    install compiles them (a minute or two on one core, vision the slowest) and caches
+    them; later runs load the cache."""
     from numba.core import event
 
     global _announcing
@@ -33,8 +33,8 @@ def announce_compiling(stream=None) -> None:
             if not said and os.getpid() == pid:  # not once per forked trial
                 said.append(True)
                 print(
-                    "arena: compiling its kernels with numba on first use (once, up to about "
-                    "a minute; later runs load them from numba's cache)",
+                    "arena: compiling its kernels with numba on first use (once, a minute or "
+                    "two; later runs load them from numba's cache)",
                     file=stream or sys.stderr,
                     flush=True,
                 )

@@ -88,24 +88,23 @@ _FORK_LOCK = threading.Lock()  # held while importing, preparing and forking
 def _warm_kernels() -> None:
     """Load (in a fresh environment: compile) the camera's, vision's and the tactics'
     compiled kernels in this process, so that forked trials inherit them instead of each
-    paying for it inside its time budget."""
+    paying for it inside its time budget (half a minute for vision's general path alone):
+    two short matches seen through vision, on the course's scene and on one whose discs
+    touch (vision's general path), and the report's hiding rule."""
     global _warm
     if _warm:
         return
-    from arena_planners import vision
     from arena_planners.arena.agents import tactics
-    from arena_planners.arena.game.render import Camera
     from arena_planners.arena.game.scenarios import generate
     from arena_planners.arena.game.world import World
+    from arena_planners.arena.match import MatchSpec, Team, play
 
+    for family, seed in (("course", 0), ("trap", 2)):
+        teams = (Team("attack", "asia", "pi", "vision"), Team("hide", "asia", "pi", "vision"))
+        play(MatchSpec(family, seed, *teams, time_limit=0.2, seed=seed))
     world = World(generate("course", 0))
-    frame = Camera(world).frame()
-    tracker = vision.Tracker()
-    tracker.track(frame)
-    scene = tracker.track(frame)
     own, enemy = world.pose("A"), world.pose("B")
     tactics.hide_points(own, enemy, world.obstacles, ROBOT_RADIUS, IMAGE_RECT)
-    tactics.line_free(scene.free_mask, own[:2], enemy[:2], 4.0)
     _warm = True
 
 
