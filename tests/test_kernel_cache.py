@@ -52,42 +52,41 @@ def test_a_changed_callee_in_another_file_is_not_served_from_the_cache(tmp_path)
 
 
 WARMED = """
-import sys
-
-from numba.core.registry import CPUDispatcher
+from numba.core import event
 
 from arena_planners.arena.compare import runner
 from arena_planners.arena.match import MatchSpec, Team, play
 
-
-def compiled():
-    out = set()
-    for name, module in list(sys.modules.items()):
-        if name.startswith("arena_planners"):
-            for key, value in vars(module).items():
-                if isinstance(value, CPUDispatcher):
-                    out |= {(name + "." + key, str(s)) for s in value.signatures}
-    return out
-
-
 runner._warm_kernels()
-warmed = compiled()
+compiled = []
+
+
+class Compiles(event.Listener):
+    def on_start(self, ev):
+        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+
+    def on_end(self, ev):
+        pass
+
+
+event.register("numba:compile", Compiles())
 for family, seed in (("trap", 2), ("corridor", 3), ("course", 1), ("contested", 5)):
     for hider in ("hide", "hide-report"):
         for refresh in (1.0, 0.0):
             a, b = Team("attack", "asia", "pi", "vision"), Team(hider, "rrtconnect", "pi", "vision")
-            play(MatchSpec(family, seed, a, b, time_limit=0.5, seed=seed, vision_refresh=refresh))
-print(sorted(compiled() - warmed))
+            play(MatchSpec(family, seed, a, b, time_limit=1.0, seed=seed, vision_refresh=refresh))
+print(sorted(set(compiled)))
 """
 
 
 @pytest.mark.slow
-def test_the_sweeps_warm_up_leaves_no_kernel_for_a_trial_to_compile():
-    """The parent of a sweep's trials loads (in a fresh environment: compiles) every kernel a
-    match uses before it forks them: a trial that compiled vision's general path itself
-    (half a minute) paid for it inside its timeout. Kernels loaded from numba's cache count
-    as compiled here too, so this holds whether the cache is warm or cold."""
+def test_the_sweeps_warm_up_leaves_no_kernel_for_a_trial_to_compile(tmp_path):
+    """In a fresh environment (an empty kernel cache) the parent of a sweep's trials
+    compiles every kernel a match uses before it forks them: a trial that compiled vision's
+    general path itself (half a minute) paid for it inside its timeout. (A minute and more
+    of compiling: slow.)"""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     out = subprocess.run(
-        [sys.executable, "-c", WARMED], capture_output=True, text=True, check=True
+        [sys.executable, "-c", WARMED], capture_output=True, text=True, check=True, env=env
     ).stdout.strip()
     assert out == "[]", f"compiled by the matches, not by the warm-up: {out}"
