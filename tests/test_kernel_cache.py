@@ -52,12 +52,23 @@ def test_a_changed_callee_in_another_file_is_not_served_from_the_cache(tmp_path)
 
 
 WARMED = """
+import sys
+
 from numba.core import event
+from numba.core.caching import NullCache
+from numba.core.registry import CPUDispatcher
 
 from arena_planners.arena.compare import runner
 from arena_planners.arena.match import MatchSpec, Team, play
 
 runner._warm_kernels()
+# from here on a kernel not in memory compiles (and says so) instead of loading from the
+# cache: as in a fresh environment, where the warm-up compiled what it touched
+for name, module in list(sys.modules.items()):
+    if name.startswith("arena_planners"):
+        for value in vars(module).values():
+            if isinstance(value, CPUDispatcher):
+                value._cache = NullCache()
 compiled = []
 
 
@@ -80,13 +91,13 @@ print(sorted(set(compiled)))
 
 
 @pytest.mark.slow
-def test_the_sweeps_warm_up_leaves_no_kernel_for_a_trial_to_compile(tmp_path):
-    """In a fresh environment (an empty kernel cache) the parent of a sweep's trials
-    compiles every kernel a match uses before it forks them: a trial that compiled vision's
-    general path itself (half a minute) paid for it inside its timeout. (A minute and more
-    of compiling: slow.)"""
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+def test_the_sweeps_warm_up_leaves_no_kernel_for_a_trial_to_compile():
+    """The parent of a sweep's trials has every kernel a match uses in memory before it
+    forks them: in a fresh environment a trial that compiled vision's general path itself
+    (half a minute) paid for it inside its timeout. After the warm-up numba's cache is
+    switched off, so a kernel the warm-up left out compiles, and is counted. (In a fresh
+    environment the warm-up itself compiles for a minute and more: slow.)"""
     out = subprocess.run(
-        [sys.executable, "-c", WARMED], capture_output=True, text=True, check=True, env=env
+        [sys.executable, "-c", WARMED], capture_output=True, text=True, check=True
     ).stdout.strip()
     assert out == "[]", f"compiled by the matches, not by the warm-up: {out}"

@@ -90,12 +90,13 @@ def _warm_kernels() -> None:
     compiled kernels in this process, so that forked trials inherit them instead of each
     paying for it inside its time budget (half a minute for vision's general path alone):
     two short matches seen through vision, on the course's scene and on one whose discs
-    touch (vision's general path), and the report's hiding rule."""
+    touch (vision's general path), and the kernels Python calls beyond them."""
     global _warm
     if _warm:
         return
     from arena_planners.arena.agents import tactics
     from arena_planners.arena.game.scenarios import generate
+    from arena_planners.arena.game.shadow import shadow_halfplanes
     from arena_planners.arena.game.world import World
     from arena_planners.arena.match import MatchSpec, Team, play
 
@@ -105,6 +106,7 @@ def _warm_kernels() -> None:
     world = World(generate("course", 0))
     own, enemy = world.pose("A"), world.pose("B")
     tactics.hide_points(own, enemy, world.obstacles, ROBOT_RADIUS, IMAGE_RECT)
+    shadow_halfplanes(enemy, world.obstacles[0])  # (from Python too: making scenes)
     _warm = True
 
 
