@@ -474,3 +474,21 @@ def test_teams_are_ranked_with_intervals():
     assert ranked[0]["time_lo"] <= ranked[0]["time"] <= ranked[0]["time_hi"]
     (hider,) = match_ranking(rows, "hider")
     assert hider["wins"] == 30 and hider["matches"] == 160
+
+
+@pytest.mark.parametrize(
+    "perceptions, vision",
+    [(("truth", "truth"), False), (("truth", "vision"), True), ((None, "truth"), True)],
+)
+def test_a_sweep_seen_by_the_truth_alone_warms_no_vision_kernel(monkeypatch, perceptions, vision):
+    # the parent loads (in a fresh environment: compiles, a minute) vision's kernels only
+    # when a team of the match perceives through vision (a team that names no perception
+    # does: vision is the default)
+    from arena_planners.arena.compare.trials import MatchTrial
+
+    asked = []
+    monkeypatch.setattr(runner, "_warm_kernels", lambda vision: asked.append(vision))
+    a, b = ({"planner": "tangent"} | ({"perception": p} if p else {}) for p in perceptions)
+    trial = MatchTrial("m", "course", 0, attacker="a", hider="h", attacker_spec=a, hider_spec=b)
+    runner.prepare(trial)
+    assert asked == [vision]

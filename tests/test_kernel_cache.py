@@ -61,7 +61,13 @@ from numba.core.registry import CPUDispatcher
 from arena_planners.arena.compare import runner
 from arena_planners.arena.match import MatchSpec, Team, play
 
-runner._warm_kernels()
+perception = sys.argv[1]
+runner._warm_kernels(vision=perception == "vision")
+print(sorted({
+    name for name, module in list(sys.modules.items())
+    if name.startswith("arena_planners.vision")
+    and any(isinstance(v, CPUDispatcher) and v.signatures for v in vars(module).values())
+}))
 # from here on a kernel not in memory compiles (and says so) instead of loading from the
 # cache: as in a fresh environment, where the warm-up compiled what it touched
 for name, module in list(sys.modules.items()):
@@ -84,20 +90,26 @@ event.register("numba:compile", Compiles())
 for family, seed in (("trap", 2), ("corridor", 3), ("course", 1), ("contested", 5)):
     for hider in ("hide", "hide-report"):
         for refresh in (1.0, 0.0):
-            a, b = Team("attack", "asia", "pi", "vision"), Team(hider, "rrtconnect", "pi", "vision")
+            a = Team("attack", "asia", "pi", perception)
+            b = Team(hider, "rrtconnect", "pi", perception)
             play(MatchSpec(family, seed, a, b, time_limit=1.0, seed=seed, vision_refresh=refresh))
 print(sorted(set(compiled)))
 """
 
 
 @pytest.mark.slow
-def test_the_sweeps_warm_up_leaves_no_kernel_for_a_trial_to_compile():
+@pytest.mark.parametrize("perception", ["vision", "truth"])
+def test_the_sweeps_warm_up_leaves_no_kernel_for_a_trial_to_compile(perception):
     """The parent of a sweep's trials has every kernel a match uses in memory before it
     forks them: in a fresh environment a trial that compiled vision's general path itself
     (half a minute) paid for it inside its timeout. After the warm-up numba's cache is
-    switched off, so a kernel the warm-up left out compiles, and is counted. (In a fresh
-    environment the warm-up itself compiles for a minute and more: slow.)"""
+    switched off, so a kernel the warm-up left out compiles, and is counted; a sweep seen by
+    the truth alone loads none of vision's. (In a fresh environment the warm-up itself
+    compiles for a minute and more: slow.)"""
     out = subprocess.run(
-        [sys.executable, "-c", WARMED], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    assert out == "[]", f"compiled by the matches, not by the warm-up: {out}"
+        [sys.executable, "-c", WARMED, perception], capture_output=True, text=True, check=True
+    ).stdout.split("\n")
+    loaded_vision, compiled = out[0], out[1]
+    assert compiled == "[]", f"compiled by the matches, not by the warm-up: {compiled}"
+    if perception == "truth":
+        assert loaded_vision == "[]", f"vision's kernels, loaded for the truth: {loaded_vision}"

@@ -70,9 +70,9 @@ def prepare(trial: Trial) -> None:
             planners.make("tangent").plan(_reference(problem))
             _warm_reference = True
     else:  # a match: compiled kernels loaded, planning helpers started, once
-        _warm_kernels()
-        for side in ("attacker_spec", "hider_spec"):
-            spec = getattr(trial, side)
+        sides = (trial.attacker_spec, trial.hider_spec)
+        _warm_kernels(vision=any(s.get("perception", "vision") != "truth" for s in sides))
+        for spec in sides:
             planner = planners.make(
                 spec.get("planner", "rrtconnect"), **spec.get("planner_params", {})
             )
@@ -80,34 +80,42 @@ def prepare(trial: Trial) -> None:
                 planner.prepare(None)
 
 
-_warm = False
+_warm: set[str] = set()  # what _warm_kernels has loaded in this process
 _warm_reference = False
 _FORK_LOCK = threading.Lock()  # held while importing, preparing and forking
 
 
-def _warm_kernels() -> None:
-    """Load (in a fresh environment: compile) the camera's, vision's and the tactics'
-    compiled kernels in this process, so that forked trials inherit them instead of each
-    paying for it inside its time budget (half a minute for vision's general path alone):
-    two short matches seen through vision, on the course's scene and on one whose discs
-    touch (vision's general path), and the kernels Python calls beyond them."""
-    global _warm
-    if _warm:
-        return
+def _warm_kernels(vision: bool = True) -> None:
+    """Load (in a fresh environment: compile) the tactics' compiled kernels in this
+    process, and with ``vision`` the camera's and vision's, so that forked trials inherit
+    them instead of each paying for it inside its time budget (half a minute for vision's
+    general path alone): a short match seen by the truth, and the kernels Python calls
+    beyond it; for vision, two short matches seen through it, on the course's scene and on
+    one whose discs touch (vision's general path)."""
     from arena_planners.arena.agents import tactics
     from arena_planners.arena.game.scenarios import generate
     from arena_planners.arena.game.shadow import shadow_halfplanes
     from arena_planners.arena.game.world import World
     from arena_planners.arena.match import MatchSpec, Team, play
 
-    for family, seed in (("course", 0), ("trap", 2)):
-        teams = (Team("attack", "asia", "pi", "vision"), Team("hide", "asia", "pi", "vision"))
-        play(MatchSpec(family, seed, *teams, time_limit=0.2, seed=seed))
-    world = World(generate("course", 0))
-    own, enemy = world.pose("A"), world.pose("B")
-    tactics.hide_points(own, enemy, world.obstacles, ROBOT_RADIUS, IMAGE_RECT)
-    shadow_halfplanes(enemy, world.obstacles[0])  # (from Python too: making scenes)
-    _warm = True
+    def short_matches(perception: str, scenes: tuple) -> None:
+        for family, seed in scenes:
+            teams = (
+                Team("attack", "asia", "pi", perception),
+                Team("hide", "asia", "pi", perception),
+            )
+            play(MatchSpec(family, seed, *teams, time_limit=0.2, seed=seed))
+
+    if "tactics" not in _warm:
+        short_matches("truth", (("course", 0),))
+        world = World(generate("course", 0))
+        own, enemy = world.pose("A"), world.pose("B")
+        tactics.hide_points(own, enemy, world.obstacles, ROBOT_RADIUS, IMAGE_RECT)
+        shadow_halfplanes(enemy, world.obstacles[0])  # (from Python too: making scenes)
+        _warm.add("tactics")
+    if vision and "vision" not in _warm:
+        short_matches("vision", (("course", 0), ("trap", 2)))
+        _warm.add("vision")
 
 
 #: s: the exact reference is not the planner under test: it gets this long (a trial's
