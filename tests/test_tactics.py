@@ -16,7 +16,7 @@ from arena_planners.arena.agents.tactics import (
     line_free,
     perpendicular_foot,
 )
-from arena_planners.arena.game.laser import cast
+from arena_planners.arena.game.laser import cast, ray_edge
 from arena_planners.arena.game.robot import RobotSpec
 from arena_planners.core.defaults import IMAGE_RECT
 from arena_planners.core.geometry import rectangle_point_distance
@@ -391,3 +391,30 @@ def test_the_attacker_picks_the_cheapest_target_with_a_clear_line():
         checked += twin is not None
         beyond += twin is not None and abs(twin[1]) >= 1e-9
     assert checked >= 60 and beyond >= 10
+
+
+@pytest.mark.parametrize(
+    "origin, angle, want",
+    [
+        ((100.0, 100.0), 0.0, 540.0),  # straight to the right edge
+        ((100.0, 100.0), math.pi, 100.0),  # to the left one
+        ((100.0, 100.0), -math.pi / 2, 100.0),  # up, to the top
+        ((100.0, 100.0), math.pi / 4, 380.0 * math.sqrt(2)),  # the bottom first (y 480)
+        ((600.0, 50.0), math.atan2(-1.0, 1.0), 40.0 * math.sqrt(2)),  # the right edge
+    ],
+)
+def test_the_beam_meets_the_image_edge_where_the_closed_form_says(origin, angle, want):
+    direction = np.array([math.cos(angle), math.sin(angle)])
+    assert ray_edge(np.array(origin), direction, (640.0, 480.0)) == pytest.approx(want)
+
+
+def test_a_beam_along_an_axis_with_a_subnormal_crosswise_part_does_not_overflow():
+    # (hypothesis found one: dividing by the tiny component overflowed, with a warning)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for d in (1e-320, -1e-320, 1e-16, -1e-16):
+            origin = np.array([np.float64(100.0), np.float64(200.0)])
+            assert ray_edge(origin, np.array([1.0, d]), (640.0, 480.0)) == 540.0
+            assert ray_edge(origin, np.array([d, -1.0]), (640.0, 480.0)) == 200.0

@@ -64,9 +64,11 @@ def ray_edge(origin: np.ndarray, direction: np.ndarray, size: tuple[float, float
     """Distance along the ray from a point inside the image to the image's edge."""
     t = math.inf
     for o, d, hi in ((origin[0], direction[0], size[0]), (origin[1], direction[1], size[1])):
-        if d > 0:
+        # (a component within 1e-15 of 0 never ends a unit ray first: the other one, near
+        # 1, meets its edge within the image's size; dividing by it could overflow)
+        if d > 1e-15:
             t = min(t, (hi - o) / d)
-        elif d < 0:
+        elif d < -1e-15:
             t = min(t, -o / d)
     return max(t, 0.0)
 
