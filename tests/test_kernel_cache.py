@@ -61,20 +61,23 @@ from numba.core.registry import CPUDispatcher
 from arena_planners.arena.compare import runner
 from arena_planners.arena.match import MatchSpec, Team, play
 
+
+
+def kernels(prefix):  # (module name, kernel) for each compiled kernel under prefix
+    for name, module in list(sys.modules.items()):
+        if name.startswith(prefix):
+            for value in vars(module).values():
+                if isinstance(value, CPUDispatcher):
+                    yield name, value
+
+
 perception = sys.argv[1]
 runner._warm_kernels(vision=perception == "vision")
-print(sorted({
-    name for name, module in list(sys.modules.items())
-    if name.startswith("arena_planners.vision")
-    and any(isinstance(v, CPUDispatcher) and v.signatures for v in vars(module).values())
-}))
+print(sorted({name for name, k in kernels("arena_planners.vision") if k.signatures}))
 # from here on a kernel not in memory compiles (and says so) instead of loading from the
 # cache: as in a fresh environment, where the warm-up compiled what it touched
-for name, module in list(sys.modules.items()):
-    if name.startswith("arena_planners"):
-        for value in vars(module).values():
-            if isinstance(value, CPUDispatcher):
-                value._cache = NullCache()
+for _, kernel in kernels("arena_planners"):
+    kernel._cache = NullCache()
 compiled = []
 
 
